@@ -1,0 +1,177 @@
+"""gymnasium environments over the Rust core (``skimmer._core.Env``).
+
+Python only converts and checks shapes here; the physics, the action mapping, the rewards and
+the episode ends all live in Rust (``src/env``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Optional, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from . import _core
+from .render import RenderState, render_side_view
+
+ObsType = NDArray[np.float32]
+ActType = NDArray[np.float32]
+
+_START_KEYS = ("y", "ydot", "xdot", "x")
+
+
+def as_action(action: Any) -> NDArray[np.float64]:
+    """Checks an action's shape and dtype; returns it as float64 (values are checked in Rust)."""
+    try:
+        a = np.asarray(action)
+    except Exception as e:  # pragma: no cover - exotic objects
+        raise ValueError(f"action must be an array of 2 floats, got {action!r}") from e
+    if a.dtype.kind not in "fiub":
+        raise ValueError(f"action must be numeric, got dtype {a.dtype} ({action!r})")
+    if a.shape != (2,):
+        raise ValueError(f"action must have shape (2,), got shape {a.shape}")
+    return a.astype(np.float64)
+
+
+class SkimmerEnv(gym.Env[ObsType, ActType]):
+    """The water-lily beetle on the water surface, one wingbeat per step.
+
+    ``task`` is ``"takeoff"`` or ``"skim"``; ``config`` keyword arguments override keys of
+    ``envs/<task>.toml`` (``key`` or ``"section.key"``), ``config_path`` loads another file.
+    See :class:`TakeoffEnv` and :class:`SkimEnv` for the task definitions.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        task: str = "takeoff",
+        render_mode: Optional[str] = None,
+        config_path: Optional[str] = None,
+        **config: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.task = task
+        self.render_mode = render_mode
+        self._core = _core.Env(task, dict(config), config_path)
+        self.constants: dict[str, float] = dict(self._core.constants)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        lim = float(_core.OBS_LIMIT)  # scaled y, ẏ, ẋ are clipped to ±lim in Rust
+        self.observation_space = spaces.Box(
+            low=np.array([-lim, -lim, -lim, 0.0], dtype=np.float32),
+            high=np.array([lim, lim, lim, 1.0], dtype=np.float32),
+            dtype=np.float32,
+        )
+        self._seeded = False
+        self._last_qp = (0.0, 0.0)
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The full task config (nested dicts), after overrides."""
+        return dict(self._core.config)
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[ObsType, dict[str, Any]]:
+        super().reset(seed=seed)
+        start: dict[str, float] = {}
+        for k, v in (options or {}).items():
+            if k not in _START_KEYS:
+                raise ValueError(f"unknown reset option {k!r}; known: {', '.join(_START_KEYS)}")
+            fv = float(v)
+            if not math.isfinite(fv):
+                raise ValueError(f"reset option {k!r} must be finite, got {v!r}")
+            start[k] = fv
+        if seed is not None:
+            core_seed: Optional[int] = int(seed)
+        elif not self._seeded:
+            core_seed = int(self.np_random.integers(0, 2**63 - 1))
+        else:
+            core_seed = None  # continue this env's random stream
+        obs = self._core.reset(core_seed, **start)
+        self._seeded = True
+        self._last_qp = (0.0, 0.0)
+        info = dict(self._core.state())
+        return obs, info
+
+    def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self._core.step(as_action(action))
+        self._last_qp = (info["q"], info["p"])
+        return obs, float(reward), bool(terminated), bool(truncated), info
+
+    def render(self) -> Optional[NDArray[np.uint8]]:  # type: ignore[override]
+        if self.render_mode != "rgb_array":
+            return None
+        s = self._core.state()
+        c = self.constants
+        phase = (2.0 * math.pi * s["t"] * c["frequency"]) % (2.0 * math.pi)
+        q, p = self._last_qp
+        return render_side_view(
+            RenderState(
+                y=s["y"],
+                ydot=s["ydot"],
+                x=s["x"],
+                attached=bool(s["attached"]),
+                H=c["H"],
+                r_claw=c["r_claw"],
+                stroke_phase=phase,
+                q=q,
+                p=p,
+                t=s["t"],
+            )
+        )
+
+
+class TakeoffEnv(SkimmerEnv):
+    """``skimmer/Takeoff-v0``: leave the water quickly and cheaply, from any start near rest.
+
+    **Action space** ``Box(-1, 1, (2,), float32)``: ``a[0]`` maps linearly to the lift amplitude
+    ``q = L / (m g)`` in ``[q_min, q_max]`` (default ``[0, 4]``), ``a[1]`` to the thrust-to-lift
+    ratio ``p`` in ``[p_min, p_max]`` (default ``[0, 1]``), held for one wingbeat. Out-of-range
+    actions are clipped to ``[-1, 1]``; the total force ``q·√(1+p²)`` is capped at ``force_max``
+    (default 4) by lowering ``q``. NaN/inf actions raise ``ValueError`` and change nothing.
+
+    **Observation space** ``Box(4,) float32``: ``[y/H, ẏ/(2πfH), ẋ/c_min, attached]`` with
+    ``H`` = 259.6 µm, ``2πfH`` = 0.189 m/s, ``c_min`` = 0.23 m/s, ``attached`` 1 or 0; the
+    first three are clipped to ±100 (y = 100 H = 26 mm is far out of the water's reach).
+
+    **Rewards** per wingbeat: ``-beat_cost - energy_cost·effort`` (effort = wing impulse in
+    units of ``m g / f``: ``q√(1+p²)(1+r)/π``), plus ``success_bonus`` on success.
+
+    **Starting state**: attached, ``y = y_rest + H·U(start_y)`` (``y_rest = -H``), ``ẏ =
+    2πfH·U(start_ydot)``, ``ẋ = c_min·U(start_xdot)``, drawn from the seed; ``reset(options=
+    {"y":…, "ydot":…, "xdot":…, "x":…})`` fixes any of them (SI units).
+
+    **Episode end**: terminated on success = airborne for ``success_beats`` (20) wingbeats
+    after the last meniscus break with no re-landing; truncated after ``horizon`` (200)
+    wingbeats or if the integrator exceeds its budget (``info["budget_exceeded"]``).
+    """
+
+    def __init__(self, render_mode: Optional[str] = None, config_path: Optional[str] = None, **config: Any) -> None:
+        super().__init__("takeoff", render_mode=render_mode, config_path=config_path, **config)
+
+
+class SkimEnv(SkimmerEnv):
+    """``skimmer/Skim-v0``: go far along the water without breaking the meniscus.
+
+    **Action space** as Takeoff-v0 with ``q ∈ [0, 4]``, ``p ∈ [0, 2]`` (body-angle range) and
+    ``force_max`` = 9.
+
+    **Observation space** as Takeoff-v0.
+
+    **Rewards** per wingbeat: ``Δx / (c_min/f) - energy_cost·effort`` (the first term is the
+    wingbeat's mean speed in units of c_min); a meniscus break costs ``break_penalty`` (50).
+
+    **Starting state**: attached near rest, ``y = y_rest + H·U(start_y)`` (default ``[0,
+    0.05]``), ``ẏ = ẋ = 0``; options as Takeoff-v0.
+
+    **Episode end**: terminated when the meniscus breaks; truncated after ``horizon`` (200)
+    wingbeats (``info["success"]`` is then true) or on an integrator budget overrun.
+    """
+
+    def __init__(self, render_mode: Optional[str] = None, config_path: Optional[str] = None, **config: Any) -> None:
+        super().__init__("skim", render_mode=render_mode, config_path=config_path, **config)

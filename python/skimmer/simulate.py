@@ -1,0 +1,70 @@
+"""The open-loop science API: ``skimmer.simulate``."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Optional, Union
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _core
+
+
+def _schedule(name: str, v: ArrayLike, n: int) -> np.ndarray:
+    a = np.atleast_1d(np.asarray(v, dtype=np.float64))
+    if a.ndim != 1 or (a.size != 1 and a.size != n):
+        raise ValueError(f"`{name}` must be a scalar or an array of length n_wingbeats = {n}, got shape {np.shape(v)}")
+    return np.ascontiguousarray(a)
+
+
+def simulate(
+    q: Union[float, ArrayLike],
+    p: Union[float, ArrayLike],
+    n_wingbeats: int,
+    *,
+    legs: int = 4,
+    r: float = 0.15,
+    phi: float = math.pi / 2,
+    f: float = 116.0,
+    y0: Optional[float] = None,
+    ydot0: float = 0.0,
+    xdot0: float = 0.0,
+    meniscus: str = "literal",
+    rtol: float = 1e-10,
+    dense: bool = False,
+    dense_per_beat: int = 64,
+    wetted: bool = False,
+    x0: float = 0.0,
+    params: Optional[dict[str, Any]] = None,
+) -> dict[str, Any]:
+    """Integrates the model open loop over ``n_wingbeats`` wingbeats.
+
+    ``q`` (lift amplitude / weight) and ``p`` (thrust-to-lift ratio) are scalars or arrays of
+    length ``n_wingbeats``, held over each wingbeat ``t ∈ [k/f, (k+1)/f)``; the stroke phase at
+    ``t = 0`` is ``phi``. ``y0=None`` starts at rest (``y = -H, ẏ = 0`` in the literal model).
+    ``params`` overrides other keys of ``envs/beetle.toml`` (e.g. ``{"sigma": 0.05}``).
+
+    Returns numpy arrays ``t, x, xdot, y, ydot, attached, wing_work`` of length
+    ``n_wingbeats + 1`` (state at each ``t = k/f``, SI units), lists ``takeoff_times`` (every
+    meniscus break) and ``reattach_times``, integrator ``stats``, and with ``dense=True`` a
+    ``dense`` dict sampled ``dense_per_beat`` times per wingbeat.
+    """
+    if isinstance(n_wingbeats, bool) or not isinstance(n_wingbeats, (int, np.integer)) or n_wingbeats < 0:
+        raise ValueError(f"n_wingbeats must be a non-negative integer, got {n_wingbeats!r}")
+    n = int(n_wingbeats)
+    qa = _schedule("q", q, n)
+    pa = _schedule("p", p, n)
+    if dense and dense_per_beat < 1:
+        raise ValueError(f"dense_per_beat must be >= 1, got {dense_per_beat}")
+    return _core.simulate(
+        qa, pa, n, int(legs), float(r), float(phi), float(f),
+        None if y0 is None else float(y0), float(ydot0), float(xdot0), str(meniscus),
+        float(rtol), int(dense_per_beat) if dense else 0, bool(wetted), float(x0), params,
+    )
+
+
+def constants(**params: Any) -> dict[str, float]:
+    """Derived constants (H, F, weight, ydot_scale, c_min, period, rest_height, q_static, …)
+    for the default parameters with ``params`` overriding keys of ``envs/beetle.toml``."""
+    return dict(_core.constants(params or None))

@@ -1,0 +1,417 @@
+//! The one integrator: adaptive DOPRI5 over the piecewise-smooth system, never stepping across
+//! a switch. Stroke reversals (known in closed form) end integration stretches; every other
+//! switch is an event located on the step's dense output, where the integration restarts with
+//! a fresh step, in the new mode.
+//!
+//! Why not an existing crate: `ode_solvers` has dense output but no event location, and
+//! `differential-equations` locates events but stores solutions on the heap and has no
+//! notion of a mode switch with Filippov sliding; restarting it at every event would cost an
+//! allocation each time. This file is ~400 lines and allocates nothing.
+
+pub mod dopri5;
+mod events;
+
+use serde::{Deserialize, Serialize};
+
+use crate::contact::{self, Mode, Transition};
+use crate::dynamics::{rhs, State, Wing, XDOT, Y, YDOT};
+use crate::error::{ConfigError, SimError};
+use crate::forces::Model;
+use dopri5::Step;
+use events::{find_event, Event};
+
+/// Integrator settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverOptions {
+    /// Relative tolerance of the embedded error estimate. The absolute tolerance of each
+    /// component is `rtol` times its scale (1 mm for x, c_min for ẋ, H for y, 2πfH for ẏ).
+    pub rtol: f64,
+    /// A claw that reaches a switch of S slower than this (m/s), with both sides pushing into
+    /// it, is captured there (Filippov sliding, ẏ := 0) instead of chattering (MODEL.md).
+    pub capture_speed: f64,
+    /// Step attempts allowed per wingbeat before the integration gives up.
+    pub max_steps_per_beat: u64,
+    /// Events allowed per wingbeat (the Zeno guard).
+    pub max_events_per_beat: u64,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            rtol: 1e-8,
+            capture_speed: 1e-4,
+            max_steps_per_beat: 200_000,
+            max_events_per_beat: 20_000,
+        }
+    }
+}
+
+impl SolverOptions {
+    pub fn with_rtol(rtol: f64) -> Self {
+        SolverOptions {
+            rtol,
+            ..Default::default()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !(self.rtol.is_finite() && self.rtol >= 1e-14 && self.rtol <= 1e-2) {
+            return Err(ConfigError::invalid(
+                "rtol",
+                self.rtol,
+                "must lie in [1e-14, 1e-2]",
+            ));
+        }
+        if !(self.capture_speed.is_finite() && self.capture_speed >= 0.0) {
+            return Err(ConfigError::invalid(
+                "capture_speed",
+                self.capture_speed,
+                "must be a finite number >= 0",
+            ));
+        }
+        if self.max_steps_per_beat == 0 {
+            return Err(ConfigError::invalid("max_steps_per_beat", 0, "must be > 0"));
+        }
+        if self.max_events_per_beat == 0 {
+            return Err(ConfigError::invalid(
+                "max_events_per_beat",
+                0,
+                "must be > 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The complete dynamical state: restoring it restores the future bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimState {
+    pub t: f64,
+    pub u: State,
+    pub mode: Mode,
+    /// |ẋ| > c_min: the capillary–gravity wave drag's square root is switched on.
+    pub fast: bool,
+    /// The step size the controller suggests next (0: pick one).
+    pub h: f64,
+}
+
+impl SimState {
+    /// A state at time `t`, classified into its mode under `wing` (e.g. resting on y = −H).
+    /// `xy = [x, ẋ, y, ẏ]`.
+    pub fn new(
+        m: &Model,
+        wing: &Wing,
+        t: f64,
+        xy: [f64; 4],
+        attached: bool,
+    ) -> Result<Self, SimError> {
+        let [x, xdot, y, ydot] = xy;
+        for (name, v) in [("t", t), ("x", x), ("xdot", xdot), ("y", y), ("ydot", ydot)] {
+            if !v.is_finite() {
+                return Err(SimError::Input(format!(
+                    "initial {name} must be finite, got {v}"
+                )));
+            }
+        }
+        let mut u = [x, xdot, y, ydot, 0.0];
+        let down = stroke_is_down(m, wing, t, next_phase_point(m, wing, t, 0.0));
+        let mode = contact::classify(m, wing, t, down, &mut u, attached)?;
+        Ok(SimState {
+            t,
+            u,
+            mode,
+            fast: xdot.abs() > m.params.c_min,
+            h: 0.0,
+        })
+    }
+
+    pub fn attached(&self) -> bool {
+        self.mode.attached()
+    }
+}
+
+/// Receives what happens during an integration. All methods default to doing nothing.
+pub trait Observer {
+    /// A transition of the contact state machine at time `t`.
+    fn on_transition(&mut self, _t: f64, _what: Transition) {}
+    /// Whether [`Observer::on_step`] should be called.
+    fn wants_steps(&self) -> bool {
+        false
+    }
+    /// An accepted step (with its dense output) integrated in `mode`.
+    fn on_step(&mut self, _step: &Step, _mode: Mode) {}
+}
+
+/// An observer that ignores everything.
+pub struct Quiet;
+impl Observer for Quiet {}
+
+/// Work counters of one call to [`advance`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    pub steps: u64,
+    pub rejected: u64,
+    pub events: u64,
+    pub rhs_evals: u64,
+}
+
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, o: Stats) {
+        self.steps += o.steps;
+        self.rejected += o.rejected;
+        self.events += o.events;
+        self.rhs_evals += o.rhs_evals;
+    }
+}
+
+/// The first time after `t` (by more than rounding) at which the stroke phase 2πft + φ equals
+/// `offset` modulo π: offset 0 gives stroke reversals, π/2 the force extrema.
+pub fn next_phase_point(m: &Model, wing: &Wing, t: f64, offset: f64) -> f64 {
+    let pi = std::f64::consts::PI;
+    let theta = m.omega * t + wing.phi - offset;
+    let mut k = (theta / pi).floor() + 1.0;
+    let tiny = 8.0 * f64::EPSILON * t.abs().max(m.period());
+    let mut tk = (k * pi - wing.phi + offset) / m.omega;
+    while tk <= t + tiny {
+        k += 1.0;
+        tk = (k * pi - wing.phi + offset) / m.omega;
+    }
+    tk
+}
+
+/// Whether [t, t_b] (between two stroke reversals) is a downstroke.
+fn stroke_is_down(m: &Model, wing: &Wing, t: f64, t_b: f64) -> bool {
+    (m.omega * 0.5 * (t + t_b) + wing.phi).sin() >= 0.0
+}
+
+/// RMS of the error relative to `atol_i + rtol·max(|u0_i|, |u1_i|)` over x, ẋ, y, ẏ.
+#[inline]
+fn error_norm(step: &Step, atol: &[f64; 4], rtol: f64) -> f64 {
+    let e = step.error();
+    let mut s = 0.0;
+    for i in 0..4 {
+        let sc = atol[i] + rtol * step.u0[i].abs().max(step.u1[i].abs());
+        let r = e[i] / sc;
+        s += r * r;
+    }
+    (s * 0.25).sqrt()
+}
+
+/// Integrates `state` from its time to `t_end` under the constant wing `wing`.
+///
+/// On error the state is left as it was.
+pub fn advance<O: Observer>(
+    m: &Model,
+    opts: &SolverOptions,
+    wing: &Wing,
+    state: &mut SimState,
+    t_end: f64,
+    obs: &mut O,
+) -> Result<Stats, SimError> {
+    let mut st = *state;
+    let mut stats = Stats::default();
+    let period = m.period();
+    let rtol = opts.rtol;
+    let atol = [
+        rtol * 1e-3,
+        rtol * m.params.c_min,
+        rtol * m.h_max,
+        rtol * m.ydot_scale(),
+    ];
+    if st.h.is_nan() || st.h <= 0.0 {
+        st.h = 1e-2 * period;
+    }
+    let h_min = 16.0 * f64::EPSILON * st.t.abs().max(period);
+    let mut err_old: f64 = 1e-4;
+
+    while st.t < t_end {
+        let t_b = next_phase_point(m, wing, st.t, 0.0).min(t_end);
+        let down = stroke_is_down(m, wing, st.t, t_b);
+        st.mode = contact::recheck_sliding(m, wing, st.mode, st.t, down);
+        let mut k1 = rhs(m, wing, st.mode, st.fast, down, st.t, &st.u);
+        stats.rhs_evals += 1;
+        let mut rejected_last = false;
+
+        while st.t < t_b {
+            if stats.steps + stats.rejected >= opts.max_steps_per_beat {
+                return Err(SimError::Budget {
+                    t: st.t,
+                    what: "too many steps in one wingbeat",
+                });
+            }
+            let mut t_stop = t_b;
+            if matches!(st.mode, Mode::Sliding(_)) {
+                // The sliding exit conditions depend on L_y(t) alone; between force extrema it
+                // is monotone, so no exit can hide inside a step.
+                t_stop = t_stop.min(next_phase_point(m, wing, st.t, 0.5 * std::f64::consts::PI));
+            }
+            let remaining = t_stop - st.t;
+            let clipped = st.h * 1.01 >= remaining;
+            let hh = if clipped { remaining } else { st.h };
+            if hh < h_min && !clipped {
+                return Err(SimError::StepUnderflow { t: st.t, h: hh });
+            }
+            let mut f = |t: f64, u: &State| rhs(m, wing, st.mode, st.fast, down, t, u);
+            let step = dopri5::step(&mut f, st.t, &st.u, &k1, hh);
+            stats.rhs_evals += 6;
+            let err = error_norm(&step, &atol, rtol);
+            if err.is_nan() || err > 1.0 {
+                // Rejected (a non-finite error counts as a huge one).
+                stats.rejected += 1;
+                let fac = if err.is_finite() {
+                    (0.9 * err.powf(-0.2)).max(0.2)
+                } else {
+                    0.2
+                };
+                st.h = hh * fac;
+                rejected_last = true;
+                if st.h < h_min {
+                    return Err(SimError::StepUnderflow { t: st.t, h: st.h });
+                }
+                continue;
+            }
+            stats.steps += 1;
+            match find_event(m, wing, opts, st.mode, st.fast, down, &step) {
+                Some((theta, ev)) => {
+                    let h_ev = theta * hh;
+                    let part = if theta >= 1.0 {
+                        step
+                    } else {
+                        stats.rhs_evals += 6;
+                        dopri5::step(&mut f, st.t, &st.u, &k1, h_ev)
+                    };
+                    if obs.wants_steps() {
+                        obs.on_step(&part, st.mode);
+                    }
+                    st.t = if theta >= 1.0 && clipped {
+                        t_stop
+                    } else {
+                        st.t + h_ev
+                    };
+                    st.u = part.u1;
+                    apply_event(m, wing, opts, ev, &mut st, down, obs);
+                    stats.events += 1;
+                    if stats.events > opts.max_events_per_beat {
+                        return Err(SimError::Budget {
+                            t: st.t,
+                            what: "too many events in one wingbeat (Zeno chatter)",
+                        });
+                    }
+                    k1 = rhs(m, wing, st.mode, st.fast, down, st.t, &st.u);
+                    stats.rhs_evals += 1;
+                }
+                None => {
+                    if obs.wants_steps() {
+                        obs.on_step(&step, st.mode);
+                    }
+                    st.t = if clipped { t_stop } else { st.t + hh };
+                    st.u = step.u1;
+                    k1 = step.k7;
+                    // PI step-size control (Hairer & Wanner, DOPRI5: β = 0.04).
+                    let e = err.max(1e-10);
+                    let mut fac = (0.9 * e.powf(-0.17) * err_old.powf(0.04)).clamp(0.2, 10.0);
+                    if rejected_last {
+                        fac = fac.min(1.0);
+                    }
+                    err_old = e.max(1e-4);
+                    let proposal = hh * fac;
+                    st.h = if clipped && fac >= 1.0 {
+                        proposal.max(st.h)
+                    } else {
+                        proposal
+                    };
+                    rejected_last = false;
+                }
+            }
+            if !st.u.iter().all(|v| v.is_finite()) {
+                return Err(SimError::NonFinite { t: st.t });
+            }
+        }
+    }
+    *state = st;
+    Ok(stats)
+}
+
+/// Applies the transition of event `ev` at the state's time, snapping the state exactly onto
+/// the switch so the new mode starts inside its own region.
+fn apply_event<O: Observer>(
+    m: &Model,
+    wing: &Wing,
+    opts: &SolverOptions,
+    ev: Event,
+    st: &mut SimState,
+    down: bool,
+    obs: &mut O,
+) {
+    use crate::contact::Level;
+    use crate::forces::Branch;
+    let c = m.params.c_min;
+    let t = st.t;
+    let cap = opts.capture_speed;
+    let before = st.mode;
+    st.mode = match (ev, st.mode) {
+        (Event::XToFast, mode) => {
+            st.fast = true;
+            st.u[XDOT] = c.copysign(st.u[XDOT]);
+            mode
+        }
+        (Event::XToSlow, mode) => {
+            st.fast = false;
+            st.u[XDOT] = c.copysign(st.u[XDOT]);
+            mode
+        }
+        (Event::SlideUp, Mode::Sliding(level)) => {
+            obs.on_transition(t, Transition::SlideEnd);
+            Mode::Free(level.sides().1)
+        }
+        (Event::SlideDown, Mode::Sliding(level)) => {
+            obs.on_transition(t, Transition::SlideEnd);
+            Mode::Free(level.sides().0)
+        }
+        (Event::YLow, Mode::Airborne) => {
+            st.u[Y] = 0.0;
+            obs.on_transition(t, Transition::Reattach);
+            st.fast = st.u[XDOT].abs() > c;
+            contact::cross(m, wing, Level::Zero, t, down, &mut st.u, false, cap)
+        }
+        (Event::YLow, Mode::Free(Branch::Lower)) => {
+            st.u[Y] = -m.h_max;
+            contact::cross(m, wing, Level::MinusH, t, down, &mut st.u, false, cap)
+        }
+        (Event::YLow, Mode::Free(Branch::Upper)) => {
+            st.u[Y] = 0.0;
+            contact::cross(m, wing, Level::Zero, t, down, &mut st.u, false, cap)
+        }
+        (Event::YLow, Mode::Free(Branch::Above)) => {
+            st.u[Y] = m.h_max;
+            Mode::Free(Branch::Upper)
+        }
+        (Event::YHigh, Mode::Free(Branch::Below)) => {
+            st.u[Y] = -m.h_max;
+            contact::cross(m, wing, Level::MinusH, t, down, &mut st.u, true, cap)
+        }
+        (Event::YHigh, Mode::Free(Branch::Lower)) => {
+            st.u[Y] = 0.0;
+            contact::cross(m, wing, Level::Zero, t, down, &mut st.u, true, cap)
+        }
+        (Event::YHigh, Mode::Free(Branch::Upper)) => {
+            st.u[Y] = m.h_max;
+            if m.params.wetted {
+                Mode::Free(Branch::Above)
+            } else {
+                obs.on_transition(t, Transition::Break);
+                Mode::Airborne
+            }
+        }
+        (_, mode) => mode,
+    };
+    if let Mode::Sliding(_) = st.mode {
+        st.u[YDOT] = 0.0;
+        if !matches!(before, Mode::Sliding(_)) {
+            obs.on_transition(t, Transition::SlideStart);
+        }
+    } else if st.mode != before {
+        obs.on_transition(t, Transition::Switch);
+    }
+}

@@ -1,0 +1,147 @@
+//! Physical parameters of the beetle and the water (MODEL.md table), with validation.
+//!
+//! The defaults are not written here: they are parsed from `envs/beetle.toml`, embedded at build
+//! time, so that file is the single source of the paper's values.
+
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+use crate::error::ConfigError;
+
+/// Which reading of the paper's surface-tension law applies for `-H <= y < 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Meniscus {
+    /// `S = +F sech((y - H)/R)`: the paper's Eq. S_y read literally (MODEL.md default).
+    Literal,
+    /// `S = +F sech((|y| - H)/R)`: mirror image of the upper branch.
+    Symmetric,
+}
+
+/// Physical parameters, SI units. Field names are the keys of `envs/*.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    /// Body mass m (kg).
+    pub mass: f64,
+    /// Gravitational acceleration g (m/s²).
+    pub gravity: f64,
+    /// Surface tension of water σ (N/m).
+    pub sigma: f64,
+    /// Contact-line radius at the tarsus–claw joint R_claw (m).
+    pub r_claw: f64,
+    /// Capillary length κ⁻¹ (m).
+    pub capillary_length: f64,
+    /// Minimum capillary–gravity wave speed c_min (m/s).
+    pub c_min: f64,
+    /// Water density ρ_w (kg/m³).
+    pub rho_water: f64,
+    /// Air density ρ_air (kg/m³).
+    pub rho_air: f64,
+    /// Body drag coefficient C_D,body.
+    pub cd_body: f64,
+    /// Body ellipse axis a (m).
+    pub body_a: f64,
+    /// Body ellipse axis b (m).
+    pub body_b: f64,
+    /// Claw (sphere) drag coefficient C_D,leg.
+    pub cd_leg: f64,
+    /// Claws in the water: 4 (skimming) or 2 (take-off posture).
+    pub n_legs: u32,
+    /// Wingbeat frequency f (Hz).
+    pub frequency: f64,
+    /// Upstroke/downstroke force ratio r.
+    pub r: f64,
+    /// Wingtip speed (m/s): wing energy = |wing force| × wingtip speed, integrated over time.
+    pub wingtip_speed: f64,
+    /// Reading of the surface-tension law below the water line.
+    pub meniscus: Meniscus,
+    /// Wenzel wetting: the meniscus never breaks, `S = -F` for `y > H`.
+    pub wetted: bool,
+}
+
+const BEETLE_TOML: &str = include_str!("../envs/beetle.toml");
+
+impl Default for Params {
+    /// The paper's values, from `envs/beetle.toml`.
+    fn default() -> Self {
+        static DEFAULT: OnceLock<Params> = OnceLock::new();
+        DEFAULT
+            .get_or_init(|| {
+                toml::from_str(BEETLE_TOML).expect("envs/beetle.toml holds every parameter")
+            })
+            .clone()
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            v,
+            "must be a finite number > 0",
+        ))
+    }
+}
+
+fn non_negative(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            v,
+            "must be a finite number >= 0",
+        ))
+    }
+}
+
+impl Params {
+    /// Checks every field; the error names the first bad field and its value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("mass", self.mass)?;
+        positive("gravity", self.gravity)?;
+        positive("sigma", self.sigma)?;
+        positive("r_claw", self.r_claw)?;
+        positive("capillary_length", self.capillary_length)?;
+        positive("c_min", self.c_min)?;
+        positive("rho_water", self.rho_water)?;
+        non_negative("rho_air", self.rho_air)?;
+        non_negative("cd_body", self.cd_body)?;
+        positive("body_a", self.body_a)?;
+        positive("body_b", self.body_b)?;
+        non_negative("cd_leg", self.cd_leg)?;
+        positive("frequency", self.frequency)?;
+        non_negative("wingtip_speed", self.wingtip_speed)?;
+        if self.n_legs != 2 && self.n_legs != 4 {
+            return Err(ConfigError::invalid(
+                "n_legs",
+                self.n_legs,
+                "must be 2 or 4",
+            ));
+        }
+        if !(self.r.is_finite() && (0.0..=1.0).contains(&self.r)) {
+            return Err(ConfigError::invalid("r", self.r, "must lie in [0, 1]"));
+        }
+        // H = R ln(2κ⁻¹/R) > 0 needs the capillary length to exceed half the claw radius.
+        if 2.0 * self.capillary_length <= self.r_claw {
+            return Err(ConfigError::invalid(
+                "capillary_length",
+                self.capillary_length,
+                "must exceed r_claw / 2 so that the meniscus height H is positive",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The defaults with the keys of `overrides` replaced (unknown keys rejected), validated.
+    pub fn with_overrides(overrides: &toml::Table) -> Result<Self, ConfigError> {
+        let mut table = toml::Table::try_from(Params::default()).map_err(ConfigError::parse)?;
+        crate::config::merge_known("physics", &mut table, overrides)?;
+        let p: Params = table.try_into().map_err(ConfigError::parse)?;
+        p.validate()?;
+        Ok(p)
+    }
+}

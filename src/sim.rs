@@ -1,0 +1,184 @@
+//! Open-loop simulation: a schedule of (q, p) per wingbeat, the state at each wingbeat start,
+//! every meniscus break and re-attachment, and optionally a finely sampled trajectory.
+
+use crate::contact::{Mode, Transition};
+use crate::dynamics::{Wing, WORK, X, XDOT, Y, YDOT};
+use crate::error::SimError;
+use crate::forces::Model;
+use crate::integrate::{advance, dopri5::Step, Observer, SimState, SolverOptions, Stats};
+use crate::params::Params;
+
+/// Initial condition and forcing phase of an open-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSetup {
+    pub params: Params,
+    pub solver: SolverOptions,
+    /// Stroke phase at t = 0 (rad).
+    pub phi: f64,
+    /// Initial claw height; `None` = at rest ([`Model::rest_height`]).
+    pub y0: Option<f64>,
+    pub ydot0: f64,
+    pub xdot0: f64,
+    pub x0: f64,
+    /// Samples per wingbeat of the dense trajectory (0 = none).
+    pub dense_per_beat: u32,
+}
+
+impl SimSetup {
+    pub fn new(params: Params) -> Self {
+        SimSetup {
+            params,
+            solver: SolverOptions::with_rtol(1e-10),
+            phi: std::f64::consts::FRAC_PI_2,
+            y0: None,
+            ydot0: 0.0,
+            xdot0: 0.0,
+            x0: 0.0,
+            dense_per_beat: 0,
+        }
+    }
+}
+
+/// A finely sampled trajectory (for plotting).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Dense {
+    pub t: Vec<f64>,
+    pub x: Vec<f64>,
+    pub xdot: Vec<f64>,
+    pub y: Vec<f64>,
+    pub ydot: Vec<f64>,
+    pub attached: Vec<bool>,
+}
+
+/// The result of [`simulate`]: per-wingbeat states (length n + 1) and event times.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SimResult {
+    pub t: Vec<f64>,
+    pub x: Vec<f64>,
+    pub xdot: Vec<f64>,
+    pub y: Vec<f64>,
+    pub ydot: Vec<f64>,
+    pub attached: Vec<bool>,
+    /// Mechanical work done by the wing force on the body up to each wingbeat start (J).
+    pub wing_work: Vec<f64>,
+    pub takeoff_times: Vec<f64>,
+    pub reattach_times: Vec<f64>,
+    pub dense: Option<Dense>,
+    pub stats: Stats,
+}
+
+struct Recorder<'a> {
+    takeoff: &'a mut Vec<f64>,
+    reattach: &'a mut Vec<f64>,
+    dense: Option<&'a mut Dense>,
+    dt: f64,
+    next: f64,
+}
+
+impl Observer for Recorder<'_> {
+    fn on_transition(&mut self, t: f64, what: Transition) {
+        match what {
+            Transition::Break => self.takeoff.push(t),
+            Transition::Reattach => self.reattach.push(t),
+            _ => {}
+        }
+    }
+    fn wants_steps(&self) -> bool {
+        self.dense.is_some()
+    }
+    fn on_step(&mut self, step: &Step, mode: Mode) {
+        let Some(d) = self.dense.as_deref_mut() else {
+            return;
+        };
+        let t1 = step.t0 + step.h;
+        while self.next <= t1 {
+            let th = ((self.next - step.t0) / step.h).clamp(0.0, 1.0);
+            let u = step.dense(th);
+            d.t.push(self.next);
+            d.x.push(u[X]);
+            d.xdot.push(u[XDOT]);
+            d.y.push(u[Y]);
+            d.ydot.push(if matches!(mode, Mode::Sliding(_)) {
+                0.0
+            } else {
+                u[YDOT]
+            });
+            d.attached.push(mode.attached());
+            self.next += self.dt;
+        }
+    }
+}
+
+/// Integrates `n` wingbeats with lift amplitude `q[k]·m g` and thrust ratio `p[k]` over
+/// wingbeat k, `t ∈ [k/f, (k+1)/f)`. `q` and `p` have length 1 (held) or `n`.
+pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimResult, SimError> {
+    setup.params.validate()?;
+    setup.solver.validate()?;
+    for (name, v) in [("q", q), ("p", p)] {
+        if v.len() != 1 && v.len() != n {
+            return Err(SimError::Input(format!(
+                "`{name}` must be a scalar or have length n_wingbeats = {n}, got length {}",
+                v.len()
+            )));
+        }
+        if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+            return Err(SimError::Input(format!(
+                "`{name}` must be finite, got {bad}"
+            )));
+        }
+    }
+    if !setup.phi.is_finite() {
+        return Err(SimError::Input(format!(
+            "`phi` must be finite, got {}",
+            setup.phi
+        )));
+    }
+    let m = Model::new(setup.params.clone());
+    let at = |v: &[f64], k: usize| if v.len() == 1 { v[0] } else { v[k] };
+    let wing_k = |k: usize| Wing {
+        lift: at(q, k) * m.weight,
+        p: at(p, k),
+        r: m.params.r,
+        phi: setup.phi,
+    };
+    let y0 = setup.y0.unwrap_or_else(|| m.rest_height());
+    let first = wing_k(0);
+    let xy = [setup.x0, setup.xdot0, y0, setup.ydot0];
+    let mut st = SimState::new(&m, &first, 0.0, xy, true)?;
+
+    let mut res = SimResult::default();
+    let mut dense = (setup.dense_per_beat > 0).then(Dense::default);
+    let dt = m.period() / setup.dense_per_beat.max(1) as f64;
+    let push = |res: &mut SimResult, st: &SimState| {
+        res.t.push(st.t);
+        res.x.push(st.u[X]);
+        res.xdot.push(st.u[XDOT]);
+        res.y.push(st.u[Y]);
+        res.ydot.push(st.u[YDOT]);
+        res.attached.push(st.attached());
+        res.wing_work.push(st.u[WORK]);
+    };
+    push(&mut res, &st);
+    let mut takeoff = Vec::new();
+    let mut reattach = Vec::new();
+    {
+        let mut rec = Recorder {
+            takeoff: &mut takeoff,
+            reattach: &mut reattach,
+            dense: dense.as_mut(),
+            dt,
+            next: 0.0,
+        };
+        for k in 0..n {
+            let wing = wing_k(k);
+            let t_end = (k + 1) as f64 / m.params.frequency;
+            let s = advance(&m, &setup.solver, &wing, &mut st, t_end, &mut rec)?;
+            res.stats += s;
+            push(&mut res, &st);
+        }
+    }
+    res.takeoff_times = takeoff;
+    res.reattach_times = reattach;
+    res.dense = dense;
+    Ok(res)
+}

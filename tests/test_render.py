@@ -1,0 +1,168 @@
+"""Tests for the pure-numpy side-view renderer (skimmer.render)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import struct
+import zlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from skimmer.render import RenderState, blank_frame, render_side_view
+
+H = 259.6e-6
+R_CLAW = 57e-6
+
+
+def make_state(**overrides: Any) -> RenderState:
+    base = RenderState(
+        y=0.3 * H,
+        ydot=0.05,
+        x=1.23e-3,
+        attached=True,
+        H=H,
+        r_claw=R_CLAW,
+        stroke_phase=1.0,
+        q=3.0,
+        p=1.2,
+        t=0.0123,
+    )
+    return dataclasses.replace(base, **overrides)
+
+
+def write_png(path: Path, img: NDArray[np.uint8]) -> None:
+    """Minimal RGB8 PNG writer (zlib + struct), for visual inspection of frames."""
+    h, w, _ = img.shape
+    raw = b"".join(b"\x00" + img[r].tobytes() for r in range(h))
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw, 6))
+    path.write_bytes(png + chunk(b"IEND", b""))
+
+
+def check_frame(img: np.ndarray, width: int = 480, height: int = 320) -> None:
+    assert isinstance(img, np.ndarray)
+    assert img.shape == (height, width, 3)
+    assert img.dtype == np.uint8
+
+
+def test_shape_and_dtype() -> None:
+    check_frame(render_side_view(make_state()))
+    check_frame(render_side_view(make_state(), width=200, height=150), 200, 150)
+    check_frame(render_side_view(make_state(), width=1, height=1), 1, 1)
+    check_frame(blank_frame(480, 320))
+    check_frame(blank_frame(64, 48), 64, 48)
+
+
+def test_invalid_size_raises() -> None:
+    with pytest.raises(ValueError):
+        render_side_view(make_state(), width=0, height=10)
+
+
+def test_deterministic() -> None:
+    s = make_state()
+    a = render_side_view(s)
+    b = render_side_view(s)
+    assert np.array_equal(a, b)
+    render_side_view(make_state(y=-H, stroke_phase=4.0))  # no state carried between calls
+    assert np.array_equal(a, render_side_view(s))
+
+
+def test_attached_up_differs_from_down() -> None:
+    up = render_side_view(make_state(y=0.9 * H, attached=True))
+    down = render_side_view(make_state(y=-0.9 * H, attached=True))
+    assert not np.array_equal(up, down)
+    # Pulled-up meniscus: more water above the undisturbed water line next to the claw.
+    col = 240 + 15  # inside the meniscus, clear of the leg
+    water_row = int(0.55 * 320)
+
+    def water_px(img: NDArray[np.uint8]) -> int:
+        c = img[:water_row, col].astype(int)
+        return int(((c[:, 0] < 100) & (c[:, 2] > 120)).sum())
+
+    assert water_px(up) > 20
+    assert water_px(down) == 0
+
+
+def test_forward_motion_scrolls_texture() -> None:
+    a = render_side_view(make_state(x=0.0))
+    b = render_side_view(make_state(x=1.0e-3))
+    assert not np.array_equal(a, b)
+
+
+def test_stroke_phase_changes_wing() -> None:
+    down = render_side_view(make_state(stroke_phase=math.pi / 2))
+    up = render_side_view(make_state(stroke_phase=3 * math.pi / 2))
+    assert not np.array_equal(down, up)
+
+
+def test_airborne_high_clamps() -> None:
+    high = render_side_view(make_state(y=5e-3, ydot=0.5, attached=False))
+    higher = render_side_view(make_state(y=5e-2, ydot=0.5, attached=False))
+    check_frame(high)
+    # Both are clamped to the same top-edge pose (same picture).
+    assert np.array_equal(high, higher)
+    # The clamp arrow (saturated red) is drawn near the top edge.
+    top = high[:30].astype(int)
+    red = (top[..., 0] > 180) & (top[..., 1] < 80) & (top[..., 2] < 80)
+    assert red.any()
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"y": 1.0},
+        {"y": -1.0},
+        {"y": 1.0, "attached": False},
+        {"y": -1.0, "attached": False},
+        {"x": 1e12},
+        {"x": -1e300},
+        {"x": math.inf, "y": math.nan, "ydot": math.inf},
+        {"q": 1e9, "p": -1e9, "t": 1e12, "stroke_phase": 1e20},
+        {"H": 0.0},
+        {"H": math.nan, "r_claw": math.inf},
+        {"r_claw": 0.0, "stroke_phase": -7.0, "t": -1.0},
+    ],
+)
+def test_extreme_inputs_are_finite(overrides: dict[str, Any]) -> None:
+    img = render_side_view(make_state(**overrides))
+    check_frame(img)
+    # uint8 has no NaN; check the picture is not degenerate (sky and water both present).
+    assert img.std() > 5.0
+
+
+def test_speed_smoke() -> None:
+    """Not a timing assertion: just render 50 frames of a wingbeat cycle."""
+    for i in range(50):
+        phase = 2 * math.pi * i / 50
+        s = make_state(
+            y=H * math.sin(phase),
+            ydot=0.2 * math.cos(phase),
+            x=i * 1e-4,
+            stroke_phase=phase,
+            attached=i % 7 != 0,
+            t=i / 5000,
+        )
+        check_frame(render_side_view(s))
+
+
+def test_png_writer_roundtrip(tmp_path: Path) -> None:
+    img = render_side_view(make_state())
+    out = tmp_path / "frame.png"
+    write_png(out, img)
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    # Decode our own (filter-0) IDAT back and compare.
+    length = struct.unpack(">I", data[33:37])[0]
+    assert data[37:41] == b"IDAT"
+    raw = zlib.decompress(data[41 : 41 + length])
+    rows = np.frombuffer(raw, dtype=np.uint8).reshape(320, 1 + 480 * 3)
+    assert np.array_equal(rows[:, 1:].reshape(320, 480, 3), img)
