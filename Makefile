@@ -31,7 +31,7 @@ cargo-test:
 pytest: build
 	$(PY) -m pytest tests
 
-test: build cargo-test pytest
+test: build lint cargo-test pytest
 
 bench: build
 	cargo bench --bench core
