@@ -141,6 +141,22 @@ impl TaskConfig {
         let mut physics = toml::Table::try_from(Params::default()).map_err(ConfigError::parse)?;
         merge_known("physics", &mut physics, &physics_over)?;
         root.insert("physics".into(), toml::Value::Table(physics));
+        // [solver] likewise fills in the solver defaults, so every solver key can be overridden.
+        let solver_over = match root.remove("solver") {
+            Some(toml::Value::Table(t)) => t,
+            None => toml::Table::new(),
+            Some(_) => {
+                return Err(ConfigError::invalid(
+                    "solver",
+                    "(not a table)",
+                    "must be a [section]",
+                ))
+            }
+        };
+        let mut solver =
+            toml::Table::try_from(SolverOptions::default()).map_err(ConfigError::parse)?;
+        merge_known("solver", &mut solver, &solver_over)?;
+        root.insert("solver".into(), toml::Value::Table(solver));
 
         let task_section = match root.get("task") {
             Some(toml::Value::String(s)) => s.clone(),

@@ -71,8 +71,9 @@ struct Recorder<'a> {
     takeoff: &'a mut Vec<f64>,
     reattach: &'a mut Vec<f64>,
     dense: Option<&'a mut Dense>,
+    /// Sample j lies at t = j·dt (computed from j, so the count never depends on rounding).
     dt: f64,
-    next: f64,
+    next: u64,
 }
 
 impl Observer for Recorder<'_> {
@@ -91,10 +92,15 @@ impl Observer for Recorder<'_> {
             return;
         };
         let t1 = step.t0 + step.h;
-        while self.next <= t1 {
-            let th = ((self.next - step.t0) / step.h).clamp(0.0, 1.0);
+        loop {
+            let ts = self.next as f64 * self.dt;
+            // Within half a sample of the step end counts as inside (the last sample is t_end).
+            if ts > t1 + 0.5 * self.dt * 1e-9 {
+                break;
+            }
+            let th = ((ts - step.t0) / step.h).clamp(0.0, 1.0);
             let u = step.dense(th);
-            d.t.push(self.next);
+            d.t.push(ts);
             d.x.push(u[X]);
             d.xdot.push(u[XDOT]);
             d.y.push(u[Y]);
@@ -104,7 +110,7 @@ impl Observer for Recorder<'_> {
                 u[YDOT]
             });
             d.attached.push(mode.attached());
-            self.next += self.dt;
+            self.next += 1;
         }
     }
 }
@@ -115,7 +121,7 @@ pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimR
     setup.params.validate()?;
     setup.solver.validate()?;
     for (name, v) in [("q", q), ("p", p)] {
-        if v.len() != 1 && v.len() != n {
+        if v.len() != 1 && v.len() != n || (v.is_empty() && n > 0) {
             return Err(SimError::Input(format!(
                 "`{name}` must be a scalar or have length n_wingbeats = {n}, got length {}",
                 v.len()
@@ -134,7 +140,12 @@ pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimR
         )));
     }
     let m = Model::new(setup.params.clone());
-    let at = |v: &[f64], k: usize| if v.len() == 1 { v[0] } else { v[k] };
+    // An empty schedule (n = 0) has no wingbeat: classify the start with no lift.
+    let at = |v: &[f64], k: usize| match v.len() {
+        0 => 0.0,
+        1 => v[0],
+        _ => v[k],
+    };
     let wing_k = |k: usize| Wing {
         lift: at(q, k) * m.weight,
         p: at(p, k),
@@ -167,7 +178,7 @@ pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimR
             reattach: &mut reattach,
             dense: dense.as_mut(),
             dt,
-            next: 0.0,
+            next: 0,
         };
         for k in 0..n {
             let wing = wing_k(k);

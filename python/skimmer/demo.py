@@ -131,7 +131,7 @@ def main(argv: list[str] | None = None) -> None:
     # Constant actions, Takeoff-v0: p = 0 (thrust only costs), a grid of q.
     print("\nconstant actions on Takeoff-v0 (p = 0):")
     print(f"{'q':>6} {'success':>8} {'median T_to (ms)':>17}")
-    grid = {}
+    grid: dict[float, dict[str, Any]] = {}
     for q in (3.0, 3.5, 3.7, 3.8, 3.9, 4.0):
         r = evaluate(Constant(q / 2.0 - 1.0, -1.0), args.episodes, args.seed)
         grid[q] = {k: v for k, v in r.items() if k != "example"}
@@ -140,14 +140,14 @@ def main(argv: list[str] | None = None) -> None:
     # Constant actions, Skim-v0: p = p_max = 2, a grid of q.
     print("\nconstant actions on Skim-v0 (p = 2), 200 wingbeats:")
     print(f"{'q':>6} {'no break':>8} {'mean speed (m/s)':>17}")
-    skim = {}
+    skim: dict[float, dict[str, Any]] = {}
     for q in (2.0, 2.25, 2.5, 2.75, 3.0):
         r = evaluate(Constant(q / 2.0 - 1.0, 1.0), args.episodes // 2, args.seed, "skimmer/Skim-v0")
         skim[q] = {k: v for k, v in r.items() if k not in ("example", "median_takeoff_ms", "median_takeoff_beats")}
         print(f"{q:6.2f} {r['success_rate']:8.1%} {r['mean_speed']:17.3f}")
-    rtol = float(gym.make("skimmer/Takeoff-v0").unwrapped.config["solver"]["rtol"])
+    rtol = float(skimmer.TakeoffEnv().config["solver"]["rtol"])
     path = plot(results["resonance_pumping"]["example"], args.out, rtol)
-    summary = {k: {kk: vv for kk, vv in v.items() if kk != "example"} for k, v in results.items()}
+    summary: dict[str, Any] = {k: {kk: vv for kk, vv in v.items() if kk != "example"} for k, v in results.items()}
     summary["takeoff_constant_grid"] = grid
     summary["skim_constant_grid"] = skim
     summary["wall_seconds"] = time.perf_counter() - t0

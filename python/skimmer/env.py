@@ -103,7 +103,7 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         self._last_qp = (info["q"], info["p"])
         return obs, float(reward), bool(terminated), bool(truncated), info
 
-    def render(self) -> Optional[NDArray[np.uint8]]:  # type: ignore[override]
+    def render(self) -> Optional[NDArray[np.uint8]]:
         if self.render_mode != "rgb_array":
             return None
         s = self._core.state()

@@ -31,6 +31,11 @@ fn to_toml(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
+    // numpy.bool_ has no __index__ and would otherwise pass as a float.
+    let type_name = v.get_type().name()?.to_string();
+    if type_name == "bool" || type_name == "bool_" {
+        return Ok(toml::Value::Boolean(v.is_truthy()?));
+    }
     if v.is_instance_of::<PyInt>() {
         return Ok(toml::Value::Integer(v.extract().map_err(|_| {
             PyValueError::new_err(format!("config key `{key}`: integer {v} out of range"))
@@ -324,6 +329,14 @@ fn simulate<'py>(
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut over = dict_to_table(params)?;
+    for key in ["n_legs", "r", "frequency", "wetted", "meniscus"] {
+        if over.contains_key(key) {
+            return Err(PyValueError::new_err(format!(
+                "params[{key:?}] conflicts with simulate()'s own argument; pass it as the keyword \
+                 (legs=, r=, f=, wetted=, meniscus=) instead"
+            )));
+        }
+    }
     over.insert("n_legs".into(), toml::Value::Integer(legs as i64));
     over.insert("r".into(), toml::Value::Float(r));
     over.insert("frequency".into(), toml::Value::Float(f));

@@ -1,0 +1,113 @@
+"""Type stubs for the compiled extension ``skimmer._core`` (source: ``src/python/mod.rs``).
+
+The module only converts values, releases the GIL and maps errors: configuration and input
+errors raise ``ValueError`` (``TypeError`` for values of an unsupported Python type), calls
+outside an episode and integrator failures raise ``RuntimeError``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any, Optional, SupportsFloat, Union, final
+
+import numpy as np
+from numpy.typing import NDArray
+from typing_extensions import Self
+
+__all__ = ["Env", "simulate", "constants", "builtin_config", "__version__", "OBS_LIMIT"]
+
+__version__: str
+"""The crate version (``CARGO_PKG_VERSION``)."""
+
+OBS_LIMIT: float
+"""The scaled ``y``, ``ẏ`` and ``ẋ`` of an observation are clipped to ``±OBS_LIMIT``."""
+
+_Action = Union[NDArray[np.float64], NDArray[np.float32], Sequence[SupportsFloat]]
+"""A length-2 action: a 1-D float64/float32 array or any sequence of two numbers."""
+
+_Overrides = dict[str, Any]
+"""Config overrides ``{"key" or "section.key": value}`` (bool, int, float, str, lists)."""
+
+@final
+class Env:
+    """One skimmer environment (a wingbeat per step). Wrapped by ``skimmer.SkimmerEnv``."""
+
+    # pyo3's `#[new]` is `__new__` (the runtime `__init__` is `object.__init__`); for callers
+    # this is the constructor `Env(task, overrides=None, config_path=None)`.
+    def __new__(
+        cls,
+        task: str,
+        overrides: Optional[_Overrides] = None,
+        config_path: Optional[Union[str, os.PathLike[str]]] = None,
+    ) -> Self:
+        """The built-in ``envs/<task>.toml`` (``task``: ``"takeoff"`` or ``"skim"``), or the
+        file at ``config_path``, with ``overrides`` applied. Raises ``ValueError`` naming the
+        key on an unknown key or a bad value, ``TypeError`` on an unsupported value type."""
+
+    def reset(
+        self,
+        seed: Optional[int] = None,
+        y: Optional[float] = None,
+        ydot: Optional[float] = None,
+        xdot: Optional[float] = None,
+        x: Optional[float] = None,
+    ) -> NDArray[np.float32]:
+        """Starts an episode; returns the observation ``[y/H, ẏ/(2πfH), ẋ/c_min, attached]``.
+        ``seed`` (an unsigned 64-bit integer) reseeds the env's stream; ``y``, ``ydot``,
+        ``xdot``, ``x`` (SI units) fix the start state."""
+
+    def step(
+        self, action: _Action
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        """Advances one wingbeat: ``(obs, reward, terminated, truncated, info)``. Raises
+        ``ValueError`` on a malformed or non-finite action (the env is unchanged) and
+        ``RuntimeError`` before ``reset`` or after the episode ended."""
+
+    def action_to_qp(self, action: _Action) -> tuple[float, float]:
+        """The ``(q, p)`` an action maps to (clipped to ``[-1, 1]``, then force-capped)."""
+
+    def state(self) -> dict[str, Any]:
+        """The SI state: ``t``, ``x``, ``xdot``, ``y``, ``ydot`` (float) and ``attached``
+        (bool)."""
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The whole task config as nested dicts (after overrides)."""
+
+    @property
+    def constants(self) -> dict[str, float]:
+        """Derived constants: ``H``, ``F``, ``weight``, ``ydot_scale``, ``c_min``, ``period``,
+        ``rest_height``, ``q_static``, ``r_claw``, ``frequency``."""
+
+def simulate(
+    q: NDArray[np.float64],
+    p: NDArray[np.float64],
+    n_wingbeats: int,
+    legs: int,
+    r: float,
+    phi: float,
+    f: float,
+    y0: Optional[float],
+    ydot0: float,
+    xdot0: float,
+    meniscus: str,
+    rtol: float,
+    dense_per_beat: int,
+    wetted: bool,
+    x0: float,
+    params: Optional[_Overrides],
+) -> dict[str, Any]:
+    """Open-loop simulation; see ``skimmer.simulate`` for the documented signature.
+
+    ``q``, ``p``: contiguous 1-D float64 arrays of length 1 or ``n_wingbeats``. Returns
+    float64 arrays ``t, x, xdot, y, ydot, wing_work`` and bool array ``attached`` (length
+    ``n_wingbeats + 1``), lists ``takeoff_times`` and ``reattach_times``, a ``stats`` dict
+    (``steps``, ``rejected``, ``events``, ``rhs_evals``) and, when ``dense_per_beat > 0``, a
+    ``dense`` dict of arrays ``t, x, xdot, y, ydot, attached``."""
+
+def constants(params: Optional[_Overrides] = None) -> dict[str, float]:
+    """The model constants of a parameter set (``params``: overrides of envs/beetle.toml)."""
+
+def builtin_config(task: str) -> str:
+    """The built-in task file ``envs/<task>.toml`` as text (``ValueError`` for another task)."""
