@@ -154,23 +154,27 @@ impl Env {
     pub fn new(cfg: TaskConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
         let model = Model::new(cfg.physics.clone());
-        let sim = SimState {
-            t: 0.0,
-            u: [0.0, 0.0, model.rest_height(), 0.0, 0.0],
-            mode: crate::contact::Mode::Airborne,
-            fast: false,
-            h: 0.0,
-        };
-        Ok(Env {
+        let mut env = Env {
             cfg,
             model,
-            sim,
+            sim: SimState {
+                t: 0.0,
+                u: [0.0; 5],
+                mode: crate::contact::Mode::Airborne,
+                fast: false,
+                h: 0.0,
+            },
             rng: ChaCha8Rng::seed_from_u64(0),
             beat: 0,
             phase: Phase::NeedsReset,
             last_break: None,
             last_reattach: None,
-        })
+        };
+        // Until the first reset the claw sits at rest, attached.
+        let rest = [0.0, 0.0, env.model.rest_height(), 0.0];
+        env.sim = SimState::new(&env.model, &env.idle_wing(), 0.0, rest, true)
+            .map_err(|e| ConfigError::Parse(e.to_string()))?;
+        Ok(env)
     }
 
     pub fn config(&self) -> &TaskConfig {
@@ -324,9 +328,10 @@ impl Env {
         };
         self.beat += 1;
         if budget_exceeded {
-            // Keep the last good state; end the episode as truncated.
+            // Keep the last good state and forget what the discarded run saw; truncate.
             sim = before;
             sim.u[WORK] = 0.0;
+            ev = BeatEvents::default();
         }
         self.sim = sim;
         if let Some(t) = ev.last_break {

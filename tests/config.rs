@@ -1,0 +1,478 @@
+//! Parameters, their validation and the task configuration files with keyword overrides.
+
+use std::path::{Path, PathBuf};
+
+use skimmer::env::{SKIM_TOML, TAKEOFF_TOML};
+use skimmer::{ConfigError, Meniscus, Params, SolverOptions, TaskConfig, TaskKind};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn over(pairs: &[(&str, toml::Value)]) -> toml::Table {
+    pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect()
+}
+
+fn none() -> toml::Table {
+    toml::Table::new()
+}
+
+/// The error's Display text, asserting it contains every one of `needles`.
+#[track_caller]
+fn assert_mentions(err: &ConfigError, needles: &[&str]) {
+    let text = err.to_string();
+    for n in needles {
+        assert!(text.contains(n), "error `{text}` does not mention `{n}`");
+    }
+}
+
+#[track_caller]
+fn builtin_err(task: &str, pairs: &[(&str, toml::Value)]) -> ConfigError {
+    match TaskConfig::builtin(task, &over(pairs)) {
+        Ok(cfg) => panic!("{task} {pairs:?} was accepted: {cfg:?}"),
+        Err(e) => e,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Params defaults and validation.
+
+#[test]
+fn default_params_are_the_beetle_toml_values() {
+    let p = Params::default();
+    assert_eq!(p.mass, 2.2e-6);
+    assert_eq!(p.gravity, 9.81);
+    assert_eq!(p.sigma, 0.072);
+    assert_eq!(p.r_claw, 57e-6);
+    assert_eq!(p.capillary_length, 2.709e-3);
+    assert_eq!(p.c_min, 0.23);
+    assert_eq!(p.rho_water, 1000.0);
+    assert_eq!(p.rho_air, 1.2);
+    assert_eq!(p.cd_body, 1.5);
+    assert_eq!(p.body_a, 6e-3);
+    assert_eq!(p.body_b, 4e-3);
+    assert_eq!(p.cd_leg, 3.0);
+    assert_eq!(p.n_legs, 4);
+    assert_eq!(p.frequency, 116.0);
+    assert_eq!(p.r, 0.15);
+    assert_eq!(p.wingtip_speed, 2.7);
+    assert_eq!(p.meniscus, Meniscus::Literal);
+    assert!(!p.wetted);
+    p.validate().unwrap();
+
+    // And the file itself, parsed independently, gives the same struct.
+    let text = std::fs::read_to_string(repo().join("envs/beetle.toml")).unwrap();
+    let from_file: Params = toml::from_str(&text).unwrap();
+    assert_eq!(from_file, p);
+    // Every key of the file is a field (and vice versa).
+    let table: toml::Table = text.parse().unwrap();
+    let back = toml::Table::try_from(&p).unwrap();
+    let mut a: Vec<_> = table.keys().collect();
+    let mut b: Vec<_> = back.keys().collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b);
+}
+
+#[track_caller]
+fn invalid(p: Params, field: &str, value: &str) {
+    let e = p.validate().expect_err("accepted an invalid parameter");
+    match &e {
+        ConfigError::Invalid {
+            field: f, value: v, ..
+        } => {
+            assert_eq!(f, field);
+            assert_eq!(v, value);
+        }
+        other => panic!("expected ConfigError::Invalid, got {other:?}"),
+    }
+    assert_mentions(&e, &[field, value]);
+}
+
+#[test]
+fn validate_names_field_and_value() {
+    let d = Params::default;
+    invalid(Params { mass: -1.0, ..d() }, "mass", "-1");
+    invalid(
+        Params {
+            mass: -2.5e-6,
+            ..d()
+        },
+        "mass",
+        &(-2.5e-6f64).to_string(),
+    );
+    invalid(Params { n_legs: 3, ..d() }, "n_legs", "3");
+    invalid(Params { n_legs: 0, ..d() }, "n_legs", "0");
+    invalid(Params { r: 2.0, ..d() }, "r", "2");
+    invalid(Params { r: -0.1, ..d() }, "r", "-0.1");
+    invalid(
+        Params {
+            frequency: 0.0,
+            ..d()
+        },
+        "frequency",
+        "0",
+    );
+    invalid(
+        Params {
+            sigma: f64::NAN,
+            ..d()
+        },
+        "sigma",
+        "NaN",
+    );
+    invalid(
+        Params {
+            gravity: f64::INFINITY,
+            ..d()
+        },
+        "gravity",
+        "inf",
+    );
+    invalid(
+        Params {
+            rho_air: -1.0,
+            ..d()
+        },
+        "rho_air",
+        "-1",
+    );
+    // H = R ln(2κ⁻¹/R) ≤ 0.
+    invalid(
+        Params {
+            capillary_length: 1e-5,
+            ..d()
+        },
+        "capillary_length",
+        "0.00001",
+    );
+    // Zero air density or drag coefficients are allowed (non-negative fields).
+    Params {
+        rho_air: 0.0,
+        cd_body: 0.0,
+        cd_leg: 0.0,
+        ..d()
+    }
+    .validate()
+    .unwrap();
+    // Edge values of r.
+    Params { r: 0.0, ..d() }.validate().unwrap();
+    Params { r: 1.0, ..d() }.validate().unwrap();
+    Params { n_legs: 2, ..d() }.validate().unwrap();
+}
+
+#[test]
+fn with_overrides_replaces_and_checks() {
+    let p =
+        Params::with_overrides(&over(&[("n_legs", 2.into()), ("frequency", 60.0.into())])).unwrap();
+    assert_eq!(p.n_legs, 2);
+    assert_eq!(p.frequency, 60.0);
+    assert_eq!(p.mass, Params::default().mass);
+    let e = Params::with_overrides(&over(&[("wings", 2.into())])).unwrap_err();
+    assert!(matches!(e, ConfigError::Unknown { .. }));
+    assert_mentions(&e, &["wings"]);
+    let e = Params::with_overrides(&over(&[("mass", (-1.0).into())])).unwrap_err();
+    assert_mentions(&e, &["mass", "-1"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Built-in task configs and overrides.
+
+#[test]
+fn builtin_configs_parse_and_match_their_files() {
+    for (name, kind, text, file) in [
+        (
+            "takeoff",
+            TaskKind::Takeoff,
+            TAKEOFF_TOML,
+            "envs/takeoff.toml",
+        ),
+        ("skim", TaskKind::Skim, SKIM_TOML, "envs/skim.toml"),
+    ] {
+        let cfg = TaskConfig::builtin(name, &none()).unwrap();
+        assert_eq!(cfg.task, kind);
+        assert_eq!(cfg.physics, Params::default());
+        assert_eq!(cfg.solver.rtol, 1e-6);
+        assert_eq!(
+            cfg.solver.capture_speed,
+            SolverOptions::default().capture_speed
+        );
+        assert_eq!(cfg, TaskConfig::from_toml_str(text, &none()).unwrap());
+        assert_eq!(
+            cfg,
+            TaskConfig::from_file(&repo().join(file), &none()).unwrap()
+        );
+        assert_eq!(cfg.takeoff.is_some(), kind == TaskKind::Takeoff);
+        assert_eq!(cfg.skim.is_some(), kind == TaskKind::Skim);
+    }
+    let t = TaskConfig::builtin("takeoff", &none()).unwrap();
+    let tk = t.takeoff.unwrap();
+    assert_eq!(tk.horizon, 200);
+    assert_eq!(tk.success_beats, 20);
+    assert_eq!(t.action.q_max, 4.0);
+    assert_eq!(t.action.force_max, 4.0);
+    let s = TaskConfig::builtin("skim", &none()).unwrap();
+    assert_eq!(s.skim.unwrap().horizon, 200);
+    assert_eq!(s.action.p_max, 2.0);
+    let e = TaskConfig::builtin("hover", &none()).unwrap_err();
+    assert_mentions(&e, &["task", "hover"]);
+}
+
+#[test]
+fn bare_and_dotted_overrides() {
+    let cfg = TaskConfig::builtin(
+        "takeoff",
+        &over(&[
+            ("n_legs", 2.into()),
+            ("rtol", 1e-9.into()),
+            ("q_max", 3.0.into()),
+            ("horizon", 50.into()),
+        ]),
+    )
+    .unwrap();
+    assert_eq!(cfg.physics.n_legs, 2);
+    assert_eq!(cfg.solver.rtol, 1e-9);
+    assert_eq!(cfg.action.q_max, 3.0);
+    assert_eq!(cfg.takeoff.as_ref().unwrap().horizon, 50);
+    // Untouched keys keep their values.
+    assert_eq!(cfg.physics.mass, 2.2e-6);
+    assert_eq!(cfg.action.q_min, 0.0);
+
+    let cfg = TaskConfig::builtin(
+        "skim",
+        &over(&[
+            ("physics.n_legs", 2.into()),
+            ("solver.rtol", 1e-7.into()),
+            ("action.q_max", 2.5.into()),
+            ("skim.horizon", 10.into()),
+            ("physics.meniscus", "symmetric".into()),
+            ("wetted", true.into()),
+        ]),
+    )
+    .unwrap();
+    assert_eq!(cfg.physics.n_legs, 2);
+    assert_eq!(cfg.solver.rtol, 1e-7);
+    assert_eq!(cfg.action.q_max, 2.5);
+    assert_eq!(cfg.skim.as_ref().unwrap().horizon, 10);
+    assert_eq!(cfg.physics.meniscus, Meniscus::Symmetric);
+    assert!(cfg.physics.wetted);
+
+    // Bare `horizon` goes to whichever task section the file has.
+    let cfg = TaskConfig::builtin("skim", &over(&[("horizon", 7.into())])).unwrap();
+    assert_eq!(cfg.skim.unwrap().horizon, 7);
+    // Arrays (start ranges) can be overridden too.
+    let cfg = TaskConfig::builtin(
+        "takeoff",
+        &over(&[("start_y", toml::Value::Array(vec![0.1.into(), 0.1.into()]))]),
+    )
+    .unwrap();
+    assert_eq!(cfg.takeoff.unwrap().start_y, [0.1, 0.1]);
+}
+
+#[test]
+fn unknown_override_keys_are_named() {
+    for task in ["takeoff", "skim"] {
+        let e = builtin_err(task, &[("wingspan", 1.into())]);
+        assert!(matches!(e, ConfigError::Unknown { .. }), "{e:?}");
+        assert_mentions(&e, &["wingspan"]);
+        let e = builtin_err(task, &[("physics.wingspan", 1.into())]);
+        assert!(matches!(e, ConfigError::Unknown { .. }), "{e:?}");
+        assert_mentions(&e, &["physics.wingspan"]);
+        let e = builtin_err(task, &[("solver.tolerance", 1e-6.into())]);
+        assert_mentions(&e, &["solver.tolerance"]);
+        // A section that does not exist.
+        let e = builtin_err(task, &[("wings.count", 4.into())]);
+        assert_mentions(&e, &["wings"]);
+    }
+    // The other task's section.
+    let e = builtin_err("takeoff", &[("skim.horizon", 10.into())]);
+    assert_mentions(&e, &["skim"]);
+    let e = builtin_err("skim", &[("success_beats", 10.into())]);
+    assert_mentions(&e, &["success_beats"]);
+}
+
+#[test]
+fn wrong_types_are_rejected_naming_the_key() {
+    let e = builtin_err("takeoff", &[("n_legs", "four".into())]);
+    assert!(matches!(e, ConfigError::Parse(_)), "{e:?}");
+    assert_mentions(&e, &["n_legs"]);
+    let e = builtin_err("takeoff", &[("n_legs", 3.5.into())]);
+    assert_mentions(&e, &["n_legs"]);
+    let e = builtin_err("skim", &[("horizon", 2.5.into())]);
+    assert_mentions(&e, &["horizon"]);
+    let e = builtin_err("skim", &[("horizon", (-1).into())]);
+    assert_mentions(&e, &["horizon"]);
+    let e = builtin_err("takeoff", &[("rtol", "1e-6".into())]);
+    assert_mentions(&e, &["rtol"]);
+    let e = builtin_err("takeoff", &[("meniscus", "curved".into())]);
+    assert_mentions(&e, &["meniscus", "curved"]);
+    let e = builtin_err("takeoff", &[("wetted", 1.into())]);
+    assert_mentions(&e, &["wetted"]);
+    let e = builtin_err("takeoff", &[("start_y", 0.1.into())]);
+    assert_mentions(&e, &["start_y"]);
+}
+
+#[test]
+fn unphysical_override_values_are_rejected() {
+    let cases: Vec<(&str, (&str, toml::Value), &str)> = vec![
+        ("takeoff", ("n_legs", 3.into()), "3"),
+        ("takeoff", ("mass", (-1.0).into()), "-1"),
+        ("skim", ("frequency", 0.0.into()), "0"),
+        ("skim", ("r", 2.0.into()), "2"),
+        ("takeoff", ("rtol", 1.0.into()), "1"),
+        ("takeoff", ("rtol", 0.0.into()), "0"),
+        ("takeoff", ("horizon", 0.into()), "0"),
+        ("takeoff", ("success_beats", 0.into()), "0"),
+        ("takeoff", ("beat_cost", (-0.1).into()), "-0.1"),
+        ("skim", ("break_penalty", (-1.0).into()), "-1"),
+        ("skim", ("force_max", 0.0.into()), "0"),
+        ("skim", ("p_min", (-1.0).into()), "-1"),
+    ];
+    for (task, (k, v), shown) in cases {
+        let e = builtin_err(task, &[(k, v)]);
+        assert!(matches!(e, ConfigError::Invalid { .. }), "{k}: {e:?}");
+        assert_mentions(&e, &[k, shown]);
+    }
+    // A start range with a > b.
+    let e = builtin_err(
+        "takeoff",
+        &[("start_y", toml::Value::Array(vec![0.5.into(), 0.1.into()]))],
+    );
+    assert_mentions(&e, &["start_y", "0.5", "0.1"]);
+}
+
+#[test]
+fn q_max_below_q_min_is_rejected() {
+    let e = builtin_err("takeoff", &[("q_min", 5.0.into())]);
+    assert!(matches!(e, ConfigError::Invalid { .. }), "{e:?}");
+    assert_mentions(&e, &["q_max", "q_min"]);
+    let e = builtin_err("skim", &[("q_min", 2.0.into()), ("q_max", 1.0.into())]);
+    assert_mentions(&e, &["q_max", "1", "q_min"]);
+    let e = builtin_err("skim", &[("p_min", 3.0.into())]);
+    assert_mentions(&e, &["p_max", "p_min"]);
+    // Equal bounds are fine.
+    TaskConfig::builtin(
+        "skim",
+        &over(&[("q_min", 1.0.into()), ("q_max", 1.0.into())]),
+    )
+    .unwrap();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Task files.
+
+#[test]
+fn malformed_toml_is_a_parse_error() {
+    for text in [
+        "task = \n",
+        "task = \"takeoff\"\n[physics\nn_legs = 4\n",
+        "task = \"takeoff\"\n[physics]\nn_legs = = 4\n",
+        "this is not toml",
+    ] {
+        let e = TaskConfig::from_toml_str(text, &none()).unwrap_err();
+        assert!(matches!(e, ConfigError::Parse(_)), "{text:?}: {e:?}");
+        assert_mentions(&e, &["malformed"]);
+    }
+    // Well-formed TOML without a task, with an unknown task, or without its section.
+    for text in [
+        "[physics]\nn_legs = 4\n",
+        "task = \"hover\"\n",
+        "task = 3\n",
+        &TAKEOFF_TOML.replace("\n[takeoff]", "\n[skim]"),
+    ] {
+        assert!(
+            TaskConfig::from_toml_str(text, &none()).is_err(),
+            "{text:?}"
+        );
+    }
+    // Sections missing from a task file are named.
+    let e = TaskConfig::from_toml_str("task = \"takeoff\"\n[physics]\n", &none()).unwrap_err();
+    assert_mentions(&e, &["action"]);
+    // [physics] and [solver] may be left out: they default.
+    let text = TAKEOFF_TOML
+        .replace("\n[physics]\nn_legs = 4\n", "\n")
+        .replace("\n[solver]\nrtol = 1e-6\n", "\n");
+    assert!(!text
+        .lines()
+        .any(|l| l.trim() == "[solver]" || l.trim() == "[physics]"));
+    let cfg = TaskConfig::from_toml_str(&text, &none()).unwrap();
+    assert_eq!(cfg.physics, Params::default());
+    assert_eq!(cfg.solver, SolverOptions::default());
+    let text = TAKEOFF_TOML.replace("\n[takeoff]", "\n[unused]");
+    let e = TaskConfig::from_toml_str(&text, &none()).unwrap_err();
+    assert_mentions(&e, &["takeoff"]);
+}
+
+#[test]
+fn unknown_keys_in_task_files_are_named() {
+    let text = TAKEOFF_TOML.replace("\n[physics]\n", "\n[physics]\nwingspan = 1.0\n");
+    assert_ne!(text, TAKEOFF_TOML);
+    let e = TaskConfig::from_toml_str(&text, &none()).unwrap_err();
+    assert!(matches!(e, ConfigError::Unknown { .. }), "{e:?}");
+    assert_mentions(&e, &["physics.wingspan"]);
+
+    let text = TAKEOFF_TOML.replace("\n[takeoff]\n", "\n[takeoff]\nbonus_beats = 3\n");
+    assert_ne!(text, TAKEOFF_TOML);
+    let e = TaskConfig::from_toml_str(&text, &none()).unwrap_err();
+    assert_mentions(&e, &["bonus_beats"]);
+
+    let text = SKIM_TOML.replace("\n[solver]\n", "\n[solver]\natol = 1e-9\n");
+    assert_ne!(text, SKIM_TOML);
+    let e = TaskConfig::from_toml_str(&text, &none()).unwrap_err();
+    assert_mentions(&e, &["atol"]);
+
+    let text = format!("{SKIM_TOML}\n[extras]\nfoo = 1\n");
+    let e = TaskConfig::from_toml_str(&text, &none()).unwrap_err();
+    assert_mentions(&e, &["extras"]);
+
+    // A bad value in a file is named like an override's.
+    let text = TAKEOFF_TOML.replace("\n[physics]\nn_legs = 4\n", "\n[physics]\nn_legs = 3\n");
+    assert_ne!(text, TAKEOFF_TOML);
+    let e = TaskConfig::from_toml_str(&text, &none()).unwrap_err();
+    assert_mentions(&e, &["n_legs", "3"]);
+}
+
+#[test]
+fn overrides_apply_on_top_of_files() {
+    let text = TAKEOFF_TOML.replace("\n[physics]\nn_legs = 4\n", "\n[physics]\nn_legs = 2\n");
+    let cfg = TaskConfig::from_toml_str(&text, &none()).unwrap();
+    assert_eq!(cfg.physics.n_legs, 2);
+    let cfg = TaskConfig::from_toml_str(&text, &over(&[("n_legs", 4.into())])).unwrap();
+    assert_eq!(cfg.physics.n_legs, 4);
+}
+
+#[test]
+fn missing_file_is_an_io_error_naming_the_path() {
+    let path = Path::new("/nonexistent/skimmer/takeoff-missing.toml");
+    let e = TaskConfig::from_file(path, &none()).unwrap_err();
+    match &e {
+        ConfigError::Io { path: p, reason } => {
+            assert_eq!(p, &path.display().to_string());
+            assert!(!reason.is_empty());
+        }
+        other => panic!("expected ConfigError::Io, got {other:?}"),
+    }
+    assert_mentions(&e, &["/nonexistent/skimmer/takeoff-missing.toml"]);
+    // A directory is not a file either.
+    let e = TaskConfig::from_file(&repo().join("envs"), &none()).unwrap_err();
+    assert!(matches!(e, ConfigError::Io { .. }), "{e:?}");
+}
+
+// Solver keys the task files leave to their defaults (`capture_speed`, `max_steps_per_beat`,
+// `max_events_per_beat`; the files set only `rtol`) can be overridden, bare or as `solver.key`
+// (this failed with `Unknown` before commit 0d33024 filled [solver] from the defaults).
+#[test]
+fn solver_keys_with_defaults_can_be_overridden() {
+    let cfg = TaskConfig::builtin("takeoff", &over(&[("capture_speed", 2e-4.into())]))
+        .expect("bare capture_speed");
+    assert_eq!(cfg.solver.capture_speed, 2e-4);
+    let cfg = TaskConfig::builtin("skim", &over(&[("solver.max_events_per_beat", 100.into())]))
+        .expect("solver.max_events_per_beat");
+    assert_eq!(cfg.solver.max_events_per_beat, 100);
+    let e = builtin_err("takeoff", &[("max_steps_per_beat", 0.into())]);
+    assert!(matches!(e, ConfigError::Invalid { .. }), "{e:?}");
+    assert_mentions(&e, &["max_steps_per_beat", "0"]);
+}
