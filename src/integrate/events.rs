@@ -5,10 +5,9 @@
 //! (already past the switch) is returned, so the restarted integration begins on the new side.
 
 use super::dopri5::Step;
-use super::SolverOptions;
 use crate::contact::{sides_at, Mode};
 use crate::dynamics::{Wing, XDOT, Y, YDOT};
-use crate::forces::{Branch, Model};
+use crate::forces::Model;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Event {
@@ -77,13 +76,11 @@ fn bracket_root<G: FnMut(f64) -> f64>(
 pub fn find_event(
     m: &Model,
     wing: &Wing,
-    opts: &SolverOptions,
     mode: Mode,
     fast: bool,
     down: bool,
     step: &Step,
 ) -> Option<(f64, Event)> {
-    let _ = opts;
     // θ-resolution: a few ulps of the absolute time.
     let tol = (4.0 * f64::EPSILON * step.t0.abs().max(m.period()) / step.h).max(4.0 * f64::EPSILON);
     let mut best: Option<(f64, Event)> = None;
@@ -177,6 +174,5 @@ pub fn find_event(
             }
         }
     }
-    let _ = Branch::Below;
     best
 }

@@ -272,7 +272,7 @@ pub fn advance<O: Observer>(
                 continue;
             }
             stats.steps += 1;
-            match find_event(m, wing, opts, st.mode, st.fast, down, &step) {
+            match find_event(m, wing, st.mode, st.fast, down, &step) {
                 Some((theta, ev)) => {
                     let h_ev = theta * hh;
                     let part = if theta >= 1.0 {
