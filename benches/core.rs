@@ -1,13 +1,19 @@
-//! Throughput of the Rust core: wingbeats per second of one env-like run on one core.
-//! Run: `cargo bench --bench core` (a script, not a test).
+//! Throughput of the Rust core on one core (a script, not a test): `cargo bench --bench core`.
+//!
+//! 1. Open-loop `simulate` at fixed q (p = 1, from y = −H/2), per tolerance: wingbeats/s and the
+//!    integrator's work per wingbeat.
+//! 2. One `Env` stepped in Rust at its task's default tolerance, under random and constant actions.
 
-use skimmer::{simulate, Params, SimSetup, SolverOptions};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use skimmer::env::{Env, StartState};
+use skimmer::{simulate, Params, SimSetup, SolverOptions, TaskConfig};
 use std::time::Instant;
 
-fn main() {
+fn open_loop() {
     println!(
-        "{:>8} {:>6} {:>14} {:>10} {:>10} {:>10}",
-        "rtol", "q", "wingbeats/s", "steps/wb", "rhs/wb", "events/wb"
+        "{:>8} {:>6} {:>14} {:>10} {:>10} {:>10} {:>11}",
+        "rtol", "q", "wingbeats/s", "steps/wb", "rhs/wb", "events/wb", "rejected/wb"
     );
     for &rtol in &[1e-6, 1e-8, 1e-10] {
         for &q in &[0.8, 1.5, 2.5] {
@@ -19,15 +25,73 @@ fn main() {
             let res = simulate(&setup, &[q], &[1.0], n).unwrap();
             let dt = t0.elapsed().as_secs_f64();
             let s = res.stats;
+            let per = |v: u64| v as f64 / n as f64;
             println!(
-                "{:>8.0e} {:>6} {:>14.0} {:>10.1} {:>10.1} {:>10.2}",
+                "{:>8.0e} {:>6} {:>14.0} {:>10.1} {:>10.1} {:>10.2} {:>11.2}",
                 rtol,
                 q,
                 n as f64 / dt,
-                (s.steps + s.rejected) as f64 / n as f64,
-                s.rhs_evals as f64 / n as f64,
-                s.events as f64 / n as f64
+                per(s.steps + s.rejected),
+                per(s.rhs_evals),
+                per(s.events),
+                per(s.rejected)
             );
         }
     }
+}
+
+fn env_rows() {
+    println!(
+        "\n{:>8} {:>22} {:>8} {:>14} {:>10}",
+        "task", "policy", "rtol", "wingbeats/s", "rhs/wb"
+    );
+    type Policy = fn(&mut ChaCha8Rng, &[f32; 4]) -> [f64; 2];
+    let cases: [(&str, &str, Policy); 4] = [
+        ("takeoff", "random", |r, _| {
+            [r.random_range(-1.0..1.0), r.random_range(-1.0..1.0)]
+        }),
+        ("takeoff", "resonance pumping", |_, o| {
+            if o[1] > 0.0 || o[3] < 0.5 {
+                [1.0, -1.0]
+            } else {
+                [-1.0, -1.0]
+            }
+        }),
+        ("skim", "random", |r, _| {
+            [r.random_range(-1.0..1.0), r.random_range(-1.0..1.0)]
+        }),
+        ("skim", "q=2.5, p=2", |_, _| [0.25, 1.0]),
+    ];
+    for (task, name, policy) in cases {
+        let cfg = TaskConfig::builtin(task, &toml::Table::new()).unwrap();
+        let rtol = cfg.solver.rtol;
+        let mut env = Env::new(cfg).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut obs = env.reset(Some(0), &StartState::default()).unwrap();
+        let (mut beats, mut evals) = (0u64, 0u64);
+        let t0 = Instant::now();
+        while beats < 50_000 {
+            let r = env.step(policy(&mut rng, &obs)).unwrap();
+            beats += 1;
+            evals += r.info.stats.rhs_evals;
+            obs = r.obs;
+            if r.terminated || r.truncated {
+                obs = env.reset(None, &StartState::default()).unwrap();
+            }
+        }
+        let dt = t0.elapsed().as_secs_f64();
+        println!(
+            "{:>8} {:>22} {:>8.0e} {:>14.0} {:>10.1}",
+            task,
+            name,
+            rtol,
+            beats as f64 / dt,
+            evals as f64 / beats as f64
+        );
+    }
+}
+
+fn main() {
+    open_loop();
+    env_rows();
 }

@@ -223,7 +223,8 @@ pub fn advance<O: Observer>(
         st.h = 1e-2 * period;
     }
     let h_min = 16.0 * f64::EPSILON * st.t.abs().max(period);
-    let mut err_old: f64 = 1e-4;
+    // ln of the previous accepted error (PI control), kept as a log so a step costs one exp.
+    let mut ln_err_old: f64 = (1e-4f64).ln();
 
     while st.t < t_end {
         let t_b = next_phase_point(m, wing, st.t, 0.0).min(t_end);
@@ -232,6 +233,7 @@ pub fn advance<O: Observer>(
         let mut k1 = rhs(m, wing, st.mode, st.fast, down, st.t, &st.u);
         stats.rhs_evals += 1;
         let mut rejected_last = false;
+        let mut last_reject: Option<(f64, f64, f64)> = None;
 
         while st.t < t_b {
             if stats.steps + stats.rejected >= opts.max_steps_per_beat {
@@ -259,11 +261,22 @@ pub fn advance<O: Observer>(
             if err.is_nan() || err > 1.0 {
                 // Rejected (a non-finite error counts as a huge one).
                 stats.rejected += 1;
+                // The controller assumes error ∝ h⁵. Near the √ onset of the wave drag
+                // (|ẋ| → c_min) the solution is not smooth and the error falls more slowly;
+                // after a second rejection at the same point, estimate the observed order from
+                // the two attempts and shrink by it, instead of creeping down by 0.6× per try.
+                let order = match last_reject {
+                    Some((t_r, h_r, e_r)) if t_r == st.t && err.is_finite() && hh < h_r => {
+                        ((e_r / err).ln() / (h_r / hh).ln()).clamp(1.0, 5.0)
+                    }
+                    _ => 5.0,
+                };
                 let fac = if err.is_finite() {
-                    (0.9 * err.powf(-0.2)).max(0.2)
+                    (0.9 * err.powf(-1.0 / order)).max(0.2)
                 } else {
                     0.2
                 };
+                last_reject = Some((st.t, hh, err));
                 st.h = hh * fac;
                 rejected_last = true;
                 if st.h < h_min {
@@ -310,11 +323,12 @@ pub fn advance<O: Observer>(
                     k1 = step.k7;
                     // PI step-size control (Hairer & Wanner, DOPRI5: β = 0.04).
                     let e = err.max(1e-10);
-                    let mut fac = (0.9 * e.powf(-0.17) * err_old.powf(0.04)).clamp(0.2, 10.0);
+                    let ln_e = e.ln();
+                    let mut fac = (0.9 * (-0.17 * ln_e + 0.04 * ln_err_old).exp()).clamp(0.2, 10.0);
                     if rejected_last {
                         fac = fac.min(1.0);
                     }
-                    err_old = e.max(1e-4);
+                    ln_err_old = ln_e.max((1e-4f64).ln());
                     let proposal = hh * fac;
                     st.h = if clipped && fac >= 1.0 {
                         proposal.max(st.h)
