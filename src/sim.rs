@@ -193,3 +193,40 @@ pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimR
     res.dense = dense;
     Ok(res)
 }
+
+/// One row of [`simulate_batch`]: its schedule and start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub q: Vec<f64>,
+    pub p: Vec<f64>,
+    pub y0: Option<f64>,
+    pub ydot0: f64,
+    pub xdot0: f64,
+}
+
+/// Many open-loop runs of `base`'s parameters at once, in parallel over `threads` workers
+/// (`None`: all cores); result i belongs to `rows[i]` whatever the thread count.
+pub fn simulate_batch(
+    base: &SimSetup,
+    rows: &[Row],
+    n: usize,
+    threads: Option<usize>,
+) -> Result<Vec<Result<SimResult, SimError>>, SimError> {
+    use rayon::prelude::*;
+    let threads = threads.unwrap_or_else(crate::batch::available_threads);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| SimError::Input(format!("cannot start {threads} threads: {e}")))?;
+    Ok(pool.install(|| {
+        rows.par_iter()
+            .map(|row| {
+                let mut setup = base.clone();
+                setup.y0 = row.y0;
+                setup.ydot0 = row.ydot0;
+                setup.xdot0 = row.xdot0;
+                simulate(&setup, &row.q, &row.p, n)
+            })
+            .collect()
+    }))
+}

@@ -68,3 +68,55 @@ def constants(**params: Any) -> dict[str, float]:
     """Derived constants (H, F, weight, ydot_scale, c_min, period, rest_height, q_static, …)
     for the default parameters with ``params`` overriding keys of ``envs/beetle.toml``."""
     return dict(_core.constants(params or None))
+
+
+def simulate_batch(
+    q: ArrayLike,
+    p: ArrayLike,
+    n_wingbeats: int,
+    *,
+    y0: Optional[ArrayLike] = None,
+    ydot0: ArrayLike = 0.0,
+    xdot0: ArrayLike = 0.0,
+    threads: Optional[int] = None,
+    legs: int = 4,
+    r: float = 0.15,
+    phi: float = math.pi / 2,
+    f: float = 116.0,
+    meniscus: str = "literal",
+    rtol: float = 1e-10,
+    wetted: bool = False,
+    params: Optional[dict[str, Any]] = None,
+) -> dict[str, Any]:
+    """Many open-loop runs at once, in parallel in Rust (``threads=None``: all cores).
+
+    Rows b = 0…B−1: ``q``, ``p`` of shape ``(B,)`` (held) or ``(B, n_wingbeats)`` (schedules);
+    ``y0`` (``None`` or NaN entries: rest), ``ydot0``, ``xdot0`` scalars or ``(B,)``. Returns
+    arrays ``t, x, xdot, y, ydot, attached`` of shape ``(B, n_wingbeats + 1)`` and per-row lists
+    ``takeoff_times``, ``reattach_times``; row b equals ``simulate`` of row b, bit for bit.
+    """
+    n = int(n_wingbeats)
+    qa = np.asarray(q, dtype=np.float64)
+    pa = np.asarray(p, dtype=np.float64)
+    if qa.ndim == 0 and pa.ndim == 0:
+        raise ValueError("simulate_batch needs at least one of q, p with a batch dimension")
+    b = qa.shape[0] if qa.ndim > 0 else pa.shape[0]
+
+    def rows(name: str, a: np.ndarray) -> np.ndarray:
+        if a.ndim == 0:
+            a = np.full(b, float(a))
+        if a.ndim == 1:
+            a = a.reshape(b if a.shape[0] == b else -1, 1)
+        if a.ndim != 2 or a.shape[0] != b or a.shape[1] not in (1, n):
+            raise ValueError(f"`{name}` must have shape ({b},) or ({b}, {n}), got {a.shape}")
+        return np.ascontiguousarray(a)
+
+    def col(name: str, v: Any, default: float) -> np.ndarray:
+        a = np.full(b, default) if v is None else np.broadcast_to(np.asarray(v, dtype=np.float64), (b,))
+        return np.ascontiguousarray(a, dtype=np.float64)
+
+    return _core.simulate_batch(
+        rows("q", qa), rows("p", pa), n, col("y0", y0, math.nan), col("ydot0", ydot0, 0.0),
+        col("xdot0", xdot0, 0.0), threads, int(legs), float(r), float(phi), float(f), str(meniscus),
+        float(rtol), bool(wetted), params,
+    )

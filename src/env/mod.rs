@@ -75,7 +75,8 @@ pub struct StepInfo {
     pub airborne_time: f64,
     /// Take-off achieved (Takeoff) or horizon reached without a break (Skim).
     pub success: bool,
-    /// The integrator hit its step or event budget; the episode is truncated.
+    /// The integrator failed (step or event budget exceeded, step-size underflow, non-finite
+    /// state): the wingbeat is discarded, the state kept as before it, the episode truncated.
     pub budget_exceeded: bool,
     /// Wingbeats taken in this episode.
     pub beat: u64,
@@ -323,7 +324,11 @@ impl Env {
                 info.stats = stats;
                 false
             }
-            Err(SimError::Budget { .. }) | Err(SimError::StepUnderflow { .. }) => true,
+            // Any integrator failure ends the episode as truncated: the env stays usable and
+            // no NaN leaves it.
+            Err(SimError::Budget { .. })
+            | Err(SimError::StepUnderflow { .. })
+            | Err(SimError::NonFinite { .. }) => true,
             Err(e) => return Err(e),
         };
         self.beat += 1;

@@ -1,5 +1,7 @@
 //! The pyo3 module `skimmer._core`: conversions, GIL release and error mapping only.
 
+mod batch;
+
 use std::path::PathBuf;
 
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
@@ -13,11 +15,11 @@ use crate::params::{Meniscus, Params};
 use crate::sim::{simulate as core_simulate, SimSetup};
 use crate::{SolverOptions, TaskConfig};
 
-fn config_err(e: ConfigError) -> PyErr {
+pub(crate) fn config_err(e: ConfigError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-fn sim_err(e: SimError) -> PyErr {
+pub(crate) fn sim_err(e: SimError) -> PyErr {
     match e {
         SimError::Action(_) | SimError::Input(_) | SimError::Config(_) => {
             PyValueError::new_err(e.to_string())
@@ -66,7 +68,7 @@ fn to_toml(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     )))
 }
 
-fn dict_to_table(d: Option<&Bound<'_, PyDict>>) -> PyResult<toml::Table> {
+pub(crate) fn dict_to_table(d: Option<&Bound<'_, PyDict>>) -> PyResult<toml::Table> {
     let mut t = toml::Table::new();
     if let Some(d) = d {
         for (k, v) in d.iter() {
@@ -259,9 +261,7 @@ impl PyEnv {
     /// The whole config as nested dicts.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = toml::Value::try_from(self.inner.config())
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        from_toml(py, &v)
+        config_dict(py, self.inner.config())
     }
 
     /// Derived constants: H, F, m g, 2πfH, c_min, period, rest height, static threshold.
@@ -269,6 +269,12 @@ impl PyEnv {
     fn constants<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         model_constants(py, self.inner.model())
     }
+}
+
+/// A task config as nested Python dicts.
+pub(crate) fn config_dict<'py>(py: Python<'py>, cfg: &TaskConfig) -> PyResult<Bound<'py, PyAny>> {
+    let v = toml::Value::try_from(cfg).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    from_toml(py, &v)
 }
 
 fn config_path_task_mismatch(task: &str, cfg: &TaskConfig) -> bool {
@@ -279,7 +285,10 @@ fn config_path_task_mismatch(task: &str, cfg: &TaskConfig) -> bool {
     t != task
 }
 
-fn model_constants<'py>(py: Python<'py>, m: &crate::Model) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn model_constants<'py>(
+    py: Python<'py>,
+    m: &crate::Model,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("H", m.h_max)?;
     d.set_item("F", m.f_max)?;
@@ -305,29 +314,18 @@ fn constants<'py>(
     model_constants(py, &crate::Model::new(p))
 }
 
-/// Open-loop simulation; see `skimmer.simulate` for the documented signature.
-#[pyfunction]
-#[pyo3(signature = (q, p, n_wingbeats, legs, r, phi, f, y0, ydot0, xdot0, meniscus, rtol, dense_per_beat, wetted, x0, params))]
+/// The `SimSetup` of simulate()'s keyword arguments (`params` may not repeat them).
 #[allow(clippy::too_many_arguments)]
-fn simulate<'py>(
-    py: Python<'py>,
-    q: PyReadonlyArray1<'py, f64>,
-    p: PyReadonlyArray1<'py, f64>,
-    n_wingbeats: usize,
+pub(crate) fn sim_setup(
     legs: u32,
     r: f64,
     phi: f64,
     f: f64,
-    y0: Option<f64>,
-    ydot0: f64,
-    xdot0: f64,
     meniscus: &str,
     rtol: f64,
-    dense_per_beat: u32,
     wetted: bool,
-    x0: f64,
-    params: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<SimSetup> {
     let mut over = dict_to_table(params)?;
     for key in ["n_legs", "r", "frequency", "wetted", "meniscus"] {
         if over.contains_key(key) {
@@ -353,10 +351,37 @@ fn simulate<'py>(
     let mut params = Params::with_overrides(&over).map_err(config_err)?;
     params.meniscus = men;
     let mut setup = SimSetup::new(params);
+    setup.phi = phi;
     let solver = SolverOptions::with_rtol(rtol);
     solver.validate().map_err(config_err)?;
     setup.solver = solver;
-    setup.phi = phi;
+    Ok(setup)
+}
+
+/// Open-loop simulation; see `skimmer.simulate` for the documented signature.
+#[pyfunction]
+#[pyo3(signature = (q, p, n_wingbeats, legs, r, phi, f, y0, ydot0, xdot0, meniscus, rtol, dense_per_beat, wetted, x0, params))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    q: PyReadonlyArray1<'py, f64>,
+    p: PyReadonlyArray1<'py, f64>,
+    n_wingbeats: usize,
+    legs: u32,
+    r: f64,
+    phi: f64,
+    f: f64,
+    y0: Option<f64>,
+    ydot0: f64,
+    xdot0: f64,
+    meniscus: &str,
+    rtol: f64,
+    dense_per_beat: u32,
+    wetted: bool,
+    x0: f64,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut setup = sim_setup(legs, r, phi, f, meniscus, rtol, wetted, params)?;
     setup.y0 = y0;
     setup.ydot0 = ydot0;
     setup.xdot0 = xdot0;
@@ -411,6 +436,8 @@ fn builtin_config(task: &str) -> PyResult<&'static str> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEnv>()?;
+    m.add_class::<batch::PyBatchEnv>()?;
+    m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(constants, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_config, m)?)?;

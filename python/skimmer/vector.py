@@ -1,0 +1,170 @@
+"""A native gymnasium ``VectorEnv``: N envs stepped together in Rust on a thread pool.
+
+``gymnasium.make_vec("skimmer/Takeoff-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+returns one; so does ``skimmer.make_vec(env_id, N)``. Env i of a reset with ``seed=s`` is
+seeded ``s + i``; results are bit-identical for any thread count.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Union
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
+
+from . import _core
+
+_START_KEYS = ("y", "ydot", "xdot", "x")
+_MODES = {AutoresetMode.NEXT_STEP: "next_step", AutoresetMode.SAME_STEP: "same_step", AutoresetMode.DISABLED: "disabled"}
+
+
+def single_spaces() -> tuple[spaces.Box, spaces.Box]:
+    """The single env's (observation, action) spaces."""
+    lim = float(_core.OBS_LIMIT)
+    obs = spaces.Box(
+        low=np.array([-lim, -lim, -lim, 0.0], dtype=np.float32),
+        high=np.array([lim, lim, lim, 1.0], dtype=np.float32),
+        dtype=np.float32,
+    )
+    return obs, spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+
+
+def start_columns(options: Optional[dict[str, Any]], n: int) -> dict[str, NDArray[np.float64]]:
+    """Reset options (scalars or length-n arrays of y, ydot, xdot, x in SI) as per-env columns."""
+    cols: dict[str, NDArray[np.float64]] = {}
+    for k, v in (options or {}).items():
+        if k not in _START_KEYS:
+            raise ValueError(f"unknown reset option {k!r}; known: {', '.join(_START_KEYS)}")
+        a = np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)).copy()
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"reset option {k!r} must be finite, got {v!r}")
+        cols[k] = a
+    return cols
+
+
+def as_actions(actions: Any, n: int) -> NDArray[np.float64]:
+    a = np.asarray(actions)
+    if a.dtype.kind not in "fiub":
+        raise ValueError(f"actions must be numeric, got dtype {a.dtype}")
+    if a.shape != (n, 2):
+        raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def with_masks(info: dict[str, Any], n: int) -> dict[str, Any]:
+    """gymnasium's vector-info layout: every key has a boolean ``_key`` mask (all envs here)."""
+    out: dict[str, Any] = {}
+    mask = np.ones(n, dtype=bool)
+    for k, v in info.items():
+        out[k] = v
+        out["_" + k] = mask
+    return out
+
+
+class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]):
+    """``num_envs`` skimmer envs of one task, stepped in Rust (GIL released).
+
+    ``threads=None`` uses all available cores; ``seed`` seeds the first ``reset()`` that gives none. ``autoreset_mode`` is ``NEXT_STEP`` (default: an
+    ended env is reset by the next step, whose action it ignores, with reward 0) or ``SAME_STEP``
+    (reset at once; ``info["final_obs"]`` / ``info["final_info"]`` hold the last observation and
+    info). Config keywords are those of the single env.
+    """
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int,
+        task: str = "takeoff",
+        *,
+        threads: Optional[int] = None,
+        seed: Optional[int] = None,
+        autoreset_mode: Union[AutoresetMode, str] = AutoresetMode.NEXT_STEP,
+        config_path: Optional[str] = None,
+        render_mode: Optional[str] = None,
+        **config: Any,
+    ) -> None:
+        if render_mode is not None:
+            raise ValueError("the native vector env does not render; use gymnasium.make for a rendered env")
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in _MODES:
+            raise ValueError(f"unsupported autoreset_mode {autoreset_mode!r}")
+        self.task = task
+        self.num_envs = int(num_envs)
+        self._batch = _core.BatchEnv(task, self.num_envs, dict(config), config_path, threads, _MODES[mode])
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.constants: dict[str, float] = dict(self._batch.constants)
+        self.single_observation_space, self.single_action_space = single_spaces()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.render_mode = None
+        self._seeded = False
+        self._pending_seed = seed  # used by the first reset() that passes no seed
+
+    @property
+    def threads(self) -> int:
+        return int(self._batch.threads)
+
+    @property
+    def config(self) -> dict[str, Any]:
+        return dict(self._batch.config)
+
+    def reset(
+        self, *, seed: Optional[Union[int, list[int]]] = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        if isinstance(seed, (list, tuple)):
+            if len(seed) != self.num_envs or any(s != seed[0] + i for i, s in enumerate(seed)):
+                raise ValueError("per-env seeds must be consecutive, [s, s + 1, …] (env i is seeded s + i)")
+            seed = int(seed[0])
+        if seed is None and self._pending_seed is not None:
+            seed, self._pending_seed = self._pending_seed, None
+        if seed is not None:
+            self._np_random, self._np_random_seed = seeding.np_random(seed)
+            core_seed: Optional[int] = int(seed)
+        elif not self._seeded:
+            core_seed = int(self.np_random.integers(0, 2**62))
+        else:
+            core_seed = None
+        obs, info = self._batch.reset(core_seed, **start_columns(options, self.num_envs))
+        self._seeded = True
+        return obs, with_masks(info, self.num_envs)
+
+    def step(
+        self, actions: Any
+    ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
+        obs, rew, term, trunc, info, reset_mask, final_obs = self._batch.step(as_actions(actions, self.num_envs))
+        infos = with_masks(info, self.num_envs)
+        if final_obs is not None:
+            done = term | trunc
+            if done.any():
+                fo = np.empty(self.num_envs, dtype=object)
+                for i in np.flatnonzero(done):
+                    fo[i] = final_obs[i]
+                infos["final_obs"] = fo
+                infos["_final_obs"] = done
+                infos["final_info"] = {k: v for k, v in infos.items() if not k.startswith(("final", "_final"))}
+                infos["_final_info"] = done
+        return obs, rew, term, trunc, infos
+
+    def state(self, i: int) -> dict[str, Any]:
+        """SI state of env ``i``."""
+        return dict(self._batch.state(i))
+
+
+class TakeoffVectorEnv(SkimmerVectorEnv):
+    __doc__ = SkimmerVectorEnv.__doc__
+
+    def __init__(self, num_envs: int, **kwargs: Any) -> None:
+        super().__init__(num_envs, "takeoff", **kwargs)
+
+
+class SkimVectorEnv(SkimmerVectorEnv):
+    __doc__ = SkimmerVectorEnv.__doc__
+
+    def __init__(self, num_envs: int, **kwargs: Any) -> None:
+        super().__init__(num_envs, "skim", **kwargs)
+

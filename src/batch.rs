@@ -1,0 +1,255 @@
+//! N envs of one task config stepped together over a fixed pool of worker threads.
+//!
+//! Every env owns its random stream (env i is seeded `seed + i`), and envs never interact, so
+//! results are bit-identical for any thread count and any partition of the batch.
+
+use rayon::prelude::*;
+
+use crate::config::TaskConfig;
+use crate::env::{Env, Phase, StartState, StepInfo, OBS_DIM};
+use crate::error::{ConfigError, SimError};
+
+/// What happens to an env whose episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AutoReset {
+    /// gymnasium's default: the next step resets it (its action is ignored, reward 0).
+    NextStep,
+    /// Reset in the same step; the final observation is reported separately (SB3's way).
+    SameStep,
+    /// Never; stepping an ended env is an error.
+    Disabled,
+}
+
+/// One env's outcome of a batch step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Record {
+    pub obs: [f32; OBS_DIM],
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    /// The env was reset during this step (NextStep: instead of stepping; SameStep: after it).
+    pub reset: bool,
+    /// SameStep only: the observation the ended episode finished on.
+    pub final_obs: [f32; OBS_DIM],
+    /// The step's info (for a NextStep reset: the info of the reset state, `beat` 0).
+    pub info: StepInfo,
+}
+
+/// A batch of envs.
+pub struct BatchEnv {
+    envs: Vec<Env>,
+    pool: rayon::ThreadPool,
+    threads: usize,
+    autoreset: AutoReset,
+    records: Vec<Record>,
+}
+
+/// The cores this process may use.
+pub fn available_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn info_of_state(env: &Env) -> StepInfo {
+    let s = env.state();
+    StepInfo {
+        t: s.t,
+        x: s.u[0],
+        xdot: s.u[1],
+        y: s.u[2],
+        ydot: s.u[3],
+        attached: s.attached(),
+        last_break_time: f64::NAN,
+        last_reattach_time: f64::NAN,
+        ..Default::default()
+    }
+}
+
+impl BatchEnv {
+    /// `n` envs of `cfg` on `threads` workers (`None`: all available cores).
+    pub fn new(
+        cfg: TaskConfig,
+        n: usize,
+        threads: Option<usize>,
+        autoreset: AutoReset,
+    ) -> Result<Self, ConfigError> {
+        if n == 0 {
+            return Err(ConfigError::invalid("n_envs", 0, "must be >= 1"));
+        }
+        let threads = threads.unwrap_or_else(available_threads);
+        if threads == 0 {
+            return Err(ConfigError::invalid("threads", 0, "must be >= 1"));
+        }
+        let env = Env::new(cfg)?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("skimmer-{i}"))
+            .build()
+            .map_err(|e| ConfigError::invalid("threads", threads, &e.to_string()))?;
+        Ok(BatchEnv {
+            envs: vec![env; n],
+            pool,
+            threads,
+            autoreset,
+            records: vec![Record::default(); n],
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+    pub fn autoreset(&self) -> AutoReset {
+        self.autoreset
+    }
+    pub fn envs(&self) -> &[Env] {
+        &self.envs
+    }
+    pub fn envs_mut(&mut self) -> &mut [Env] {
+        &mut self.envs
+    }
+    /// The records of the last `step` / `reset`.
+    pub fn records(&self) -> &[Record] {
+        &self.records
+    }
+
+    /// A chunk size that gives each worker several pieces (the envs' costs differ: chaos).
+    fn chunk(&self) -> usize {
+        self.envs.len().div_ceil(self.threads * 4).max(1)
+    }
+
+    /// Resets every env: env i is seeded `seed + i` (wrapping), or continues its stream when
+    /// `seed` is `None`. `starts[i]` (if given) fixes parts of env i's start state. On error no
+    /// env changes.
+    pub fn reset(
+        &mut self,
+        seed: Option<u64>,
+        starts: Option<&[StartState]>,
+    ) -> Result<(), SimError> {
+        if let Some(s) = starts {
+            if s.len() != self.envs.len() {
+                return Err(SimError::Input(format!(
+                    "{} start states for {} envs",
+                    s.len(),
+                    self.envs.len()
+                )));
+            }
+        }
+        let mut fresh = self.envs.clone();
+        let chunk = self.chunk();
+        let results: Vec<Result<(), SimError>> = self.pool.install(|| {
+            fresh
+                .par_chunks_mut(chunk)
+                .zip(self.records.par_chunks_mut(chunk))
+                .enumerate()
+                .map(|(c, (envs, recs))| {
+                    for (j, (env, rec)) in envs.iter_mut().zip(recs.iter_mut()).enumerate() {
+                        let i = c * chunk + j;
+                        let start = starts.map_or(StartState::default(), |s| s[i]);
+                        let obs = env.reset(seed.map(|s| s.wrapping_add(i as u64)), &start)?;
+                        *rec = Record {
+                            obs,
+                            reset: true,
+                            info: info_of_state(env),
+                            ..Default::default()
+                        };
+                    }
+                    Ok(())
+                })
+                .collect()
+        });
+        for r in results {
+            r?;
+        }
+        self.envs = fresh;
+        Ok(())
+    }
+
+    /// Steps every env with its row of `actions` (length 2·N, row-major). Bad actions (NaN,
+    /// inf) and, with autoreset disabled, ended or unreset envs are refused before any env
+    /// moves.
+    pub fn step(&mut self, actions: &[f64]) -> Result<(), SimError> {
+        let n = self.envs.len();
+        if actions.len() != 2 * n {
+            return Err(SimError::Action(format!(
+                "expected {} action values ({n} envs × 2), got {}",
+                2 * n,
+                actions.len()
+            )));
+        }
+        if let Some(k) = actions.iter().position(|a| !a.is_finite()) {
+            return Err(SimError::Action(format!(
+                "actions[{}, {}] = {} is not finite (actions must be finite numbers in [-1, 1])",
+                k / 2,
+                k % 2,
+                actions[k]
+            )));
+        }
+        for (i, env) in self.envs.iter().enumerate() {
+            match (env.phase(), self.autoreset) {
+                (Phase::NeedsReset, _) => {
+                    return Err(SimError::State(format!(
+                        "env {i}: step() called before reset()"
+                    )))
+                }
+                (Phase::Ended, AutoReset::Disabled) | (Phase::Ended, AutoReset::SameStep) => {
+                    return Err(SimError::State(format!(
+                        "env {i}: step() called after its episode ended; call reset()"
+                    )))
+                }
+                _ => {}
+            }
+        }
+        let chunk = self.chunk();
+        let mode = self.autoreset;
+        let results: Vec<Result<(), SimError>> = self.pool.install(|| {
+            self.envs
+                .par_chunks_mut(chunk)
+                .zip(self.records.par_chunks_mut(chunk))
+                .zip(actions.par_chunks(2 * chunk))
+                .map(|((envs, recs), acts)| {
+                    for ((env, rec), a) in envs.iter_mut().zip(recs.iter_mut()).zip(acts.chunks(2))
+                    {
+                        *rec = step_one(env, [a[0], a[1]], mode)?;
+                    }
+                    Ok(())
+                })
+                .collect()
+        });
+        for r in results {
+            r?;
+        }
+        Ok(())
+    }
+}
+
+fn step_one(env: &mut Env, action: [f64; 2], mode: AutoReset) -> Result<Record, SimError> {
+    if env.phase() == Phase::Ended && mode == AutoReset::NextStep {
+        let obs = env.reset(None, &StartState::default())?;
+        return Ok(Record {
+            obs,
+            reset: true,
+            info: info_of_state(env),
+            ..Default::default()
+        });
+    }
+    let r = env.step(action)?;
+    let mut rec = Record {
+        obs: r.obs,
+        reward: r.reward,
+        terminated: r.terminated,
+        truncated: r.truncated,
+        info: r.info,
+        ..Default::default()
+    };
+    if mode == AutoReset::SameStep && (r.terminated || r.truncated) {
+        rec.final_obs = r.obs;
+        rec.obs = env.reset(None, &StartState::default())?;
+        rec.reset = true;
+    }
+    Ok(rec)
+}

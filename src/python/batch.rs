@@ -1,0 +1,330 @@
+//! `skimmer._core.BatchEnv` and `simulate_batch`: numpy in, numpy out, GIL released while
+//! stepping. Every array handed to Python is freshly allocated, so no caller ever sees a
+//! buffer change under it (SB3 keeps `_last_obs`).
+
+use std::path::PathBuf;
+
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use super::{config_err, dict_to_table, model_constants, sim_err, sim_setup};
+use crate::batch::{AutoReset, BatchEnv, Record};
+use crate::env::{StartState, OBS_DIM};
+use crate::sim::{simulate_batch as core_simulate_batch, Row};
+use crate::TaskConfig;
+
+#[pyclass(name = "BatchEnv", module = "skimmer._core")]
+pub struct PyBatchEnv {
+    inner: BatchEnv,
+}
+
+fn obs_matrix<'py>(
+    py: Python<'py>,
+    recs: &[Record],
+    final_obs: bool,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let mut v = Vec::with_capacity(recs.len() * OBS_DIM);
+    for r in recs {
+        v.extend_from_slice(if final_obs { &r.final_obs } else { &r.obs });
+    }
+    v.into_pyarray(py).reshape([recs.len(), OBS_DIM])
+}
+
+fn column<'py, T: numpy::Element>(
+    py: Python<'py>,
+    recs: &[Record],
+    f: impl Fn(&Record) -> T,
+) -> Bound<'py, PyArray1<T>> {
+    recs.iter().map(f).collect::<Vec<T>>().into_pyarray(py)
+}
+
+fn infos<'py>(py: Python<'py>, recs: &[Record]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("t", column(py, recs, |r| r.info.t))?;
+    d.set_item("x", column(py, recs, |r| r.info.x))?;
+    d.set_item("xdot", column(py, recs, |r| r.info.xdot))?;
+    d.set_item("y", column(py, recs, |r| r.info.y))?;
+    d.set_item("ydot", column(py, recs, |r| r.info.ydot))?;
+    d.set_item("attached", column(py, recs, |r| r.info.attached))?;
+    d.set_item("q", column(py, recs, |r| r.info.q))?;
+    d.set_item("p", column(py, recs, |r| r.info.p))?;
+    d.set_item("wing_work", column(py, recs, |r| r.info.wing_work))?;
+    d.set_item("wing_energy", column(py, recs, |r| r.info.wing_energy))?;
+    d.set_item("effort", column(py, recs, |r| r.info.effort))?;
+    d.set_item("breaks", column(py, recs, |r| r.info.breaks))?;
+    d.set_item("reattaches", column(py, recs, |r| r.info.reattaches))?;
+    d.set_item(
+        "last_break_time",
+        column(py, recs, |r| r.info.last_break_time),
+    )?;
+    d.set_item("airborne_time", column(py, recs, |r| r.info.airborne_time))?;
+    d.set_item("success", column(py, recs, |r| r.info.success))?;
+    d.set_item(
+        "budget_exceeded",
+        column(py, recs, |r| r.info.budget_exceeded),
+    )?;
+    d.set_item("beat", column(py, recs, |r| r.info.beat))?;
+    d.set_item("rhs_evals", column(py, recs, |r| r.info.stats.rhs_evals))?;
+    Ok(d)
+}
+
+fn optional_column(
+    name: &str,
+    v: Option<PyReadonlyArray1<'_, f64>>,
+    n: usize,
+) -> PyResult<Option<Vec<f64>>> {
+    match v {
+        None => Ok(None),
+        Some(a) => {
+            let s = a.as_slice()?;
+            if s.len() != n {
+                return Err(PyValueError::new_err(format!(
+                    "`{name}` must have one value per env ({n}), got {}",
+                    s.len()
+                )));
+            }
+            Ok(Some(s.to_vec()))
+        }
+    }
+}
+
+/// (obs, rewards, terminated, truncated, infos, reset mask, final obs or None).
+type BatchStep<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyDict>,
+    Bound<'py, PyArray1<bool>>,
+    Option<Bound<'py, PyArray2<f32>>>,
+);
+
+#[pymethods]
+impl PyBatchEnv {
+    /// `BatchEnv(task, n_envs, overrides=None, config_path=None, threads=None, autoreset="next_step")`.
+    #[new]
+    #[pyo3(signature = (task, n_envs, overrides=None, config_path=None, threads=None, autoreset="next_step"))]
+    fn new(
+        task: &str,
+        n_envs: usize,
+        overrides: Option<&Bound<'_, PyDict>>,
+        config_path: Option<PathBuf>,
+        threads: Option<usize>,
+        autoreset: &str,
+    ) -> PyResult<Self> {
+        let over = dict_to_table(overrides)?;
+        let cfg = match config_path {
+            Some(p) => TaskConfig::from_file(&p, &over),
+            None => TaskConfig::builtin(task, &over),
+        }
+        .map_err(config_err)?;
+        let mode = match autoreset {
+            "next_step" => AutoReset::NextStep,
+            "same_step" => AutoReset::SameStep,
+            "disabled" => AutoReset::Disabled,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "autoreset must be \"next_step\", \"same_step\" or \"disabled\", got {other:?}"
+                )))
+            }
+        };
+        Ok(PyBatchEnv {
+            inner: BatchEnv::new(cfg, n_envs, threads, mode).map_err(config_err)?,
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.len()
+    }
+    #[getter]
+    fn threads(&self) -> usize {
+        self.inner.threads()
+    }
+
+    /// Resets all envs (env i seeded `seed + i`); optional per-env start arrays (SI).
+    #[pyo3(signature = (seed=None, y=None, ydot=None, xdot=None, x=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        y: Option<PyReadonlyArray1<'py, f64>>,
+        ydot: Option<PyReadonlyArray1<'py, f64>>,
+        xdot: Option<PyReadonlyArray1<'py, f64>>,
+        x: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
+        let n = self.inner.len();
+        let cols = [
+            optional_column("y", y, n)?,
+            optional_column("ydot", ydot, n)?,
+            optional_column("xdot", xdot, n)?,
+            optional_column("x", x, n)?,
+        ];
+        let starts: Option<Vec<StartState>> = cols.iter().any(Option::is_some).then(|| {
+            (0..n)
+                .map(|i| StartState {
+                    y: cols[0].as_ref().map(|c| c[i]),
+                    ydot: cols[1].as_ref().map(|c| c[i]),
+                    xdot: cols[2].as_ref().map(|c| c[i]),
+                    x: cols[3].as_ref().map(|c| c[i]),
+                })
+                .collect()
+        });
+        let inner = &mut self.inner;
+        py.detach(|| inner.reset(seed, starts.as_deref()))
+            .map_err(sim_err)?;
+        let recs = self.inner.records();
+        Ok((obs_matrix(py, recs, false)?, infos(py, recs)?))
+    }
+
+    /// Steps every env with `actions` of shape (n_envs, 2).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<BatchStep<'py>> {
+        let n = self.inner.len();
+        let arr: PyReadonlyArray2<'py, f64> = actions.extract().map_err(|_| {
+            PyValueError::new_err(format!(
+                "actions must be a float array of shape ({n}, 2), got {}",
+                actions.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })?;
+        if arr.shape() != [n, 2] {
+            return Err(PyValueError::new_err(format!(
+                "actions must have shape ({n}, 2), got {:?}",
+                arr.shape()
+            )));
+        }
+        let flat: Vec<f64> = arr.as_array().iter().copied().collect();
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(&flat)).map_err(sim_err)?;
+        let recs = self.inner.records();
+        let final_obs = if self.inner.autoreset() == AutoReset::SameStep {
+            Some(obs_matrix(py, recs, true)?)
+        } else {
+            None
+        };
+        Ok((
+            obs_matrix(py, recs, false)?,
+            column(py, recs, |r| r.reward),
+            column(py, recs, |r| r.terminated),
+            column(py, recs, |r| r.truncated),
+            infos(py, recs)?,
+            column(py, recs, |r| r.reset),
+            final_obs,
+        ))
+    }
+
+    /// SI state of env `i`.
+    fn state<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        let env = self.inner.envs().get(i).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "env index {i} out of range (n_envs = {})",
+                self.inner.len()
+            ))
+        })?;
+        let s = env.state();
+        let d = PyDict::new(py);
+        d.set_item("t", s.t)?;
+        d.set_item("x", s.u[0])?;
+        d.set_item("xdot", s.u[1])?;
+        d.set_item("y", s.u[2])?;
+        d.set_item("ydot", s.u[3])?;
+        d.set_item("attached", s.attached())?;
+        Ok(d)
+    }
+
+    #[getter]
+    fn constants<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        model_constants(py, self.inner.envs()[0].model())
+    }
+
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        super::config_dict(py, self.inner.envs()[0].config())
+    }
+}
+
+/// Batched open-loop simulation: rows of q / p schedules (shape (B,) or (B, n)) and starts.
+#[pyfunction]
+#[pyo3(signature = (q, p, n_wingbeats, y0, ydot0, xdot0, threads, legs, r, phi, f, meniscus, rtol, wetted, params))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_batch<'py>(
+    py: Python<'py>,
+    q: PyReadonlyArray2<'py, f64>,
+    p: PyReadonlyArray2<'py, f64>,
+    n_wingbeats: usize,
+    y0: PyReadonlyArray1<'py, f64>,
+    ydot0: PyReadonlyArray1<'py, f64>,
+    xdot0: PyReadonlyArray1<'py, f64>,
+    threads: Option<usize>,
+    legs: u32,
+    r: f64,
+    phi: f64,
+    f: f64,
+    meniscus: &str,
+    rtol: f64,
+    wetted: bool,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let setup = sim_setup(legs, r, phi, f, meniscus, rtol, wetted, params)?;
+    let (qa, pa) = (q.as_array(), p.as_array());
+    let b = qa.shape()[0];
+    let (y0, ydot0, xdot0) = (y0.as_slice()?, ydot0.as_slice()?, xdot0.as_slice()?);
+    if pa.shape()[0] != b || y0.len() != b || ydot0.len() != b || xdot0.len() != b {
+        return Err(PyValueError::new_err(format!(
+            "q, p, y0, ydot0, xdot0 must all have {b} rows"
+        )));
+    }
+    let rows: Vec<Row> = (0..b)
+        .map(|i| Row {
+            q: qa.row(i).to_vec(),
+            p: pa.row(i).to_vec(),
+            y0: (!y0[i].is_nan()).then_some(y0[i]),
+            ydot0: ydot0[i],
+            xdot0: xdot0[i],
+        })
+        .collect();
+    let results = py
+        .detach(|| core_simulate_batch(&setup, &rows, n_wingbeats, threads))
+        .map_err(sim_err)?;
+    let mut out: Vec<crate::sim::SimResult> = Vec::with_capacity(b);
+    for (i, res) in results.into_iter().enumerate() {
+        out.push(res.map_err(|e| PyValueError::new_err(format!("row {i}: {e}")))?);
+    }
+    let m = n_wingbeats + 1;
+    let stack =
+        |f: &dyn Fn(&crate::sim::SimResult) -> &Vec<f64>| -> PyResult<Bound<'py, PyArray2<f64>>> {
+            let mut v = Vec::with_capacity(b * m);
+            for r in &out {
+                v.extend_from_slice(f(r));
+            }
+            v.into_pyarray(py).reshape([b, m])
+        };
+    let d = PyDict::new(py);
+    d.set_item("t", stack(&|r| &r.t)?)?;
+    d.set_item("x", stack(&|r| &r.x)?)?;
+    d.set_item("xdot", stack(&|r| &r.xdot)?)?;
+    d.set_item("y", stack(&|r| &r.y)?)?;
+    d.set_item("ydot", stack(&|r| &r.ydot)?)?;
+    let mut att = Vec::with_capacity(b * m);
+    for r in &out {
+        att.extend_from_slice(&r.attached);
+    }
+    d.set_item("attached", att.into_pyarray(py).reshape([b, m])?)?;
+    let tt = PyList::empty(py);
+    let rt = PyList::empty(py);
+    for r in &out {
+        tt.append(PyList::new(py, &r.takeoff_times)?)?;
+        rt.append(PyList::new(py, &r.reattach_times)?)?;
+    }
+    d.set_item("takeoff_times", tt)?;
+    d.set_item("reattach_times", rt)?;
+    Ok(d)
+}
