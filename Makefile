@@ -36,6 +36,7 @@ test: build lint cargo-test pytest
 bench: build
 	cargo bench --bench core
 	$(PY) benches/python_env.py
+	$(PY) -m skimmer.bench
 
 lint:
 	cargo fmt --check

@@ -31,8 +31,11 @@ pub struct Record {
     pub reset: bool,
     /// SameStep only: the observation the ended episode finished on.
     pub final_obs: [f32; OBS_DIM],
-    /// The step's info (for a NextStep reset: the info of the reset state, `beat` 0).
+    /// The info that goes with `obs`: the step's, or that of the reset state (`beat` 0) when
+    /// the env was reset in this step.
     pub info: StepInfo,
+    /// SameStep only: the info of the step that ended the episode.
+    pub final_info: StepInfo,
 }
 
 /// A batch of envs.
@@ -49,7 +52,8 @@ pub fn available_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-fn info_of_state(env: &Env) -> StepInfo {
+/// The info that goes with a freshly reset env's observation.
+pub fn info_of_state(env: &Env) -> StepInfo {
     let s = env.state();
     StepInfo {
         t: s.t,
@@ -139,12 +143,14 @@ impl BatchEnv {
                 )));
             }
         }
+        // Work on copies, so a failure (one impossible start) changes neither envs nor records.
         let mut fresh = self.envs.clone();
+        let mut records = self.records.clone();
         let chunk = self.chunk();
         let results: Vec<Result<(), SimError>> = self.pool.install(|| {
             fresh
                 .par_chunks_mut(chunk)
-                .zip(self.records.par_chunks_mut(chunk))
+                .zip(records.par_chunks_mut(chunk))
                 .enumerate()
                 .map(|(c, (envs, recs))| {
                     for (j, (env, rec)) in envs.iter_mut().zip(recs.iter_mut()).enumerate() {
@@ -166,6 +172,7 @@ impl BatchEnv {
             r?;
         }
         self.envs = fresh;
+        self.records = records;
         Ok(())
     }
 
@@ -248,7 +255,9 @@ fn step_one(env: &mut Env, action: [f64; 2], mode: AutoReset) -> Result<Record, 
     };
     if mode == AutoReset::SameStep && (r.terminated || r.truncated) {
         rec.final_obs = r.obs;
+        rec.final_info = r.info;
         rec.obs = env.reset(None, &StartState::default())?;
+        rec.info = info_of_state(env);
         rec.reset = true;
     }
     Ok(rec)

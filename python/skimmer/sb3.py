@@ -21,7 +21,7 @@ from . import _core
 from .vector import as_actions, single_spaces, start_columns
 
 _INFO_KEYS = ("t", "x", "xdot", "y", "ydot", "attached", "q", "p", "effort", "wing_energy", "wing_work",
-              "breaks", "success", "budget_exceeded", "last_break_time")
+              "breaks", "reattaches", "success", "budget_exceeded", "last_break_time", "last_reattach_time")
 
 
 class EnvView:
@@ -91,15 +91,17 @@ class SkimmerVecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async()")
-        obs, rew, term, trunc, info, _, final_obs = self._batch.step(self._actions)
+        obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(self._actions)
         self._actions = None
         self._ep_ret += rew
         self._ep_len += 1
         done = term | trunc
         infos: list[dict[str, Any]] = []
         cols = {k: info[k] for k in _INFO_KEYS}
+        final_cols = {k: final_info[k] for k in _INFO_KEYS}
         for i in range(self.num_envs):
-            d = {k: v[i].item() for k, v in cols.items()}
+            # SB3's convention: a done env reports the info of the step that ended its episode.
+            d = {k: v[i].item() for k, v in (final_cols if done[i] else cols).items()}
             if done[i]:
                 d["terminal_observation"] = final_obs[i].copy()
                 d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])

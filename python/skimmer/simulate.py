@@ -18,6 +18,12 @@ def _schedule(name: str, v: ArrayLike, n: int) -> np.ndarray:
     return np.ascontiguousarray(a)
 
 
+def _n_wingbeats(n: Any) -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise ValueError(f"n_wingbeats must be a non-negative integer, got {n!r}")
+    return int(n)
+
+
 def simulate(
     q: Union[float, ArrayLike],
     p: Union[float, ArrayLike],
@@ -50,9 +56,7 @@ def simulate(
     meniscus break) and ``reattach_times``, integrator ``stats``, and with ``dense=True`` a
     ``dense`` dict sampled ``dense_per_beat`` times per wingbeat.
     """
-    if isinstance(n_wingbeats, bool) or not isinstance(n_wingbeats, (int, np.integer)) or n_wingbeats < 0:
-        raise ValueError(f"n_wingbeats must be a non-negative integer, got {n_wingbeats!r}")
-    n = int(n_wingbeats)
+    n = _n_wingbeats(n_wingbeats)
     qa = _schedule("q", q, n)
     pa = _schedule("p", p, n)
     if dense and dense_per_beat < 1:
@@ -95,7 +99,9 @@ def simulate_batch(
     arrays ``t, x, xdot, y, ydot, attached`` of shape ``(B, n_wingbeats + 1)`` and per-row lists
     ``takeoff_times``, ``reattach_times``; row b equals ``simulate`` of row b, bit for bit.
     """
-    n = int(n_wingbeats)
+    n = _n_wingbeats(n_wingbeats)
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     qa = np.asarray(q, dtype=np.float64)
     pa = np.asarray(p, dtype=np.float64)
     if qa.ndim == 0 and pa.ndim == 0:

@@ -136,9 +136,11 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArr
     def step(
         self, actions: Any
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
-        obs, rew, term, trunc, info, reset_mask, final_obs = self._batch.step(as_actions(actions, self.num_envs))
+        obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(as_actions(actions, self.num_envs))
         infos = with_masks(info, self.num_envs)
-        if final_obs is not None:
+        if final_obs is not None and final_info is not None:
+            # SAME_STEP, as gymnasium's SyncVectorEnv: a done env's info is its reset info; the
+            # ended episode's last observation and info sit in final_obs / final_info.
             done = term | trunc
             if done.any():
                 fo = np.empty(self.num_envs, dtype=object)
@@ -146,7 +148,11 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArr
                     fo[i] = final_obs[i]
                 infos["final_obs"] = fo
                 infos["_final_obs"] = done
-                infos["final_info"] = {k: v for k, v in infos.items() if not k.startswith(("final", "_final"))}
+                fi: dict[str, Any] = {}
+                for k, v in final_info.items():
+                    fi[k] = v
+                    fi["_" + k] = done
+                infos["final_info"] = fi
                 infos["_final_info"] = done
         return obs, rew, term, trunc, infos
 

@@ -14,7 +14,7 @@ use pyo3::types::{PyDict, PyList};
 
 use super::{config_err, dict_to_table, model_constants, sim_err, sim_setup};
 use crate::batch::{AutoReset, BatchEnv, Record};
-use crate::env::{StartState, OBS_DIM};
+use crate::env::{StartState, StepInfo, OBS_DIM};
 use crate::sim::{simulate_batch as core_simulate_batch, Row};
 use crate::TaskConfig;
 
@@ -44,32 +44,50 @@ fn column<'py, T: numpy::Element>(
 }
 
 fn infos<'py>(py: Python<'py>, recs: &[Record]) -> PyResult<Bound<'py, PyDict>> {
+    info_columns(py, recs, |r| &r.info)
+}
+
+/// The per-env infos as one array per key (`get` picks the step info or the final one).
+fn info_columns<'py>(
+    py: Python<'py>,
+    recs: &[Record],
+    get: impl Fn(&Record) -> &StepInfo,
+) -> PyResult<Bound<'py, PyDict>> {
+    let infos: Vec<&StepInfo> = recs.iter().map(get).collect();
     let d = PyDict::new(py);
-    d.set_item("t", column(py, recs, |r| r.info.t))?;
-    d.set_item("x", column(py, recs, |r| r.info.x))?;
-    d.set_item("xdot", column(py, recs, |r| r.info.xdot))?;
-    d.set_item("y", column(py, recs, |r| r.info.y))?;
-    d.set_item("ydot", column(py, recs, |r| r.info.ydot))?;
-    d.set_item("attached", column(py, recs, |r| r.info.attached))?;
-    d.set_item("q", column(py, recs, |r| r.info.q))?;
-    d.set_item("p", column(py, recs, |r| r.info.p))?;
-    d.set_item("wing_work", column(py, recs, |r| r.info.wing_work))?;
-    d.set_item("wing_energy", column(py, recs, |r| r.info.wing_energy))?;
-    d.set_item("effort", column(py, recs, |r| r.info.effort))?;
-    d.set_item("breaks", column(py, recs, |r| r.info.breaks))?;
-    d.set_item("reattaches", column(py, recs, |r| r.info.reattaches))?;
+    macro_rules! col {
+        ($f:expr) => {
+            infos
+                .iter()
+                .map(|i| $f(*i))
+                .collect::<Vec<_>>()
+                .into_pyarray(py)
+        };
+    }
+    d.set_item("t", col!(|i: &StepInfo| i.t))?;
+    d.set_item("x", col!(|i: &StepInfo| i.x))?;
+    d.set_item("xdot", col!(|i: &StepInfo| i.xdot))?;
+    d.set_item("y", col!(|i: &StepInfo| i.y))?;
+    d.set_item("ydot", col!(|i: &StepInfo| i.ydot))?;
+    d.set_item("attached", col!(|i: &StepInfo| i.attached))?;
+    d.set_item("q", col!(|i: &StepInfo| i.q))?;
+    d.set_item("p", col!(|i: &StepInfo| i.p))?;
+    d.set_item("wing_work", col!(|i: &StepInfo| i.wing_work))?;
+    d.set_item("wing_energy", col!(|i: &StepInfo| i.wing_energy))?;
+    d.set_item("effort", col!(|i: &StepInfo| i.effort))?;
+    d.set_item("breaks", col!(|i: &StepInfo| i.breaks))?;
+    d.set_item("reattaches", col!(|i: &StepInfo| i.reattaches))?;
+    d.set_item("airborne_time", col!(|i: &StepInfo| i.airborne_time))?;
+    d.set_item("last_break_time", col!(|i: &StepInfo| i.last_break_time))?;
     d.set_item(
-        "last_break_time",
-        column(py, recs, |r| r.info.last_break_time),
+        "last_reattach_time",
+        col!(|i: &StepInfo| i.last_reattach_time),
     )?;
-    d.set_item("airborne_time", column(py, recs, |r| r.info.airborne_time))?;
-    d.set_item("success", column(py, recs, |r| r.info.success))?;
-    d.set_item(
-        "budget_exceeded",
-        column(py, recs, |r| r.info.budget_exceeded),
-    )?;
-    d.set_item("beat", column(py, recs, |r| r.info.beat))?;
-    d.set_item("rhs_evals", column(py, recs, |r| r.info.stats.rhs_evals))?;
+    d.set_item("success", col!(|i: &StepInfo| i.success))?;
+    d.set_item("budget_exceeded", col!(|i: &StepInfo| i.budget_exceeded))?;
+    d.set_item("beat", col!(|i: &StepInfo| i.beat))?;
+    d.set_item("rhs_evals", col!(|i: &StepInfo| i.stats.rhs_evals))?;
+    d.set_item("events", col!(|i: &StepInfo| i.stats.events))?;
     Ok(d)
 }
 
@@ -93,7 +111,8 @@ fn optional_column(
     }
 }
 
-/// (obs, rewards, terminated, truncated, infos, reset mask, final obs or None).
+/// (obs, rewards, terminated, truncated, infos, reset mask, final obs and final infos (SameStep
+/// only, else None)).
 type BatchStep<'py> = (
     Bound<'py, PyArray2<f32>>,
     Bound<'py, PyArray1<f64>>,
@@ -102,6 +121,7 @@ type BatchStep<'py> = (
     Bound<'py, PyDict>,
     Bound<'py, PyArray1<bool>>,
     Option<Bound<'py, PyArray2<f32>>>,
+    Option<Bound<'py, PyDict>>,
 );
 
 #[pymethods]
@@ -205,8 +225,14 @@ impl PyBatchEnv {
         let inner = &mut self.inner;
         py.detach(|| inner.step(&flat)).map_err(sim_err)?;
         let recs = self.inner.records();
-        let final_obs = if self.inner.autoreset() == AutoReset::SameStep {
+        let same_step = self.inner.autoreset() == AutoReset::SameStep;
+        let final_obs = if same_step {
             Some(obs_matrix(py, recs, true)?)
+        } else {
+            None
+        };
+        let final_info = if same_step {
+            Some(info_columns(py, recs, |r| &r.final_info)?)
         } else {
             None
         };
@@ -218,6 +244,7 @@ impl PyBatchEnv {
             infos(py, recs)?,
             column(py, recs, |r| r.reset),
             final_obs,
+            final_info,
         ))
     }
 

@@ -1,0 +1,479 @@
+//! The batched env (`skimmer::batch`): bit-identical results for any thread count and any
+//! partition of the batch (env i of a batch seeded s is a single env seeded s + i), the three
+//! auto-reset modes, and bad actions that leave every env unchanged.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use skimmer::batch::{AutoReset, BatchEnv, Record};
+use skimmer::env::{Env, EnvSnapshot, Phase, StartState, StepResult, OBS_DIM};
+use skimmer::{SimError, TaskConfig};
+
+const STEPS: usize = 100;
+const SEED: u64 = 20_240_611;
+
+/// The built-in `task` with a short horizon, so 100 steps cross several episode boundaries.
+fn cfg(task: &str, horizon: i64) -> TaskConfig {
+    let mut over = toml::Table::new();
+    over.insert("horizon".into(), toml::Value::Integer(horizon));
+    TaskConfig::builtin(task, &over).unwrap()
+}
+
+fn batch(task: &str, horizon: i64, n: usize, threads: usize, mode: AutoReset) -> BatchEnv {
+    BatchEnv::new(cfg(task, horizon), n, Some(threads), mode).unwrap()
+}
+
+fn single(task: &str, horizon: i64) -> Env {
+    Env::new(cfg(task, horizon)).unwrap()
+}
+
+/// `steps` rows of `n` random actions (a little outside [-1, 1]², exercising the clip) from a
+/// fixed ChaCha8 stream; row k is the flat (n × 2) action array of step k.
+fn action_stream(n: usize, steps: usize) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
+    (0..steps)
+        .map(|_| (0..2 * n).map(|_| rng.random_range(-1.2..1.2)).collect())
+        .collect()
+}
+
+fn bits(o: &[f32; OBS_DIM]) -> [u32; OBS_DIM] {
+    o.map(f32::to_bits)
+}
+
+/// Bit-exact fingerprint of a record: obs and final obs as bits, reward as bits, the flags, and
+/// the info by Debug (f64 Debug round-trips exactly and prints NaN, which `==` cannot compare).
+fn fp(r: &Record) -> String {
+    format!(
+        "obs={:?} rew={} term={} trunc={} reset={} final={:?} info={:?} final_info={:?}",
+        bits(&r.obs),
+        r.reward.to_bits(),
+        r.terminated,
+        r.truncated,
+        r.reset,
+        bits(&r.final_obs),
+        r.info,
+        r.final_info
+    )
+}
+
+/// The same fingerprint for a single env's step (no reset, no final obs).
+fn fp_step(r: &StepResult) -> String {
+    fp(&Record {
+        obs: r.obs,
+        reward: r.reward,
+        terminated: r.terminated,
+        truncated: r.truncated,
+        reset: false,
+        final_obs: [0.0; OBS_DIM],
+        info: r.info,
+        final_info: Default::default(),
+    })
+}
+
+fn snaps(b: &BatchEnv) -> Vec<EnvSnapshot> {
+    b.envs().iter().map(Env::snapshot).collect()
+}
+
+/// Debug of snapshots: bit-exact, NaN-safe.
+fn snaps_fp(b: &BatchEnv) -> String {
+    format!("{:?}", snaps(b))
+}
+
+/// Resets `b` with `seed` and runs the action stream; returns per-step fingerprints of every
+/// env (outer: step, inner: env) and the final snapshots.
+fn run(b: &mut BatchEnv, seed: u64, actions: &[Vec<f64>]) -> (Vec<Vec<String>>, String) {
+    b.reset(Some(seed), None).unwrap();
+    let mut out = vec![b.records().iter().map(fp).collect()];
+    for a in actions {
+        b.step(a).unwrap();
+        out.push(b.records().iter().map(fp).collect());
+    }
+    (out, snaps_fp(b))
+}
+
+fn count_ends(trace: &[Vec<String>]) -> usize {
+    trace
+        .iter()
+        .flatten()
+        .filter(|s| s.contains("term=true") || s.contains("trunc=true"))
+        .count()
+}
+
+#[test]
+fn thread_count_does_not_change_a_bit() {
+    let n = 7;
+    let actions = action_stream(n, STEPS);
+    for (task, horizon) in [("takeoff", 30), ("skim", 40)] {
+        for mode in [AutoReset::NextStep, AutoReset::SameStep] {
+            let mut b1 = batch(task, horizon, n, 1, mode);
+            let reference = run(&mut b1, SEED, &actions);
+            assert!(
+                count_ends(&reference.0) >= n,
+                "{task} {mode:?}: the stream should cross episode boundaries"
+            );
+            for threads in [2, 3] {
+                let mut b = batch(task, horizon, n, threads, mode);
+                assert_eq!(b.threads(), threads);
+                let got = run(&mut b, SEED, &actions);
+                assert_eq!(got, reference, "{task} {mode:?}: threads={threads} differs");
+            }
+        }
+    }
+}
+
+#[test]
+fn env_i_of_a_batch_is_a_single_env_seeded_s_plus_i() {
+    let n = 7;
+    let actions = action_stream(n, STEPS);
+    for (task, horizon) in [("takeoff", 30), ("skim", 40)] {
+        for mode in [AutoReset::NextStep, AutoReset::SameStep] {
+            let mut big = batch(task, horizon, n, 3, mode);
+            let (trace, _) = run(&mut big, SEED, &actions);
+            for i in 0..n {
+                // A batch of one seeded s + i, fed row i.
+                let rows: Vec<Vec<f64>> = actions
+                    .iter()
+                    .map(|a| a[2 * i..2 * i + 2].to_vec())
+                    .collect();
+                let mut one = batch(task, horizon, 1, 1, mode);
+                let (t1, _) = run(&mut one, SEED + i as u64, &rows);
+                let col: Vec<&String> = trace.iter().map(|r| &r[i]).collect();
+                let col1: Vec<&String> = t1.iter().map(|r| &r[0]).collect();
+                assert_eq!(col, col1, "{task} {mode:?}: env {i} of 7 != batch of 1");
+                assert_eq!(
+                    format!("{:?}", big.envs()[i].snapshot()),
+                    format!("{:?}", one.envs()[0].snapshot())
+                );
+
+                // A bare Env seeded s + i, auto-reset by hand.
+                let mut e = single(task, horizon);
+                let o = e
+                    .reset(Some(SEED + i as u64), &StartState::default())
+                    .unwrap();
+                assert!(
+                    trace[0][i].starts_with(&format!("obs={:?} ", bits(&o))),
+                    "{task} env {i}: reset obs differs"
+                );
+                let mut ended = false;
+                for (k, a) in rows.iter().enumerate() {
+                    let want = &trace[k + 1][i];
+                    if ended && mode == AutoReset::NextStep {
+                        let o = e.reset(None, &StartState::default()).unwrap();
+                        assert!(want.contains("reset=true"), "{task} step {k}: {want}");
+                        assert!(
+                            want.starts_with(&format!("obs={:?} ", bits(&o))),
+                            "{task} env {i} step {k}: NextStep reset obs differs"
+                        );
+                        ended = false;
+                        continue;
+                    }
+                    let r = e.step([a[0], a[1]]).unwrap();
+                    let done = r.terminated || r.truncated;
+                    if mode == AutoReset::SameStep && done {
+                        let o = e.reset(None, &StartState::default()).unwrap();
+                        let rec = Record {
+                            obs: o,
+                            reward: r.reward,
+                            terminated: r.terminated,
+                            truncated: r.truncated,
+                            reset: true,
+                            final_obs: r.obs,
+                            info: skimmer::batch::info_of_state(&e),
+                            final_info: r.info,
+                        };
+                        assert_eq!(want, &fp(&rec), "{task} env {i} step {k} (same-step)");
+                    } else {
+                        assert_eq!(want, &fp_step(&r), "{task} env {i} step {k}");
+                        ended = done;
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn next_step_reset_after_done() {
+    let (task, horizon) = ("takeoff", 6);
+    let n = 3;
+    let mut b = batch(task, horizon, n, 2, AutoReset::NextStep);
+    b.reset(Some(SEED), None).unwrap();
+    let mut twins: Vec<Env> = (0..n)
+        .map(|i| {
+            let mut e = single(task, horizon);
+            e.reset(Some(SEED + i as u64), &StartState::default())
+                .unwrap();
+            e
+        })
+        .collect();
+    let act = vec![0.3; 2 * n];
+    for k in 0..horizon as usize {
+        b.step(&act).unwrap();
+        let last = k + 1 == horizon as usize;
+        for (i, r) in b.records().iter().enumerate() {
+            assert!(!r.reset);
+            assert_eq!(r.info.beat, k as u64 + 1);
+            assert_eq!(r.truncated || r.terminated, last, "step {k}: {r:?}");
+            assert_eq!(fp(r), fp_step(&twins[i].step([0.3, 0.3]).unwrap()));
+        }
+    }
+    assert!(b.envs().iter().all(|e| e.phase() == Phase::Ended));
+    // The next step resets instead of stepping; its action (here: out of range) is ignored.
+    let mut other = batch(task, horizon, n, 1, AutoReset::NextStep);
+    other.reset(Some(SEED), None).unwrap();
+    for _ in 0..horizon {
+        other.step(&act).unwrap();
+    }
+    b.step(&vec![0.9; 2 * n]).unwrap();
+    other.step(&vec![-5.0; 2 * n]).unwrap();
+    for (i, r) in b.records().iter().enumerate() {
+        assert!(r.reset);
+        assert_eq!(r.reward.to_bits(), 0.0f64.to_bits());
+        assert!(!r.terminated && !r.truncated);
+        assert_eq!(r.info.beat, 0);
+        assert_eq!(r.info.t, 0.0);
+        assert_eq!(bits(&r.final_obs), [0; OBS_DIM]);
+        let o = twins[i].reset(None, &StartState::default()).unwrap();
+        assert_eq!(bits(&r.obs), bits(&o), "env {i}: reset obs != single env's");
+        assert_eq!(bits(&r.obs), bits(&b.envs()[i].observe()));
+        assert_eq!(
+            fp(r),
+            fp(&other.records()[i]),
+            "the ignored action mattered"
+        );
+    }
+    assert!(b.envs().iter().all(|e| e.phase() == Phase::Running));
+    // And then the new episode runs normally.
+    b.step(&act).unwrap();
+    for (i, r) in b.records().iter().enumerate() {
+        assert!(!r.reset);
+        assert_eq!(r.info.beat, 1);
+        assert_eq!(fp(r), fp_step(&twins[i].step([0.3, 0.3]).unwrap()));
+    }
+}
+
+#[test]
+fn same_step_reset_reports_final_obs() {
+    let (task, horizon) = ("takeoff", 5);
+    let n = 4;
+    let mut b = batch(task, horizon, n, 3, AutoReset::SameStep);
+    b.reset(Some(SEED), None).unwrap();
+    let mut twins: Vec<Env> = (0..n)
+        .map(|i| {
+            let mut e = single(task, horizon);
+            e.reset(Some(SEED + i as u64), &StartState::default())
+                .unwrap();
+            e
+        })
+        .collect();
+    let act = [-0.2, 0.4];
+    let flat: Vec<f64> = (0..n).flat_map(|_| act).collect();
+    for episode in 0..2 {
+        for k in 0..horizon as usize {
+            b.step(&flat).unwrap();
+            let last = k + 1 == horizon as usize;
+            for (i, r) in b.records().iter().enumerate() {
+                let s = twins[i].step(act).unwrap();
+                // A done env's info is that of its reset state; the step's is in final_info.
+                let step_info = if last { &r.final_info } else { &r.info };
+                assert_eq!(step_info.beat, k as u64 + 1);
+                assert_eq!(r.reward.to_bits(), s.reward.to_bits());
+                assert_eq!((r.terminated, r.truncated), (s.terminated, s.truncated));
+                assert_eq!(format!("{:?}", step_info), format!("{:?}", s.info));
+                if last {
+                    assert!(
+                        r.truncated,
+                        "episode {episode}: horizon {horizon} truncates"
+                    );
+                    assert!(r.reset);
+                    assert_eq!(
+                        bits(&r.final_obs),
+                        bits(&s.obs),
+                        "final_obs is the last obs"
+                    );
+                    let o = twins[i].reset(None, &StartState::default()).unwrap();
+                    assert_eq!(bits(&r.obs), bits(&o), "obs is a fresh reset");
+                    assert_ne!(bits(&r.obs), bits(&r.final_obs));
+                    assert_eq!(b.envs()[i].phase(), Phase::Running);
+                    assert_eq!(b.envs()[i].state().t, 0.0);
+                } else {
+                    assert!(!r.reset && !r.terminated && !r.truncated);
+                    assert_eq!(bits(&r.obs), bits(&s.obs));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn non_finite_action_in_one_env_changes_no_env() {
+    let n = 5;
+    let actions = action_stream(n, 40);
+    for mode in [
+        AutoReset::NextStep,
+        AutoReset::SameStep,
+        AutoReset::Disabled,
+    ] {
+        // Horizon 12: some steps of the stream meet an env that has just ended (NextStep).
+        let horizon = if mode == AutoReset::Disabled { 200 } else { 12 };
+        let mut b = batch("takeoff", horizon, n, 2, mode);
+        let mut twin = batch("takeoff", horizon, n, 1, mode);
+        b.reset(Some(SEED), None).unwrap();
+        twin.reset(Some(SEED), None).unwrap();
+        for (k, a) in actions.iter().enumerate() {
+            if k % 3 == 0 {
+                let before = snaps_fp(&b);
+                let recs_before: Vec<String> = b.records().iter().map(fp).collect();
+                for (bad_env, comp, v) in [
+                    (k % n, 0, f64::NAN),
+                    ((k + 2) % n, 1, f64::INFINITY),
+                    (n - 1, 0, f64::NEG_INFINITY),
+                ] {
+                    let mut bad = a.clone();
+                    bad[2 * bad_env + comp] = v;
+                    let err = b.step(&bad).unwrap_err();
+                    assert!(matches!(err, SimError::Action(_)), "{mode:?}: {err:?}");
+                    assert!(
+                        err.to_string()
+                            .contains(&format!("actions[{bad_env}, {comp}]")),
+                        "the error names the env: {err}"
+                    );
+                    assert_eq!(snaps_fp(&b), before, "{mode:?} step {k}: an env changed");
+                }
+                // Wrong length.
+                assert!(matches!(b.step(&a[..2 * n - 1]), Err(SimError::Action(_))));
+                assert!(b.step(&[a.clone(), vec![0.0, 0.0]].concat()).is_err());
+                assert_eq!(snaps_fp(&b), before);
+                let recs_after: Vec<String> = b.records().iter().map(fp).collect();
+                assert_eq!(recs_after, recs_before, "{mode:?}: records changed");
+            }
+            b.step(a).unwrap();
+            twin.step(a).unwrap();
+            let got: Vec<String> = b.records().iter().map(fp).collect();
+            let want: Vec<String> = twin.records().iter().map(fp).collect();
+            assert_eq!(got, want, "{mode:?} step {k}: differs from the twin");
+        }
+        assert_eq!(snaps_fp(&b), snaps_fp(&twin));
+    }
+}
+
+#[test]
+fn disabled_mode_refuses_to_step_an_ended_env() {
+    let n = 3;
+    let horizon = 4;
+    let mut b = batch("skim", horizon, n, 2, AutoReset::Disabled);
+    assert_eq!(b.autoreset(), AutoReset::Disabled);
+    // Before any reset: an error for every mode.
+    for mode in [
+        AutoReset::NextStep,
+        AutoReset::SameStep,
+        AutoReset::Disabled,
+    ] {
+        let mut fresh = batch("skim", horizon, n, 1, mode);
+        let err = fresh.step(&vec![0.0; 2 * n]).unwrap_err();
+        assert!(matches!(err, SimError::State(_)), "{mode:?}: {err:?}");
+    }
+    b.reset(Some(SEED), None).unwrap();
+    let act = vec![-0.5; 2 * n];
+    for k in 0..horizon {
+        b.step(&act).unwrap();
+        let done = k + 1 == horizon;
+        for r in b.records() {
+            assert!(!r.reset);
+            assert_eq!(r.truncated || r.terminated, done);
+        }
+    }
+    assert!(b.envs().iter().all(|e| e.phase() == Phase::Ended));
+    let before = snaps_fp(&b);
+    let err = b.step(&act).unwrap_err();
+    assert!(matches!(err, SimError::State(_)), "{err:?}");
+    assert!(err.to_string().contains("env 0"), "{err}");
+    assert_eq!(snaps_fp(&b), before);
+
+    // Only one env ended (the others were reset with a later start): still an error, and the
+    // running envs do not move.
+    b.reset(Some(SEED), None).unwrap();
+    b.step(&act).unwrap();
+    let mut s = b.envs()[1].snapshot();
+    s.phase = Phase::Ended;
+    b.envs_mut()[1].restore(&s);
+    let before = snaps_fp(&b);
+    let err = b.step(&act).unwrap_err();
+    assert!(err.to_string().contains("env 1"), "{err}");
+    assert_eq!(snaps_fp(&b), before);
+
+    // A reset makes it usable again, the same as a fresh batch.
+    b.reset(Some(SEED), None).unwrap();
+    let mut c = batch("skim", horizon, n, 1, AutoReset::Disabled);
+    c.reset(Some(SEED), None).unwrap();
+    b.step(&act).unwrap();
+    c.step(&act).unwrap();
+    let rb: Vec<String> = b.records().iter().map(fp).collect();
+    let rc: Vec<String> = c.records().iter().map(fp).collect();
+    assert_eq!(rb, rc);
+}
+
+#[test]
+fn reset_seeds_starts_and_bad_sizes() {
+    assert!(BatchEnv::new(cfg("takeoff", 10), 0, Some(1), AutoReset::NextStep).is_err());
+    assert!(BatchEnv::new(cfg("takeoff", 10), 2, Some(0), AutoReset::NextStep).is_err());
+    let n = 4;
+    let mut b = batch("takeoff", 10, n, 2, AutoReset::NextStep);
+    assert_eq!(b.len(), n);
+    assert!(!b.is_empty());
+    b.reset(Some(SEED), None).unwrap();
+    for (i, env) in b.envs().iter().enumerate() {
+        let mut e = single("takeoff", 10);
+        e.reset(Some(SEED + i as u64), &StartState::default())
+            .unwrap();
+        assert_eq!(
+            format!("{:?}", env.snapshot()),
+            format!("{:?}", e.snapshot())
+        );
+    }
+    // Explicit start states, per env.
+    let starts: Vec<StartState> = (0..n)
+        .map(|i| StartState {
+            ydot: Some(0.01 * i as f64),
+            x: Some(i as f64 * 1e-3),
+            ..Default::default()
+        })
+        .collect();
+    b.reset(Some(SEED), Some(&starts)).unwrap();
+    for (i, env) in b.envs().iter().enumerate() {
+        assert_eq!(env.state().u[3], 0.01 * i as f64);
+        assert_eq!(env.state().u[0], i as f64 * 1e-3);
+    }
+    // Wrong number of starts, or an impossible start in one env: an error, nothing changes.
+    let before = snaps_fp(&b);
+    assert!(matches!(
+        b.reset(Some(1), Some(&starts[..n - 1])),
+        Err(SimError::Input(_))
+    ));
+    let mut bad = starts.clone();
+    bad[2].y = Some(1.0); // far above the meniscus height
+    assert!(b.reset(Some(1), Some(&bad)).is_err());
+    assert_eq!(snaps_fp(&b), before);
+    // An unseeded reset continues every env's own stream.
+    let mut e0 = single("takeoff", 10);
+    e0.reset(Some(SEED), &StartState::default()).unwrap();
+    let mut b2 = batch("takeoff", 10, 1, 1, AutoReset::NextStep);
+    b2.reset(Some(SEED), None).unwrap();
+    b2.reset(None, None).unwrap();
+    let o = e0.reset(None, &StartState::default()).unwrap();
+    assert_eq!(bits(&b2.records()[0].obs), bits(&o));
+}
+
+/// Regression: a failed reset (one impossible start) changes neither the envs nor `records()`.
+#[test]
+fn failed_reset_keeps_the_records() {
+    let n = 4;
+    let mut b = batch("takeoff", 10, n, 1, AutoReset::NextStep);
+    b.reset(Some(SEED), None).unwrap();
+    b.step(&vec![0.1; 2 * n]).unwrap();
+    let before: Vec<String> = b.records().iter().map(fp).collect();
+    let mut bad = vec![StartState::default(); n];
+    bad[2].y = Some(1.0); // env 2 above the meniscus: the reset fails
+    assert!(b.reset(Some(1), Some(&bad)).is_err());
+    let after: Vec<String> = b.records().iter().map(fp).collect();
+    assert_eq!(before, after);
+}
