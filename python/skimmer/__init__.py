@@ -5,6 +5,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 
 from . import _core
@@ -39,8 +41,8 @@ def make_vec(
     seed: "int | None" = None,
     threads: "int | None" = None,
     backend: str = "gymnasium",
-    **config: "object",
-) -> "object":
+    **config: Any,
+) -> Any:
     """``n_envs`` envs of ``env_id`` (e.g. ``"skimmer/Takeoff-v0"``) stepped natively in Rust.
 
     ``backend="gymnasium"`` gives a ``gymnasium.vector.VectorEnv``

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from typing_extensions import Self
 
-__all__ = ["Env", "simulate", "constants", "builtin_config", "__version__", "OBS_LIMIT"]
+__all__ = ["Env", "BatchEnv", "simulate", "simulate_batch", "constants", "builtin_config", "__version__", "OBS_LIMIT"]
 
 __version__: str
 """The crate version (``CARGO_PKG_VERSION``)."""
@@ -111,3 +111,73 @@ def constants(params: Optional[_Overrides] = None) -> dict[str, float]:
 
 def builtin_config(task: str) -> str:
     """The built-in task file ``envs/<task>.toml`` as text (``ValueError`` for another task)."""
+
+@final
+class BatchEnv:
+    """``n_envs`` envs of one task stepped together on a Rust thread pool (GIL released).
+
+    Env i of a reset with ``seed=s`` is seeded ``s + i``; results are bit-identical for any
+    thread count. Every returned array is freshly allocated."""
+
+    def __new__(
+        cls,
+        task: str,
+        n_envs: int,
+        overrides: Optional[_Overrides] = None,
+        config_path: Optional[str] = None,
+        threads: Optional[int] = None,
+        autoreset: str = "next_step",
+    ) -> Self: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def threads(self) -> int: ...
+    def reset(
+        self,
+        seed: Optional[int] = None,
+        y: Optional[NDArray[np.float64]] = None,
+        ydot: Optional[NDArray[np.float64]] = None,
+        xdot: Optional[NDArray[np.float64]] = None,
+        x: Optional[NDArray[np.float64]] = None,
+    ) -> tuple[NDArray[np.float32], dict[str, NDArray[Any]]]:
+        """Resets every env; returns observations ``(n_envs, 4)`` and info arrays."""
+    def step(
+        self, actions: NDArray[np.float64]
+    ) -> tuple[
+        NDArray[np.float32],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, NDArray[Any]],
+        NDArray[np.bool_],
+        Optional[NDArray[np.float32]],
+        Optional[dict[str, NDArray[Any]]],
+    ]:
+        """Steps with ``actions`` of shape ``(n_envs, 2)``: (obs, rewards, terminated, truncated,
+        infos, reset mask, final obs, final infos); the last two only with ``autoreset="same_step"``."""
+    def state(self, i: int) -> dict[str, Any]:
+        """SI state of env ``i``."""
+    @property
+    def config(self) -> dict[str, Any]: ...
+    @property
+    def constants(self) -> dict[str, float]: ...
+
+def simulate_batch(
+    q: NDArray[np.float64],
+    p: NDArray[np.float64],
+    n_wingbeats: int,
+    y0: NDArray[np.float64],
+    ydot0: NDArray[np.float64],
+    xdot0: NDArray[np.float64],
+    threads: Optional[int],
+    legs: int,
+    r: float,
+    phi: float,
+    f: float,
+    meniscus: str,
+    rtol: float,
+    wetted: bool,
+    params: Optional[_Overrides],
+) -> dict[str, Any]:
+    """Batched open-loop simulation; see ``skimmer.simulate_batch``. ``q``, ``p``: ``(B, 1)`` or
+    ``(B, n_wingbeats)``; ``y0`` NaN = rest."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Sequence
-from typing import Any, Optional
+from typing import Any, Optional, Union
 
 import gymnasium as gym
 import numpy as np
@@ -64,7 +64,7 @@ class SkimmerVecEnv(VecEnv):
         super().__init__(int(n_envs), obs_space, act_space)
         self.task = task
         self._seed: Optional[int] = seed
-        self._options: dict[str, Any] = {}
+        self._start_options: dict[str, Any] = {}
         self._actions: Optional[NDArray[np.float64]] = None
         self._ep_ret = np.zeros(self.num_envs)
         self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
@@ -76,9 +76,9 @@ class SkimmerVecEnv(VecEnv):
         seed = self._seed
         if seed is None and not self._reset_once:
             seed = int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(2))
-        obs, _ = self._batch.reset(seed, **start_columns(self._options, self.num_envs))
+        obs, _ = self._batch.reset(seed, **start_columns(self._start_options, self.num_envs))
         self._seed = None  # seeds apply to the next reset only, as in SB3
-        self._options = {}
+        self._start_options = {}
         self._reset_once = True
         self._ep_ret[:] = 0.0
         self._ep_len[:] = 0
@@ -92,6 +92,7 @@ class SkimmerVecEnv(VecEnv):
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async()")
         obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(self._actions)
+        assert final_obs is not None and final_info is not None  # same-step batch
         self._actions = None
         self._ep_ret += rew
         self._ep_len += 1
@@ -115,18 +116,18 @@ class SkimmerVecEnv(VecEnv):
     def close(self) -> None:
         self._actions = None
 
-    def seed(self, seed: Optional[int] = None) -> Sequence[Optional[int]]:  # type: ignore[override]
+    def seed(self, seed: Optional[int] = None) -> Sequence[Optional[int]]:
         if seed is None:
             seed = int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(2))
         self._seed = int(seed)
         return [int(seed) + i for i in range(self.num_envs)]
 
-    def set_options(self, options: Optional[list[dict] | dict] = None) -> None:
+    def set_options(self, options: Optional[Union[list[dict[str, Any]], dict[str, Any]]] = None) -> None:
         if isinstance(options, list):
             keys = {k for o in options for k in o}
-            self._options = {k: np.array([o[k] for o in options], dtype=np.float64) for k in keys}
+            self._start_options = {k: np.array([o[k] for o in options], dtype=np.float64) for k in keys}
         else:
-            self._options = dict(options or {})
+            self._start_options = dict(options or {})
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         return [getattr(self._views[i], attr_name) for i in self._get_indices(indices)]

@@ -65,7 +65,7 @@ def with_masks(info: dict[str, Any], n: int) -> dict[str, Any]:
     return out
 
 
-class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]):
+class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
     """``num_envs`` skimmer envs of one task, stepped in Rust (GIL released).
 
     ``threads=None`` uses all available cores; ``seed`` seeds the first ``reset()`` that gives none. ``autoreset_mode`` is ``NEXT_STEP`` (default: an
