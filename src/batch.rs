@@ -213,6 +213,19 @@ impl BatchEnv {
         }
         let chunk = self.chunk();
         let mode = self.autoreset;
+        if self.threads == 1 || n == 1 {
+            // Handing work to a pool thread costs a wake-up (~10 µs); on one worker, or for one
+            // env, stepping on the caller's thread gives the same results sooner.
+            for ((env, rec), a) in self
+                .envs
+                .iter_mut()
+                .zip(self.records.iter_mut())
+                .zip(actions.chunks(2))
+            {
+                *rec = step_one(env, [a[0], a[1]], mode)?;
+            }
+            return Ok(());
+        }
         let results: Vec<Result<(), SimError>> = self.pool.install(|| {
             self.envs
                 .par_chunks_mut(chunk)

@@ -18,10 +18,11 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from . import _core
-from .vector import as_actions, single_spaces, start_columns
+from .vector import as_actions, single_spaces, start_columns, unpack_info
 
-_INFO_KEYS = ("t", "x", "xdot", "y", "ydot", "attached", "q", "p", "effort", "wing_energy", "wing_work",
-              "breaks", "reattaches", "success", "budget_exceeded", "last_break_time", "last_reattach_time")
+# Per-env info dicts cost Python time per env and step; SB3 reads none of these, so keep the few
+# a user inspects (the full set is in the gymnasium backend's array infos).
+_INFO_KEYS = ("t", "x", "y", "attached", "q", "p", "effort", "breaks", "success", "budget_exceeded")
 
 
 class EnvView:
@@ -98,6 +99,7 @@ class SkimmerVecEnv(VecEnv):
         self._ep_len += 1
         done = term | trunc
         infos: list[dict[str, Any]] = []
+        info, final_info = unpack_info(info), unpack_info(final_info)
         cols = {k: info[k] for k in _INFO_KEYS}
         final_cols = {k: final_info[k] for k in _INFO_KEYS}
         for i in range(self.num_envs):

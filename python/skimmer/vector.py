@@ -131,13 +131,13 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
             core_seed = None
         obs, info = self._batch.reset(core_seed, **start_columns(options, self.num_envs))
         self._seeded = True
-        return obs, with_masks(info, self.num_envs)
+        return obs, with_masks(unpack_info(info), self.num_envs)
 
     def step(
         self, actions: Any
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
         obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(as_actions(actions, self.num_envs))
-        infos = with_masks(info, self.num_envs)
+        infos = with_masks(unpack_info(info), self.num_envs)
         if final_obs is not None and final_info is not None:
             # SAME_STEP, as gymnasium's SyncVectorEnv: a done env's info is its reset info; the
             # ended episode's last observation and info sit in final_obs / final_info.
@@ -149,7 +149,7 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
                 infos["final_obs"] = fo
                 infos["_final_obs"] = done
                 fi: dict[str, Any] = {}
-                for k, v in final_info.items():
+                for k, v in unpack_info(final_info).items():
                     fi[k] = v
                     fi["_" + k] = done
                 infos["final_info"] = fi
@@ -174,3 +174,13 @@ class SkimVectorEnv(SkimmerVectorEnv):
     def __init__(self, num_envs: int, **kwargs: Any) -> None:
         super().__init__(num_envs, "skim", **kwargs)
 
+
+
+def unpack_info(packed: dict[str, Any]) -> dict[str, NDArray[Any]]:
+    """The batch's packed infos (one array per dtype) as one row view per key."""
+    out: dict[str, NDArray[Any]] = {}
+    for group in ("f64", "i64", "bool"):
+        mat = packed[group]
+        for k, row in zip(packed[group + "_keys"], mat):
+            out[k] = row
+    return out

@@ -26,7 +26,7 @@ pub enum Event {
 }
 
 /// The y-interval of an attached or airborne mode (sliding has none).
-fn y_bounds(m: &Model, mode: Mode) -> Option<(f64, f64)> {
+pub fn y_bounds(m: &Model, mode: Mode) -> Option<(f64, f64)> {
     match mode {
         Mode::Free(b) => Some(b.interval(m)),
         Mode::Airborne => Some((0.0, f64::INFINITY)),

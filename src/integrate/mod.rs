@@ -287,13 +287,33 @@ pub fn advance<O: Observer>(
             stats.steps += 1;
             match find_event(m, wing, st.mode, st.fast, down, &step) {
                 Some((theta, ev)) => {
-                    let h_ev = theta * hh;
-                    let part = if theta >= 1.0 {
+                    let mut h_ev = theta * hh;
+                    let mut part = if theta >= 1.0 {
                         step
                     } else {
                         stats.rhs_evals += 6;
                         dopri5::step(&mut f, st.t, &st.u, &k1, h_ev)
                     };
+                    // The root was found on the 4th-order interpolant; polish it on the
+                    // integrated solution (Newton on y, redoing the step), so the snap onto the
+                    // switch moves the state by far less than the tolerance.
+                    if let Some((comp, level)) = switched_height(m, st.mode, ev) {
+                        for _ in 0..3 {
+                            let g = part.u1[comp] - level;
+                            let rate = part.k7[comp];
+                            if g.abs() <= 1e-2 * atol[comp] || rate == 0.0 {
+                                break;
+                            }
+                            let h_new = h_ev - g / rate;
+                            if !(h_new > 0.0 && h_new <= hh) {
+                                break;
+                            }
+                            h_ev = h_new;
+                            stats.rhs_evals += 6;
+                            part = dopri5::step(&mut f, st.t, &st.u, &k1, h_ev);
+                        }
+                    }
+                    let theta = h_ev / hh;
                     if obs.wants_steps() {
                         obs.on_step(&part, st.mode);
                     }
@@ -345,6 +365,18 @@ pub fn advance<O: Observer>(
     }
     *state = st;
     Ok(stats)
+}
+
+/// The height switch an event crosses (`None` for the others). Only these are polished: a claw
+/// bouncing on y = −H crosses it hundreds of times a wingbeat, and each snap's error would add
+/// up; the |ẋ| = c_min switch is crossed about twice a wingbeat, where the √ onset makes the
+/// interpolant poor and polishing costs ~12 % of the run time for no visible gain.
+fn switched_height(m: &Model, mode: Mode, ev: Event) -> Option<(usize, f64)> {
+    match ev {
+        Event::YLow => events::y_bounds(m, mode).map(|(lo, _)| (Y, lo)),
+        Event::YHigh => events::y_bounds(m, mode).map(|(_, hi)| (Y, hi)),
+        _ => None,
+    }
 }
 
 /// Applies the transition of event `ev` at the state's time, snapping the state exactly onto

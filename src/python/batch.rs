@@ -47,47 +47,89 @@ fn infos<'py>(py: Python<'py>, recs: &[Record]) -> PyResult<Bound<'py, PyDict>> 
     info_columns(py, recs, |r| &r.info)
 }
 
-/// The per-env infos as one array per key (`get` picks the step info or the final one).
+/// Info keys by dtype; each group travels as one fresh (keys, n_envs) array, whose rows the
+/// Python side hands out as views (two dozen small arrays per step would cost more than
+/// stepping a few envs).
+const F64_KEYS: [&str; 13] = [
+    "t",
+    "x",
+    "xdot",
+    "y",
+    "ydot",
+    "q",
+    "p",
+    "wing_work",
+    "wing_energy",
+    "effort",
+    "last_break_time",
+    "last_reattach_time",
+    "airborne_time",
+];
+const I64_KEYS: [&str; 6] = [
+    "breaks",
+    "reattaches",
+    "beat",
+    "rhs_evals",
+    "events",
+    "steps",
+];
+const BOOL_KEYS: [&str; 3] = ["attached", "success", "budget_exceeded"];
+
 fn info_columns<'py>(
     py: Python<'py>,
     recs: &[Record],
     get: impl Fn(&Record) -> &StepInfo,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let infos: Vec<&StepInfo> = recs.iter().map(get).collect();
-    let d = PyDict::new(py);
-    macro_rules! col {
-        ($f:expr) => {
-            infos
-                .iter()
-                .map(|i| $f(*i))
-                .collect::<Vec<_>>()
-                .into_pyarray(py)
-        };
+    let n = recs.len();
+    let mut f = Vec::with_capacity(F64_KEYS.len() * n);
+    let mut k = Vec::with_capacity(I64_KEYS.len() * n);
+    let mut b = Vec::with_capacity(BOOL_KEYS.len() * n);
+    for key in 0..F64_KEYS.len() {
+        f.extend(recs.iter().map(|r| {
+            let i = get(r);
+            [
+                i.t,
+                i.x,
+                i.xdot,
+                i.y,
+                i.ydot,
+                i.q,
+                i.p,
+                i.wing_work,
+                i.wing_energy,
+                i.effort,
+                i.last_break_time,
+                i.last_reattach_time,
+                i.airborne_time,
+            ][key]
+        }));
     }
-    d.set_item("t", col!(|i: &StepInfo| i.t))?;
-    d.set_item("x", col!(|i: &StepInfo| i.x))?;
-    d.set_item("xdot", col!(|i: &StepInfo| i.xdot))?;
-    d.set_item("y", col!(|i: &StepInfo| i.y))?;
-    d.set_item("ydot", col!(|i: &StepInfo| i.ydot))?;
-    d.set_item("attached", col!(|i: &StepInfo| i.attached))?;
-    d.set_item("q", col!(|i: &StepInfo| i.q))?;
-    d.set_item("p", col!(|i: &StepInfo| i.p))?;
-    d.set_item("wing_work", col!(|i: &StepInfo| i.wing_work))?;
-    d.set_item("wing_energy", col!(|i: &StepInfo| i.wing_energy))?;
-    d.set_item("effort", col!(|i: &StepInfo| i.effort))?;
-    d.set_item("breaks", col!(|i: &StepInfo| i.breaks))?;
-    d.set_item("reattaches", col!(|i: &StepInfo| i.reattaches))?;
-    d.set_item("airborne_time", col!(|i: &StepInfo| i.airborne_time))?;
-    d.set_item("last_break_time", col!(|i: &StepInfo| i.last_break_time))?;
-    d.set_item(
-        "last_reattach_time",
-        col!(|i: &StepInfo| i.last_reattach_time),
-    )?;
-    d.set_item("success", col!(|i: &StepInfo| i.success))?;
-    d.set_item("budget_exceeded", col!(|i: &StepInfo| i.budget_exceeded))?;
-    d.set_item("beat", col!(|i: &StepInfo| i.beat))?;
-    d.set_item("rhs_evals", col!(|i: &StepInfo| i.stats.rhs_evals))?;
-    d.set_item("events", col!(|i: &StepInfo| i.stats.events))?;
+    for key in 0..I64_KEYS.len() {
+        k.extend(recs.iter().map(|r| {
+            let i = get(r);
+            [
+                i.breaks as i64,
+                i.reattaches as i64,
+                i.beat as i64,
+                i.stats.rhs_evals as i64,
+                i.stats.events as i64,
+                (i.stats.steps + i.stats.rejected) as i64,
+            ][key]
+        }));
+    }
+    for key in 0..BOOL_KEYS.len() {
+        b.extend(recs.iter().map(|r| {
+            let i = get(r);
+            [i.attached, i.success, i.budget_exceeded][key]
+        }));
+    }
+    let d = PyDict::new(py);
+    d.set_item("f64_keys", F64_KEYS.to_vec())?;
+    d.set_item("f64", f.into_pyarray(py).reshape([F64_KEYS.len(), n])?)?;
+    d.set_item("i64_keys", I64_KEYS.to_vec())?;
+    d.set_item("i64", k.into_pyarray(py).reshape([I64_KEYS.len(), n])?)?;
+    d.set_item("bool_keys", BOOL_KEYS.to_vec())?;
+    d.set_item("bool", b.into_pyarray(py).reshape([BOOL_KEYS.len(), n])?)?;
     Ok(d)
 }
 
