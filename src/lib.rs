@@ -2,6 +2,7 @@
 //! reinforcement-learning environment. Pure-Rust core; the pyo3 bindings live in `python/`
 //! behind the `python` feature.
 
+pub mod analysis;
 pub mod batch;
 pub mod config;
 pub mod contact;

@@ -202,6 +202,11 @@ pub struct Row {
     pub y0: Option<f64>,
     pub ydot0: f64,
     pub xdot0: f64,
+    /// Per-row overrides of the wingbeat frequency, the force ratio r and the stroke phase
+    /// (the parameters the take-off maps sweep); `None` keeps the base setup's.
+    pub frequency: Option<f64>,
+    pub r: Option<f64>,
+    pub phi: Option<f64>,
 }
 
 /// Many open-loop runs of `base`'s parameters at once, in parallel over `threads` workers
@@ -225,6 +230,15 @@ pub fn simulate_batch(
                 setup.y0 = row.y0;
                 setup.ydot0 = row.ydot0;
                 setup.xdot0 = row.xdot0;
+                if let Some(f) = row.frequency {
+                    setup.params.frequency = f;
+                }
+                if let Some(r) = row.r {
+                    setup.params.r = r;
+                }
+                if let Some(phi) = row.phi {
+                    setup.phi = phi;
+                }
                 simulate(&setup, &row.q, &row.p, n)
             })
             .collect()

@@ -11,11 +11,11 @@ import gymnasium as gym
 
 from . import _core
 from .env import SkimEnv, SkimmerEnv, TakeoffEnv
-from .simulate import constants, simulate, simulate_batch
+from .simulate import constants, lyapunov, simulate, simulate_batch
 
 __version__: str = _core.__version__
 
-__all__ = ["SkimEnv", "SkimmerEnv", "TakeoffEnv", "simulate", "simulate_batch", "constants", "make_vec", "__version__"]
+__all__ = ["SkimEnv", "SkimmerEnv", "TakeoffEnv", "simulate", "simulate_batch", "lyapunov", "constants", "make_vec", "__version__"]
 
 
 def _register() -> None:

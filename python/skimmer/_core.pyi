@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from typing_extensions import Self
 
-__all__ = ["Env", "BatchEnv", "simulate", "simulate_batch", "constants", "builtin_config", "__version__", "OBS_LIMIT"]
+__all__ = ["Env", "BatchEnv", "simulate", "simulate_batch", "lyapunov", "constants", "builtin_config", "__version__", "OBS_LIMIT"]
 
 __version__: str
 """The crate version (``CARGO_PKG_VERSION``)."""
@@ -178,6 +178,28 @@ def simulate_batch(
     rtol: float,
     wetted: bool,
     params: Optional[_Overrides],
+    row_f: Optional[NDArray[np.float64]] = None,
+    row_r: Optional[NDArray[np.float64]] = None,
+    row_phi: Optional[NDArray[np.float64]] = None,
 ) -> dict[str, Any]:
     """Batched open-loop simulation; see ``skimmer.simulate_batch``. ``q``, ``p``: ``(B, 1)`` or
     ``(B, n_wingbeats)``; ``y0`` NaN = rest."""
+
+def lyapunov(
+    q: NDArray[np.float64],
+    p: float,
+    transient: int,
+    beats: int,
+    d0: float,
+    threads: Optional[int],
+    legs: int,
+    r: float,
+    phi: float,
+    f: float,
+    meniscus: str,
+    rtol: float,
+    wetted: bool,
+    params: Optional[_Overrides],
+    y0: Optional[float] = None,
+) -> dict[str, Any]:
+    """Largest Lyapunov exponents; see ``skimmer.lyapunov``."""

@@ -84,9 +84,9 @@ def simulate_batch(
     xdot0: ArrayLike = 0.0,
     threads: Optional[int] = None,
     legs: int = 4,
-    r: float = 0.15,
-    phi: float = math.pi / 2,
-    f: float = 116.0,
+    r: ArrayLike = 0.15,
+    phi: ArrayLike = math.pi / 2,
+    f: ArrayLike = 116.0,
     meniscus: str = "literal",
     rtol: float = 1e-10,
     wetted: bool = False,
@@ -95,7 +95,8 @@ def simulate_batch(
     """Many open-loop runs at once, in parallel in Rust (``threads=None``: all cores).
 
     Rows b = 0…B−1: ``q``, ``p`` of shape ``(B,)`` (held) or ``(B, n_wingbeats)`` (schedules);
-    ``y0`` (``None`` or NaN entries: rest), ``ydot0``, ``xdot0`` scalars or ``(B,)``. Returns
+    ``y0`` (``None`` or NaN entries: rest), ``ydot0``, ``xdot0``, and ``f``, ``r``, ``phi`` (for
+    parameter sweeps such as take-off maps) scalars or ``(B,)``. Returns
     arrays ``t, x, xdot, y, ydot, attached`` of shape ``(B, n_wingbeats + 1)`` and per-row lists
     ``takeoff_times``, ``reattach_times``; row b equals ``simulate`` of row b, bit for bit.
     """
@@ -121,8 +122,47 @@ def simulate_batch(
         a = np.full(b, default) if v is None else np.broadcast_to(np.asarray(v, dtype=np.float64), (b,))
         return np.ascontiguousarray(a, dtype=np.float64)
 
+    def per_row(v: ArrayLike) -> Optional[np.ndarray]:
+        a = np.asarray(v, dtype=np.float64)
+        return None if a.ndim == 0 else col("f/r/phi", a, 0.0)
+
+    def scalar(v: ArrayLike) -> float:
+        return float(np.asarray(v, dtype=np.float64).flat[0])
+
     return _core.simulate_batch(
         rows("q", qa), rows("p", pa), n, col("y0", y0, math.nan), col("ydot0", ydot0, 0.0),
-        col("xdot0", xdot0, 0.0), threads, int(legs), float(r), float(phi), float(f), str(meniscus),
-        float(rtol), bool(wetted), params,
+        col("xdot0", xdot0, 0.0), threads, int(legs), scalar(r), scalar(phi), scalar(f), str(meniscus),
+        float(rtol), bool(wetted), params, per_row(f), per_row(r), per_row(phi),
+    )
+
+
+def lyapunov(
+    q: ArrayLike,
+    p: float = 1.0,
+    *,
+    transient: int = 100,
+    beats: int = 300,
+    d0: float = 1e-7,
+    threads: Optional[int] = None,
+    legs: int = 4,
+    r: float = 0.15,
+    phi: float = math.pi / 2,
+    f: float = 116.0,
+    meniscus: str = "literal",
+    rtol: float = 1e-10,
+    wetted: bool = False,
+    y0: Optional[float] = None,
+    params: Optional[dict[str, Any]] = None,
+) -> dict[str, Any]:
+    """Largest Lyapunov exponent (1/s) of the vertical motion for each q (constant q, p), from
+    rest (or ``y0``), after ``transient`` wingbeats, over ``beats`` wingbeats; two-trajectory
+    method renormalised every wingbeat at separation ``d0`` in the scaled (y/H, ẏ/2πfH) plane.
+
+    Returns arrays ``q``, ``exponent`` (−inf: both trajectories came to rest on a switch — a
+    superstable orbit; NaN: took off during the transient), ``beats`` averaged, ``broke``."""
+    qa = np.ascontiguousarray(np.atleast_1d(np.asarray(q, dtype=np.float64)))
+    return _core.lyapunov(
+        qa, float(p), _n_wingbeats(transient), _n_wingbeats(beats), float(d0), threads, int(legs),
+        float(r), float(phi), float(f), str(meniscus), float(rtol), bool(wetted), params,
+        None if y0 is None else float(y0),
     )

@@ -322,7 +322,7 @@ impl PyBatchEnv {
 
 /// Batched open-loop simulation: rows of q / p schedules (shape (B,) or (B, n)) and starts.
 #[pyfunction]
-#[pyo3(signature = (q, p, n_wingbeats, y0, ydot0, xdot0, threads, legs, r, phi, f, meniscus, rtol, wetted, params))]
+#[pyo3(signature = (q, p, n_wingbeats, y0, ydot0, xdot0, threads, legs, r, phi, f, meniscus, rtol, wetted, params, row_f=None, row_r=None, row_phi=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
@@ -341,6 +341,9 @@ pub fn simulate_batch<'py>(
     rtol: f64,
     wetted: bool,
     params: Option<&Bound<'py, PyDict>>,
+    row_f: Option<PyReadonlyArray1<'py, f64>>,
+    row_r: Option<PyReadonlyArray1<'py, f64>>,
+    row_phi: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let setup = sim_setup(legs, r, phi, f, meniscus, rtol, wetted, params)?;
     let (qa, pa) = (q.as_array(), p.as_array());
@@ -351,8 +354,14 @@ pub fn simulate_batch<'py>(
             "q, p, y0, ydot0, xdot0 must all have {b} rows"
         )));
     }
+    let row_f = optional_column("f", row_f, b)?;
+    let row_r = optional_column("r", row_r, b)?;
+    let row_phi = optional_column("phi", row_phi, b)?;
     let rows: Vec<Row> = (0..b)
         .map(|i| Row {
+            frequency: row_f.as_ref().map(|c| c[i]),
+            r: row_r.as_ref().map(|c| c[i]),
+            phi: row_phi.as_ref().map(|c| c[i]),
             q: qa.row(i).to_vec(),
             p: pa.row(i).to_vec(),
             y0: (!y0[i].is_nan()).then_some(y0[i]),
@@ -395,5 +404,59 @@ pub fn simulate_batch<'py>(
     }
     d.set_item("takeoff_times", tt)?;
     d.set_item("reattach_times", rt)?;
+    Ok(d)
+}
+
+/// Largest Lyapunov exponents for many q at once; see `skimmer.lyapunov`.
+#[pyfunction]
+#[pyo3(signature = (q, p, transient, beats, d0, threads, legs, r, phi, f, meniscus, rtol, wetted, params, y0=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn lyapunov<'py>(
+    py: Python<'py>,
+    q: PyReadonlyArray1<'py, f64>,
+    p: f64,
+    transient: usize,
+    beats: usize,
+    d0: f64,
+    threads: Option<usize>,
+    legs: u32,
+    r: f64,
+    phi: f64,
+    f: f64,
+    meniscus: &str,
+    rtol: f64,
+    wetted: bool,
+    params: Option<&Bound<'py, PyDict>>,
+    y0: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut setup = sim_setup(legs, r, phi, f, meniscus, rtol, wetted, params)?;
+    setup.y0 = y0;
+    let qs = q.as_slice()?.to_vec();
+    let res = py
+        .detach(|| crate::analysis::lyapunov_batch(&setup, &qs, p, transient, beats, d0, threads))
+        .map_err(sim_err)?;
+    let d = PyDict::new(py);
+    d.set_item("q", qs.into_pyarray(py))?;
+    d.set_item(
+        "exponent",
+        res.iter()
+            .map(|l| l.exponent)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "beats",
+        res.iter()
+            .map(|l| l.beats as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "broke",
+        res.iter()
+            .map(|l| l.broke)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
     Ok(d)
 }
