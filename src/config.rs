@@ -214,6 +214,11 @@ impl TaskConfig {
         Ok(cfg)
     }
 
+    /// The whole resolved config as a task file ([`TaskConfig::from_toml_str`] reads it back).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a TaskConfig always serialises")
+    }
+
     /// Reads `path` (a task file) and applies `overrides`.
     pub fn from_file(path: &Path, overrides: &toml::Table) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {

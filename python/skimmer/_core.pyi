@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from typing_extensions import Self
 
-__all__ = ["Env", "BatchEnv", "simulate", "simulate_batch", "lyapunov", "constants", "builtin_config", "__version__", "OBS_LIMIT"]
+__all__ = ["Env", "BatchEnv", "simulate", "simulate_batch", "lyapunov", "constants", "builtin_config", "_debug_panic", "__version__", "OBS_LIMIT"]
 
 __version__: str
 """The crate version (``CARGO_PKG_VERSION``)."""
@@ -70,6 +70,13 @@ class Env:
     def state(self) -> dict[str, Any]:
         """The SI state: ``t``, ``x``, ``xdot``, ``y``, ``ydot`` (float) and ``attached``
         (bool)."""
+    def get_state(self) -> bytes:
+        """The exact dynamical state and random stream."""
+    def set_state(self, state: bytes) -> None:
+        """Restores ``get_state()``: the next steps are bit-identical."""
+    def __reduce__(self) -> tuple[Any, tuple[str, bytes]]: ...
+    @staticmethod
+    def _restore(config: str, state: bytes) -> Env: ...
 
     @property
     def config(self) -> dict[str, Any]:
@@ -108,6 +115,9 @@ def simulate(
 
 def constants(params: Optional[_Overrides] = None) -> dict[str, float]:
     """The model constants of a parameter set (``params``: overrides of envs/beetle.toml)."""
+
+def _debug_panic(msg: str) -> None:
+    """Panics inside the Rust guard on purpose: raises ``RuntimeError`` (tests only)."""
 
 def builtin_config(task: str) -> str:
     """The built-in task file ``envs/<task>.toml`` as text (``ValueError`` for another task)."""
@@ -157,6 +167,13 @@ class BatchEnv:
         infos, reset mask, final obs, final infos); the last two only with ``autoreset="same_step"``."""
     def state(self, i: int) -> dict[str, Any]:
         """SI state of env ``i``."""
+    def get_state(self) -> list[bytes]:
+        """Every env's exact state."""
+    def set_state(self, states: Sequence[bytes]) -> None:
+        """Restores ``get_state()``; on a bad state no env changes."""
+    def __reduce__(self) -> tuple[Any, tuple[str, int, int, str, list[bytes]]]: ...
+    @staticmethod
+    def _restore(config: str, n_envs: int, threads: int, autoreset: str, states: Sequence[bytes]) -> BatchEnv: ...
     @property
     def config(self) -> dict[str, Any]: ...
     @property

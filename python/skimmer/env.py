@@ -103,6 +103,14 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         self._last_qp = (info["q"], info["p"])
         return obs, float(reward), bool(terminated), bool(truncated), info
 
+    def get_state(self) -> bytes:
+        """The exact dynamical state and random stream (restore with :meth:`set_state`: the next
+        steps are bit-identical). Pickling and ``copy.deepcopy`` carry the same state."""
+        return bytes(self._core.get_state())
+
+    def set_state(self, state: bytes) -> None:
+        self._core.set_state(state)
+
     def render(self) -> Optional[NDArray[np.uint8]]:
         if self.render_mode != "rgb_array":
             return None

@@ -156,6 +156,13 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
                 infos["_final_info"] = done
         return obs, rew, term, trunc, infos
 
+    def get_state(self) -> list[bytes]:
+        """Every env's exact state (see :meth:`skimmer.SkimmerEnv.get_state`)."""
+        return [bytes(b) for b in self._batch.get_state()]
+
+    def set_state(self, states: list[bytes]) -> None:
+        self._batch.set_state(states)
+
     def state(self, i: int) -> dict[str, Any]:
         """SI state of env ``i``."""
         return dict(self._batch.state(i))

@@ -4,6 +4,7 @@
 //! never makes the wing force jump: it is 0 there whatever the action.
 
 pub mod obs;
+pub mod snapshot;
 pub mod task;
 
 use rand::{Rng, SeedableRng};

@@ -10,11 +10,11 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList};
 
-use super::{config_err, dict_to_table, model_constants, sim_err, sim_setup};
+use super::{config_err, dict_to_table, guard, model_constants, sim_err, sim_setup};
 use crate::batch::{AutoReset, BatchEnv, Record};
-use crate::env::{StartState, StepInfo, OBS_DIM};
+use crate::env::{EnvSnapshot, StartState, StepInfo, OBS_DIM};
 use crate::sim::{simulate_batch as core_simulate_batch, Row};
 use crate::TaskConfig;
 
@@ -238,8 +238,10 @@ impl PyBatchEnv {
                 .collect()
         });
         let inner = &mut self.inner;
-        py.detach(|| inner.reset(seed, starts.as_deref()))
-            .map_err(sim_err)?;
+        guard(|| {
+            py.detach(|| inner.reset(seed, starts.as_deref()))
+                .map_err(sim_err)
+        })?;
         let recs = self.inner.records();
         Ok((obs_matrix(py, recs, false)?, infos(py, recs)?))
     }
@@ -265,7 +267,7 @@ impl PyBatchEnv {
         }
         let flat: Vec<f64> = arr.as_array().iter().copied().collect();
         let inner = &mut self.inner;
-        py.detach(|| inner.step(&flat)).map_err(sim_err)?;
+        guard(|| py.detach(|| inner.step(&flat)).map_err(sim_err))?;
         let recs = self.inner.records();
         let same_step = self.inner.autoreset() == AutoReset::SameStep;
         let final_obs = if same_step {
@@ -288,6 +290,85 @@ impl PyBatchEnv {
             final_obs,
             final_info,
         ))
+    }
+
+    /// Every env's exact state (bytes each; see `Env.get_state`).
+    fn get_state<'py>(&self, py: Python<'py>) -> Vec<Bound<'py, PyBytes>> {
+        self.inner
+            .envs()
+            .iter()
+            .map(|e| PyBytes::new(py, &e.snapshot().to_bytes()))
+            .collect()
+    }
+
+    /// Restores `get_state()`; on a bad state (or count) no env changes.
+    fn set_state(&mut self, states: Vec<Vec<u8>>) -> PyResult<()> {
+        if states.len() != self.inner.len() {
+            return Err(PyValueError::new_err(format!(
+                "{} states for {} envs",
+                states.len(),
+                self.inner.len()
+            )));
+        }
+        let snaps: Vec<EnvSnapshot> = states
+            .iter()
+            .map(|b| EnvSnapshot::from_bytes(b))
+            .collect::<Result<_, _>>()
+            .map_err(sim_err)?;
+        for (env, s) in self.inner.envs_mut().iter_mut().zip(&snaps) {
+            env.restore(s);
+        }
+        Ok(())
+    }
+
+    /// Pickling (and `copy.deepcopy`): config, size, threads, autoreset mode and exact states.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (String, usize, usize, &'static str, Vec<Bound<'py, PyBytes>>),
+    )> {
+        let py = slf.py();
+        let this = slf.borrow();
+        let ctor = slf.get_type().getattr("_restore")?;
+        let mode = match this.inner.autoreset() {
+            AutoReset::NextStep => "next_step",
+            AutoReset::SameStep => "same_step",
+            AutoReset::Disabled => "disabled",
+        };
+        Ok((
+            ctor,
+            (
+                this.inner.envs()[0].config().to_toml_string(),
+                this.inner.len(),
+                this.inner.threads(),
+                mode,
+                this.get_state(py),
+            ),
+        ))
+    }
+
+    /// Rebuilds a batch from `__reduce__`'s parts.
+    #[staticmethod]
+    fn _restore(
+        config: &str,
+        n_envs: usize,
+        threads: usize,
+        autoreset: &str,
+        states: Vec<Vec<u8>>,
+    ) -> PyResult<Self> {
+        let cfg = TaskConfig::from_toml_str(config, &toml::Table::new()).map_err(config_err)?;
+        let mode = match autoreset {
+            "same_step" => AutoReset::SameStep,
+            "disabled" => AutoReset::Disabled,
+            _ => AutoReset::NextStep,
+        };
+        let mut b = PyBatchEnv {
+            inner: BatchEnv::new(cfg, n_envs, Some(threads), mode).map_err(config_err)?,
+        };
+        b.set_state(states)?;
+        Ok(b)
     }
 
     /// SI state of env `i`.
@@ -369,9 +450,10 @@ pub fn simulate_batch<'py>(
             xdot0: xdot0[i],
         })
         .collect();
-    let results = py
-        .detach(|| core_simulate_batch(&setup, &rows, n_wingbeats, threads))
-        .map_err(sim_err)?;
+    let results = guard(|| {
+        py.detach(|| core_simulate_batch(&setup, &rows, n_wingbeats, threads))
+            .map_err(sim_err)
+    })?;
     let mut out: Vec<crate::sim::SimResult> = Vec::with_capacity(b);
     for (i, res) in results.into_iter().enumerate() {
         out.push(res.map_err(|e| PyValueError::new_err(format!("row {i}: {e}")))?);
@@ -432,9 +514,10 @@ pub fn lyapunov<'py>(
     let mut setup = sim_setup(legs, r, phi, f, meniscus, rtol, wetted, params)?;
     setup.y0 = y0;
     let qs = q.as_slice()?.to_vec();
-    let res = py
-        .detach(|| crate::analysis::lyapunov_batch(&setup, &qs, p, transient, beats, d0, threads))
-        .map_err(sim_err)?;
+    let res = guard(|| {
+        py.detach(|| crate::analysis::lyapunov_batch(&setup, &qs, p, transient, beats, d0, threads))
+            .map_err(sim_err)
+    })?;
     let d = PyDict::new(py);
     d.set_item("q", qs.into_pyarray(py))?;
     d.set_item(

@@ -7,13 +7,37 @@ use std::path::PathBuf;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
-use crate::env::{Env, StartState, StepResult};
+use crate::env::{Env, EnvSnapshot, StartState, StepResult};
 use crate::error::{ConfigError, SimError};
 use crate::params::{Meniscus, Params};
 use crate::sim::{simulate as core_simulate, SimSetup};
 use crate::{SolverOptions, TaskConfig};
+
+/// Runs `f`, turning a Rust panic into a Python `RuntimeError` (pyo3 would raise
+/// `PanicException`, a `BaseException` that `except Exception` does not catch).
+pub(crate) fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(payload) => {
+            let msg = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(PyRuntimeError::new_err(format!(
+                "internal error in skimmer's Rust core (please report): {msg}"
+            )))
+        }
+    }
+}
+
+/// Panics on purpose inside the guard (for the tests of panic handling).
+#[pyfunction]
+fn _debug_panic(msg: &str) -> PyResult<()> {
+    guard(|| panic!("{msg}"))
+}
 
 pub(crate) fn config_err(e: ConfigError) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -128,6 +152,9 @@ fn read_action(a: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
     Ok([v[0], v[1]])
 }
 
+/// What `__reduce__` returns: the constructor and its (config, state) arguments.
+type Reduced<'py> = (Bound<'py, PyAny>, (String, Bound<'py, PyBytes>));
+
 /// One skimmer environment (a wingbeat per step). Wrapped by `skimmer.SkimmerEnv`.
 #[pyclass(name = "Env", module = "skimmer._core")]
 struct PyEnv {
@@ -216,7 +243,8 @@ impl PyEnv {
         x: Option<f64>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let start = StartState { y, ydot, xdot, x };
-        let obs = self.inner.reset(seed, &start).map_err(sim_err)?;
+        let inner = &mut self.inner;
+        let obs = guard(|| inner.reset(seed, &start).map_err(sim_err))?;
         Ok(obs_array(py, &obs))
     }
 
@@ -228,7 +256,7 @@ impl PyEnv {
     ) -> PyResult<StepTuple<'py>> {
         let a = read_action(action)?;
         let inner = &mut self.inner;
-        let r = py.detach(|| inner.step(a)).map_err(sim_err)?;
+        let r = guard(|| py.detach(|| inner.step(a)).map_err(sim_err))?;
         Ok((
             obs_array(py, &r.obs),
             r.reward,
@@ -256,6 +284,40 @@ impl PyEnv {
         d.set_item("ydot", s.u[3])?;
         d.set_item("attached", s.attached())?;
         Ok(d)
+    }
+
+    /// The env's whole dynamical state and random stream as bytes (see `set_state`).
+    fn get_state<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.inner.snapshot().to_bytes())
+    }
+
+    /// Restores a `get_state()`: the next steps are bit-identical to the original's.
+    fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
+        let snap = EnvSnapshot::from_bytes(state).map_err(sim_err)?;
+        self.inner.restore(&snap);
+        Ok(())
+    }
+
+    /// Pickling (and `copy.deepcopy`): the resolved config and the exact state.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        let py = slf.py();
+        let this = slf.borrow();
+        let ctor = slf.get_type().getattr("_restore")?;
+        Ok((
+            ctor,
+            (this.inner.config().to_toml_string(), this.get_state(py)),
+        ))
+    }
+
+    /// Rebuilds an env from `__reduce__`'s parts.
+    #[staticmethod]
+    fn _restore(config: &str, state: &[u8]) -> PyResult<Self> {
+        let cfg = TaskConfig::from_toml_str(config, &toml::Table::new()).map_err(config_err)?;
+        let mut env = PyEnv {
+            inner: Env::new(cfg).map_err(config_err)?,
+        };
+        env.set_state(state)?;
+        Ok(env)
     }
 
     /// The whole config as nested dicts.
@@ -389,9 +451,10 @@ fn simulate<'py>(
     setup.dense_per_beat = dense_per_beat;
     let qv = q.as_slice()?.to_vec();
     let pv = p.as_slice()?.to_vec();
-    let res = py
-        .detach(|| core_simulate(&setup, &qv, &pv, n_wingbeats))
-        .map_err(sim_err)?;
+    let res = guard(|| {
+        py.detach(|| core_simulate(&setup, &qv, &pv, n_wingbeats))
+            .map_err(sim_err)
+    })?;
     let d = PyDict::new(py);
     d.set_item("t", res.t.into_pyarray(py))?;
     d.set_item("x", res.x.into_pyarray(py))?;
@@ -442,6 +505,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(constants, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_config, m)?)?;
+    m.add_function(wrap_pyfunction!(_debug_panic, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OBS_LIMIT", crate::env::obs::OBS_LIMIT)?;
     Ok(())

@@ -1,0 +1,166 @@
+//! A byte encoding of [`EnvSnapshot`], for pickling and exact replay across processes.
+//!
+//! Layout (little endian): magic `SKS1`, t, the 5 state components and the step suggestion h
+//! (f64), mode code (u8) and fast flag (u8), beat (u64), phase (u8), last break and last
+//! re-attachment (f64, NaN = none), then the ChaCha8 stream: seed (32 bytes), stream (u64) and
+//! word position (u128). Nothing else is needed for the next steps to be bit-identical.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{EnvSnapshot, Phase};
+use crate::contact::{Level, Mode};
+use crate::error::SimError;
+use crate::forces::Branch;
+use crate::integrate::SimState;
+
+const MAGIC: &[u8; 4] = b"SKS1";
+/// Encoded length in bytes.
+pub const LEN: usize = 4 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32 + 8 + 16;
+
+fn mode_code(m: Mode) -> u8 {
+    match m {
+        Mode::Free(Branch::Below) => 0,
+        Mode::Free(Branch::Lower) => 1,
+        Mode::Free(Branch::Upper) => 2,
+        Mode::Free(Branch::Above) => 3,
+        Mode::Sliding(Level::MinusH) => 4,
+        Mode::Sliding(Level::Zero) => 5,
+        Mode::Airborne => 6,
+    }
+}
+
+fn mode_of(c: u8) -> Option<Mode> {
+    Some(match c {
+        0 => Mode::Free(Branch::Below),
+        1 => Mode::Free(Branch::Lower),
+        2 => Mode::Free(Branch::Upper),
+        3 => Mode::Free(Branch::Above),
+        4 => Mode::Sliding(Level::MinusH),
+        5 => Mode::Sliding(Level::Zero),
+        6 => Mode::Airborne,
+        _ => return None,
+    })
+}
+
+impl EnvSnapshot {
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::with_capacity(LEN);
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&self.sim.t.to_le_bytes());
+        for v in self.sim.u {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b.extend_from_slice(&self.sim.h.to_le_bytes());
+        b.push(mode_code(self.sim.mode));
+        b.push(self.sim.fast as u8);
+        b.extend_from_slice(&self.beat.to_le_bytes());
+        b.push(match self.phase {
+            Phase::NeedsReset => 0,
+            Phase::Running => 1,
+            Phase::Ended => 2,
+        });
+        b.extend_from_slice(&self.last_break.unwrap_or(f64::NAN).to_le_bytes());
+        b.extend_from_slice(&self.last_reattach.unwrap_or(f64::NAN).to_le_bytes());
+        b.extend_from_slice(&self.rng.get_seed());
+        b.extend_from_slice(&self.rng.get_stream().to_le_bytes());
+        b.extend_from_slice(&self.rng.get_word_pos().to_le_bytes());
+        b
+    }
+
+    pub fn from_bytes(b: &[u8]) -> Result<Self, SimError> {
+        let bad = |why: &str| SimError::Input(format!("not a skimmer env state: {why}"));
+        if b.len() != LEN || &b[..4] != MAGIC {
+            return Err(bad("wrong length or magic"));
+        }
+        let mut at = 4;
+        let mut f64_ = || {
+            let v = f64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
+            at += 8;
+            v
+        };
+        let t = f64_();
+        let mut u = [0.0; 5];
+        for v in &mut u {
+            *v = f64_();
+        }
+        let h = f64_();
+        let mode = mode_of(b[at]).ok_or_else(|| bad("mode code"))?;
+        let fast = b[at + 1] != 0;
+        at += 2;
+        let beat = u64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
+        at += 8;
+        let phase = match b[at] {
+            0 => Phase::NeedsReset,
+            1 => Phase::Running,
+            2 => Phase::Ended,
+            _ => return Err(bad("phase code")),
+        };
+        at += 1;
+        let opt = |v: f64| (!v.is_nan()).then_some(v);
+        let lb = f64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
+        let lr = f64::from_le_bytes(b[at + 8..at + 16].try_into().expect("8 bytes"));
+        at += 16;
+        let seed: [u8; 32] = b[at..at + 32].try_into().expect("32 bytes");
+        at += 32;
+        let stream = u64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
+        at += 8;
+        let word_pos = u128::from_le_bytes(b[at..at + 16].try_into().expect("16 bytes"));
+        if !(t.is_finite() && u.iter().all(|v| v.is_finite()) && h.is_finite()) {
+            return Err(bad("non-finite state"));
+        }
+        let mut rng = ChaCha8Rng::from_seed(seed);
+        rng.set_stream(stream);
+        rng.set_word_pos(word_pos);
+        Ok(EnvSnapshot {
+            sim: SimState {
+                t,
+                u,
+                mode,
+                fast,
+                h,
+            },
+            rng,
+            beat,
+            phase,
+            last_break: opt(lb),
+            last_reattach: opt(lr),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{Env, StartState};
+    use crate::TaskConfig;
+
+    #[test]
+    fn bytes_round_trip_replays_exactly() {
+        let cfg = TaskConfig::builtin("takeoff", &toml::Table::new()).unwrap();
+        let mut a = Env::new(cfg.clone()).unwrap();
+        a.reset(Some(5), &StartState::default()).unwrap();
+        for _ in 0..7 {
+            a.step([0.9, -0.3]).unwrap();
+        }
+        let bytes = a.snapshot().to_bytes();
+        assert_eq!(bytes.len(), LEN);
+        let mut b = Env::new(cfg).unwrap();
+        b.restore(&EnvSnapshot::from_bytes(&bytes).unwrap());
+        for _ in 0..30 {
+            let (ra, rb) = (a.step([1.0, -1.0]), b.step([1.0, -1.0]));
+            match (ra, rb) {
+                (Ok(x), Ok(y)) => assert_eq!(format!("{x:?}"), format!("{y:?}")),
+                (Err(_), Err(_)) => break,
+                _ => panic!("diverged"),
+            }
+        }
+        // The random stream continues identically too.
+        let (oa, ob) = (
+            a.reset(None, &StartState::default()).unwrap(),
+            b.reset(None, &StartState::default()).unwrap(),
+        );
+        assert_eq!(oa, ob);
+        assert!(EnvSnapshot::from_bytes(&bytes[..10]).is_err());
+    }
+}
