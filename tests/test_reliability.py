@@ -100,3 +100,11 @@ def test_rust_panic_becomes_runtime_error_and_env_stays_usable() -> None:
         _core._debug_panic("on purpose")
     obs, *_ = env.step(ACT)
     assert np.all(np.isfinite(obs))
+
+
+def test_short_soak_has_no_nan_and_no_panic() -> None:
+    from skimmer.soak import soak
+
+    s = soak(40_000, n_envs=64, seed=3)
+    assert s["wingbeats"] >= 40_000
+    assert s["non_finite"] == 0 and s["panics"] == 0

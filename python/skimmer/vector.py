@@ -90,7 +90,8 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
     ) -> None:
         if render_mode is not None:
             raise ValueError("the native vector env does not render; use gymnasium.make for a rendered env")
-        mode = AutoresetMode(autoreset_mode)
+        by_name = {v: k for k, v in _MODES.items()}
+        mode = by_name[autoreset_mode] if autoreset_mode in by_name else AutoresetMode(autoreset_mode)
         if mode not in _MODES:
             raise ValueError(f"unsupported autoreset_mode {autoreset_mode!r}")
         self.task = task
