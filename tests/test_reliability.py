@@ -108,3 +108,28 @@ def test_short_soak_has_no_nan_and_no_panic() -> None:
     s = soak(40_000, n_envs=64, seed=3)
     assert s["wingbeats"] >= 40_000
     assert s["non_finite"] == 0 and s["panics"] == 0
+
+
+DIGEST = """
+import hashlib, numpy as np, skimmer
+v = skimmer.make_vec("skimmer/Takeoff-v0", 16, seed=123, threads={threads})
+v.reset()
+rng = np.random.default_rng(9)
+h = hashlib.sha256()
+for _ in range(100):
+    o, r, te, tr, _ = v.step(rng.uniform(-1, 1, (16, 2)))
+    h.update(o.tobytes()); h.update(r.tobytes()); h.update(te.tobytes()); h.update(tr.tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_seeds_replay_bit_identically_across_processes_and_thread_counts() -> None:
+    import subprocess
+    import sys
+
+    digests = {
+        subprocess.run([sys.executable, "-c", DIGEST.format(threads=t)], capture_output=True, text=True,
+                       check=True).stdout.strip()
+        for t in (1, 2, 1)
+    }
+    assert len(digests) == 1
