@@ -3,11 +3,11 @@
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
-PYDEPS := maturin numpy gymnasium stable-baselines3 matplotlib scipy pytest hypothesis
+PYDEPS := maturin numpy gymnasium stable-baselines3 matplotlib scipy pytest hypothesis tqdm rich pyyaml moviepy tensorboard
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: demo test build cargo-test pytest bench lint clean
+.PHONY: demo test build cargo-test pytest bench lint clean train evaluate figures baseline-demo
 
 $(VENV)/.deps: pyproject.toml Makefile
 	python3 -m venv $(VENV)
@@ -22,8 +22,28 @@ $(VENV)/.built: $(VENV)/.deps Cargo.toml pyproject.toml $(shell find src envs py
 
 build: $(VENV)/.built
 
+# The main job: train a take-off policy (PPO, ~1 min on 2 cores), evaluate it against the
+# baselines on 1000 held-out episodes, and draw the pictures (learning curve, trajectory, video).
 demo: build
+	$(PY) -m train.train --env skimmer/Takeoff-v0 --algo ppo --no-progress
+	$(PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_ppo/best_model.zip feedback constant beetle random --json results/eval_takeoff.json
+	$(PY) -m train.plots
+
+# The hand-written controllers alone (no learning): table + trajectory plot in results/demo/.
+baseline-demo: build
 	$(PY) -m skimmer.demo --out results/demo
+
+train: build
+	$(PY) -m train.train --env skimmer/Takeoff-v0 --algo ppo
+	$(PY) -m train.train --env skimmer/Skim-v0 --algo ppo
+
+evaluate: build
+	$(PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_ppo/best_model.zip feedback constant beetle random --json results/eval_takeoff.json
+	$(PY) -m train.evaluate --env skimmer/Skim-v0 --policy results/skim_ppo/best_model.zip results/skim_sac/best_model.zip feedback constant beetle random --json results/eval_skim.json
+
+figures: build
+	$(PY) -m train.plots
+	$(PY) -m skimmer.figures all --out results/figures
 
 cargo-test:
 	cargo test -q

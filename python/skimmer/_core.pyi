@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from typing_extensions import Self
 
-__all__ = ["Env", "BatchEnv", "simulate", "simulate_batch", "lyapunov", "constants", "builtin_config", "_debug_panic", "__version__", "OBS_LIMIT"]
+__all__ = ["Env", "BatchEnv", "simulate", "simulate_batch", "lyapunov", "constants", "builtin_config", "_debug_panic", "drag_forces", "__version__", "OBS_LIMIT"]
 
 __version__: str
 """The crate version (``CARGO_PKG_VERSION``)."""
@@ -115,6 +115,9 @@ def simulate(
 
 def constants(params: Optional[_Overrides] = None) -> dict[str, float]:
     """The model constants of a parameter set (``params``: overrides of envs/beetle.toml)."""
+
+def drag_forces(xdot: NDArray[np.float64], params: Optional[_Overrides] = None) -> dict[str, NDArray[np.float64]]:
+    """The core's horizontal drag terms (N) at speeds ``xdot``: ``air``, ``water``, ``capillary``."""
 
 def _debug_panic(msg: str) -> None:
     """Panics inside the Rust guard on purpose: raises ``RuntimeError`` (tests only)."""

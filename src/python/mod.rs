@@ -484,6 +484,44 @@ fn simulate<'py>(
     Ok(d)
 }
 
+/// The horizontal drag terms of the core's force functions (N) at speeds `xdot` (m/s):
+/// air, water (claws) and capillary–gravity wave drag, for `params` (overrides of beetle.toml).
+#[pyfunction]
+#[pyo3(signature = (xdot, params=None))]
+fn drag_forces<'py>(
+    py: Python<'py>,
+    xdot: PyReadonlyArray1<'py, f64>,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use crate::forces::{air_drag, capillary_wave_drag, water_drag};
+    let p = Params::with_overrides(&dict_to_table(params)?).map_err(config_err)?;
+    let m = crate::Model::new(p);
+    let v = xdot.as_slice()?;
+    let d = PyDict::new(py);
+    d.set_item(
+        "air",
+        v.iter()
+            .map(|&x| air_drag(&m, x))
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "water",
+        v.iter()
+            .map(|&x| water_drag(&m, x))
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "capillary",
+        v.iter()
+            .map(|&x| capillary_wave_drag(&m, x))
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    Ok(d)
+}
+
 /// The built-in task file `envs/<task>.toml` as text.
 #[pyfunction]
 fn builtin_config(task: &str) -> PyResult<&'static str> {
@@ -506,6 +544,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(constants, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_config, m)?)?;
     m.add_function(wrap_pyfunction!(_debug_panic, m)?)?;
+    m.add_function(wrap_pyfunction!(drag_forces, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OBS_LIMIT", crate::env::obs::OBS_LIMIT)?;
     Ok(())

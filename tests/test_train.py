@@ -1,0 +1,188 @@
+"""train/: evaluation statistics and rollouts on policies with known answers, baselines, and
+end-to-end smoke training (a few thousand steps per task: train, save, reload, evaluate)."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: `train` package
+
+import skimmer  # noqa: E402,F401
+from train import baselines, evaluate, plots, sensitivity  # noqa: E402
+from train import train as train_mod  # noqa: E402
+
+TAKEOFF, SKIM = "skimmer/Takeoff-v0", "skimmer/Skim-v0"
+
+
+# --- statistics -------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "k, n, lo, hi",
+    [
+        (0, 10, 0.0, 0.27753),  # upper = z^2 / (n + z^2)
+        (10, 10, 0.72247, 1.0),
+        (5, 10, 0.23659, 0.76341),
+        (0, 50, 0.0, 0.07135),
+        (81, 263, 0.25529, 0.36621),  # scipy.stats.binomtest(81, 263).proportion_ci(method="wilson")
+    ],
+)
+def test_wilson_interval_known_values(k: int, n: int, lo: float, hi: float) -> None:
+    a, b = evaluate.wilson_interval(k, n)
+    assert a == pytest.approx(lo, abs=2e-5) and b == pytest.approx(hi, abs=2e-5)
+
+
+def test_mean_and_quantile_intervals() -> None:
+    x = np.arange(1000, dtype=float)
+    m, ci = evaluate.mean_ci(x)
+    half = 1.959963984540054 * x.std(ddof=1) / math.sqrt(x.size)
+    assert m == pytest.approx(499.5) and ci == pytest.approx([499.5 - half, 499.5 + half])
+    med, mci = evaluate.quantile_ci(x, 0.5)
+    assert med is not None and mci is not None
+    assert med == pytest.approx(499.5) and mci[0] < med < mci[1] and mci[1] - mci[0] < 100
+    assert evaluate.mean_ci(np.array([])) == (None, None)
+    assert evaluate.quantile_ci(np.array([]), 0.9) == (None, None)
+
+
+# --- rollouts with known answers --------------------------------------------------------------
+def test_no_lift_never_takes_off() -> None:
+    r = evaluate.evaluate(TAKEOFF, baselines.Constant(0.0, 0.0, "takeoff"), 50, seed=123)
+    assert r["success_rate"] == 0.0 and r["successes"] == 0
+    assert r["success_ci95"][0] == 0.0 and r["success_ci95"][1] < 0.075
+    assert r["takeoff_ms_median"] is None and r["effort_mean"] == 0.0
+    assert r["length_mean"] == 200 and r["return_mean"] == pytest.approx(-20.0, abs=1e-5)
+
+
+def test_resonance_pumping_always_takes_off() -> None:
+    r = evaluate.evaluate(TAKEOFF, "feedback", 50)
+    assert r["success_rate"] == 1.0 and r["success_ci95"][1] == 1.0 and r["success_ci95"][0] > 0.9
+    assert 30.0 < r["takeoff_ms_median"] < 70.0  # README: 46.3 ms
+    assert r["takeoff_ms_median_ci95"][0] <= r["takeoff_ms_median"] <= r["takeoff_ms_median_ci95"][1]
+    assert r["takeoff_beats_median"] == pytest.approx(r["takeoff_ms_median"] * 116.0 / 1e3)
+    assert r["takeoff_ms_p90"] >= r["takeoff_ms_median"]
+    assert 25.0 < r["effort_mean"] < 45.0  # README: 33.3
+    assert r["wing_energy_uj_mean"] == pytest.approx(1e6 * r["wing_energy_j_mean"])
+
+
+def test_episodes_are_seeded_one_by_one_and_batch_size_free() -> None:
+    pol = baselines.ResonancePumping()
+    a = evaluate.rollout(TAKEOFF, pol, 9, seed=777, n_envs=4)
+    b = evaluate.rollout(TAKEOFF, pol, 9, seed=777, n_envs=9)
+    for key in ("ret", "length", "effort", "last_break_time", "success"):
+        np.testing.assert_array_equal(a[key], b[key])
+    env = gym.make(TAKEOFF)
+    for k in (0, 5, 8):  # episode k == a single env reset with seed 777 + k
+        obs, _ = env.reset(seed=777 + k)
+        ret, n = 0.0, 0
+        while True:
+            obs, rew, term, trunc, info = env.step(pol(obs[None])[0])
+            ret += float(rew)
+            n += 1
+            if term or trunc:
+                break
+        assert n == a["length"][k] and ret == pytest.approx(a["ret"][k], rel=1e-12)
+        assert info["last_break_time"] == a["last_break_time"][k]
+
+
+def test_skim_metrics_of_best_skimming_constant() -> None:
+    r = evaluate.evaluate(SKIM, baselines.Constant(2.5, 2.0, "skim"), 20)
+    assert r["success_rate"] == 1.0 and r["break_rate"] == 0.0
+    assert r["speed_ms_mean"] == pytest.approx(0.259, abs=0.002)  # README: 0.259 m/s
+    assert r["speed_bl_mean"] == pytest.approx(r["speed_ms_mean"] / 6e-3)
+    assert r["distance_mm_mean"] == pytest.approx(1e3 * r["speed_ms_mean"] * 200 / 116.0, rel=1e-6)
+    assert "takeoff_ms_median" not in r
+
+
+def test_skim_distance_stops_before_the_break() -> None:
+    ep = evaluate.rollout(SKIM, baselines.Constant(4.0, 0.0, "skim"), 5, seed=5)  # breaks at once
+    assert ep["broke"].all() and not ep["success"].any()
+    assert (ep["x_before_break"] <= ep["x"]).all()
+
+
+def test_perturbed_starts_are_deterministic_and_in_range() -> None:
+    c = skimmer.constants()
+    s1 = evaluate.perturbed_starts([1, 2, 3], c, 1.0)
+    s2 = evaluate.perturbed_starts([1, 2, 3], c, 1.0)
+    for k in s1:
+        np.testing.assert_array_equal(s1[k], s2[k])
+    assert np.all((s1["y"] >= -c["H"]) & (s1["y"] <= 0.0)) and np.all(s1["xdot"] >= 0.0)
+    r = evaluate.evaluate(TAKEOFF, "feedback", 20, perturb_start=1.0, env_kwargs={"n_legs": 2})
+    assert r["success_rate"] == 1.0 and r["env_kwargs"] == {"n_legs": 2}
+
+
+# --- baselines --------------------------------------------------------------------------------
+def test_baselines_map_to_their_q_and_p(tmp_path: Path) -> None:
+    cache = tmp_path / "baselines.json"
+    cache.write_text(json.dumps({TAKEOFF: {"q": 4.0, "p": 0.0}}))
+    c = baselines.make("constant", TAKEOFF, cache=cache)
+    env = gym.make(TAKEOFF)
+    obs, _ = env.reset(seed=0)
+    _, _, _, _, info = env.step(c(obs[None])[0])
+    assert info["q"] == pytest.approx(4.0) and info["p"] == pytest.approx(0.0)
+    b = baselines.make("beetle", SKIM)
+    env = gym.make(SKIM)
+    obs, _ = env.reset(seed=0)
+    _, _, _, _, info = env.step(b(obs[None])[0])
+    assert info["q"] == pytest.approx(2.5) and info["p"] == pytest.approx(2.0)
+    fb = baselines.make("feedback", SKIM)
+    a = fb(np.array([[0.0, 1.0, 1.0, 1.0], [0.0, -1.0, 1.0, 1.0]], dtype=np.float32))
+    np.testing.assert_allclose(a, [[0.0, 1.0], [1.0, 1.0]])  # q = 2 going up, 4 going down; p = 2
+    r1 = baselines.make("random", TAKEOFF, seed=3)(np.zeros((5, 4), np.float32))
+    r2 = baselines.make("random", TAKEOFF, seed=3)(np.zeros((5, 4), np.float32))
+    np.testing.assert_array_equal(r1, r2)
+    assert r1.shape == (5, 2) and np.all(np.abs(r1) <= 1)
+    with pytest.raises(ValueError):
+        baselines.make("nope", TAKEOFF)
+
+
+def test_sensitivity_table_runs() -> None:
+    res = sensitivity.run(TAKEOFF, ["feedback"], episodes=8, scenarios=[("default", {}, 0.0), ("wetted", {"wetted": True}, 0.0)])
+    assert [r["success_rate"] for r in res] == [1.0, 0.0]  # a wetted claw never takes off
+    assert "wetted" in sensitivity.table(res, "takeoff")
+
+
+def test_reintegration_matches_the_env() -> None:
+    ep = plots.run_episode(TAKEOFF, baselines.ResonancePumping(), seed=2_000_000)
+    tr = plots.reintegrate(ep, dense_per_beat=8)
+    assert tr["max_dev_H"] < 1e-6 and len(tr["takeoff_times"]) >= 1
+
+
+# --- end-to-end smoke training ----------------------------------------------------------------
+SMOKE = ["n_envs=8", "n_steps=64", "batch_size=128", "n_epochs=2", "eval_freq=1024", "n_eval_episodes=8",
+         "checkpoint_freq=1024"]
+
+
+@pytest.mark.parametrize("env_id, algo, extra", [
+    (TAKEOFF, "ppo", []),
+    (SKIM, "ppo", []),
+    (SKIM, "sac", ["learning_starts=256", "buffer_size=4096", "batch_size=64", "gradient_steps=1"]),
+])
+def test_smoke_train_save_reload_evaluate(tmp_path: Path, env_id: str, algo: str, extra: list[str]) -> None:
+    hp = [h for h in SMOKE if not (algo == "sac" and h.split("=")[0] in ("n_steps", "n_epochs", "batch_size"))] + extra
+    meta = train_mod.main(["--env", env_id, "--algo", algo, "--out", str(tmp_path), "--timesteps", "2048",
+                           "--no-progress", "--quiet", "--hp", *hp])
+    assert meta["num_timesteps"] >= 2048 and meta["algo"] == algo
+    for f in ("best_model.zip", "final_model.zip", "evaluations.npz", "train_meta.json", "config.yml", "vecnormalize.pkl"):
+        assert (tmp_path / f).exists(), f
+    assert any((tmp_path / "checkpoints").glob("*.zip"))
+    ev = np.load(tmp_path / "evaluations.npz")
+    assert ev["results"].shape[1] == 8 and "successes" in ev
+    res = evaluate.evaluate(env_id, str(tmp_path / "best_model.zip"), 20)
+    assert res["episodes"] == 20 and 0.0 <= res["success_rate"] <= 1.0
+    assert res["description"].startswith(type(evaluate.ModelPolicy(tmp_path / "best_model.zip", env_id).model).__name__)
+    again = evaluate.evaluate(env_id, str(tmp_path / "best_model.zip"), 20)
+    assert again["return_mean"] == res["return_mean"]  # deterministic
+
+
+def test_config_files_parse() -> None:
+    for path in sorted((Path(train_mod.__file__).parent / "configs").glob("*.yml")):
+        env_id = TAKEOFF if path.name.startswith("takeoff") else SKIM
+        hp = train_mod.load_config(path, env_id)
+        assert {"n_timesteps", "n_envs", "policy"} <= set(hp), path
+        train_mod._policy_kwargs(hp.get("policy_kwargs"))
+        train_mod._normalize_kwargs(hp.get("normalize"))

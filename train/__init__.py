@@ -1,0 +1,34 @@
+"""Training and evaluation of policies for ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0``.
+
+- ``python -m train.train``      SB3 PPO / SAC on the native SB3 VecEnv, configs in ``train/configs/``
+- ``python -m train.evaluate``   batched evaluation of a saved model or a baseline, JSON out
+- ``python -m train.baselines``  grid search of the best constant action (``results/baselines.json``)
+- ``python -m train.sensitivity`` the same metrics under perturbed starts and parameters
+- ``python -m train.plots``      learning curves, trajectories, skim speed profile, a short MP4
+
+Seed ranges (disjoint; env i of a batch reset with seed s is seeded s + i):
+
+=====================  ===========================================================
+training envs          ``seed`` … ``seed + n_envs − 1`` (``--seed``, default 0)
+EvalCallback           ``EVAL_CALLBACK_SEED`` = 1 000 000 + k (same episodes at every evaluation)
+final evaluation       ``EVAL_SEED`` = 2 000 000 + k (``python -m train.evaluate`` default)
+constant grid search   ``GRID_SEED`` = 3 000 000 + k
+sensitivity            ``SENSITIVITY_SEED`` = 4 000 000 + k
+=====================  ===========================================================
+"""
+
+EVAL_CALLBACK_SEED = 1_000_000
+EVAL_SEED = 2_000_000
+GRID_SEED = 3_000_000
+SENSITIVITY_SEED = 4_000_000
+
+ENV_IDS = ("skimmer/Takeoff-v0", "skimmer/Skim-v0")
+BODY_LENGTH = 6e-3  # m, G. nymphaeae (the paper: "body length of 6 mm")
+
+
+def task_of(env_id: str) -> str:
+    """``"takeoff"`` or ``"skim"`` for a registered env id."""
+    tasks = {"skimmer/Takeoff-v0": "takeoff", "skimmer/Skim-v0": "skim"}
+    if env_id not in tasks:
+        raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(tasks)}")
+    return tasks[env_id]

@@ -1,0 +1,25 @@
+# SAC on skimmer/Takeoff-v0 (optional; PPO is the default for this task).
+# python -m train.train --env skimmer/Takeoff-v0 --algo sac  (-> results/takeoff_sac)
+skimmer/Takeoff-v0:
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_envs: 16
+  buffer_size: 100000
+  learning_starts: 2000
+  batch_size: 256
+  train_freq: 1
+  gradient_steps: 2
+  gamma: 0.99
+  tau: 0.01
+  learning_rate: !!float 1e-3
+  ent_coef: auto
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+  normalize: "dict(norm_obs=False, norm_reward=True)"
+  env_kwargs: {}
+  # skimmer extras (not SB3 arguments)
+  action_bias_init: [0.95, -0.95]  # near full lift, no thrust (tanh-squashed: atanh is applied)
+  eval_freq: 10000
+  n_eval_episodes: 200
+  checkpoint_freq: 50000
+  threads: 2
+  torch_threads: 1

@@ -1,0 +1,367 @@
+"""Evaluate a policy (a saved SB3 model or a baseline) on K held-out episodes.
+
+    python -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_ppo/best_model.zip \
+        --episodes 1000 --seed 2000000 --json results/takeoff_ppo/eval.json
+
+``--policy`` is a baseline name (``random``, ``constant``, ``beetle``, ``feedback``; see
+``train/baselines.py``) or the path of a saved model (``.zip``; VecNormalize statistics next to
+it, ``<stem>_vecnormalize.pkl`` or ``vecnormalize.pkl``, are loaded when present).
+
+**Episodes.** Episode k (k = 0 … K−1) starts from ``reset(seed=S + k)``, S = ``--seed``
+(default 2 000 000, disjoint from the training seeds 0 … n_envs−1, the EvalCallback's
+1 000 000 + k and the constant grid search's 3 000 000 + k). Episodes run in batches on the
+native gymnasium vector env (``skimmer.make_vec``, NEXT_STEP autoreset): each batch is reset with
+one seed, env i getting S + k, and stepped until every env has finished its first episode;
+so the results do not depend on the batch size or the thread count. Deterministic policies
+(``model.predict(deterministic=True)``).
+
+**JSON keys** (``--json``): ``env_id, policy, episodes, seeds`` ([first, last]),
+``env_kwargs, perturb_start``; ``success_rate``, ``success_ci95`` (Wilson score interval),
+``successes``; ``takeoff_ms_median``/``_p90`` and ``takeoff_beats_median``/``_p90`` (time of the
+last meniscus break, ``info["last_break_time"]``, of successful episodes; Takeoff only) with
+``*_ci95`` (percentile bootstrap, 2000 resamples); means with 95 % normal intervals
+(``<name>_mean``, ``<name>_ci95``) of ``return``, ``length`` (wingbeats), ``effort`` (Σ
+``info["effort"]``, units of m g / f), ``wing_energy_uj`` (Σ ``info["wing_energy"]`` in µJ;
+``wing_energy_j_mean`` in J), and for Skim ``speed_ms`` (x / t over the episode, m/s),
+``speed_bl`` (the same in body lengths/s, 6 mm) and ``distance_mm`` (x before any break: the
+position at the start of the wingbeat whose break ends the episode, or at the end);
+``break_rate`` (Skim); ``budget_exceeded`` (episodes truncated by the integrator budget);
+``wall_s``. ``--per-episode`` adds the per-episode arrays.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+import skimmer
+from train import BODY_LENGTH, EVAL_SEED, task_of
+
+BatchPolicy = Callable[[NDArray[np.float32]], NDArray[np.floating[Any]]]
+Z95 = 1.959963984540054
+
+
+# --- statistics -------------------------------------------------------------------------------
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion (95 % by default)."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)  # exact at the ends (no round-off)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return (lo, hi)
+
+
+def mean_ci(x: NDArray[np.floating[Any]], z: float = Z95) -> tuple[Optional[float], Optional[list[float]]]:
+    """Mean and its normal 95 % interval (None for an empty sample)."""
+    x = np.asarray(x, dtype=np.float64)
+    if x.size == 0:
+        return None, None
+    m = float(x.mean())
+    if x.size < 2:
+        return m, [m, m]
+    h = z * float(x.std(ddof=1)) / math.sqrt(x.size)
+    return m, [m - h, m + h]
+
+
+def quantile_ci(
+    x: NDArray[np.floating[Any]], q: float, n_boot: int = 2000, seed: int = 0
+) -> tuple[Optional[float], Optional[list[float]]]:
+    """Quantile ``q`` (0.5 = median) and its percentile-bootstrap 95 % interval."""
+    x = np.asarray(x, dtype=np.float64)
+    if x.size == 0:
+        return None, None
+    est = float(np.quantile(x, q))
+    rng = np.random.default_rng(seed)
+    boots = np.quantile(x[rng.integers(0, x.size, size=(n_boot, x.size))], q, axis=1)
+    return est, [float(np.quantile(boots, 0.025)), float(np.quantile(boots, 0.975))]
+
+
+# --- rollouts ---------------------------------------------------------------------------------
+def perturbed_starts(seeds: Sequence[int], constants: dict[str, float], scale: float) -> dict[str, NDArray[np.float64]]:
+    """Perturbed start states (SI) for the episodes ``seeds``, one numpy stream per seed.
+
+    ``y = −H + H·U(0, scale)`` (up to ``scale`` H above the rest height),
+    ``ẏ = 2πfH·U(−scale/2, scale/2)``, ``ẋ = c_min·U(0, scale)``; scale 1 is five times the
+    Takeoff-v0 start spread in y and ẏ and adds forward speeds up to c_min.
+    """
+    H, ys, c = constants["H"], constants["ydot_scale"], constants["c_min"]
+    u = np.array([np.random.default_rng([int(s), 7]).random(3) for s in seeds]).reshape(-1, 3)
+    return {
+        "y": -H + H * scale * u[:, 0],
+        "ydot": ys * scale * (u[:, 1] - 0.5),
+        "xdot": c * scale * u[:, 2],
+    }
+
+
+def rollout(
+    env_id: str,
+    policy: BatchPolicy,
+    episodes: int,
+    seed: int = EVAL_SEED,
+    *,
+    n_envs: int = 256,
+    threads: Optional[int] = None,
+    env_kwargs: Optional[dict[str, Any]] = None,
+    perturb_start: float = 0.0,
+    record_actions: bool = False,
+) -> dict[str, NDArray[Any]]:
+    """Runs ``episodes`` episodes (episode k seeded ``seed + k``); per-episode arrays."""
+    env_kwargs = dict(env_kwargs or {})
+    n = max(1, min(n_envs, episodes))
+    venv = skimmer.make_vec(env_id, n, threads=threads, **env_kwargs)
+    f = float(venv.constants["frequency"])
+    keys_f = ("ret", "effort", "energy", "t", "x", "x_before_break", "last_break_time")
+    out: dict[str, Any] = {k: np.zeros(episodes) for k in keys_f}
+    out.update({"length": np.zeros(episodes, dtype=np.int64), "success": np.zeros(episodes, dtype=bool),
+                "broke": np.zeros(episodes, dtype=bool), "budget_exceeded": np.zeros(episodes, dtype=bool)})
+    actions_log: list[list[NDArray[Any]]] = [[] for _ in range(episodes)] if record_actions else []
+    for start in range(0, episodes, n):
+        m = min(n, episodes - start)  # envs of this batch that count
+        options = None
+        if perturb_start > 0:
+            seeds = [seed + start + i for i in range(n)]
+            options = perturbed_starts(seeds, venv.constants, perturb_start)
+        obs, info = venv.reset(seed=seed + start, options=options)
+        active = np.zeros(n, dtype=bool)
+        active[:m] = True
+        ret = np.zeros(n)
+        effort = np.zeros(n)
+        energy = np.zeros(n)
+        length = np.zeros(n, dtype=np.int64)
+        x_prev = np.asarray(info["x"], dtype=np.float64).copy()
+        x_before = np.full(n, np.nan)
+        idx = np.arange(start, start + n)
+        while active.any():
+            act = np.asarray(policy(obs), dtype=np.float64).reshape(n, 2)
+            obs, rew, term, trunc, info = venv.step(act)
+            a = active
+            ret[a] += rew[a]
+            effort[a] += info["effort"][a]
+            energy[a] += info["wing_energy"][a]
+            length[a] += 1
+            if record_actions:
+                for i in np.flatnonzero(a):
+                    actions_log[idx[i]].append(np.array([info["q"][i], info["p"][i]]))
+            first_break = a & (info["breaks"] > 0) & np.isnan(x_before)
+            x_before[first_break] = x_prev[first_break]
+            x_prev = np.asarray(info["x"], dtype=np.float64).copy()
+            done = a & (term | trunc)
+            for i in np.flatnonzero(done):
+                k = idx[i]
+                out["ret"][k], out["effort"][k], out["energy"][k], out["length"][k] = ret[i], effort[i], energy[i], length[i]
+                out["t"][k], out["x"][k] = info["t"][i], info["x"][i]
+                out["success"][k] = bool(info["success"][i])
+                out["budget_exceeded"][k] = bool(info["budget_exceeded"][i])
+                out["last_break_time"][k] = info["last_break_time"][i]
+                out["broke"][k] = not math.isnan(x_before[i])
+                out["x_before_break"][k] = x_before[i] if out["broke"][k] else info["x"][i]
+            active &= ~done
+    venv.close()
+    out["frequency"] = np.array(f)
+    if record_actions:
+        out["actions"] = np.array([np.array(a) for a in actions_log], dtype=object)
+    return out
+
+
+def summarize(env_id: str, ep: dict[str, NDArray[Any]]) -> dict[str, Any]:
+    """The metrics of :func:`rollout`'s per-episode arrays (keys: see the module doc)."""
+    task = task_of(env_id)
+    n = int(ep["success"].size)
+    s = int(ep["success"].sum())
+    f = float(ep["frequency"])
+    r: dict[str, Any] = {"episodes": n, "successes": s, "success_rate": s / n if n else float("nan"),
+                         "success_ci95": list(wilson_interval(s, n))}
+    if task == "takeoff":
+        t_to = ep["last_break_time"][ep["success"]]
+        for name, vals in (("takeoff_ms", 1e3 * t_to), ("takeoff_beats", t_to * f)):
+            for qname, q in (("median", 0.5), ("p90", 0.9)):
+                est, ci = quantile_ci(vals, q)
+                r[f"{name}_{qname}"], r[f"{name}_{qname}_ci95"] = est, ci
+    else:
+        r["break_rate"] = float(ep["broke"].mean()) if n else float("nan")
+        r["break_ci95"] = list(wilson_interval(int(ep["broke"].sum()), n))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            speed = np.where(ep["t"] > 0, ep["x"] / ep["t"], 0.0)
+        for name, vals in (("speed_ms", speed), ("speed_bl", speed / BODY_LENGTH), ("distance_mm", 1e3 * ep["x_before_break"])):
+            r[f"{name}_mean"], r[f"{name}_ci95"] = mean_ci(vals)
+    for name, vals in (("return", ep["ret"]), ("length", ep["length"]), ("effort", ep["effort"]),
+                       ("wing_energy_uj", 1e6 * ep["energy"])):
+        r[f"{name}_mean"], r[f"{name}_ci95"] = mean_ci(vals)
+    r["wing_energy_j_mean"] = float(ep["energy"].mean()) if n else None
+    r["budget_exceeded"] = int(ep["budget_exceeded"].sum())
+    return r
+
+
+def evaluate(
+    env_id: str,
+    policy: "str | BatchPolicy",
+    episodes: int = 1000,
+    seed: int = EVAL_SEED,
+    *,
+    n_envs: int = 256,
+    threads: Optional[int] = None,
+    env_kwargs: Optional[dict[str, Any]] = None,
+    perturb_start: float = 0.0,
+    per_episode: bool = False,
+) -> dict[str, Any]:
+    """Evaluates ``policy`` (a name or path for :func:`load_policy`, or a batch callable)."""
+    t0 = time.perf_counter()
+    name = policy if isinstance(policy, str) else getattr(policy, "name", repr(policy))
+    fn = load_policy(policy, env_id, seed=seed) if isinstance(policy, str) else policy
+    ep = rollout(env_id, fn, episodes, seed, n_envs=n_envs, threads=threads, env_kwargs=env_kwargs,
+                 perturb_start=perturb_start)
+    res: dict[str, Any] = {"env_id": env_id, "policy": str(name), "description": getattr(fn, "description", ""),
+                           "seeds": [seed, seed + episodes - 1], "env_kwargs": dict(env_kwargs or {}),
+                           "perturb_start": perturb_start}
+    res.update(summarize(env_id, ep))
+    res["wall_s"] = time.perf_counter() - t0
+    if per_episode:
+        res["per_episode"] = {k: v.tolist() for k, v in ep.items() if k not in ("frequency", "actions")}
+    return res
+
+
+# --- policies ---------------------------------------------------------------------------------
+class ModelPolicy:
+    """A saved SB3 model as a batch policy (deterministic), with its VecNormalize obs stats."""
+
+    def __init__(self, path: "str | Path", env_id: str, device: str = "cpu") -> None:
+        from train.train import algo_classes
+
+        path = Path(path)
+        if not path.exists() and path.with_suffix(".zip").exists():
+            path = path.with_suffix(".zip")
+        self.name = str(path)
+        algo = None
+        meta = path.parent / "train_meta.json"
+        if meta.exists():
+            algo = json.loads(meta.read_text()).get("algo")
+        algos = algo_classes()
+        classes = [algos[algo]] if algo in algos else list(algos.values())
+        err: Optional[Exception] = None
+        self.model: Any = None
+        for cls in classes:
+            try:
+                self.model = cls.load(str(path), device=device)
+                break
+            except Exception as e:  # wrong algorithm class: try the next
+                err = e
+        if self.model is None:
+            raise ValueError(f"cannot load {path} as any of {[c.__name__ for c in classes]}: {err}")
+        self.obs_rms = None
+        self.clip_obs = 10.0
+        self.epsilon = 1e-8
+        for cand in (path.with_name(path.stem + "_vecnormalize.pkl"), path.parent / "vecnormalize.pkl"):
+            if cand.exists():
+                import pickle
+
+                with open(cand, "rb") as fh:
+                    vn = pickle.load(fh)
+                if getattr(vn, "norm_obs", False):
+                    self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
+                self.vecnormalize = str(cand)
+                break
+        self.description = f"{type(self.model).__name__} model {path}" + (
+            f" (obs normalized by {self.vecnormalize})" if self.obs_rms is not None else "")
+
+    def normalize(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        if self.obs_rms is None:
+            return obs
+        o = (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon)
+        return np.clip(o, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+    def __call__(self, obs: NDArray[np.float32]) -> NDArray[np.floating[Any]]:
+        act, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        return np.asarray(act)
+
+
+def load_policy(policy: str, env_id: str, seed: int = EVAL_SEED) -> BatchPolicy:
+    """A baseline by name, or a saved model by path."""
+    from train import baselines
+
+    if policy in baselines.NAMES:
+        return baselines.make(policy, env_id, seed=seed)
+    if Path(policy).exists() or Path(policy + ".zip").exists():
+        return ModelPolicy(policy, env_id)
+    raise ValueError(f"--policy must be one of {', '.join(baselines.NAMES)} or a model path, got {policy!r}")
+
+
+# --- table ------------------------------------------------------------------------------------
+def _fmt(v: Optional[float], ci: Optional[Sequence[float]], digits: int = 1, scale: float = 1.0) -> str:
+    if v is None:
+        return "—"
+    if ci is None:
+        return f"{v * scale:.{digits}f}"
+    return f"{v * scale:.{digits}f} [{ci[0] * scale:.{digits}f}, {ci[1] * scale:.{digits}f}]"
+
+
+def table(results: Sequence[dict[str, Any]]) -> str:
+    """A markdown table of evaluation results (one row per result, same task)."""
+    if not results:
+        return ""
+    task = task_of(results[0]["env_id"])
+    if task == "takeoff":
+        head = ["policy", "success % [95 % CI]", "median T_to ms [CI]", "p90 T_to ms", "median wingbeats", "p90 wingbeats",
+                "effort/episode [CI]", "wing energy µJ [CI]", "return [CI]"]
+        rows = [[r["policy"], _fmt(r["success_rate"], r["success_ci95"], 1, 100),
+                 _fmt(r["takeoff_ms_median"], r["takeoff_ms_median_ci95"]), _fmt(r["takeoff_ms_p90"], None),
+                 _fmt(r["takeoff_beats_median"], None), _fmt(r["takeoff_beats_p90"], None),
+                 _fmt(r["effort_mean"], r["effort_ci95"]), _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1),
+                 _fmt(r["return_mean"], r["return_ci95"], 2)] for r in results]
+    else:
+        head = ["policy", "no break % [95 % CI]", "speed m/s [CI]", "speed BL/s [CI]", "distance mm [CI]",
+                "effort/episode [CI]", "wing energy µJ [CI]", "return [CI]"]
+        rows = [[r["policy"], _fmt(r["success_rate"], r["success_ci95"], 1, 100),
+                 _fmt(r["speed_ms_mean"], r["speed_ms_ci95"], 4), _fmt(r["speed_bl_mean"], r["speed_bl_ci95"], 2),
+                 _fmt(r["distance_mm_mean"], r["distance_mm_ci95"], 1), _fmt(r["effort_mean"], r["effort_ci95"]),
+                 _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1), _fmt(r["return_mean"], r["return_ci95"], 2)]
+                for r in results]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--policy", nargs="+", default=["feedback"],
+                    help="baseline name(s) (random, constant, beetle, feedback) or model path(s)")
+    ap.add_argument("--episodes", type=int, default=1000)
+    ap.add_argument("--seed", type=int, default=EVAL_SEED, help="episode k is seeded seed + k")
+    ap.add_argument("--n-envs", type=int, default=256, help="batch size (results do not depend on it)")
+    ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--env-kwargs", type=json.loads, default={}, help='config overrides, JSON, e.g. \'{"n_legs": 2}\'')
+    ap.add_argument("--perturb-start", type=float, default=0.0,
+                    help="perturbed starts: y = -H + H*U(0,s), ydot = 2pifH*U(-s/2,s/2), xdot = c_min*U(0,s)")
+    ap.add_argument("--json", type=Path, default=None, help="write the results (a list if several policies)")
+    ap.add_argument("--per-episode", action="store_true", help="add per-episode arrays to the JSON")
+    args = ap.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    results = [evaluate(args.env, p, args.episodes, args.seed, n_envs=args.n_envs, threads=args.threads,
+                        env_kwargs=args.env_kwargs, perturb_start=args.perturb_start, per_episode=args.per_episode)
+               for p in args.policy]
+    extra = f", env kwargs {args.env_kwargs}" if args.env_kwargs else ""
+    extra += f", perturbed starts (scale {args.perturb_start})" if args.perturb_start else ""
+    print(f"{args.env}: {args.episodes} episodes, seeds {args.seed}..{args.seed + args.episodes - 1}{extra}")
+    print(table(results))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results[0] if len(results) == 1 else results, indent=2))
+        print(f"wrote {args.json}")
+    return results
+
+
+if __name__ == "__main__":
+    main()

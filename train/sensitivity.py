@@ -1,0 +1,107 @@
+"""Sensitivity of trained and baseline policies to perturbed starts and parameters (chaos).
+
+    python -m train.sensitivity --env skimmer/Takeoff-v0 --model results/takeoff_ppo/best_model.zip
+    python -m train.sensitivity --env skimmer/Skim-v0 --model results/skim_ppo/best_model.zip
+
+Every scenario runs the same policies (trained for the default config; baselines as
+defined for it) on the same ``--episodes`` seeds (4 000 000 + k) and reports the metrics of
+``train.evaluate``:
+
+- ``default``: the task's own start distribution and parameters (reference row);
+- ``start x1``, ``start x2``: perturbed starts through reset options,
+  ``y = −H + H·U(0, s)``, ``ẏ = 2πfH·U(−s/2, s/2)``, ``ẋ = c_min·U(0, s)`` with s = 1, 2
+  (Takeoff-v0 draws y from −H + H·U(0, 0.2) and ẏ from ±0.1·2πfH, Skim-v0 starts near rest);
+- parameters as env kwargs: ``r`` 0.10 / 0.20 (upstroke/downstroke force ratio, default 0.15),
+  ``sigma`` 0.060 / 0.085 N/m (surface tension −17 % / +18 %: warm or contaminated water, cold
+  water), ``n_legs`` 2 (the take-off posture; the default is 4, the only other value the model allows), and
+  ``wetted`` (Wenzel-wetted claws: the meniscus never breaks, so a take-off is impossible and a
+  skim cannot break).
+
+The stroke phase at the start cannot be perturbed: the env starts every wingbeat at phase 0
+(``phi = 0``) by construction, so that a new action never makes the wing force jump. A random
+pre-roll of whole wingbeats would not change it either (each step is exactly one wingbeat); it
+would only change the start state, which the start perturbations above sample directly.
+
+Writes ``--json`` (default ``results/sensitivity_<task>.json``): one entry per scenario × policy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any, Optional
+
+from train import SENSITIVITY_SEED, task_of
+from train.evaluate import evaluate, load_policy
+
+SCENARIOS: list[tuple[str, dict[str, Any], float]] = [
+    ("default", {}, 0.0),
+    ("start x1", {}, 1.0),
+    ("start x2", {}, 2.0),
+    ("r = 0.10", {"r": 0.10}, 0.0),
+    ("r = 0.20", {"r": 0.20}, 0.0),
+    ("sigma = 0.060", {"sigma": 0.060}, 0.0),
+    ("sigma = 0.085", {"sigma": 0.085}, 0.0),
+    ("n_legs = 2", {"n_legs": 2}, 0.0),
+    ("wetted", {"wetted": True}, 0.0),
+]
+
+
+def _cell(r: dict[str, Any], task: str) -> str:
+    s = f"{100 * r['success_rate']:.1f} [{100 * r['success_ci95'][0]:.1f}, {100 * r['success_ci95'][1]:.1f}]"
+    if task == "takeoff":
+        m = r.get("takeoff_ms_median")
+        return s + (f", {m:.0f} ms" if m is not None else ", —")
+    return s + f", {r['speed_ms_mean']:.3f} m/s"
+
+
+def run(env_id: str, policies: list[str], episodes: int = 1000, seed: int = SENSITIVITY_SEED,
+        scenarios: Optional[list[tuple[str, dict[str, Any], float]]] = None) -> list[dict[str, Any]]:
+    scenarios = scenarios if scenarios is not None else SCENARIOS
+    fns = {p: load_policy(p, env_id, seed=seed) for p in policies}
+    out = []
+    for name, kw, scale in scenarios:
+        for p, fn in fns.items():
+            r = evaluate(env_id, fn, episodes, seed, env_kwargs=kw, perturb_start=scale)
+            r["policy"], r["scenario"] = p, name
+            out.append(r)
+    return out
+
+
+def table(results: list[dict[str, Any]], task: str) -> str:
+    policies = list(dict.fromkeys(r["policy"] for r in results))
+    scen = list(dict.fromkeys(r["scenario"] for r in results))
+    what = "success % [95 % CI], median T_to" if task == "takeoff" else "no break % [95 % CI], mean speed"
+    lines = [f"| scenario ({what}) | " + " | ".join(policies) + " |", "|---|" + "---:|" * len(policies)]
+    for s in scen:
+        cells = [_cell(next(r for r in results if r["scenario"] == s and r["policy"] == p), task) for p in policies]
+        lines.append(f"| {s} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--model", nargs="*", default=[], help="saved model path(s)")
+    ap.add_argument("--baselines", nargs="*", default=["feedback", "constant", "beetle"])
+    ap.add_argument("--episodes", type=int, default=1000)
+    ap.add_argument("--seed", type=int, default=SENSITIVITY_SEED)
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    task = task_of(args.env)
+    results = run(args.env, [str(m) for m in args.model] + list(args.baselines), args.episodes, args.seed)
+    print(f"{args.env}: {args.episodes} episodes per cell, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    print(table(results, task))
+    path = args.json or Path("results") / f"sensitivity_{task}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(results, indent=1))
+    print(f"wrote {path}")
+    return results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,344 @@
+"""Train an SB3 agent on a skimmer task, hyperparameters from an rl-zoo3-style YAML config.
+
+    python -m train.train --env skimmer/Takeoff-v0 --algo ppo            # train/configs/takeoff_ppo.yml
+    python -m train.train --env skimmer/Skim-v0 --algo sac --out results/skim_sac --seed 1
+
+Training envs: the native SB3 VecEnv ``skimmer.make_vec(env_id, n_envs, seed=seed,
+backend="sb3", **env_kwargs)`` (env i seeded ``seed + i``), optionally under ``VecNormalize``.
+Evaluation during training (``EvalCallback``): a separate native VecEnv of ``n_eval_episodes``
+envs, re-seeded with ``train.EVAL_CALLBACK_SEED`` (1 000 000) before every evaluation, so every
+evaluation runs the same held-out episodes (one per env), deterministic actions.
+
+Config (one YAML file per task × algorithm, keyed by the env id as in rl-zoo3): the
+algorithm's constructor arguments (``learning_rate`` may be ``lin_<x>``, a linear decay to 0;
+``policy_kwargs`` a dict or a Python ``dict(...)`` string, with ``nn`` = ``torch.nn``), plus
+``n_timesteps``, ``n_envs``, ``policy``, ``normalize`` (bool, dict or string of VecNormalize
+arguments), ``env_kwargs`` (task config overrides), and the skimmer extras ``eval_freq``
+(timesteps between evaluations), ``n_eval_episodes``, ``checkpoint_freq`` (timesteps),
+``threads`` (native env worker threads), ``torch_threads`` and ``action_bias_init`` (the initial
+mean action before the tanh-free Gaussian / the SAC actor's mean, e.g. ``[1.0, -1.0]`` = start
+near full lift, no thrust: exploration from q ≈ 0–4 never takes off by chance).
+
+Writes to ``--out``: ``best_model.zip`` (+ ``best_model_vecnormalize.pkl``; the final model if
+no evaluation ran), ``final_model.zip``
+(+ ``vecnormalize.pkl``), ``evaluations.npz`` (EvalCallback: timesteps, results, ep_lengths,
+successes), ``checkpoints/``, ``config.yml`` (the resolved hyperparameters) and
+``train_meta.json`` (command, seed, wall time, machine load, versions, last and best evaluation).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+import numpy as np
+import yaml
+
+import skimmer
+from train import EVAL_CALLBACK_SEED, task_of
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+EXTRA_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_kwargs", "eval_freq", "n_eval_episodes",
+              "checkpoint_freq", "threads", "torch_threads", "action_bias_init")
+
+
+def algo_classes() -> dict[str, Any]:
+    """``{"ppo": PPO, "sac": SAC, "td3": TD3, "a2c": A2C}`` (imported on call)."""
+    from stable_baselines3 import A2C, PPO, SAC, TD3
+
+    return {"ppo": PPO, "sac": SAC, "td3": TD3, "a2c": A2C}
+
+
+# --- config -----------------------------------------------------------------------------------
+def default_config_path(env_id: str, algo: str) -> Path:
+    return CONFIG_DIR / f"{task_of(env_id)}_{algo}.yml"
+
+
+def load_config(path: Path, env_id: str) -> dict[str, Any]:
+    """The hyperparameters for ``env_id`` in an rl-zoo3-style YAML file."""
+    data = yaml.safe_load(Path(path).read_text())
+    if env_id not in data:
+        raise ValueError(f"{path} has no section {env_id!r} (has: {', '.join(data)})")
+    return dict(data[env_id])
+
+
+def linear_schedule(initial: float) -> Callable[[float], float]:
+    def f(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return f
+
+
+def _parse_value(v: Any) -> Any:
+    if isinstance(v, str) and v.startswith("lin_"):
+        return linear_schedule(float(v[4:]))
+    return v
+
+
+def _policy_kwargs(v: Any) -> dict[str, Any]:
+    if v is None:
+        return {}
+    if isinstance(v, str):
+        import torch.nn as nn
+
+        return dict(eval(v, {"__builtins__": {}}, {"dict": dict, "nn": nn, "list": list}))  # rl-zoo3 convention
+    return dict(v)
+
+
+def _normalize_kwargs(v: Any) -> Optional[dict[str, Any]]:
+    if v in (None, False):
+        return None
+    if v is True:
+        return {}
+    if isinstance(v, str):
+        return dict(eval(v, {"__builtins__": {}}, {"dict": dict}))
+    return dict(v)
+
+
+def _set_override(hp: dict[str, Any], kv: str) -> None:
+    if "=" not in kv:
+        raise ValueError(f"--hp expects KEY=VALUE, got {kv!r}")
+    k, v = kv.split("=", 1)
+    hp[k] = yaml.safe_load(v)
+
+
+# --- env wrappers and callbacks ---------------------------------------------------------------
+def _vec_wrappers() -> Any:
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class SuccessInfo(VecEnvWrapper):  # type: ignore[misc]
+        """Copies ``info["success"]`` to ``info["is_success"]`` (what EvalCallback logs)."""
+
+        def reset(self) -> Any:
+            return self.venv.reset()
+
+        def step_wait(self) -> Any:
+            obs, rew, done, infos = self.venv.step_wait()
+            for i in np.flatnonzero(done):
+                infos[i]["is_success"] = bool(infos[i].get("success", False))
+            return obs, rew, done, infos
+
+    class SeededEvalCallback(EvalCallback):  # type: ignore[misc]
+        """EvalCallback whose eval env is re-seeded before each evaluation (same episodes)."""
+
+        def __init__(self, eval_env: Any, eval_seed: int, **kw: Any) -> None:
+            super().__init__(eval_env, **kw)
+            self.eval_seed = eval_seed
+
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(self.eval_seed)
+            return bool(super()._on_step())
+
+    class SaveVecNormalizeOnBest(BaseCallback):  # type: ignore[misc]
+        def __init__(self, path: Path) -> None:
+            super().__init__()
+            self.path = path
+
+        def _on_step(self) -> bool:
+            vn = self.model.get_vec_normalize_env()
+            if vn is not None:
+                vn.save(str(self.path))
+            return True
+
+    return SuccessInfo, SeededEvalCallback, SaveVecNormalizeOnBest
+
+
+def make_env(env_id: str, n_envs: int, seed: int, *, threads: Optional[int], env_kwargs: dict[str, Any],
+             normalize: Optional[dict[str, Any]], training: bool) -> Any:
+    """The native SB3 VecEnv (with ``is_success`` infos), under VecNormalize if asked."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    SuccessInfo, _, _ = _vec_wrappers()
+    venv = SuccessInfo(skimmer.make_vec(env_id, n_envs, seed=seed, backend="sb3", threads=threads, **env_kwargs))
+    if normalize is not None:
+        kw = dict(normalize)
+        if not training:
+            kw.update(training=False, norm_reward=False)
+        kw.setdefault("gamma", 0.99)
+        venv = VecNormalize(venv, **kw)
+    return venv
+
+
+def _set_action_bias(model: Any, bias: list[float]) -> None:
+    import torch
+
+    b = torch.as_tensor(bias, dtype=torch.float32)
+    pol = model.policy
+    if hasattr(pol, "action_net"):  # PPO, A2C: Gaussian mean = action_net(latent)
+        layer = pol.action_net
+    elif hasattr(pol, "actor") and hasattr(pol.actor, "mu"):  # SAC: tanh(mu(latent)); TD3: actor.mu is a Sequential
+        layer = pol.actor.mu
+        b = torch.atanh(b.clamp(-0.995, 0.995))
+        if isinstance(layer, torch.nn.Sequential):
+            layer = [m for m in layer if isinstance(m, torch.nn.Linear)][-1]
+    else:  # pragma: no cover
+        raise ValueError(f"action_bias_init is not supported for {type(pol).__name__}")
+    with torch.no_grad():
+        layer.bias.copy_(b)
+        layer.weight.mul_(0.01)  # start from (nearly) the same action everywhere
+    if hasattr(pol, "actor_target"):
+        pol.actor_target.load_state_dict(pol.actor.state_dict())
+
+
+def _load_avg() -> Optional[list[float]]:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:  # pragma: no cover
+        return None
+
+
+# --- training ---------------------------------------------------------------------------------
+def train(
+    env_id: str,
+    algo: str,
+    *,
+    config: Optional[Path] = None,
+    out: Optional[Path] = None,
+    seed: int = 0,
+    timesteps: Optional[int] = None,
+    tensorboard: Optional[str] = None,
+    progress: bool = True,
+    overrides: Optional[dict[str, Any]] = None,
+    device: str = "cpu",
+    verbose: int = 1,
+) -> dict[str, Any]:
+    """Trains and saves; returns the ``train_meta.json`` contents."""
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.utils import set_random_seed
+
+    t_start = time.perf_counter()
+    load_start = _load_avg()
+    config = Path(config) if config is not None else default_config_path(env_id, algo)
+    out = Path(out) if out is not None else Path("results") / f"{task_of(env_id)}_{algo}"
+    out.mkdir(parents=True, exist_ok=True)
+    hp = load_config(config, env_id)
+    hp.update(overrides or {})
+    if timesteps is not None:
+        hp["n_timesteps"] = int(timesteps)
+    resolved = dict(hp)
+    n_timesteps = int(float(hp.pop("n_timesteps")))
+    n_envs = int(hp.pop("n_envs", 16))
+    policy = hp.pop("policy", "MlpPolicy")
+    normalize = _normalize_kwargs(hp.pop("normalize", None))
+    env_kwargs = dict(hp.pop("env_kwargs", None) or {})
+    eval_freq = int(float(hp.pop("eval_freq", 20_000)))
+    n_eval = int(hp.pop("n_eval_episodes", 200))
+    ckpt_freq = int(float(hp.pop("checkpoint_freq", 100_000)))
+    threads = hp.pop("threads", None)
+    torch_threads = int(hp.pop("torch_threads", 1))
+    bias = hp.pop("action_bias_init", None)
+    if "policy_kwargs" in hp:
+        hp["policy_kwargs"] = _policy_kwargs(hp["policy_kwargs"])
+    for k in list(hp):
+        hp[k] = _parse_value(hp[k])
+    algos = algo_classes()
+    if algo not in algos:
+        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(algos)}")
+
+    torch.set_num_threads(torch_threads)
+    set_random_seed(seed)
+    env = make_env(env_id, n_envs, seed, threads=threads, env_kwargs=env_kwargs, normalize=normalize, training=True)
+    eval_env = make_env(env_id, n_eval, EVAL_CALLBACK_SEED, threads=threads, env_kwargs=env_kwargs,
+                        normalize=normalize, training=False)
+    model = algos[algo](policy, env, seed=seed, device=device, verbose=0, tensorboard_log=tensorboard, **hp)
+    if bias is not None:
+        _set_action_bias(model, list(bias))
+
+    _, SeededEvalCallback, SaveVecNormalizeOnBest = _vec_wrappers()
+    on_best = SaveVecNormalizeOnBest(out / "best_model_vecnormalize.pkl") if normalize is not None else None
+    eval_cb = SeededEvalCallback(
+        eval_env, EVAL_CALLBACK_SEED, n_eval_episodes=n_eval, eval_freq=max(eval_freq // n_envs, 1),
+        best_model_save_path=str(out), log_path=str(out), deterministic=True, warn=False, verbose=verbose,
+        callback_on_new_best=on_best,
+    )
+    callbacks = [eval_cb]
+    if ckpt_freq > 0:
+        callbacks.append(CheckpointCallback(save_freq=max(ckpt_freq // n_envs, 1), save_path=str(out / "checkpoints"),
+                                            name_prefix=f"{algo}", save_vecnormalize=normalize is not None))
+    if progress:
+        try:
+            import rich  # noqa: F401
+            import tqdm  # noqa: F401
+        except ImportError:
+            print("progress bar needs tqdm and rich (pip install tqdm rich); training without it", file=sys.stderr)
+            progress = False
+    (out / "config.yml").write_text(yaml.safe_dump({env_id: resolved}, sort_keys=False))
+    t_learn = time.perf_counter()
+    model.learn(total_timesteps=n_timesteps, callback=CallbackList(callbacks), progress_bar=progress,
+                tb_log_name=f"{task_of(env_id)}_{algo}_s{seed}")
+    learn_s = time.perf_counter() - t_learn
+    model.save(str(out / "final_model"))
+    if normalize is not None:
+        env.save(str(out / "vecnormalize.pkl"))
+    if not (out / "best_model.zip").exists():  # no evaluation ran (n_timesteps < eval_freq): best = final
+        model.save(str(out / "best_model"))
+        if normalize is not None:
+            env.save(str(out / "best_model_vecnormalize.pkl"))
+    ev = np.load(out / "evaluations.npz") if (out / "evaluations.npz").exists() else None
+    evals: dict[str, Any] = {}
+    if ev is not None and len(ev["timesteps"]):
+        means = ev["results"].mean(axis=1)
+        b = int(np.argmax(means))
+        for name, i in (("last", -1), ("best", b)):
+            evals[name] = {"timesteps": int(ev["timesteps"][i]), "mean_return": float(means[i]),
+                           "mean_length": float(ev["ep_lengths"][i].mean())}
+            if "successes" in ev:
+                evals[name]["success_rate"] = float(np.mean(ev["successes"][i]))
+    import stable_baselines3
+
+    meta = {
+        "env_id": env_id, "algo": algo, "seed": seed, "config": str(config), "hyperparameters": resolved,
+        "n_timesteps": n_timesteps, "num_timesteps": int(model.num_timesteps), "command": "python -m train.train " + " ".join(sys.argv[1:]),
+        "wall_s": time.perf_counter() - t_start, "learn_s": learn_s,
+        "fps": model.num_timesteps / learn_s if learn_s > 0 else None,
+        "loadavg_start": load_start, "loadavg_end": _load_avg(), "cpu_count": os.cpu_count(),
+        "torch_threads": torch_threads, "env_threads": threads, "device": device,
+        "eval_seed": EVAL_CALLBACK_SEED, "n_eval_episodes": n_eval, "evaluations": evals,
+        "versions": {"python": platform.python_version(), "torch": torch.__version__,
+                     "stable_baselines3": stable_baselines3.__version__, "skimmer": skimmer.__version__,
+                     "numpy": np.__version__},
+        "files": sorted(p.name for p in out.iterdir() if p.is_file()),
+    }
+    (out / "train_meta.json").write_text(json.dumps(meta, indent=2))
+    env.close()
+    eval_env.close()
+    if verbose:
+        best = evals.get("best", {})
+        print(f"trained {algo} on {env_id} for {model.num_timesteps} steps in {meta['wall_s']:.0f} s "
+              f"({meta['fps']:.0f} steps/s); best eval: {best}; wrote {out}")
+    return meta
+
+
+def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--algo", default="ppo", choices=["ppo", "sac", "td3", "a2c"])
+    ap.add_argument("--config", type=Path, default=None, help="YAML (default train/configs/<task>_<algo>.yml)")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default results/<task>_<algo>)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
+    ap.add_argument("--tensorboard", default=None, help="tensorboard log folder")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override config keys (YAML values)")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--quiet", action="store_true")
+    args = ap.parse_args(argv)
+    overrides: dict[str, Any] = {}
+    for kv in args.hp:
+        _set_override(overrides, kv)
+    return train(args.env, args.algo, config=args.config, out=args.out, seed=args.seed, timesteps=args.timesteps,
+                 tensorboard=args.tensorboard, progress=not args.no_progress, overrides=overrides,
+                 device=args.device, verbose=0 if args.quiet else 1)
+
+
+if __name__ == "__main__":
+    main()
