@@ -7,7 +7,15 @@ PYDEPS := maturin numpy gymnasium stable-baselines3 matplotlib scipy pytest hypo
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: demo test build cargo-test pytest bench lint clean train evaluate figures baseline-demo
+.PHONY: demo test build cargo-test pytest pytest-rllib rllib-train bench lint clean train evaluate figures baseline-demo
+
+# Ray RLlib (optional, `pip install "skimmer[rllib]"`) pins gymnasium 1.2.2, so it gets its own
+# venv: .venv-rllib overlays .venv (torch, SB3 and the skimmer build are shared through a .pth
+# file) and adds Ray and RLlib's gymnasium; .venv itself keeps the newest gymnasium.
+RLLIB_VENV := .venv-rllib
+RLLIB_PY := $(RLLIB_VENV)/bin/python
+RLLIB_DEPS := "ray[default,rllib]==2.61.0"
+PURELIB := import sysconfig; print(sysconfig.get_paths()['purelib'])
 
 $(VENV)/.deps: pyproject.toml Makefile
 	python3 -m venv $(VENV)
@@ -21,6 +29,13 @@ $(VENV)/.built: $(VENV)/.deps Cargo.toml pyproject.toml $(shell find src envs py
 	touch $@
 
 build: $(VENV)/.built
+
+$(RLLIB_VENV)/.deps: $(VENV)/.deps Makefile
+	python3 -m venv $(RLLIB_VENV)
+	base=$$($(PY) -c "$(PURELIB)") && own=$$($(RLLIB_PY) -c "$(PURELIB)") && \
+	  echo "import site; site.addsitedir('$$base')" > "$$own/_skimmer_base_venv.pth"
+	$(RLLIB_PY) -m pip install -q $(RLLIB_DEPS)
+	touch $@
 
 # The main job: train a take-off policy (PPO, ~1 min on 2 cores), evaluate it against the
 # baselines on 1000 held-out episodes, and draw the pictures (learning curve, trajectory, video).
@@ -51,7 +66,18 @@ cargo-test:
 pytest: build
 	$(PY) -m pytest tests
 
-test: build lint cargo-test pytest
+# The RLlib smoke test (one training iteration) and the env / vector-env tests under RLlib's gymnasium.
+pytest-rllib: build $(RLLIB_VENV)/.deps
+	SKIMMER_REQUIRE_RLLIB=1 $(RLLIB_PY) -m pytest tests/test_rllib.py tests/test_vector.py tests/test_env.py
+
+test: build lint cargo-test pytest pytest-rllib
+
+# PPO with Ray RLlib on both tasks (local Ray on all cores), then the shared evaluation protocol.
+rllib-train: build $(RLLIB_VENV)/.deps
+	$(RLLIB_PY) -m train.rllib_train --env skimmer/Takeoff-v0
+	$(RLLIB_PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_rllib_ppo/best_checkpoint --json results/eval_takeoff_rllib.json
+	$(RLLIB_PY) -m train.rllib_train --env skimmer/Skim-v0
+	$(RLLIB_PY) -m train.evaluate --env skimmer/Skim-v0 --policy results/skim_rllib_ppo/best_checkpoint --json results/eval_skim_rllib.json
 
 bench: build
 	cargo bench --bench core
@@ -64,4 +90,4 @@ lint:
 	cargo clippy --all-targets --features python -- -D warnings
 
 clean:
-	rm -rf $(VENV) target
+	rm -rf $(VENV) $(RLLIB_VENV) target

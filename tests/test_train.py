@@ -181,6 +181,8 @@ def test_smoke_train_save_reload_evaluate(tmp_path: Path, env_id: str, algo: str
 
 def test_config_files_parse() -> None:
     for path in sorted((Path(train_mod.__file__).parent / "configs").glob("*.yml")):
+        if "rllib" in path.name:  # RLlib configs: tests/test_rllib.py
+            continue
         env_id = TAKEOFF if path.name.startswith("takeoff") else SKIM
         hp = train_mod.load_config(path, env_id)
         assert {"n_timesteps", "n_envs", "policy"} <= set(hp), path

@@ -261,6 +261,11 @@ def test_seed_argument_and_seed_lists() -> None:
 def test_record_episode_statistics(mode: AutoresetMode) -> None:
     from gymnasium.wrappers.vector import RecordEpisodeStatistics
 
+    if mode == AutoresetMode.SAME_STEP and tuple(int(v) for v in gymnasium.__version__.split(".")[:2]) < (1, 4):
+        # gymnasium < 1.4's wrapper zeroes the first reward after a SAME_STEP reset (it treats
+        # every mode as NEXT_STEP); ray[rllib] 2.61 pins gymnasium 1.2.2 (make pytest-rllib)
+        pytest.xfail(f"RecordEpisodeStatistics SAME_STEP bug in gymnasium {gymnasium.__version__}")
+
     env_id = "skimmer/Skim-v0"
     n = 5
     env = RecordEpisodeStatistics(native(env_id, n, autoreset_mode=mode, horizon=SHORT[env_id]))

@@ -4,8 +4,10 @@
         --episodes 1000 --seed 2000000 --json results/takeoff_ppo/eval.json
 
 ``--policy`` is a baseline name (``random``, ``constant``, ``beetle``, ``feedback``; see
-``train/baselines.py``) or the path of a saved model (``.zip``; VecNormalize statistics next to
-it, ``<stem>_vecnormalize.pkl`` or ``vecnormalize.pkl``, are loaded when present).
+``train/baselines.py``), the path of a saved SB3 model (``.zip``; VecNormalize statistics next to
+it, ``<stem>_vecnormalize.pkl`` or ``vecnormalize.pkl``, are loaded when present) or an RLlib
+checkpoint folder (``python -m train.rllib_train``; needs ``ray[rllib]``; deterministic = the
+Gaussian mean). Every policy runs the same episodes through the same code below.
 
 **Episodes.** Episode k (k = 0 … K−1) starts from ``reset(seed=S + k)``, S = ``--seed``
 (default 2 000 000, disjoint from the training seeds 0 … n_envs−1, the EvalCallback's
@@ -278,11 +280,13 @@ class ModelPolicy:
         if self.obs_rms is None:
             return obs
         o = (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon)
-        return np.clip(o, -self.clip_obs, self.clip_obs).astype(np.float32)
+        clipped: NDArray[np.float32] = np.clip(o, -self.clip_obs, self.clip_obs).astype(np.float32)
+        return clipped
 
     def __call__(self, obs: NDArray[np.float32]) -> NDArray[np.floating[Any]]:
         act, _ = self.model.predict(self.normalize(obs), deterministic=True)
-        return np.asarray(act)
+        out: NDArray[np.floating[Any]] = np.asarray(act)
+        return out
 
 
 def load_policy(policy: str, env_id: str, seed: int = EVAL_SEED) -> BatchPolicy:
@@ -290,7 +294,14 @@ def load_policy(policy: str, env_id: str, seed: int = EVAL_SEED) -> BatchPolicy:
     from train import baselines
 
     if policy in baselines.NAMES:
-        return baselines.make(policy, env_id, seed=seed)
+        made: BatchPolicy = baselines.make(policy, env_id, seed=seed)
+        return made
+    if Path(policy).is_dir():  # an RLlib checkpoint (python -m train.rllib_train), needs ray[rllib]
+        from skimmer import rllib
+
+        if not rllib.is_checkpoint(policy):
+            raise ValueError(f"{policy} is a folder but not an RLlib checkpoint (no rllib_checkpoint.json)")
+        return rllib.load_policy(policy)
     if Path(policy).exists() or Path(policy + ".zip").exists():
         return ModelPolicy(policy, env_id)
     raise ValueError(f"--policy must be one of {', '.join(baselines.NAMES)} or a model path, got {policy!r}")

@@ -251,7 +251,7 @@ def record_video(env_id: str, policy: Callable[[np.ndarray], np.ndarray], folder
     env = RecordVideo(gym.make(env_id, render_mode="rgb_array"), str(folder), episode_trigger=lambda e: e == 0,
                       name_prefix=prefix, fps=fps)
     run_episode(env_id, policy, seed, env=env)
-    env.close()
+    env.close()  # type: ignore[no-untyped-call, unused-ignore]
     return sorted(folder.glob(f"{prefix}-episode-0.mp4"))
 
 

@@ -113,7 +113,7 @@ def _vec_wrappers() -> Any:
     from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
-    class SuccessInfo(VecEnvWrapper):  # type: ignore[misc]
+    class SuccessInfo(VecEnvWrapper):  # type: ignore[misc, unused-ignore]
         """Copies ``info["success"]`` to ``info["is_success"]`` (what EvalCallback logs)."""
 
         def reset(self) -> Any:
@@ -125,7 +125,7 @@ def _vec_wrappers() -> Any:
                 infos[i]["is_success"] = bool(infos[i].get("success", False))
             return obs, rew, done, infos
 
-    class SeededEvalCallback(EvalCallback):  # type: ignore[misc]
+    class SeededEvalCallback(EvalCallback):  # type: ignore[misc, unused-ignore]
         """EvalCallback whose eval env is re-seeded before each evaluation (same episodes)."""
 
         def __init__(self, eval_env: Any, eval_seed: int, **kw: Any) -> None:
@@ -137,7 +137,7 @@ def _vec_wrappers() -> Any:
                 self.eval_env.seed(self.eval_seed)
             return bool(super()._on_step())
 
-    class SaveVecNormalizeOnBest(BaseCallback):  # type: ignore[misc]
+    class SaveVecNormalizeOnBest(BaseCallback):  # type: ignore[misc, unused-ignore]
         def __init__(self, path: Path) -> None:
             super().__init__()
             self.path = path
@@ -265,10 +265,9 @@ def train(
         callbacks.append(CheckpointCallback(save_freq=max(ckpt_freq // n_envs, 1), save_path=str(out / "checkpoints"),
                                             name_prefix=f"{algo}", save_vecnormalize=normalize is not None))
     if progress:
-        try:
-            import rich  # noqa: F401
-            import tqdm  # noqa: F401
-        except ImportError:
+        import importlib.util
+
+        if importlib.util.find_spec("rich") is None or importlib.util.find_spec("tqdm") is None:
             print("progress bar needs tqdm and rich (pip install tqdm rich); training without it", file=sys.stderr)
             progress = False
     (out / "config.yml").write_text(yaml.safe_dump({env_id: resolved}, sort_keys=False))

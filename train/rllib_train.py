@@ -1,0 +1,350 @@
+"""Train PPO with Ray RLlib on a skimmer task, each env runner stepping one native skimmer batch.
+
+    python -m train.rllib_train --env skimmer/Takeoff-v0              # local: ray.init(num_cpus=2)
+    python -m train.rllib_train --env skimmer/Skim-v0 --address auto  # an existing Ray cluster
+    ray job submit --address http://HEAD:8265 --working-dir . -- \\
+        python -m train.rllib_train --env skimmer/Takeoff-v0 --num-env-runners 16
+
+Ray: ``--address`` (or ``RAY_ADDRESS``, which ``ray job submit`` sets) connects to a running
+cluster; without either a local Ray is started with ``--num-cpus`` CPUs (default: the machine's).
+Nothing else changes between the two.
+
+Envs: :func:`skimmer.rllib.configure` — every env runner builds ``num_envs_per_env_runner`` envs
+as one native batch (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``) stepped
+in Rust on ``threads`` worker threads; env i of runner w is seeded ``seed + w·N + i``.
+
+Config (``train/configs/<task>_rllib_ppo.yml``, one section per env id as for the SB3 configs):
+the ``PPOConfig.training`` arguments (``lr``, ``gamma``, ``lambda_``, ``clip_param``,
+``vf_clip_param``, ``entropy_coeff``, ``use_kl_loss``, ``grad_clip``, ``num_epochs``,
+``minibatch_size``, ``train_batch_size_per_learner``), ``model`` (``rl_module(model_config=...)``),
+the env-runner settings ``num_env_runners``, ``num_envs_per_env_runner``,
+``rollout_fragment_length``, ``threads`` and the learner ones ``num_learners``,
+``torch_threads``; plus ``n_timesteps``, ``env_kwargs`` (task config overrides), ``eval_freq``
+(timesteps between evaluations), ``n_eval_episodes`` and ``action_bias_init`` /
+``log_std_init`` (the initial Gaussian mean and log-std, as in the SB3 configs).
+
+Evaluation during training: the SB3 runs' protocol (``train.evaluate.rollout``, deterministic
+actions, the same held-out episodes seeded ``train.EVAL_CALLBACK_SEED`` + k every time) on the
+current module (the driver's copy, synced after every iteration), in this process.
+
+Writes to ``--out`` (default ``results/<task>_rllib_ppo``): ``best_checkpoint/`` and
+``final_checkpoint/`` (RLlib algorithm checkpoints; ``python -m train.evaluate --policy
+results/takeoff_rllib_ppo/best_checkpoint`` evaluates one), ``evaluations.npz`` (timesteps,
+results, ep_lengths, successes: the SB3 EvalCallback layout, so ``train.plots`` draws it),
+``progress.csv`` (one row per iteration), ``config.yml`` and ``train_meta.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+import yaml
+
+import skimmer
+import skimmer.rllib as srl
+from train import EVAL_CALLBACK_SEED, task_of
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+TRAINING_KEYS = ("lr", "gamma", "lambda_", "clip_param", "vf_clip_param", "entropy_coeff", "use_kl_loss",
+                 "kl_coeff", "kl_target", "grad_clip", "num_epochs", "minibatch_size", "train_batch_size_per_learner",
+                 "vf_loss_coeff", "use_gae", "use_critic")
+RUNNER_KEYS = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "threads",
+               "num_cpus_per_env_runner")
+EXTRA_KEYS = ("n_timesteps", "env_kwargs", "eval_freq", "n_eval_episodes", "action_bias_init", "log_std_init",
+              "model", "num_learners", "torch_threads")
+
+
+def default_config_path(env_id: str) -> Path:
+    return CONFIG_DIR / f"{task_of(env_id)}_rllib_ppo.yml"
+
+
+def load_config(path: Path, env_id: str) -> dict[str, Any]:
+    """The hyperparameters for ``env_id`` (unknown keys are an error, naming the key)."""
+    data = yaml.safe_load(Path(path).read_text())
+    if env_id not in data:
+        raise ValueError(f"{path} has no section {env_id!r} (has: {', '.join(data)})")
+    hp = dict(data[env_id])
+    unknown = sorted(set(hp) - set(TRAINING_KEYS) - set(RUNNER_KEYS) - set(EXTRA_KEYS))
+    if unknown:
+        raise ValueError(f"{path}: unknown key(s) {unknown} in section {env_id!r}")
+    return hp
+
+
+def build_config(env_id: str, hp: dict[str, Any], seed: int) -> Any:
+    """The ``PPOConfig`` for ``hp`` (see the module doc), env runners on native batches."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    cfg = PPOConfig()  # type: ignore[no-untyped-call, unused-ignore]
+    cfg = srl.configure(cfg, env_id, num_envs_per_env_runner=int(hp.get("num_envs_per_env_runner", 32)),
+                        threads=hp.get("threads"), **dict(hp.get("env_kwargs") or {}))
+    runner_kw: dict[str, Any] = {"num_env_runners": int(hp.get("num_env_runners", 1))}
+    if "rollout_fragment_length" in hp:
+        runner_kw["rollout_fragment_length"] = hp["rollout_fragment_length"]
+    if "num_cpus_per_env_runner" in hp:
+        runner_kw["num_cpus_per_env_runner"] = hp["num_cpus_per_env_runner"]
+    torch_threads = int(hp.get("torch_threads", 1))
+    env_vars = {"OMP_NUM_THREADS": str(torch_threads)}  # RLlib's env-runner inference: one small MLP
+    cfg = (cfg.env_runners(**runner_kw)
+           .learners(num_learners=int(hp.get("num_learners", 0)))
+           .training(**{k: (float(hp[k]) if isinstance(hp[k], str) else hp[k]) for k in TRAINING_KEYS if k in hp})
+           .rl_module(model_config=dict(hp.get("model") or {}))
+           .python_environment(extra_python_environs_for_worker=env_vars)
+           .debugging(seed=seed))
+    return cfg
+
+
+def _bias_pi_head(module: Any, mean: Optional[list[float]], log_std: Optional[float]) -> None:
+    import torch
+
+    layer = [m for m in module.pi.modules() if isinstance(m, torch.nn.Linear)][-1]
+    n = layer.out_features // 2
+    with torch.no_grad():
+        if mean is not None:
+            if len(mean) != n:
+                raise ValueError(f"action_bias_init needs {n} values, got {mean}")
+            layer.bias[:n] = torch.as_tensor(mean, dtype=layer.bias.dtype)
+            layer.weight[:n] *= 0.01
+        if log_std is not None:
+            layer.bias[n:] = float(log_std)
+            layer.weight[n:] *= 0.01
+
+
+def set_action_bias(algo: Any, mean: Optional[list[float]], log_std: Optional[float]) -> None:
+    """Starts the Gaussian policy at ``mean`` (pre-clip action) with ``log_std`` everywhere.
+
+    The PPO module's pi head outputs ``[mean, log_std]``; its last layer's bias is set to them
+    and its weights scaled by 0.01 (as ``train.train`` does for SB3) on every learner (local or
+    remote), then the new weights are pushed to the env runners.
+    """
+    if mean is None and log_std is None:
+        return
+    from ray.rllib.core import COMPONENT_LEARNER, COMPONENT_RL_MODULE
+
+    algo.learner_group.foreach_learner(lambda learner: _bias_pi_head(learner.module["default_policy"], mean, log_std))
+    # A blocking push: EnvRunnerGroup.sync_weights is asynchronous and drops the request for a
+    # runner that has one in flight, so a runner could start sampling with the unbiased weights.
+    # Without a weights sequence number set_state always applies the weights.
+    state = algo.learner_group.get_state(components=[f"{COMPONENT_LEARNER}/{COMPONENT_RL_MODULE}"],
+                                         inference_only=True)[COMPONENT_LEARNER][COMPONENT_RL_MODULE]
+    algo.env_runner_group.foreach_env_runner(lambda r: r.set_state({COMPONENT_RL_MODULE: state}),
+                                             local_env_runner=True)
+
+
+def current_policy(algo: Any) -> srl.ModulePolicy:
+    """The current policy as a batch policy: the local env runner's module (synced after every
+    iteration; works with local and remote learners)."""
+    return srl.ModulePolicy(algo.get_module("default_policy"), name="current")
+
+
+def _describe_runner(r: Any) -> dict[str, Any]:
+    """Runs on each env runner: its index, Ray node, env class and batch size."""
+    import ray
+
+    env = getattr(r, "env", None)
+    return {"worker_index": int(r.worker_index or 0), "node_id": ray.get_runtime_context().get_node_id()[:12],
+            "env": type(env.unwrapped).__name__ if env is not None else None,
+            "num_envs": int(env.num_envs) if env is not None else 0}
+
+
+def _load_avg() -> Optional[list[float]]:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:  # pragma: no cover
+        return None
+
+
+def _sampled(result: dict[str, Any]) -> int:
+    for path in (("env_runners", "num_env_steps_sampled_lifetime"), ("num_env_steps_sampled_lifetime",)):
+        d: Any = result
+        for k in path:
+            d = d.get(k) if isinstance(d, dict) else None
+        if d is not None:
+            return int(d)
+    raise KeyError("no num_env_steps_sampled_lifetime in the RLlib result")
+
+
+def init_ray(address: Optional[str], num_cpus: Optional[int]) -> str:
+    """Connects to ``address`` / ``RAY_ADDRESS`` or starts a local Ray; returns a description."""
+    import ray
+
+    if ray.is_initialized():
+        return "already initialised"
+    kw: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+    if address or os.environ.get("RAY_ADDRESS"):
+        ray.init(address=address, log_to_driver=False)
+        return f"cluster {address or os.environ['RAY_ADDRESS']}"
+    ray.init(num_cpus=num_cpus or os.cpu_count(), **kw)
+    return f"local, num_cpus={num_cpus or os.cpu_count()}"
+
+
+def train(
+    env_id: str,
+    *,
+    config: Optional[Path] = None,
+    out: Optional[Path] = None,
+    seed: int = 0,
+    timesteps: Optional[int] = None,
+    iterations: Optional[int] = None,
+    overrides: Optional[dict[str, Any]] = None,
+    address: Optional[str] = None,
+    num_cpus: Optional[int] = None,
+    verbose: int = 1,
+) -> dict[str, Any]:
+    """Trains, evaluates, checkpoints; returns the ``train_meta.json`` contents."""
+    import ray
+    import torch
+
+    from train.evaluate import rollout
+
+    t_start = time.perf_counter()
+    load_start = _load_avg()
+    config = Path(config) if config is not None else default_config_path(env_id)
+    out = Path(out) if out is not None else Path("results") / f"{task_of(env_id)}_rllib_ppo"
+    out.mkdir(parents=True, exist_ok=True)
+    hp = load_config(config, env_id)
+    for k, v in (overrides or {}).items():
+        if k not in TRAINING_KEYS + RUNNER_KEYS + EXTRA_KEYS:
+            raise ValueError(f"unknown hyperparameter {k!r}")
+        hp[k] = v
+    if timesteps is not None:
+        hp["n_timesteps"] = int(timesteps)
+    n_timesteps = int(float(hp.get("n_timesteps", 300_000)))
+    eval_freq = int(float(hp.get("eval_freq", 20_000)))
+    n_eval = int(hp.get("n_eval_episodes", 200))
+    env_kwargs = dict(hp.get("env_kwargs") or {})
+    torch.set_num_threads(int(hp.get("torch_threads", 1)))
+
+    ray_desc = init_ray(address, num_cpus)
+    algo_cfg = build_config(env_id, hp, seed)
+    algo = algo_cfg.build_algo()
+    set_action_bias(algo, hp.get("action_bias_init"), hp.get("log_std_init"))
+    runners = algo.env_runner_group.foreach_env_runner(_describe_runner)
+    runner_envs = [r["env"] for r in runners]
+    (out / "config.yml").write_text(yaml.safe_dump({env_id: hp}, sort_keys=False))
+
+    ev_ts: list[int] = []
+    ev_res: list[np.ndarray] = []
+    ev_len: list[np.ndarray] = []
+    ev_succ: list[np.ndarray] = []
+    best = -np.inf
+    rows: list[dict[str, Any]] = []
+
+    def evaluate_now(steps: int) -> None:
+        nonlocal best
+        policy = current_policy(algo)
+        ep = rollout(env_id, policy, n_eval, EVAL_CALLBACK_SEED, n_envs=n_eval, threads=hp.get("threads"),
+                     env_kwargs=env_kwargs)
+        ev_ts.append(steps)
+        ev_res.append(ep["ret"])
+        ev_len.append(ep["length"])
+        ev_succ.append(ep["success"])
+        np.savez(out / "evaluations.npz", timesteps=np.array(ev_ts), results=np.array(ev_res),
+                 ep_lengths=np.array(ev_len), successes=np.array(ev_succ))
+        mean = float(ep["ret"].mean())
+        if verbose:
+            print(f"  eval @ {steps}: return {mean:.2f}, success {100 * ep['success'].mean():.1f} %", flush=True)
+        if mean > best:
+            best = mean
+            _save(algo, out / "best_checkpoint")
+
+    t_learn = time.perf_counter()
+    steps, it, next_eval = 0, 0, eval_freq
+    while (iterations is None and steps < n_timesteps) or (iterations is not None and it < iterations):
+        result = algo.train()
+        it += 1
+        steps = _sampled(result)
+        er = result.get("env_runners", {})
+        rows.append({"iteration": it, "timesteps": steps, "wall_s": round(time.perf_counter() - t_learn, 3),
+                     "episode_return_mean": er.get("episode_return_mean"),
+                     "episode_len_mean": er.get("episode_len_mean"),
+                     "num_episodes": er.get("num_episodes"),
+                     # where the time goes: one vector env.step (all envs of a runner, in Rust),
+                     # one sample() call, and the learner update, all in seconds
+                     "env_step_s": er.get("env_step_timer"), "sample_s": er.get("sample"),
+                     "learner_update_s": result.get("timers", {}).get("learner_update_timer")})
+        if verbose > 1:
+            print(rows[-1], flush=True)
+        if eval_freq > 0 and steps >= next_eval:
+            evaluate_now(steps)
+            next_eval += eval_freq
+    learn_s = time.perf_counter() - t_learn
+    if not ev_ts or ev_ts[-1] != steps:
+        evaluate_now(steps)
+    _save(algo, out / "final_checkpoint")
+    with open(out / "progress.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["iteration"])
+        w.writeheader()
+        w.writerows(rows)
+
+    means = np.array([r.mean() for r in ev_res])
+    evals: dict[str, Any] = {}
+    for name, i in (("last", -1), ("best", int(np.argmax(means)))):
+        evals[name] = {"timesteps": int(ev_ts[i]), "mean_return": float(means[i]),
+                       "mean_length": float(ev_len[i].mean()), "success_rate": float(ev_succ[i].mean())}
+    meta = {
+        "env_id": env_id, "algo": "rllib_ppo", "seed": seed, "config": str(config), "hyperparameters": hp,
+        "n_timesteps": n_timesteps, "num_timesteps": steps, "iterations": it,
+        "command": "python -m train.rllib_train " + " ".join(sys.argv[1:]),
+        "ray": ray_desc, "ray_resources": {k: float(v) for k, v in ray.cluster_resources().items()
+                                           if k in ("CPU", "GPU", "memory")},
+        "env_runner_envs": runner_envs, "env_runners": runners,
+        "wall_s": time.perf_counter() - t_start, "learn_s": learn_s, "fps": steps / learn_s if learn_s > 0 else None,
+        "loadavg_start": load_start, "loadavg_end": _load_avg(), "cpu_count": os.cpu_count(),
+        "eval_seed": EVAL_CALLBACK_SEED, "n_eval_episodes": n_eval, "evaluations": evals,
+        "versions": {"python": platform.python_version(), "torch": torch.__version__, "ray": ray.__version__,
+                     "skimmer": skimmer.__version__, "numpy": np.__version__},
+    }
+    (out / "train_meta.json").write_text(json.dumps(meta, indent=2, default=str))
+    algo.stop()
+    if verbose:
+        print(f"trained RLlib PPO on {env_id} for {steps} steps ({it} iterations) in {meta['wall_s']:.0f} s "
+              f"({meta['fps']:.0f} steps/s, Ray {ray_desc}); best eval: {evals['best']}; wrote {out}")
+    return meta
+
+
+def _save(algo: Any, path: Path) -> None:
+    if path.exists():
+        shutil.rmtree(path)
+    algo.save(str(path.resolve()))
+
+
+def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--config", type=Path, default=None, help="YAML (default train/configs/<task>_rllib_ppo.yml)")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default results/<task>_rllib_ppo)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
+    ap.add_argument("--iterations", type=int, default=None, help="stop after this many training iterations")
+    ap.add_argument("--num-env-runners", type=int, default=None, help="override num_env_runners")
+    ap.add_argument("--address", default=None, help="Ray cluster address ('auto', 'HOST:6379'); default: local")
+    ap.add_argument("--num-cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
+    ap.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override config keys (YAML values)")
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--verbose", action="store_true", help="print every iteration")
+    args = ap.parse_args(argv)
+    overrides: dict[str, Any] = {}
+    for kv in args.hp:
+        if "=" not in kv:
+            raise SystemExit(f"--hp expects KEY=VALUE, got {kv!r}")
+        k, v = kv.split("=", 1)
+        overrides[k] = yaml.safe_load(v)
+    if args.num_env_runners is not None:
+        overrides["num_env_runners"] = args.num_env_runners
+    return train(args.env, config=args.config, out=args.out, seed=args.seed, timesteps=args.timesteps,
+                 iterations=args.iterations, overrides=overrides, address=args.address, num_cpus=args.num_cpus,
+                 verbose=0 if args.quiet else (2 if args.verbose else 1))
+
+
+if __name__ == "__main__":
+    main()
