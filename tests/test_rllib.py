@@ -99,10 +99,11 @@ SMALL = {"num_envs_per_env_runner": 8, "rollout_fragment_length": "auto", "train
 @needs_ray
 def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tmp_path: Path) -> None:
     from train import evaluate as ev
-    from train.rllib_train import train
+    from train.rllib_train import main
 
     out = tmp_path / "run"
-    meta = train("skimmer/Takeoff-v0", out=out, iterations=1, overrides=dict(SMALL), verbose=0)
+    hp = [f"{k}={v}" for k, v in SMALL.items()]
+    meta = main(["--env", "skimmer/Takeoff-v0", "--iterations", "1", "--out", str(out), "--quiet", "--hp", *hp])
     assert meta["iterations"] == 1
     assert meta["num_timesteps"] >= 256
     assert "SkimmerVectorEnv" in meta["env_runner_envs"]  # the runner steps a native batch

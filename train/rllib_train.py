@@ -53,6 +53,7 @@ import yaml
 import skimmer
 import skimmer.rllib as srl
 from train import EVAL_CALLBACK_SEED, task_of
+from train.train import _load_avg, _set_override
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 TRAINING_KEYS = ("lr", "gamma", "lambda_", "clip_param", "vf_clip_param", "entropy_coeff", "use_kl_loss",
@@ -154,13 +155,6 @@ def _describe_runner(r: Any) -> dict[str, Any]:
     return {"worker_index": int(r.worker_index or 0), "node_id": ray.get_runtime_context().get_node_id()[:12],
             "env": type(env.unwrapped).__name__ if env is not None else None,
             "num_envs": int(env.num_envs) if env is not None else 0}
-
-
-def _load_avg() -> Optional[list[float]]:
-    try:
-        return [round(x, 2) for x in os.getloadavg()]
-    except OSError:  # pragma: no cover
-        return None
 
 
 def _sampled(result: dict[str, Any]) -> int:
@@ -335,10 +329,7 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     args = ap.parse_args(argv)
     overrides: dict[str, Any] = {}
     for kv in args.hp:
-        if "=" not in kv:
-            raise SystemExit(f"--hp expects KEY=VALUE, got {kv!r}")
-        k, v = kv.split("=", 1)
-        overrides[k] = yaml.safe_load(v)
+        _set_override(overrides, kv)
     if args.num_env_runners is not None:
         overrides["num_env_runners"] = args.num_env_runners
     return train(args.env, config=args.config, out=args.out, seed=args.seed, timesteps=args.timesteps,
