@@ -14,7 +14,9 @@ export PATH := $(abspath $(VENV))/bin:$(PATH)
 # file) and adds Ray and RLlib's gymnasium; .venv itself keeps the newest gymnasium.
 RLLIB_VENV := .venv-rllib
 RLLIB_PY := $(RLLIB_VENV)/bin/python
-RLLIB_DEPS := "ray[default,rllib]==2.61.0"
+# the requirements of the `rllib` extra in pyproject.toml, installed as `pip install "skimmer[rllib]"` would
+# (tomllib from Python 3.11, else the tomli that pip vendors)
+RLLIB_DEPS = $(PY) -c "import importlib, shlex, sys; t = importlib.import_module('tomllib' if sys.version_info >= (3, 11) else 'pip._vendor.tomli'); print(' '.join(shlex.quote(d) for d in t.load(open('pyproject.toml', 'rb'))['project']['optional-dependencies']['rllib']))"
 PURELIB := import sysconfig; print(sysconfig.get_paths()['purelib'])
 
 $(VENV)/.deps: pyproject.toml Makefile
@@ -30,11 +32,11 @@ $(VENV)/.built: $(VENV)/.deps Cargo.toml pyproject.toml $(shell find src envs py
 
 build: $(VENV)/.built
 
-$(RLLIB_VENV)/.deps: $(VENV)/.deps Makefile
+$(RLLIB_VENV)/.deps: $(VENV)/.deps Makefile pyproject.toml
 	python3 -m venv $(RLLIB_VENV)
 	base=$$($(PY) -c "$(PURELIB)") && own=$$($(RLLIB_PY) -c "$(PURELIB)") && \
 	  echo "import site; site.addsitedir('$$base')" > "$$own/_skimmer_base_venv.pth"
-	$(RLLIB_PY) -m pip install -q $(RLLIB_DEPS)
+	eval $(RLLIB_PY) -m pip install -q $$($(RLLIB_DEPS))
 	touch $@
 
 # The main job: train a take-off policy (PPO, ~1 min on 2 cores), evaluate it against the
