@@ -144,13 +144,7 @@ pub fn lyapunov_batch(
     d0: f64,
     threads: Option<usize>,
 ) -> Result<Vec<Lyapunov>, SimError> {
-    let threads = threads
-        .unwrap_or_else(crate::batch::available_threads)
-        .max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| SimError::Input(format!("cannot start {threads} threads: {e}")))?;
+    let pool = crate::batch::build_pool(threads.map(|t| t.max(1))).map_err(SimError::Input)?;
     pool.install(|| {
         qs.par_iter()
             .map(|&q| largest_lyapunov(setup, q, p, transient, beats, d0))

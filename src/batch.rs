@@ -20,6 +20,27 @@ pub enum AutoReset {
     Disabled,
 }
 
+impl AutoReset {
+    /// The mode named `"next_step"`, `"same_step"` or `"disabled"` (gymnasium's spelling).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "next_step" => Some(AutoReset::NextStep),
+            "same_step" => Some(AutoReset::SameStep),
+            "disabled" => Some(AutoReset::Disabled),
+            _ => None,
+        }
+    }
+
+    /// The inverse of [`AutoReset::from_name`].
+    pub fn name(self) -> &'static str {
+        match self {
+            AutoReset::NextStep => "next_step",
+            AutoReset::SameStep => "same_step",
+            AutoReset::Disabled => "disabled",
+        }
+    }
+}
+
 /// One env's outcome of a batch step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Record {
@@ -42,7 +63,6 @@ pub struct Record {
 pub struct BatchEnv {
     envs: Vec<Env>,
     pool: rayon::ThreadPool,
-    threads: usize,
     autoreset: AutoReset,
     records: Vec<Record>,
 }
@@ -50,6 +70,16 @@ pub struct BatchEnv {
 /// The cores this process may use.
 pub fn available_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// A worker pool of `threads` threads (`None`: all available cores).
+pub(crate) fn build_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> {
+    let threads = threads.unwrap_or_else(available_threads);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("skimmer-{i}"))
+        .build()
+        .map_err(|e| format!("cannot start {threads} threads: {e}"))
 }
 
 /// The info that goes with a freshly reset env's observation.
@@ -79,20 +109,16 @@ impl BatchEnv {
         if n == 0 {
             return Err(ConfigError::invalid("n_envs", 0, "must be >= 1"));
         }
-        let threads = threads.unwrap_or_else(available_threads);
-        if threads == 0 {
+        if threads == Some(0) {
             return Err(ConfigError::invalid("threads", 0, "must be >= 1"));
         }
         let env = Env::new(cfg)?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .thread_name(|i| format!("skimmer-{i}"))
-            .build()
-            .map_err(|e| ConfigError::invalid("threads", threads, &e.to_string()))?;
+        let pool = build_pool(threads).map_err(|e| {
+            ConfigError::invalid("threads", threads.unwrap_or_else(available_threads), &e)
+        })?;
         Ok(BatchEnv {
             envs: vec![env; n],
             pool,
-            threads,
             autoreset,
             records: vec![Record::default(); n],
         })
@@ -105,7 +131,7 @@ impl BatchEnv {
         self.envs.is_empty()
     }
     pub fn threads(&self) -> usize {
-        self.threads
+        self.pool.current_num_threads()
     }
     pub fn autoreset(&self) -> AutoReset {
         self.autoreset
@@ -123,7 +149,7 @@ impl BatchEnv {
 
     /// A chunk size that gives each worker several pieces (the envs' costs differ: chaos).
     fn chunk(&self) -> usize {
-        self.envs.len().div_ceil(self.threads * 4).max(1)
+        self.envs.len().div_ceil(self.threads() * 4).max(1)
     }
 
     /// Resets every env: env i is seeded `seed + i` (wrapping), or continues its stream when
@@ -213,31 +239,23 @@ impl BatchEnv {
         }
         let chunk = self.chunk();
         let mode = self.autoreset;
-        if self.threads == 1 || n == 1 {
-            // Handing work to a pool thread costs a wake-up (~10 µs); on one worker, or for one
-            // env, stepping on the caller's thread gives the same results sooner.
-            for ((env, rec), a) in self
-                .envs
-                .iter_mut()
-                .zip(self.records.iter_mut())
-                .zip(actions.chunks(2))
-            {
+        let run = |envs: &mut [Env], recs: &mut [Record], acts: &[f64]| -> Result<(), SimError> {
+            for ((env, rec), a) in envs.iter_mut().zip(recs.iter_mut()).zip(acts.chunks(2)) {
                 *rec = step_one(env, [a[0], a[1]], mode)?;
             }
-            return Ok(());
+            Ok(())
+        };
+        if self.threads() == 1 || n == 1 {
+            // Handing work to a pool thread costs a wake-up (~10 µs); on one worker, or for one
+            // env, stepping on the caller's thread gives the same results sooner.
+            return run(&mut self.envs, &mut self.records, actions);
         }
         let results: Vec<Result<(), SimError>> = self.pool.install(|| {
             self.envs
                 .par_chunks_mut(chunk)
                 .zip(self.records.par_chunks_mut(chunk))
                 .zip(actions.par_chunks(2 * chunk))
-                .map(|((envs, recs), acts)| {
-                    for ((env, rec), a) in envs.iter_mut().zip(recs.iter_mut()).zip(acts.chunks(2))
-                    {
-                        *rec = step_one(env, [a[0], a[1]], mode)?;
-                    }
-                    Ok(())
-                })
+                .map(|((envs, recs), acts)| run(envs, recs, acts))
                 .collect()
         });
         for r in results {

@@ -122,41 +122,37 @@ fn section_mut<'a>(
     }
 }
 
+/// Replaces `root[name]` by `defaults` with the section's keys merged in (unknown keys error).
+fn fill_defaults<T: serde::Serialize>(
+    root: &mut toml::Table,
+    name: &str,
+    defaults: &T,
+) -> Result<(), ConfigError> {
+    let over = match root.remove(name) {
+        Some(toml::Value::Table(t)) => t,
+        None => toml::Table::new(),
+        Some(_) => {
+            return Err(ConfigError::invalid(
+                name,
+                "(not a table)",
+                "must be a [section]",
+            ))
+        }
+    };
+    let mut table = toml::Table::try_from(defaults).map_err(ConfigError::parse)?;
+    merge_known(name, &mut table, &over)?;
+    root.insert(name.into(), toml::Value::Table(table));
+    Ok(())
+}
+
 impl TaskConfig {
     /// Parses a task file's text, applies `overrides` (keys `key` or `section.key`), validates.
     pub fn from_toml_str(text: &str, overrides: &toml::Table) -> Result<Self, ConfigError> {
         let mut root: toml::Table = text.parse().map_err(ConfigError::parse)?;
-        // [physics] in a task file only overrides the beetle defaults.
-        let physics_over = match root.remove("physics") {
-            Some(toml::Value::Table(t)) => t,
-            None => toml::Table::new(),
-            Some(_) => {
-                return Err(ConfigError::invalid(
-                    "physics",
-                    "(not a table)",
-                    "must be a [section]",
-                ))
-            }
-        };
-        let mut physics = toml::Table::try_from(Params::default()).map_err(ConfigError::parse)?;
-        merge_known("physics", &mut physics, &physics_over)?;
-        root.insert("physics".into(), toml::Value::Table(physics));
-        // [solver] likewise fills in the solver defaults, so every solver key can be overridden.
-        let solver_over = match root.remove("solver") {
-            Some(toml::Value::Table(t)) => t,
-            None => toml::Table::new(),
-            Some(_) => {
-                return Err(ConfigError::invalid(
-                    "solver",
-                    "(not a table)",
-                    "must be a [section]",
-                ))
-            }
-        };
-        let mut solver =
-            toml::Table::try_from(SolverOptions::default()).map_err(ConfigError::parse)?;
-        merge_known("solver", &mut solver, &solver_over)?;
-        root.insert("solver".into(), toml::Value::Table(solver));
+        // [physics] in a task file only overrides the beetle defaults; [solver] likewise fills
+        // in the solver defaults, so every solver key can be overridden.
+        fill_defaults(&mut root, "physics", &Params::default())?;
+        fill_defaults(&mut root, "solver", &SolverOptions::default())?;
 
         let task_section = match root.get("task") {
             Some(toml::Value::String(s)) => s.clone(),

@@ -121,7 +121,7 @@ pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimR
     setup.params.validate()?;
     setup.solver.validate()?;
     for (name, v) in [("q", q), ("p", p)] {
-        if v.len() != 1 && v.len() != n || (v.is_empty() && n > 0) {
+        if v.len() != 1 && v.len() != n {
             return Err(SimError::Input(format!(
                 "`{name}` must be a scalar or have length n_wingbeats = {n}, got length {}",
                 v.len()
@@ -218,11 +218,7 @@ pub fn simulate_batch(
     threads: Option<usize>,
 ) -> Result<Vec<Result<SimResult, SimError>>, SimError> {
     use rayon::prelude::*;
-    let threads = threads.unwrap_or_else(crate::batch::available_threads);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.max(1))
-        .build()
-        .map_err(|e| SimError::Input(format!("cannot start {threads} threads: {e}")))?;
+    let pool = crate::batch::build_pool(threads.map(|t| t.max(1))).map_err(SimError::Input)?;
     Ok(pool.install(|| {
         rows.par_iter()
             .map(|row| {

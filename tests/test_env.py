@@ -14,6 +14,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 import skimmer
+from skimmer.controllers import resonance_pumping
 from skimmer import _core
 
 IDS = ["skimmer/Takeoff-v0", "skimmer/Skim-v0"]
@@ -35,9 +36,7 @@ def act(a0: float, a1: float) -> NDArray[np.float32]:
     return np.array([a0, a1], dtype=np.float32)
 
 
-def takeoff_rule(obs: NDArray[np.float32]) -> NDArray[np.float32]:
-    """Flap hard while rising or while still on the water, rest on the way down."""
-    return act(1.0, -1.0) if (obs[1] > 0 or obs[3] < 0.5) else act(-1.0, -1.0)
+takeoff_rule = resonance_pumping  # full lift while rising or airborne, none on the way down
 
 
 SKIM_ACTION = act(2.5 / 4 * 2 - 1, 1.0)  # q = 2.5, p = 2 on Skim-v0
@@ -188,6 +187,18 @@ def test_config_path_and_task_mismatch(tmp_path: Path) -> None:
         make("skimmer/Takeoff-v0", config_path=str(tmp_path / "nonexistent.toml"))
     with pytest.raises(ValueError, match="render_mode"):
         skimmer.TakeoffEnv(render_mode="human")
+
+
+def test_batch_config_path_must_match_task() -> None:
+    """The native batch checks the file's task as the single env does."""
+    from skimmer.vector import SkimmerVectorEnv
+
+    skim = str(ROOT / "envs" / "skim.toml")
+    v = SkimmerVectorEnv(2, "skim", config_path=skim)
+    assert v.config["task"] == "skim"
+    v.close()
+    with pytest.raises(ValueError, match="task"):
+        SkimmerVectorEnv(2, "takeoff", config_path=skim)
 
 
 def test_integrator_budget_truncates(tmp_path: Path) -> None:

@@ -12,7 +12,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 
-use super::{config_err, dict_to_table, guard, model_constants, sim_err, sim_setup};
+use super::{config_err, guard, load_config, model_constants, sim_err, sim_setup, state_dict};
 use crate::batch::{AutoReset, BatchEnv, Record};
 use crate::env::{EnvSnapshot, StartState, StepInfo, OBS_DIM};
 use crate::sim::{simulate_batch as core_simulate_batch, Row};
@@ -75,54 +75,63 @@ const I64_KEYS: [&str; 6] = [
 ];
 const BOOL_KEYS: [&str; 3] = ["attached", "success", "budget_exceeded"];
 
+fn f64_fields(i: &StepInfo) -> [f64; F64_KEYS.len()] {
+    [
+        i.t,
+        i.x,
+        i.xdot,
+        i.y,
+        i.ydot,
+        i.q,
+        i.p,
+        i.wing_work,
+        i.wing_energy,
+        i.effort,
+        i.last_break_time,
+        i.last_reattach_time,
+        i.airborne_time,
+    ]
+}
+
+fn i64_fields(i: &StepInfo) -> [i64; I64_KEYS.len()] {
+    [
+        i.breaks as i64,
+        i.reattaches as i64,
+        i.beat as i64,
+        i.stats.rhs_evals as i64,
+        i.stats.events as i64,
+        (i.stats.steps + i.stats.rejected) as i64,
+    ]
+}
+
+fn bool_fields(i: &StepInfo) -> [bool; BOOL_KEYS.len()] {
+    [i.attached, i.success, i.budget_exceeded]
+}
+
+/// Scatters each env's fields into a (keys, n) row-major matrix in one pass over the envs.
+fn scatter<T: Copy + Default, const K: usize>(
+    recs: &[Record],
+    fields: impl Fn(&Record) -> [T; K],
+) -> Vec<T> {
+    let n = recs.len();
+    let mut m = vec![T::default(); K * n];
+    for (j, r) in recs.iter().enumerate() {
+        for (key, v) in fields(r).into_iter().enumerate() {
+            m[key * n + j] = v;
+        }
+    }
+    m
+}
+
 fn info_columns<'py>(
     py: Python<'py>,
     recs: &[Record],
     get: impl Fn(&Record) -> &StepInfo,
 ) -> PyResult<Bound<'py, PyDict>> {
     let n = recs.len();
-    let mut f = Vec::with_capacity(F64_KEYS.len() * n);
-    let mut k = Vec::with_capacity(I64_KEYS.len() * n);
-    let mut b = Vec::with_capacity(BOOL_KEYS.len() * n);
-    for key in 0..F64_KEYS.len() {
-        f.extend(recs.iter().map(|r| {
-            let i = get(r);
-            [
-                i.t,
-                i.x,
-                i.xdot,
-                i.y,
-                i.ydot,
-                i.q,
-                i.p,
-                i.wing_work,
-                i.wing_energy,
-                i.effort,
-                i.last_break_time,
-                i.last_reattach_time,
-                i.airborne_time,
-            ][key]
-        }));
-    }
-    for key in 0..I64_KEYS.len() {
-        k.extend(recs.iter().map(|r| {
-            let i = get(r);
-            [
-                i.breaks as i64,
-                i.reattaches as i64,
-                i.beat as i64,
-                i.stats.rhs_evals as i64,
-                i.stats.events as i64,
-                (i.stats.steps + i.stats.rejected) as i64,
-            ][key]
-        }));
-    }
-    for key in 0..BOOL_KEYS.len() {
-        b.extend(recs.iter().map(|r| {
-            let i = get(r);
-            [i.attached, i.success, i.budget_exceeded][key]
-        }));
-    }
+    let f = scatter(recs, |r| f64_fields(get(r)));
+    let k = scatter(recs, |r| i64_fields(get(r)));
+    let b = scatter(recs, |r| bool_fields(get(r)));
     let d = PyDict::new(py);
     d.set_item("f64_keys", F64_KEYS.to_vec())?;
     d.set_item("f64", f.into_pyarray(py).reshape([F64_KEYS.len(), n])?)?;
@@ -131,6 +140,14 @@ fn info_columns<'py>(
     d.set_item("bool_keys", BOOL_KEYS.to_vec())?;
     d.set_item("bool", b.into_pyarray(py).reshape([BOOL_KEYS.len(), n])?)?;
     Ok(d)
+}
+
+fn autoreset_mode(name: &str) -> PyResult<AutoReset> {
+    AutoReset::from_name(name).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "autoreset must be \"next_step\", \"same_step\" or \"disabled\", got {name:?}"
+        ))
+    })
 }
 
 fn optional_column(
@@ -179,22 +196,8 @@ impl PyBatchEnv {
         threads: Option<usize>,
         autoreset: &str,
     ) -> PyResult<Self> {
-        let over = dict_to_table(overrides)?;
-        let cfg = match config_path {
-            Some(p) => TaskConfig::from_file(&p, &over),
-            None => TaskConfig::builtin(task, &over),
-        }
-        .map_err(config_err)?;
-        let mode = match autoreset {
-            "next_step" => AutoReset::NextStep,
-            "same_step" => AutoReset::SameStep,
-            "disabled" => AutoReset::Disabled,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "autoreset must be \"next_step\", \"same_step\" or \"disabled\", got {other:?}"
-                )))
-            }
-        };
+        let cfg = load_config(task, overrides, config_path)?;
+        let mode = autoreset_mode(autoreset)?;
         Ok(PyBatchEnv {
             inner: BatchEnv::new(cfg, n_envs, threads, mode).map_err(config_err)?,
         })
@@ -332,11 +335,7 @@ impl PyBatchEnv {
         let py = slf.py();
         let this = slf.borrow();
         let ctor = slf.get_type().getattr("_restore")?;
-        let mode = match this.inner.autoreset() {
-            AutoReset::NextStep => "next_step",
-            AutoReset::SameStep => "same_step",
-            AutoReset::Disabled => "disabled",
-        };
+        let mode = this.inner.autoreset().name();
         Ok((
             ctor,
             (
@@ -359,11 +358,7 @@ impl PyBatchEnv {
         states: Vec<Vec<u8>>,
     ) -> PyResult<Self> {
         let cfg = TaskConfig::from_toml_str(config, &toml::Table::new()).map_err(config_err)?;
-        let mode = match autoreset {
-            "same_step" => AutoReset::SameStep,
-            "disabled" => AutoReset::Disabled,
-            _ => AutoReset::NextStep,
-        };
+        let mode = autoreset_mode(autoreset)?;
         let mut b = PyBatchEnv {
             inner: BatchEnv::new(cfg, n_envs, Some(threads), mode).map_err(config_err)?,
         };
@@ -379,15 +374,7 @@ impl PyBatchEnv {
                 self.inner.len()
             ))
         })?;
-        let s = env.state();
-        let d = PyDict::new(py);
-        d.set_item("t", s.t)?;
-        d.set_item("x", s.u[0])?;
-        d.set_item("xdot", s.u[1])?;
-        d.set_item("y", s.u[2])?;
-        d.set_item("ydot", s.u[3])?;
-        d.set_item("attached", s.attached())?;
-        Ok(d)
+        state_dict(py, env.state())
     }
 
     #[getter]

@@ -214,18 +214,7 @@ impl PyEnv {
         overrides: Option<&Bound<'_, PyDict>>,
         config_path: Option<PathBuf>,
     ) -> PyResult<Self> {
-        let over = dict_to_table(overrides)?;
-        let cfg = match config_path {
-            Some(p) => TaskConfig::from_file(&p, &over),
-            None => TaskConfig::builtin(task, &over),
-        }
-        .map_err(config_err)?;
-        if config_path_task_mismatch(task, &cfg) {
-            return Err(PyValueError::new_err(format!(
-                "config file is for task {:?}, not {task:?}",
-                cfg.task
-            )));
-        }
+        let cfg = load_config(task, overrides, config_path)?;
         Ok(PyEnv {
             inner: Env::new(cfg).map_err(config_err)?,
         })
@@ -275,15 +264,7 @@ impl PyEnv {
 
     /// The SI state: dict with t, x, xdot, y, ydot, attached.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = self.inner.state();
-        let d = PyDict::new(py);
-        d.set_item("t", s.t)?;
-        d.set_item("x", s.u[0])?;
-        d.set_item("xdot", s.u[1])?;
-        d.set_item("y", s.u[2])?;
-        d.set_item("ydot", s.u[3])?;
-        d.set_item("attached", s.attached())?;
-        Ok(d)
+        state_dict(py, self.inner.state())
     }
 
     /// The env's whole dynamical state and random stream as bytes (see `set_state`).
@@ -337,6 +318,43 @@ impl PyEnv {
 pub(crate) fn config_dict<'py>(py: Python<'py>, cfg: &TaskConfig) -> PyResult<Bound<'py, PyAny>> {
     let v = toml::Value::try_from(cfg).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     from_toml(py, &v)
+}
+
+/// The built-in `envs/<task>.toml` or the file at `config_path` (which must be for `task`),
+/// with `overrides` applied: what `Env(...)` and `BatchEnv(...)` are built from.
+pub(crate) fn load_config(
+    task: &str,
+    overrides: Option<&Bound<'_, PyDict>>,
+    config_path: Option<PathBuf>,
+) -> PyResult<TaskConfig> {
+    let over = dict_to_table(overrides)?;
+    let cfg = match config_path {
+        Some(p) => TaskConfig::from_file(&p, &over),
+        None => TaskConfig::builtin(task, &over),
+    }
+    .map_err(config_err)?;
+    if config_path_task_mismatch(task, &cfg) {
+        return Err(PyValueError::new_err(format!(
+            "config file is for task {:?}, not {task:?}",
+            cfg.task
+        )));
+    }
+    Ok(cfg)
+}
+
+/// An env's SI state as a dict: t, x, xdot, y, ydot, attached.
+pub(crate) fn state_dict<'py>(
+    py: Python<'py>,
+    s: &crate::SimState,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("t", s.t)?;
+    d.set_item("x", s.u[0])?;
+    d.set_item("xdot", s.u[1])?;
+    d.set_item("y", s.u[2])?;
+    d.set_item("ydot", s.u[3])?;
+    d.set_item("attached", s.attached())?;
+    Ok(d)
 }
 
 fn config_path_task_mismatch(task: &str, cfg: &TaskConfig) -> bool {
