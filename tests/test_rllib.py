@@ -96,6 +96,15 @@ SMALL = {"num_envs_per_env_runner": 8, "rollout_fragment_length": "auto", "train
          "minibatch_size": 128, "num_epochs": 2, "n_eval_episodes": 8, "eval_freq": 0, "threads": 2}
 
 
+def _takeoff_algo(seed: int, **hp_over: Any) -> Any:
+    """An RLlib PPO algorithm from the Takeoff config, SMALL and ``hp_over``."""
+    from train.rllib_train import build_config, default_config_path, load_config
+
+    hp = load_config(default_config_path("skimmer/Takeoff-v0"), "skimmer/Takeoff-v0")
+    hp.update(SMALL, **hp_over)
+    return build_config("skimmer/Takeoff-v0", hp, seed=seed).build_algo()
+
+
 @needs_ray
 def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tmp_path: Path) -> None:
     from train import evaluate as ev
@@ -133,11 +142,9 @@ def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tm
 @needs_ray
 def test_action_bias_init_reaches_the_env_runners(ray_local: Any) -> None:
     """The initial policy mean (action_bias_init) is what the runners' modules compute."""
-    from train.rllib_train import build_config, load_config, default_config_path, set_action_bias
+    from train.rllib_train import set_action_bias
 
-    hp = load_config(default_config_path("skimmer/Takeoff-v0"), "skimmer/Takeoff-v0")
-    hp.update(SMALL)
-    algo = build_config("skimmer/Takeoff-v0", hp, seed=3).build_algo()
+    algo = _takeoff_algo(seed=3)
     try:
         set_action_bias(algo, [0.5, -0.5], -1.0)
 
@@ -162,11 +169,8 @@ def test_action_bias_init_reaches_the_env_runners(ray_local: Any) -> None:
 @needs_ray
 def test_two_env_runners_get_disjoint_seed_blocks(ray_local: Any) -> None:
     """Each runner's WorkerSeeds knows its index; their first resets are disjoint blocks."""
-    from train.rllib_train import build_config, default_config_path, load_config
-
-    hp = load_config(default_config_path("skimmer/Takeoff-v0"), "skimmer/Takeoff-v0")
-    hp.update(SMALL, num_env_runners=2, num_cpus_per_env_runner=0.5, num_envs_per_env_runner=3, threads=1)
-    algo = build_config("skimmer/Takeoff-v0", hp, seed=100).build_algo()
+    algo = _takeoff_algo(seed=100, num_env_runners=2, num_cpus_per_env_runner=0.5, num_envs_per_env_runner=3,
+                         threads=1)
     try:
         def first_reset(r: Any) -> Any:
             if getattr(r, "env", None) is None:

@@ -17,6 +17,8 @@ sensitivity            ``SENSITIVITY_SEED`` = 4 000 000 + k
 =====================  ===========================================================
 """
 
+from skimmer import task_of as task_of  # re-exported: the train modules import it from here
+
 EVAL_CALLBACK_SEED = 1_000_000
 EVAL_SEED = 2_000_000
 GRID_SEED = 3_000_000
@@ -25,10 +27,3 @@ SENSITIVITY_SEED = 4_000_000
 ENV_IDS = ("skimmer/Takeoff-v0", "skimmer/Skim-v0")
 BODY_LENGTH = 6e-3  # m, G. nymphaeae (the paper: "body length of 6 mm")
 
-
-def task_of(env_id: str) -> str:
-    """``"takeoff"`` or ``"skim"`` for a registered env id."""
-    tasks = {"skimmer/Takeoff-v0": "takeoff", "skimmer/Skim-v0": "skim"}
-    if env_id not in tasks:
-        raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(tasks)}")
-    return tasks[env_id]

@@ -53,6 +53,7 @@ import yaml
 import skimmer
 import skimmer.rllib as srl
 from train import EVAL_CALLBACK_SEED, task_of
+from train import train as sft
 from train.train import _load_avg, _set_override
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
@@ -69,15 +70,16 @@ def default_config_path(env_id: str) -> Path:
     return CONFIG_DIR / f"{task_of(env_id)}_rllib_ppo.yml"
 
 
-def load_config(path: Path, env_id: str) -> dict[str, Any]:
-    """The hyperparameters for ``env_id`` (unknown keys are an error, naming the key)."""
-    data = yaml.safe_load(Path(path).read_text())
-    if env_id not in data:
-        raise ValueError(f"{path} has no section {env_id!r} (has: {', '.join(data)})")
-    hp = dict(data[env_id])
+def _check_keys(hp: dict[str, Any], where: str) -> None:
     unknown = sorted(set(hp) - set(TRAINING_KEYS) - set(RUNNER_KEYS) - set(EXTRA_KEYS))
     if unknown:
-        raise ValueError(f"{path}: unknown key(s) {unknown} in section {env_id!r}")
+        raise ValueError(f"{where}: unknown key(s) {unknown}")
+
+
+def load_config(path: Path, env_id: str) -> dict[str, Any]:
+    """The hyperparameters for ``env_id`` (unknown keys are an error, naming the key)."""
+    hp = sft.load_config(path, env_id)
+    _check_keys(hp, f"{path}, section {env_id!r}")
     return hp
 
 
@@ -173,11 +175,10 @@ def init_ray(address: Optional[str], num_cpus: Optional[int]) -> str:
 
     if ray.is_initialized():
         return "already initialised"
-    kw: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
     if address or os.environ.get("RAY_ADDRESS"):
         ray.init(address=address, log_to_driver=False)
         return f"cluster {address or os.environ['RAY_ADDRESS']}"
-    ray.init(num_cpus=num_cpus or os.cpu_count(), **kw)
+    ray.init(num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False)
     return f"local, num_cpus={num_cpus or os.cpu_count()}"
 
 
@@ -206,10 +207,8 @@ def train(
     out = Path(out) if out is not None else Path("results") / f"{task_of(env_id)}_rllib_ppo"
     out.mkdir(parents=True, exist_ok=True)
     hp = load_config(config, env_id)
-    for k, v in (overrides or {}).items():
-        if k not in TRAINING_KEYS + RUNNER_KEYS + EXTRA_KEYS:
-            raise ValueError(f"unknown hyperparameter {k!r}")
-        hp[k] = v
+    _check_keys(dict(overrides or {}), "overrides")
+    hp.update(overrides or {})
     if timesteps is not None:
         hp["n_timesteps"] = int(timesteps)
     n_timesteps = int(float(hp.get("n_timesteps", 300_000)))
@@ -280,11 +279,7 @@ def train(
         w.writeheader()
         w.writerows(rows)
 
-    means = np.array([r.mean() for r in ev_res])
-    evals: dict[str, Any] = {}
-    for name, i in (("last", -1), ("best", int(np.argmax(means)))):
-        evals[name] = {"timesteps": int(ev_ts[i]), "mean_return": float(means[i]),
-                       "mean_length": float(ev_len[i].mean()), "success_rate": float(ev_succ[i].mean())}
+    evals = sft.evaluation_summary(out / "evaluations.npz")
     meta = {
         "env_id": env_id, "algo": "rllib_ppo", "seed": seed, "config": str(config), "hyperparameters": hp,
         "n_timesteps": n_timesteps, "num_timesteps": steps, "iterations": it,

@@ -44,9 +44,6 @@ import skimmer
 from train import EVAL_CALLBACK_SEED, task_of
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-EXTRA_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_kwargs", "eval_freq", "n_eval_episodes",
-              "checkpoint_freq", "threads", "torch_threads", "action_bias_init")
-
 
 def algo_classes() -> dict[str, Any]:
     """``{"ppo": PPO, "sac": SAC, "td3": TD3, "a2c": A2C}`` (imported on call)."""
@@ -188,6 +185,23 @@ def _set_action_bias(model: Any, bias: list[float]) -> None:
         pol.actor_target.load_state_dict(pol.actor.state_dict())
 
 
+def evaluation_summary(path: Path) -> dict[str, Any]:
+    """``{"last": …, "best": …}`` (timesteps, mean return and length, success rate) of an
+    ``evaluations.npz`` (EvalCallback's layout); ``{}`` if there is none or it is empty."""
+    if not path.exists():
+        return {}
+    ev = np.load(path)
+    evals: dict[str, Any] = {}
+    if len(ev["timesteps"]):
+        means = ev["results"].mean(axis=1)
+        for name, i in (("last", -1), ("best", int(np.argmax(means)))):
+            evals[name] = {"timesteps": int(ev["timesteps"][i]), "mean_return": float(means[i]),
+                           "mean_length": float(ev["ep_lengths"][i].mean())}
+            if "successes" in ev:
+                evals[name]["success_rate"] = float(np.mean(ev["successes"][i]))
+    return evals
+
+
 def _load_avg() -> Optional[list[float]]:
     try:
         return [round(x, 2) for x in os.getloadavg()]
@@ -282,16 +296,7 @@ def train(
         model.save(str(out / "best_model"))
         if normalize is not None:
             env.save(str(out / "best_model_vecnormalize.pkl"))
-    ev = np.load(out / "evaluations.npz") if (out / "evaluations.npz").exists() else None
-    evals: dict[str, Any] = {}
-    if ev is not None and len(ev["timesteps"]):
-        means = ev["results"].mean(axis=1)
-        b = int(np.argmax(means))
-        for name, i in (("last", -1), ("best", b)):
-            evals[name] = {"timesteps": int(ev["timesteps"][i]), "mean_return": float(means[i]),
-                           "mean_length": float(ev["ep_lengths"][i].mean())}
-            if "successes" in ev:
-                evals[name]["success_rate"] = float(np.mean(ev["successes"][i]))
+    evals = evaluation_summary(out / "evaluations.npz")
     import stable_baselines3
 
     meta = {

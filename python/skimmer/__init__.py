@@ -15,14 +15,23 @@ from .simulate import constants, lyapunov, simulate, simulate_batch
 
 __version__: str = _core.__version__
 
-__all__ = ["SkimEnv", "SkimmerEnv", "TakeoffEnv", "simulate", "simulate_batch", "lyapunov", "constants", "make_vec", "__version__"]
+__all__ = ["SkimEnv", "SkimmerEnv", "TakeoffEnv", "simulate", "simulate_batch", "lyapunov", "constants", "make_vec", "task_of", "__version__"]
+
+
+# The registered env ids and their tasks (the Rust task names).
+_TASKS = {"skimmer/Takeoff-v0": "takeoff", "skimmer/Skim-v0": "skim"}
+
+
+def task_of(env_id: str) -> str:
+    """``"takeoff"`` or ``"skim"`` for a registered env id (``ValueError`` otherwise)."""
+    if env_id not in _TASKS:
+        raise ValueError(f"unknown env_id {env_id!r}; registered: {', '.join(_TASKS)}")
+    return _TASKS[env_id]
 
 
 def _register() -> None:
-    for env_id, entry in (
-        ("skimmer/Takeoff-v0", "Takeoff"),
-        ("skimmer/Skim-v0", "Skim"),
-    ):
+    for env_id, task in _TASKS.items():
+        entry = task.capitalize()
         if env_id not in gym.registry:
             gym.register(
                 id=env_id,
@@ -51,10 +60,7 @@ def make_vec(
     ``threads=None`` uses all available cores; env i is seeded ``seed + i``. ``config`` keys
     override the task config as for ``gymnasium.make``. One Rust batch underneath both.
     """
-    tasks = {"skimmer/Takeoff-v0": "takeoff", "skimmer/Skim-v0": "skim"}
-    if env_id not in tasks:
-        raise ValueError(f"unknown env_id {env_id!r}; registered: {', '.join(tasks)}")
-    task = tasks[env_id]
+    task = task_of(env_id)
     if backend == "gymnasium":
         from .vector import SkimmerVectorEnv
 

@@ -162,7 +162,7 @@ def drag_curves(v_max: float = 2.0, n: int = 401, legs: int = 4, check_speeds: S
     md = model_md_drag(cs, legs, p)["interfacial"]
     core = core_drag(list(cs), legs)
     return DragCurves(
-        source="MODEL.md formulas evaluated in Python (analysis.model_md_drag); core_check compares with the Rust core",
+        source="the Rust core's force functions (_core.drag_forces via analysis.model_md_drag); core_check compares with the core's integrated deceleration",
         legs=legs,
         speed=v,
         air=d["air"],

@@ -19,12 +19,9 @@ def resonance_pumping(obs: Obs) -> Action:
     return np.array([1.0 if up else -1.0, -1.0], dtype=np.float32)
 
 
-def constant(a0: float, a1: float = -1.0) -> "Constant":
-    """The same action every wingbeat."""
-    return Constant(a0, a1)
-
-
 class Constant:
+    """The same action every wingbeat."""
+
     def __init__(self, a0: float, a1: float = -1.0) -> None:
         self.action = np.array([a0, a1], dtype=np.float32)
 

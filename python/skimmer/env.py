@@ -23,6 +23,18 @@ ActType = NDArray[np.float32]
 _START_KEYS = ("y", "ydot", "xdot", "x")
 
 
+def single_spaces() -> "tuple[spaces.Box[np.float32], spaces.Box[np.float32]]":
+    """The single env's (observation, action) spaces."""
+    lim = float(_core.OBS_LIMIT)  # scaled y, ẏ, ẋ are clipped to ±lim in Rust
+    obs: spaces.Box[np.float32] = spaces.Box(
+        low=np.array([-lim, -lim, -lim, 0.0], dtype=np.float32),
+        high=np.array([lim, lim, lim, 1.0], dtype=np.float32),
+        dtype=np.float32,
+    )
+    act: spaces.Box[np.float32] = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+    return obs, act
+
+
 def as_action(action: Any) -> NDArray[np.float64]:
     """Checks an action's shape and dtype; returns it as float64 (values are checked in Rust)."""
     try:
@@ -59,13 +71,7 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         self.render_mode = render_mode
         self._core = _core.Env(task, dict(config), config_path)
         self.constants: dict[str, float] = dict(self._core.constants)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        lim = float(_core.OBS_LIMIT)  # scaled y, ẏ, ẋ are clipped to ±lim in Rust
-        self.observation_space = spaces.Box(
-            low=np.array([-lim, -lim, -lim, 0.0], dtype=np.float32),
-            high=np.array([lim, lim, lim, 1.0], dtype=np.float32),
-            dtype=np.float32,
-        )
+        self.observation_space, self.action_space = single_spaces()
         self._seeded = False
         self._last_qp = (0.0, 0.0)
 

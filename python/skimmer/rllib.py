@@ -29,9 +29,6 @@ import skimmer
 __all__ = ["EnvCreator", "WorkerSeeds", "configure", "registered_name", "on_environment_created", "ModulePolicy", "load_policy",
            "is_checkpoint", "module_of_checkpoint"]
 
-_TASKS = {"skimmer/Takeoff-v0": "takeoff", "skimmer/Skim-v0": "skim"}
-
-
 class WorkerSeeds(gym.vector.VectorWrapper):
     """Shifts a seeded ``reset`` by ``worker_index·(num_envs − 1)``: env i of runner w gets
     ``seed₀ + w·num_envs + i`` when RLlib passes ``seed₀ + w`` (disjoint across runners)."""
@@ -56,8 +53,7 @@ class EnvCreator:
     """
 
     def __init__(self, env_id: str) -> None:
-        if env_id not in _TASKS:
-            raise ValueError(f"unknown env_id {env_id!r}; registered: {', '.join(_TASKS)}")
+        skimmer.task_of(env_id)  # a registered id, or ValueError
         self.env_id = env_id
 
     def __call__(self, env_config: Optional[dict[str, Any]] = None) -> Any:
@@ -84,8 +80,7 @@ def on_environment_created(*, env_runner: Any, **kwargs: Any) -> None:
 
 def registered_name(env_id: str) -> str:
     """The Ray-registry name :func:`configure` gives ``env_id``'s creator (``skimmer-native/Takeoff-v0``)."""
-    if env_id not in _TASKS:
-        raise ValueError(f"unknown env_id {env_id!r}; registered: {', '.join(_TASKS)}")
+    skimmer.task_of(env_id)  # a registered id, or ValueError
     return "skimmer-native/" + env_id.split("/", 1)[1]
 
 
@@ -116,8 +111,7 @@ def configure(config: Any, env_id: str, *, num_envs_per_env_runner: int = 32, th
 def is_checkpoint(path: "str | Path") -> bool:
     """Whether ``path`` is an RLlib algorithm checkpoint or an RLModule folder."""
     p = Path(path)
-    return p.is_dir() and ((p / "rllib_checkpoint.json").exists() or (p / "module_state.pt").exists()
-                           or any(p.glob("module_state*")))
+    return p.is_dir() and ((p / "rllib_checkpoint.json").exists() or any(p.glob("module_state*")))
 
 
 def module_of_checkpoint(path: "str | Path", module_id: str = "default_policy") -> Path:

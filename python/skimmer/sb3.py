@@ -45,6 +45,11 @@ class EnvView:
         return dict(self._vec._batch.constants)
 
 
+def _fresh_seed() -> int:
+    """An OS-entropy seed below 2**62 (what an unseeded SB3 reset uses)."""
+    return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(2))
+
+
 class SkimmerVecEnv(VecEnv):
     """``n_envs`` envs of ``task`` stepped in Rust on ``threads`` workers (``None``: all cores)."""
 
@@ -76,7 +81,7 @@ class SkimmerVecEnv(VecEnv):
     def reset(self) -> VecEnvObs:
         seed = self._seed
         if seed is None and not self._reset_once:
-            seed = int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(2))
+            seed = _fresh_seed()
         obs, _ = self._batch.reset(seed, **start_columns(self._start_options, self.num_envs))
         self._seed = None  # seeds apply to the next reset only, as in SB3
         self._start_options = {}
@@ -99,12 +104,17 @@ class SkimmerVecEnv(VecEnv):
         self._ep_len += 1
         done = term | trunc
         infos: list[dict[str, Any]] = []
-        info, final_info = unpack_info(info), unpack_info(final_info)
-        cols = {k: info[k] for k in _INFO_KEYS}
-        final_cols = {k: final_info[k] for k in _INFO_KEYS}
+        # Python scalars per key in one tolist() each (not one .item() per env and key); the
+        # final infos only when some env ended.
+        unpacked = unpack_info(info)
+        cols = {k: unpacked[k].tolist() for k in _INFO_KEYS}
+        final_cols = cols
+        if done.any():
+            unpacked_final = unpack_info(final_info)
+            final_cols = {k: unpacked_final[k].tolist() for k in _INFO_KEYS}
         for i in range(self.num_envs):
             # SB3's convention: a done env reports the info of the step that ended its episode.
-            d = {k: v[i].item() for k, v in (final_cols if done[i] else cols).items()}
+            d = {k: v[i] for k, v in (final_cols if done[i] else cols).items()}
             if done[i]:
                 d["terminal_observation"] = final_obs[i].copy()
                 d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
@@ -120,7 +130,7 @@ class SkimmerVecEnv(VecEnv):
 
     def seed(self, seed: Optional[int] = None) -> Sequence[Optional[int]]:
         if seed is None:
-            seed = int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(2))
+            seed = _fresh_seed()
         self._seed = int(seed)
         return [int(seed) + i for i in range(self.num_envs)]
 

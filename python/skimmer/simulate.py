@@ -118,20 +118,20 @@ def simulate_batch(
             raise ValueError(f"`{name}` must have shape ({b},) or ({b}, {n}), got {a.shape}")
         return np.ascontiguousarray(a)
 
-    def col(name: str, v: Any, default: float) -> np.ndarray:
+    def col(v: Any, default: float) -> np.ndarray:
         a = np.full(b, default) if v is None else np.broadcast_to(np.asarray(v, dtype=np.float64), (b,))
         return np.ascontiguousarray(a, dtype=np.float64)
 
     def per_row(v: ArrayLike) -> Optional[np.ndarray]:
         a = np.asarray(v, dtype=np.float64)
-        return None if a.ndim == 0 else col("f/r/phi", a, 0.0)
+        return None if a.ndim == 0 else col(a, 0.0)
 
     def scalar(v: ArrayLike) -> float:
         return float(np.asarray(v, dtype=np.float64).flat[0])
 
     return _core.simulate_batch(
-        rows("q", qa), rows("p", pa), n, col("y0", y0, math.nan), col("ydot0", ydot0, 0.0),
-        col("xdot0", xdot0, 0.0), threads, int(legs), scalar(r), scalar(phi), scalar(f), str(meniscus),
+        rows("q", qa), rows("p", pa), n, col(y0, math.nan), col(ydot0, 0.0),
+        col(xdot0, 0.0), threads, int(legs), scalar(r), scalar(phi), scalar(f), str(meniscus),
         float(rtol), bool(wetted), params, per_row(f), per_row(r), per_row(phi),
     )
 

@@ -10,27 +10,19 @@ from __future__ import annotations
 from typing import Any, Optional, Union
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from . import _core
+from .env import _START_KEYS, single_spaces
 
-_START_KEYS = ("y", "ydot", "xdot", "x")
+__all__ = ["SkimmerVectorEnv", "TakeoffVectorEnv", "SkimVectorEnv", "single_spaces", "start_columns", "as_actions",
+           "unpack_info", "with_masks"]
+
 _MODES = {AutoresetMode.NEXT_STEP: "next_step", AutoresetMode.SAME_STEP: "same_step", AutoresetMode.DISABLED: "disabled"}
-
-
-def single_spaces() -> tuple[spaces.Box, spaces.Box]:
-    """The single env's (observation, action) spaces."""
-    lim = float(_core.OBS_LIMIT)
-    obs = spaces.Box(
-        low=np.array([-lim, -lim, -lim, 0.0], dtype=np.float32),
-        high=np.array([lim, lim, lim, 1.0], dtype=np.float32),
-        dtype=np.float32,
-    )
-    return obs, spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+_MODE_OF_NAME = {v: k for k, v in _MODES.items()}
 
 
 def start_columns(options: Optional[dict[str, Any]], n: int) -> dict[str, NDArray[np.float64]]:
@@ -55,14 +47,18 @@ def as_actions(actions: Any, n: int) -> NDArray[np.float64]:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-def with_masks(info: dict[str, Any], n: int) -> dict[str, Any]:
-    """gymnasium's vector-info layout: every key has a boolean ``_key`` mask (all envs here)."""
+def with_masks(info: dict[str, Any], mask: NDArray[np.bool_]) -> dict[str, Any]:
+    """gymnasium's vector-info layout: every key has the boolean ``_key`` mask ``mask``."""
     out: dict[str, Any] = {}
-    mask = np.ones(n, dtype=bool)
     for k, v in info.items():
         out[k] = v
         out["_" + k] = mask
     return out
+
+
+def unpack_info(packed: dict[str, Any]) -> dict[str, NDArray[Any]]:
+    """The batch's packed infos (one array per dtype) as one row view per key."""
+    return {k: row for group in ("f64", "i64", "bool") for k, row in zip(packed[group + "_keys"], packed[group])}
 
 
 class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
@@ -90,8 +86,7 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
     ) -> None:
         if render_mode is not None:
             raise ValueError("the native vector env does not render; use gymnasium.make for a rendered env")
-        by_name = {v: k for k, v in _MODES.items()}
-        mode = by_name[autoreset_mode] if autoreset_mode in by_name else AutoresetMode(autoreset_mode)
+        mode = _MODE_OF_NAME[autoreset_mode] if autoreset_mode in _MODE_OF_NAME else AutoresetMode(autoreset_mode)
         if mode not in _MODES:
             raise ValueError(f"unsupported autoreset_mode {autoreset_mode!r}")
         self.task = task
@@ -132,13 +127,13 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
             core_seed = None
         obs, info = self._batch.reset(core_seed, **start_columns(options, self.num_envs))
         self._seeded = True
-        return obs, with_masks(unpack_info(info), self.num_envs)
+        return obs, with_masks(unpack_info(info), np.ones(self.num_envs, dtype=bool))
 
     def step(
         self, actions: Any
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
         obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(as_actions(actions, self.num_envs))
-        infos = with_masks(unpack_info(info), self.num_envs)
+        infos = with_masks(unpack_info(info), np.ones(self.num_envs, dtype=bool))
         if final_obs is not None and final_info is not None:
             # SAME_STEP, as gymnasium's SyncVectorEnv: a done env's info is its reset info; the
             # ended episode's last observation and info sit in final_obs / final_info.
@@ -149,11 +144,7 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
                     fo[i] = final_obs[i]
                 infos["final_obs"] = fo
                 infos["_final_obs"] = done
-                fi: dict[str, Any] = {}
-                for k, v in unpack_info(final_info).items():
-                    fi[k] = v
-                    fi["_" + k] = done
-                infos["final_info"] = fi
+                infos["final_info"] = with_masks(unpack_info(final_info), done)
                 infos["_final_info"] = done
         return obs, rew, term, trunc, infos
 
@@ -182,13 +173,3 @@ class SkimVectorEnv(SkimmerVectorEnv):
     def __init__(self, num_envs: int, **kwargs: Any) -> None:
         super().__init__(num_envs, "skim", **kwargs)
 
-
-
-def unpack_info(packed: dict[str, Any]) -> dict[str, NDArray[Any]]:
-    """The batch's packed infos (one array per dtype) as one row view per key."""
-    out: dict[str, NDArray[Any]] = {}
-    for group in ("f64", "i64", "bool"):
-        mat = packed[group]
-        for k, row in zip(packed[group + "_keys"], mat):
-            out[k] = row
-    return out
