@@ -1,0 +1,41 @@
+"""Every value of the golden file (``tests/golden.py``) comes back bit for bit.
+
+Keys the build adds are allowed; a recorded key must still be there with the same value. A
+missing value and NaN count as the same (``last_break_time`` before the first break).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import pytest
+
+import golden  # pytest puts tests/ on sys.path (no __init__.py: rootdir-relative "prepend" import)
+
+DATA = json.loads(golden.PATH.read_text()) if golden.PATH.exists() else None
+
+
+def _same(old: Any, new: Any, where: str) -> None:
+    if old in (None, "nan") and new in (None, "nan"):
+        return
+    if isinstance(old, dict):
+        assert isinstance(new, dict), where
+        for k, v in old.items():
+            assert k in new, f"{where}: key {k!r} is gone"
+            _same(v, new[k], f"{where}.{k}")
+        return
+    if isinstance(old, list):
+        assert isinstance(new, list) and len(new) == len(old), f"{where}: length {len(old)} -> {len(new) if isinstance(new, list) else new!r}"
+        for i, (a, b) in enumerate(zip(old, new)):
+            _same(a, b, f"{where}[{i}]")
+        return
+    assert old == new, f"{where}: {old!r} -> {new!r}"
+
+
+@pytest.mark.skipif(DATA is None, reason="no golden file recorded")
+@pytest.mark.parametrize("part", ["episodes", "batches", "simulate"])
+def test_golden(part: str) -> None:
+    assert DATA is not None
+    new = json.loads(json.dumps(getattr(golden, {"episodes": "episodes", "batches": "batches", "simulate": "open_loop"}[part])()))
+    _same(DATA[part], new, part)
