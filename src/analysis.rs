@@ -12,10 +12,11 @@
 use nalgebra::Vector2;
 use rayon::prelude::*;
 
-use crate::dynamics::{Wing, XDOT, Y, YDOT};
 use crate::error::SimError;
-use crate::forces::Model;
 use crate::integrate::{advance, Quiet, SimState};
+use crate::model::forces::Model;
+use crate::model::state::{Wing, XDOT, Y, YDOT};
+use crate::pool::build_pool;
 use crate::sim::SimSetup;
 
 /// The result for one (q, p).
@@ -144,7 +145,7 @@ pub fn lyapunov_batch(
     d0: f64,
     threads: Option<usize>,
 ) -> Result<Vec<Lyapunov>, SimError> {
-    let pool = crate::batch::build_pool(threads.map(|t| t.max(1))).map_err(SimError::Input)?;
+    let pool = build_pool(threads.map(|t| t.max(1))).map_err(SimError::Input)?;
     pool.install(|| {
         qs.par_iter()
             .map(|&q| largest_lyapunov(setup, q, p, transient, beats, d0))

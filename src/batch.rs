@@ -5,9 +5,14 @@
 
 use rayon::prelude::*;
 
-use crate::config::TaskConfig;
-use crate::env::{Env, Phase, StartState, StepInfo, OBS_DIM};
+use crate::env::config::TaskConfig;
+use crate::env::environment::{Env, StartState};
+use crate::env::info::StepInfo;
+use crate::env::obs::OBS_DIM;
+use crate::env::snapshot::Phase;
+use crate::env::task::Task;
 use crate::error::{ConfigError, SimError};
+use crate::pool::{available_threads, build_pool};
 
 /// What happens to an env whose episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,48 +65,17 @@ pub struct Record {
 }
 
 /// A batch of envs.
-pub struct BatchEnv {
-    envs: Vec<Env>,
+pub struct BatchEnv<T: Task> {
+    envs: Vec<Env<T>>,
     pool: rayon::ThreadPool,
     autoreset: AutoReset,
     records: Vec<Record>,
 }
 
-/// The cores this process may use.
-pub fn available_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
-/// A worker pool of `threads` threads (`None`: all available cores).
-pub(crate) fn build_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> {
-    let threads = threads.unwrap_or_else(available_threads);
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("skimmer-{i}"))
-        .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))
-}
-
-/// The info that goes with a freshly reset env's observation.
-pub fn info_of_state(env: &Env) -> StepInfo {
-    let s = env.state();
-    StepInfo {
-        t: s.t,
-        x: s.u[0],
-        xdot: s.u[1],
-        y: s.u[2],
-        ydot: s.u[3],
-        attached: s.attached(),
-        last_break_time: f64::NAN,
-        last_reattach_time: f64::NAN,
-        ..Default::default()
-    }
-}
-
-impl BatchEnv {
+impl<T: Task> BatchEnv<T> {
     /// `n` envs of `cfg` on `threads` workers (`None`: all available cores).
     pub fn new(
-        cfg: TaskConfig,
+        cfg: TaskConfig<T>,
         n: usize,
         threads: Option<usize>,
         autoreset: AutoReset,
@@ -136,10 +110,10 @@ impl BatchEnv {
     pub fn autoreset(&self) -> AutoReset {
         self.autoreset
     }
-    pub fn envs(&self) -> &[Env] {
+    pub fn envs(&self) -> &[Env<T>] {
         &self.envs
     }
-    pub fn envs_mut(&mut self) -> &mut [Env] {
+    pub fn envs_mut(&mut self) -> &mut [Env<T>] {
         &mut self.envs
     }
     /// The records of the last `step` / `reset`.
@@ -186,7 +160,7 @@ impl BatchEnv {
                         *rec = Record {
                             obs,
                             reset: true,
-                            info: info_of_state(env),
+                            info: env.reset_info(),
                             ..Default::default()
                         };
                     }
@@ -239,12 +213,13 @@ impl BatchEnv {
         }
         let chunk = self.chunk();
         let mode = self.autoreset;
-        let run = |envs: &mut [Env], recs: &mut [Record], acts: &[f64]| -> Result<(), SimError> {
-            for ((env, rec), a) in envs.iter_mut().zip(recs.iter_mut()).zip(acts.chunks(2)) {
-                *rec = step_one(env, [a[0], a[1]], mode)?;
-            }
-            Ok(())
-        };
+        let run =
+            |envs: &mut [Env<T>], recs: &mut [Record], acts: &[f64]| -> Result<(), SimError> {
+                for ((env, rec), a) in envs.iter_mut().zip(recs.iter_mut()).zip(acts.chunks(2)) {
+                    *rec = step_one(env, [a[0], a[1]], mode)?;
+                }
+                Ok(())
+            };
         if self.threads() == 1 || n == 1 {
             // Handing work to a pool thread costs a wake-up (~10 µs); on one worker, or for one
             // env, stepping on the caller's thread gives the same results sooner.
@@ -265,13 +240,17 @@ impl BatchEnv {
     }
 }
 
-fn step_one(env: &mut Env, action: [f64; 2], mode: AutoReset) -> Result<Record, SimError> {
+fn step_one<T: Task>(
+    env: &mut Env<T>,
+    action: [f64; 2],
+    mode: AutoReset,
+) -> Result<Record, SimError> {
     if env.phase() == Phase::Ended && mode == AutoReset::NextStep {
         let obs = env.reset(None, &StartState::default())?;
         return Ok(Record {
             obs,
             reset: true,
-            info: info_of_state(env),
+            info: env.reset_info(),
             ..Default::default()
         });
     }
@@ -288,7 +267,7 @@ fn step_one(env: &mut Env, action: [f64; 2], mode: AutoReset) -> Result<Record, 
         rec.final_obs = r.obs;
         rec.final_info = r.info;
         rec.obs = env.reset(None, &StartState::default())?;
-        rec.info = info_of_state(env);
+        rec.info = env.reset_info();
         rec.reset = true;
     }
     Ok(rec)

@@ -1,25 +1,31 @@
 //! skimmer: the interfacial flight of the water-lily beetle (Mukundarajan et al.) as a
 //! reinforcement-learning environment. Pure-Rust core; the pyo3 bindings live in `python/`
 //! behind the `python` feature.
+//!
+//! The modules form layers, each using only the ones before it (`tests/layering.rs` checks
+//! this): `error` → `model` (params, forces, state, contact, rhs) → `integrate` → `pool` →
+//! `sim` → `analysis` → `env` (tasks, config, the env) → `batch` → `python`.
 
 pub mod analysis;
 pub mod batch;
-pub mod config;
-pub mod contact;
-pub mod dynamics;
 pub mod env;
 pub mod error;
-pub mod forces;
 pub mod integrate;
-pub mod params;
+pub mod model;
+pub mod pool;
 pub mod sim;
 
 #[cfg(feature = "python")]
 mod python;
 
-pub use config::{ActionLimits, TaskConfig, TaskKind};
+pub use env::config::ActionLimits;
+pub use env::{AnyTask, TASKS};
+
+/// A config of any registered task, chosen at run time by its `task = "…"`
+/// ([`env::config::TaskConfig`] is generic over the task).
+pub type TaskConfig = env::config::TaskConfig<AnyTask>;
 pub use error::{ConfigError, SimError};
-pub use forces::Model;
 pub use integrate::{SimState, SolverOptions};
-pub use params::{Meniscus, Params};
+pub use model::forces::Model;
+pub use model::params::{Meniscus, Params};
 pub use sim::{simulate, SimResult, SimSetup};

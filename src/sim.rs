@@ -1,12 +1,17 @@
 //! Open-loop simulation: a schedule of (q, p) per wingbeat, the state at each wingbeat start,
 //! every meniscus break and re-attachment, and optionally a finely sampled trajectory.
 
-use crate::contact::{Mode, Transition};
-use crate::dynamics::{Wing, WORK, X, XDOT, Y, YDOT};
-use crate::error::SimError;
-use crate::forces::Model;
-use crate::integrate::{advance, dopri5::Step, Observer, SimState, SolverOptions, Stats};
-use crate::params::Params;
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+use crate::error::{ConfigError, SimError};
+use crate::integrate::dopri5::Step;
+use crate::integrate::{advance, Observer, SimState, SolverOptions, Stats};
+use crate::model::contact::{Mode, Transition};
+use crate::model::forces::Model;
+use crate::model::params::Params;
+use crate::model::state::{Wing, WORK, X, XDOT, Y, YDOT};
+use crate::pool::build_pool;
 
 /// Initial condition and forcing phase of an open-loop run.
 #[derive(Debug, Clone, PartialEq)]
@@ -24,18 +29,83 @@ pub struct SimSetup {
     pub dense_per_beat: u32,
 }
 
+/// The open-loop defaults of `envs/simulate.toml` (the physical ones are `envs/beetle.toml`'s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimDefaults {
+    /// Stroke phase at t = 0 (rad).
+    pub phi: f64,
+    /// Relative tolerance of the integrator.
+    pub rtol: f64,
+    /// Dense samples per wingbeat when a dense trajectory is asked for.
+    pub dense_per_beat: u32,
+}
+
+const SIMULATE_TOML: &str = include_str!("../envs/simulate.toml");
+
+impl Default for SimDefaults {
+    fn default() -> Self {
+        static DEFAULT: OnceLock<SimDefaults> = OnceLock::new();
+        *DEFAULT.get_or_init(|| {
+            toml::from_str(SIMULATE_TOML).expect("envs/simulate.toml holds every open-loop default")
+        })
+    }
+}
+
+/// Keys of [`SimSetup::from_overrides`] that are not physical parameters.
+const SETUP_KEYS: [&str; 2] = ["phi", "rtol"];
+
 impl SimSetup {
+    /// `params` with the open-loop defaults: phase, tolerance, a start at rest.
     pub fn new(params: Params) -> Self {
+        let d = SimDefaults::default();
         SimSetup {
             params,
-            solver: SolverOptions::with_rtol(1e-10),
-            phi: std::f64::consts::FRAC_PI_2,
+            solver: SolverOptions::with_rtol(d.rtol),
+            phi: d.phi,
             y0: None,
             ydot0: 0.0,
             xdot0: 0.0,
             x0: 0.0,
             dense_per_beat: 0,
         }
+    }
+
+    /// The defaults with `params` (keys of `envs/beetle.toml`) and `args` (the same keys, or
+    /// `phi` / `rtol`) applied; a key given in both is an error, as is any unknown key.
+    pub fn from_overrides(params: &toml::Table, args: &toml::Table) -> Result<Self, ConfigError> {
+        let mut physics = params.clone();
+        let mut setup_keys = toml::Table::new();
+        for (k, v) in args {
+            if physics.contains_key(k) {
+                return Err(ConfigError::invalid(
+                    k,
+                    "(given twice)",
+                    "is both in params and a keyword argument; give it once",
+                ));
+            }
+            if SETUP_KEYS.contains(&k.as_str()) {
+                setup_keys.insert(k.clone(), v.clone());
+            } else {
+                physics.insert(k.clone(), v.clone());
+            }
+        }
+        let mut setup = SimSetup::new(Params::with_overrides(&physics)?);
+        if let Some(v) = setup_keys.get("phi") {
+            setup.phi = v
+                .as_float()
+                .or_else(|| v.as_integer().map(|i| i as f64))
+                .ok_or_else(|| ConfigError::invalid("phi", v, "must be a number"))?;
+        }
+        if let Some(v) = setup_keys.get("rtol") {
+            let rtol = v
+                .as_float()
+                .or_else(|| v.as_integer().map(|i| i as f64))
+                .ok_or_else(|| ConfigError::invalid("rtol", v, "must be a number"))?;
+            setup.solver = SolverOptions::with_rtol(rtol);
+        }
+        setup.solver.validate()?;
+        Ok(setup)
     }
 }
 
@@ -218,7 +288,7 @@ pub fn simulate_batch(
     threads: Option<usize>,
 ) -> Result<Vec<Result<SimResult, SimError>>, SimError> {
     use rayon::prelude::*;
-    let pool = crate::batch::build_pool(threads.map(|t| t.max(1))).map_err(SimError::Input)?;
+    let pool = build_pool(threads.map(|t| t.max(1))).map_err(SimError::Input)?;
     Ok(pool.install(|| {
         rows.par_iter()
             .map(|row| {

@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use skimmer::batch::{AutoReset, BatchEnv, Record};
 use skimmer::env::{Env, EnvSnapshot, Phase, StartState, StepResult, OBS_DIM};
-use skimmer::{SimError, TaskConfig};
+use skimmer::{AnyTask, SimError, TaskConfig};
 
 const STEPS: usize = 100;
 const SEED: u64 = 20_240_611;
@@ -18,11 +18,11 @@ fn cfg(task: &str, horizon: i64) -> TaskConfig {
     TaskConfig::builtin(task, &over).unwrap()
 }
 
-fn batch(task: &str, horizon: i64, n: usize, threads: usize, mode: AutoReset) -> BatchEnv {
+fn batch(task: &str, horizon: i64, n: usize, threads: usize, mode: AutoReset) -> BatchEnv<AnyTask> {
     BatchEnv::new(cfg(task, horizon), n, Some(threads), mode).unwrap()
 }
 
-fn single(task: &str, horizon: i64) -> Env {
+fn single(task: &str, horizon: i64) -> Env<AnyTask> {
     Env::new(cfg(task, horizon)).unwrap()
 }
 
@@ -69,18 +69,18 @@ fn fp_step(r: &StepResult) -> String {
     })
 }
 
-fn snaps(b: &BatchEnv) -> Vec<EnvSnapshot> {
+fn snaps(b: &BatchEnv<AnyTask>) -> Vec<EnvSnapshot> {
     b.envs().iter().map(Env::snapshot).collect()
 }
 
 /// Debug of snapshots: bit-exact, NaN-safe.
-fn snaps_fp(b: &BatchEnv) -> String {
+fn snaps_fp(b: &BatchEnv<AnyTask>) -> String {
     format!("{:?}", snaps(b))
 }
 
 /// Resets `b` with `seed` and runs the action stream; returns per-step fingerprints of every
 /// env (outer: step, inner: env) and the final snapshots.
-fn run(b: &mut BatchEnv, seed: u64, actions: &[Vec<f64>]) -> (Vec<Vec<String>>, String) {
+fn run(b: &mut BatchEnv<AnyTask>, seed: u64, actions: &[Vec<f64>]) -> (Vec<Vec<String>>, String) {
     b.reset(Some(seed), None).unwrap();
     let mut out = vec![b.records().iter().map(fp).collect()];
     for a in actions {
@@ -177,7 +177,7 @@ fn env_i_of_a_batch_is_a_single_env_seeded_s_plus_i() {
                             truncated: r.truncated,
                             reset: true,
                             final_obs: r.obs,
-                            info: skimmer::batch::info_of_state(&e),
+                            info: e.reset_info(),
                             final_info: r.info,
                         };
                         assert_eq!(want, &fp(&rec), "{task} env {i} step {k} (same-step)");
@@ -197,7 +197,7 @@ fn next_step_reset_after_done() {
     let n = 3;
     let mut b = batch(task, horizon, n, 2, AutoReset::NextStep);
     b.reset(Some(SEED), None).unwrap();
-    let mut twins: Vec<Env> = (0..n)
+    let mut twins: Vec<Env<AnyTask>> = (0..n)
         .map(|i| {
             let mut e = single(task, horizon);
             e.reset(Some(SEED + i as u64), &StartState::default())
@@ -257,7 +257,7 @@ fn same_step_reset_reports_final_obs() {
     let n = 4;
     let mut b = batch(task, horizon, n, 3, AutoReset::SameStep);
     b.reset(Some(SEED), None).unwrap();
-    let mut twins: Vec<Env> = (0..n)
+    let mut twins: Vec<Env<AnyTask>> = (0..n)
         .map(|i| {
             let mut e = single(task, horizon);
             e.reset(Some(SEED + i as u64), &StartState::default())

@@ -2,8 +2,28 @@
 
 use std::path::{Path, PathBuf};
 
-use skimmer::env::{SKIM_TOML, TAKEOFF_TOML};
-use skimmer::{ConfigError, Meniscus, Params, SolverOptions, TaskConfig, TaskKind};
+use skimmer::env::config;
+use skimmer::env::skim::Skim;
+use skimmer::env::takeoff::Takeoff;
+use skimmer::env::task::{Task, TaskDef};
+use skimmer::{AnyTask, ConfigError, Meniscus, Params, SolverOptions, TaskConfig};
+
+const TAKEOFF_TOML: &str = Takeoff::TOML;
+const SKIM_TOML: &str = Skim::TOML;
+
+fn takeoff(cfg: TaskConfig) -> Takeoff {
+    match cfg.task {
+        AnyTask::Takeoff(t) => t,
+        other => panic!("not a takeoff config: {other:?}"),
+    }
+}
+
+fn skim(cfg: TaskConfig) -> Skim {
+    match cfg.task {
+        AnyTask::Skim(t) => t,
+        other => panic!("not a skim config: {other:?}"),
+    }
+}
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -183,17 +203,12 @@ fn with_overrides_replaces_and_checks() {
 
 #[test]
 fn builtin_configs_parse_and_match_their_files() {
-    for (name, kind, text, file) in [
-        (
-            "takeoff",
-            TaskKind::Takeoff,
-            TAKEOFF_TOML,
-            "envs/takeoff.toml",
-        ),
-        ("skim", TaskKind::Skim, SKIM_TOML, "envs/skim.toml"),
+    for (name, text, file) in [
+        ("takeoff", Takeoff::TOML, "envs/takeoff.toml"),
+        ("skim", Skim::TOML, "envs/skim.toml"),
     ] {
         let cfg = TaskConfig::builtin(name, &none()).unwrap();
-        assert_eq!(cfg.task, kind);
+        assert_eq!(cfg.task.name(), name);
         assert_eq!(cfg.physics, Params::default());
         assert_eq!(cfg.solver.rtol, 1e-6);
         assert_eq!(
@@ -205,17 +220,17 @@ fn builtin_configs_parse_and_match_their_files() {
             cfg,
             TaskConfig::from_file(&repo().join(file), &none()).unwrap()
         );
-        assert_eq!(cfg.takeoff.is_some(), kind == TaskKind::Takeoff);
-        assert_eq!(cfg.skim.is_some(), kind == TaskKind::Skim);
+        // The registry knows the same text under the same name.
+        assert_eq!(skimmer::env::task_info(name).unwrap().toml, text);
     }
     let t = TaskConfig::builtin("takeoff", &none()).unwrap();
-    let tk = t.takeoff.unwrap();
+    let tk = takeoff(t.clone());
     assert_eq!(tk.horizon, 200);
     assert_eq!(tk.success_beats, 20);
     assert_eq!(t.action.q_max, 4.0);
     assert_eq!(t.action.force_max, 4.0);
     let s = TaskConfig::builtin("skim", &none()).unwrap();
-    assert_eq!(s.skim.unwrap().horizon, 200);
+    assert_eq!(skim(s.clone()).horizon, 200);
     assert_eq!(s.action.p_max, 2.0);
     let e = TaskConfig::builtin("hover", &none()).unwrap_err();
     assert_mentions(&e, &["task", "hover"]);
@@ -236,7 +251,7 @@ fn bare_and_dotted_overrides() {
     assert_eq!(cfg.physics.n_legs, 2);
     assert_eq!(cfg.solver.rtol, 1e-9);
     assert_eq!(cfg.action.q_max, 3.0);
-    assert_eq!(cfg.takeoff.as_ref().unwrap().horizon, 50);
+    assert_eq!(takeoff(cfg.clone()).horizon, 50);
     // Untouched keys keep their values.
     assert_eq!(cfg.physics.mass, 2.2e-6);
     assert_eq!(cfg.action.q_min, 0.0);
@@ -256,20 +271,20 @@ fn bare_and_dotted_overrides() {
     assert_eq!(cfg.physics.n_legs, 2);
     assert_eq!(cfg.solver.rtol, 1e-7);
     assert_eq!(cfg.action.q_max, 2.5);
-    assert_eq!(cfg.skim.as_ref().unwrap().horizon, 10);
+    assert_eq!(skim(cfg.clone()).horizon, 10);
     assert_eq!(cfg.physics.meniscus, Meniscus::Symmetric);
     assert!(cfg.physics.wetted);
 
     // Bare `horizon` goes to whichever task section the file has.
     let cfg = TaskConfig::builtin("skim", &over(&[("horizon", 7.into())])).unwrap();
-    assert_eq!(cfg.skim.unwrap().horizon, 7);
+    assert_eq!(skim(cfg).horizon, 7);
     // Arrays (start ranges) can be overridden too.
     let cfg = TaskConfig::builtin(
         "takeoff",
         &over(&[("start_y", toml::Value::Array(vec![0.1.into(), 0.1.into()]))]),
     )
     .unwrap();
-    assert_eq!(cfg.takeoff.unwrap().start_y, [0.1, 0.1]);
+    assert_eq!(takeoff(cfg).start_y, [0.1, 0.1]);
 }
 
 #[test]
@@ -475,4 +490,19 @@ fn solver_keys_with_defaults_can_be_overridden() {
     let e = builtin_err("takeoff", &[("max_steps_per_beat", 0.into())]);
     assert!(matches!(e, ConfigError::Invalid { .. }), "{e:?}");
     assert_mentions(&e, &["max_steps_per_beat", "0"]);
+}
+
+#[test]
+fn a_concrete_task_config_reads_only_its_own_task() {
+    let t = config::TaskConfig::<Takeoff>::from_toml_str(Takeoff::TOML, &none()).unwrap();
+    assert_eq!(t.task.horizon, 200);
+    let e = config::TaskConfig::<Takeoff>::from_toml_str(Skim::TOML, &none()).unwrap_err();
+    assert_mentions(&e, &["skim", "takeoff"]);
+    // A file of another task under the registry's loader, and an extra section, are errors.
+    let path = repo().join("envs/skim.toml");
+    let e = TaskConfig::load("takeoff", Some(&path), &none()).unwrap_err();
+    assert_mentions(&e, &["skim", "takeoff"]);
+    let text = format!("{}\n[extra]\nkey = 1\n", Takeoff::TOML);
+    let e = TaskConfig::from_toml_str(&text, &none()).unwrap_err();
+    assert_mentions(&e, &["extra"]);
 }

@@ -1,15 +1,15 @@
 //! The RL environment: determinism, bad actions, clipping and the force cap, the episode life
 //! cycle, the wingbeat phase at step boundaries, the two tasks' outcomes and snapshot/restore.
 
-use skimmer::dynamics::Wing;
 use skimmer::env::{Env, Phase, StartState, StepResult, OBS_DIM};
-use skimmer::{SimError, TaskConfig};
+use skimmer::model::state::Wing;
+use skimmer::{AnyTask, SimError, TaskConfig};
 
-fn env(task: &str) -> Env {
+fn env(task: &str) -> Env<AnyTask> {
     Env::new(TaskConfig::builtin(task, &toml::Table::new()).unwrap()).unwrap()
 }
 
-fn env_with(task: &str, pairs: &[(&str, toml::Value)]) -> Env {
+fn env_with(task: &str, pairs: &[(&str, toml::Value)]) -> Env<AnyTask> {
     let over: toml::Table = pairs
         .iter()
         .map(|(k, v)| (k.to_string(), v.clone()))
@@ -38,7 +38,7 @@ fn fingerprint(r: &StepResult) -> String {
 }
 
 /// Runs up to `n` steps of `action_at`, stopping at the episode's end.
-fn episode(e: &mut Env, n: usize) -> Vec<String> {
+fn episode(e: &mut Env<AnyTask>, n: usize) -> Vec<String> {
     let mut out = Vec::new();
     for k in 0..n {
         let r = e.step(action_at(k)).unwrap();
@@ -297,8 +297,11 @@ fn feedback(obs: &[f32; OBS_DIM]) -> [f64; 2] {
 fn takeoff_feedback_controller_succeeds_from_32_seeds() {
     let mut e = env("takeoff");
     let f = e.model().params.frequency;
-    let success_beats = e.config().takeoff.as_ref().unwrap().success_beats as f64;
-    let horizon = e.config().takeoff.as_ref().unwrap().horizon;
+    let skimmer::AnyTask::Takeoff(task) = &e.config().task else {
+        panic!("a takeoff env")
+    };
+    let success_beats = task.success_beats as f64;
+    let horizon = task.horizon;
     let mut lengths = Vec::new();
     for seed in 0..32u64 {
         let mut obs = e.reset(Some(seed), &StartState::default()).unwrap();
@@ -395,7 +398,7 @@ fn snapshot_restore_replays_bit_for_bit() {
             e.step(action_at(k)).unwrap();
         }
         let snap = e.snapshot();
-        let run = |e: &mut Env| -> Vec<String> {
+        let run = |e: &mut Env<AnyTask>| -> Vec<String> {
             (10..40)
                 .map_while(|k| {
                     let r = e.step(action_at(k)).ok()?;
@@ -453,4 +456,41 @@ fn budget_exceeded_step_reports_no_events_of_the_discarded_trajectory() {
         r.info.t
     );
     assert!(r.truncated && !r.terminated, "a budget overrun truncates");
+}
+
+/// State bytes round-trip and replay exactly (moved from src/env/snapshot.rs).
+mod snapshot_bytes {
+    use skimmer::env::snapshot::LEN;
+    use skimmer::env::EnvSnapshot;
+    use skimmer::env::{Env, StartState};
+    use skimmer::TaskConfig;
+
+    #[test]
+    fn bytes_round_trip_replays_exactly() {
+        let cfg = TaskConfig::builtin("takeoff", &toml::Table::new()).unwrap();
+        let mut a = Env::new(cfg.clone()).unwrap();
+        a.reset(Some(5), &StartState::default()).unwrap();
+        for _ in 0..7 {
+            a.step([0.9, -0.3]).unwrap();
+        }
+        let bytes = a.snapshot().to_bytes();
+        assert_eq!(bytes.len(), LEN);
+        let mut b = Env::new(cfg).unwrap();
+        b.restore(&EnvSnapshot::from_bytes(&bytes).unwrap());
+        for _ in 0..30 {
+            let (ra, rb) = (a.step([1.0, -1.0]), b.step([1.0, -1.0]));
+            match (ra, rb) {
+                (Ok(x), Ok(y)) => assert_eq!(format!("{x:?}"), format!("{y:?}")),
+                (Err(_), Err(_)) => break,
+                _ => panic!("diverged"),
+            }
+        }
+        // The random stream continues identically too.
+        let (oa, ob) = (
+            a.reset(None, &StartState::default()).unwrap(),
+            b.reset(None, &StartState::default()).unwrap(),
+        );
+        assert_eq!(oa, ob);
+        assert!(EnvSnapshot::from_bytes(&bytes[..10]).is_err());
+    }
 }

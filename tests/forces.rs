@@ -1,6 +1,6 @@
 //! Every force function of `src/forces.rs` against MODEL.md's check values and its branch rules.
 
-use skimmer::forces::{
+use skimmer::model::forces::{
     self, air_drag, capillary_wave_drag, capillary_wave_drag_branch, gravity, max_capillary_force,
     meniscus_height, sech, stroke, surface_tension, surface_tension_at, water_drag, wing_lift,
     wing_thrust, Branch,

@@ -4,10 +4,10 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use skimmer::contact::Mode;
-use skimmer::dynamics::Wing;
-use skimmer::forces::{surface_tension_at, Branch};
 use skimmer::integrate::{advance, dopri5, next_phase_point, Quiet, SimState, SolverOptions};
+use skimmer::model::contact::Mode;
+use skimmer::model::forces::{surface_tension_at, Branch};
+use skimmer::model::state::Wing;
 use skimmer::{simulate, Meniscus, Model, Params, SimError, SimSetup};
 
 type U = [f64; 5];

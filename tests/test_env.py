@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 INFO_KEYS = {
     "t", "x", "xdot", "y", "ydot", "attached", "q", "p", "wing_work", "wing_energy", "effort",
     "breaks", "reattaches", "last_break_time", "last_reattach_time", "airborne_time",
-    "success", "budget_exceeded", "beat", "rhs_evals", "events",
+    "success", "budget_exceeded", "beat", "rhs_evals", "events", "steps",
 }
 STATE_KEYS = {"t", "x", "xdot", "y", "ydot", "attached"}
 
@@ -74,7 +74,10 @@ def test_make_and_spaces(env_id: str) -> None:
     env = make(env_id)
     assert env_id in gymnasium.registry
     assert isinstance(env.unwrapped, skimmer.SkimmerEnv)
-    assert isinstance(env.unwrapped, skimmer.TakeoffEnv if "Takeoff" in env_id else skimmer.SkimEnv)
+    # one class for every task; the task, its id and its description come from the core's registry
+    spec = {t["id"]: t for t in skimmer.tasks()}[env_id]
+    assert env.unwrapped.task == spec["name"] == skimmer.task_of(env_id)
+    assert env.unwrapped.__doc__ == spec["doc"] and "Action space" in spec["doc"] and "Episode end" in spec["doc"]
     assert env.action_space == spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
     obs_space = env.observation_space
     assert isinstance(obs_space, spaces.Box)
@@ -186,7 +189,7 @@ def test_config_path_and_task_mismatch(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="nonexistent"):
         make("skimmer/Takeoff-v0", config_path=str(tmp_path / "nonexistent.toml"))
     with pytest.raises(ValueError, match="render_mode"):
-        skimmer.TakeoffEnv(render_mode="human")
+        skimmer.SkimmerEnv("takeoff", render_mode="human")
 
 
 def test_batch_config_path_must_match_task() -> None:
@@ -409,7 +412,7 @@ def test_takeoff_feedback_rule_succeeds(seed: int) -> None:
             break
     assert term and not trunc, (k, info)
     assert info["success"] is True and info["budget_exceeded"] is False
-    assert info["attached"] is False and info["last_break_time"] is not None
+    assert info["attached"] is False and info["last_break_time"] > 0
     assert info["airborne_time"] >= 20 / 116.0 - 1e-9
     assert k < 200
 
@@ -428,7 +431,7 @@ def test_skim_constant_gait_truncates_with_success() -> None:
     assert k == 199 and trunc and not term
     assert info["success"] is True and info["budget_exceeded"] is False
     assert info["x"] > 0.3
-    assert info["last_break_time"] is None
+    assert info["last_break_time"] == -1.0 and info["last_reattach_time"] == -1.0  # none yet
     assert {type(info[key]) for key in ("t", "x", "xdot", "y", "ydot", "q", "p", "effort")} == {float}
     assert isinstance(info["breaks"], int) and isinstance(info["beat"], int)
 
@@ -476,3 +479,23 @@ def test_render_collection_wrapper() -> None:
     assert isinstance(frames, list) and len(frames) == 5
     assert all(isinstance(f, np.ndarray) and f.shape == (320, 480, 3) and f.dtype == np.uint8 for f in frames)
     env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_single_and_batch_infos_share_one_table(env_id: str) -> None:
+    """One table of info fields in the core: the single env (reset and step) and the batch
+    emit the same keys with the same types, and env 0 of a batch seeded s equals an env seeded s."""
+    env = make(env_id)
+    vec = skimmer.make_vec(env_id, 2, seed=5, threads=1)
+    _, r_info = env.reset(seed=5)
+    _, v_info = vec.reset()
+    a = np.array([0.3, -0.2], dtype=np.float32)
+    s_step = env.step(a)[4]
+    v_step = vec.step(np.stack([a, a]))[4]
+    assert set(r_info) == set(s_step) == INFO_KEYS
+    for single, batch in ((r_info, v_info), (s_step, v_step)):
+        assert {k for k in batch if not k.startswith("_")} == INFO_KEYS
+        for k in INFO_KEYS:
+            kind = {np.dtype(np.float64): float, np.dtype(np.int64): int, np.dtype(np.bool_): bool}[batch[k].dtype]
+            assert type(single[k]) is kind, k
+            assert single[k] == batch[k][0], k

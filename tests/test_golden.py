@@ -1,12 +1,15 @@
 """Every value of the golden file (``tests/golden.py``) comes back bit for bit.
 
-Keys the build adds are allowed; a recorded key must still be there with the same value. A
-missing value and NaN count as the same (``last_break_time`` before the first break).
+Keys the build adds are allowed; a recorded key must still be there with the same value.
+``last_break_time`` / ``last_reattach_time`` before the first event were None (single env) or
+NaN (batch) when the file was recorded and are −1 now (one sentinel for both, comparable and of
+one type): those three count as the same there.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from typing import Any
 
 import pytest
@@ -16,8 +19,11 @@ import golden  # pytest puts tests/ on sys.path (no __init__.py: rootdir-relativ
 DATA = json.loads(golden.PATH.read_text()) if golden.PATH.exists() else None
 
 
+NO_EVENT = (None, "nan", (-1.0).hex())
+
+
 def _same(old: Any, new: Any, where: str) -> None:
-    if old in (None, "nan") and new in (None, "nan"):
+    if re.search(r"last_(break|reattach)_time(\[\d+\])?$", where) and old in NO_EVENT and new in NO_EVENT:
         return
     if isinstance(old, dict):
         assert isinstance(new, dict), where

@@ -36,7 +36,7 @@ def test_env_creator_gives_native_batch_or_single_env() -> None:
     assert cast(Any, venv.unwrapped).config["takeoff"]["horizon"] == 7
     venv.close()
     env = creator({"horizon": 7})
-    assert isinstance(env.unwrapped, skimmer.TakeoffEnv)
+    assert isinstance(env.unwrapped, skimmer.SkimmerEnv) and env.unwrapped.task == "takeoff"
     env.close()
     with pytest.raises(ValueError, match="Nope-v0"):
         EnvCreator("skimmer/Nope-v0")

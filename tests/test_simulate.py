@@ -40,15 +40,15 @@ def test_signature() -> None:
     for p in params[:3]:
         assert p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD and p.default is inspect.Parameter.empty
     expected = {
-        "legs": 4,
-        "r": 0.15,
-        "phi": math.pi / 2,
-        "f": 116.0,
+        "legs": None,
+        "r": None,
+        "phi": None,
+        "f": None,
         "y0": None,
         "ydot0": 0.0,
         "xdot0": 0.0,
-        "meniscus": "literal",
-        "rtol": 1e-10,
+        "meniscus": None,
+        "rtol": None,
         "dense": False,
     }
     names = [p.name for p in params]
@@ -61,17 +61,49 @@ def test_signature() -> None:
 
 
 def test_core_simulate_positional_order() -> None:
-    """The binding takes every argument positionally, in the order of src/python/mod.rs."""
+    """The binding takes q, p, n, then the caller's settings as dicts; the core fills the rest."""
     sig = getattr(_core.simulate, "__text_signature__")
     assert sig == (
-        "(q, p, n_wingbeats, legs, r, phi, f, y0, ydot0, xdot0, meniscus, rtol, "
-        "dense_per_beat, wetted, x0, params)"
+        "(q, p, n_wingbeats, args=None, params=None, y0=None, ydot0=0.0, xdot0=0.0, x0=0.0, "
+        "dense=False, dense_per_beat=None)"
     )
     q = np.array([1.2])
-    raw = _core.simulate(q, q, 4, 4, 0.15, math.pi / 2, 116.0, None, 0.0, 0.0, "literal", 1e-10, 0, False, 0.0, None)
+    raw = _core.simulate(q, q, 4)
     py = skimmer.simulate(1.2, 1.2, 4)
     for k in ARRAYS:
         np.testing.assert_array_equal(raw[k], py[k])
+
+
+def test_defaults_come_from_the_core_toml_files() -> None:
+    """One source of defaults: simulate() with nothing set uses envs/beetle.toml and
+    envs/simulate.toml (embedded in the core), exactly as an explicit setting of every value does.
+    (The old binding wrote Python-side defaults over beetle.toml.)"""
+    import tomllib  # Python >= 3.11 (the test venv's)
+
+    root = Path(__file__).resolve().parents[1]
+    beetle = tomllib.loads((root / "envs" / "beetle.toml").read_text())
+    sim = tomllib.loads((root / "envs" / "simulate.toml").read_text())
+    d = skimmer.defaults()
+    assert d["physics"] == beetle and d["simulate"] == sim
+    implicit = skimmer.simulate(1.5, 1.0, 12, dense=True)
+    explicit = skimmer.simulate(
+        1.5, 1.0, 12, legs=beetle["n_legs"], r=beetle["r"], f=beetle["frequency"], meniscus=beetle["meniscus"],
+        wetted=beetle["wetted"], phi=sim["phi"], rtol=sim["rtol"], dense=True, dense_per_beat=sim["dense_per_beat"],
+        params={k: v for k, v in beetle.items() if k not in ("n_legs", "r", "frequency", "meniscus", "wetted")},
+    )
+    for k in ARRAYS:
+        np.testing.assert_array_equal(implicit[k], explicit[k])
+        np.testing.assert_array_equal(implicit["dense"][k], explicit["dense"][k])
+    assert len(implicit["dense"]["t"]) == 12 * sim["dense_per_beat"] + 1
+    # a changed default moves the result (the defaults are really used, not shadowed)
+    other = skimmer.simulate(1.5, 1.0, 12, params={"r": beetle["r"] + 0.05})
+    assert not np.array_equal(other["y"], implicit["y"])
+    # and the envs use the same physics
+    env_physics = skimmer.SkimmerEnv("skim").config["physics"]
+    assert {k: env_physics[k] for k in beetle if k != "n_legs"} == {k: v for k, v in beetle.items() if k != "n_legs"}
+    # a key given twice is an error naming it
+    with pytest.raises(ValueError, match="n_legs"):
+        skimmer.simulate(1.0, 0.0, 2, legs=2, params={"n_legs": 4})
 
 
 @pytest.mark.parametrize("n", [1, 5, 37])
@@ -317,6 +349,7 @@ def test_constants_values() -> None:
     assert c["rest_height"] == -c["H"]
     assert c["c_min"] == 0.23 and c["frequency"] == 116.0 and c["r_claw"] == 57e-6
     assert all(isinstance(v, float) for v in c.values())
+    assert c["r"] == skimmer.defaults()["physics"]["r"]
     assert skimmer.constants(frequency=100.0)["period"] == pytest.approx(0.01)
 
 

@@ -75,7 +75,7 @@ def states(venv: Any) -> list[dict[str, Any]]:
 def test_make_vec_returns_the_native_vector_env(env_id: str) -> None:
     n = 5
     v = native(env_id, n)
-    assert isinstance(v, skimmer.vector.TakeoffVectorEnv if "Takeoff" in env_id else skimmer.vector.SkimVectorEnv)
+    assert isinstance(v, skimmer.vector.SkimmerVectorEnv) and v.task == skimmer.task_of(env_id)
     assert isinstance(v, gymnasium.vector.VectorEnv)
     assert v.num_envs == n
     assert v.task == ("takeoff" if "Takeoff" in env_id else "skim")

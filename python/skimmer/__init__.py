@@ -1,6 +1,7 @@
 """skimmer: the interfacial flight of the water-lily beetle as gymnasium environments.
 
-``import skimmer`` registers ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0``.
+``import skimmer`` registers every task of the Rust core's registry (``skimmer/Takeoff-v0``,
+``skimmer/Skim-v0``, …; :func:`tasks` lists them) with gymnasium.
 """
 
 from __future__ import annotations
@@ -10,16 +11,23 @@ from typing import Any
 import gymnasium as gym
 
 from . import _core
-from .env import SkimEnv, SkimmerEnv, TakeoffEnv
-from .simulate import constants, lyapunov, simulate, simulate_batch
+from .env import SkimmerEnv
+from .simulate import constants, defaults, lyapunov, simulate, simulate_batch
 
 __version__: str = _core.__version__
 
-__all__ = ["SkimEnv", "SkimmerEnv", "TakeoffEnv", "simulate", "simulate_batch", "lyapunov", "constants", "make_vec", "task_of", "__version__"]
+__all__ = ["SkimmerEnv", "simulate", "simulate_batch", "lyapunov", "constants", "defaults", "make_vec", "task_of",
+           "tasks", "action_map", "__version__"]
 
 
-# The registered env ids and their tasks (the Rust task names).
-_TASKS = {"skimmer/Takeoff-v0": "takeoff", "skimmer/Skim-v0": "skim"}
+def tasks() -> list[dict[str, str]]:
+    """The core's task registry: one dict per task with ``name``, ``id`` (the gymnasium id),
+    ``doc`` (action, observation, reward, start, end) and ``config`` (its built-in TOML)."""
+    return [dict(t) for t in _core.tasks()]
+
+
+# The registered env ids and their tasks (the Rust task names), from the core.
+_TASKS = {t["id"]: t["name"] for t in _core.tasks()}
 
 
 def task_of(env_id: str) -> str:
@@ -31,12 +39,12 @@ def task_of(env_id: str) -> str:
 
 def _register() -> None:
     for env_id, task in _TASKS.items():
-        entry = task.capitalize()
         if env_id not in gym.registry:
             gym.register(
                 id=env_id,
-                entry_point=f"skimmer.env:{entry}Env",
-                vector_entry_point=f"skimmer.vector:{entry}VectorEnv",
+                entry_point="skimmer.env:SkimmerEnv",
+                vector_entry_point="skimmer.vector:SkimmerVectorEnv",
+                kwargs={"task": task},
             )
 
 
@@ -70,3 +78,9 @@ def make_vec(
 
         return SkimmerVecEnv(n_envs, task, seed=seed, threads=threads, **config)
     raise ValueError(f"backend must be \"gymnasium\" or \"sb3\", got {backend!r}")
+
+
+def action_map(env_id: str, *, config_path: "str | None" = None, **config: Any) -> "_core.ActionMap":
+    """The action ↔ (q, p) map of ``env_id`` with ``config`` overrides (as for ``gymnasium.make``):
+    ``to_qp(actions)`` and ``to_action(q, p)``, vectorised, computed in Rust."""
+    return _core.ActionMap(task_of(env_id), dict(config), config_path)

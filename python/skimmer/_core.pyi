@@ -1,4 +1,4 @@
-"""Type stubs for the compiled extension ``skimmer._core`` (source: ``src/python/mod.rs``).
+"""Type stubs for the compiled extension ``skimmer._core`` (source: ``src/python/``).
 
 The module only converts values, releases the GIL and maps errors: configuration and input
 errors raise ``ValueError`` (``TypeError`` for values of an unsupported Python type), calls
@@ -15,7 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 from typing_extensions import Self
 
-__all__ = ["Env", "BatchEnv", "simulate", "simulate_batch", "lyapunov", "constants", "builtin_config", "_debug_panic", "drag_forces", "__version__", "OBS_LIMIT"]
+__all__ = ["Env", "BatchEnv", "ActionMap", "simulate", "simulate_batch", "lyapunov", "constants", "defaults", "tasks",
+           "builtin_config", "_debug_panic", "drag_forces", "__version__", "OBS_LIMIT"]
 
 __version__: str
 """The crate version (``CARGO_PKG_VERSION``)."""
@@ -28,6 +29,28 @@ _Action = Union[NDArray[np.float64], NDArray[np.float32], Sequence[SupportsFloat
 
 _Overrides = dict[str, Any]
 """Config overrides ``{"key" or "section.key": value}`` (bool, int, float, str, lists)."""
+
+_Info = dict[str, Union[float, int, bool]]
+"""One env's info: every key of the core's step-info table (``src/env/info.rs``)."""
+
+@final
+class ActionMap:
+    """A task's action ↔ (q, p) map, from its resolved ``[action]`` limits (vectorised)."""
+
+    def __new__(
+        cls,
+        task: str,
+        overrides: Optional[_Overrides] = None,
+        config_path: Optional[Union[str, os.PathLike[str]]] = None,
+    ) -> Self:
+        """The map of the config ``Env(task, overrides, config_path)`` would use."""
+    def to_qp(self, actions: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(q, p)`` of actions of shape ``(..., 2)`` (clipped to ``[-1, 1]``, force-capped)."""
+    def to_action(self, q: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.float32]:
+        """float32 actions ``(..., 2)`` asking for ``(q, p)`` (clipped; the cap is not inverted)."""
+    @property
+    def limits(self) -> dict[str, float]:
+        """``q_min``, ``q_max``, ``p_min``, ``p_max``, ``force_max``."""
 
 @final
 class Env:
@@ -52,20 +75,23 @@ class Env:
         ydot: Optional[float] = None,
         xdot: Optional[float] = None,
         x: Optional[float] = None,
-    ) -> NDArray[np.float32]:
-        """Starts an episode; returns the observation ``[y/H, ẏ/(2πfH), ẋ/c_min, attached]``.
-        ``seed`` (an unsigned 64-bit integer) reseeds the env's stream; ``y``, ``ydot``,
-        ``xdot``, ``x`` (SI units) fix the start state."""
+    ) -> tuple[NDArray[np.float32], _Info]:
+        """Starts an episode; returns the observation ``[y/H, ẏ/(2πfH), ẋ/c_min, attached]`` and
+        the info of the start state. ``seed`` (an unsigned 64-bit integer) reseeds the env's
+        stream; ``y``, ``ydot``, ``xdot``, ``x`` (SI units) fix the start state."""
 
     def step(
         self, action: _Action
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    ) -> tuple[NDArray[np.float32], float, bool, bool, _Info]:
         """Advances one wingbeat: ``(obs, reward, terminated, truncated, info)``. Raises
         ``ValueError`` on a malformed or non-finite action (the env is unchanged) and
         ``RuntimeError`` before ``reset`` or after the episode ended."""
 
     def action_to_qp(self, action: _Action) -> tuple[float, float]:
         """The ``(q, p)`` an action maps to (clipped to ``[-1, 1]``, then force-capped)."""
+    @property
+    def action_map(self) -> ActionMap:
+        """The env's action ↔ (q, p) map."""
 
     def state(self) -> dict[str, Any]:
         """The SI state: ``t``, ``x``, ``xdot``, ``y``, ``ydot`` (float) and ``attached``
@@ -91,27 +117,30 @@ def simulate(
     q: NDArray[np.float64],
     p: NDArray[np.float64],
     n_wingbeats: int,
-    legs: int,
-    r: float,
-    phi: float,
-    f: float,
-    y0: Optional[float],
-    ydot0: float,
-    xdot0: float,
-    meniscus: str,
-    rtol: float,
-    dense_per_beat: int,
-    wetted: bool,
-    x0: float,
-    params: Optional[_Overrides],
+    args: Optional[_Overrides] = None,
+    params: Optional[_Overrides] = None,
+    y0: Optional[float] = None,
+    ydot0: float = 0.0,
+    xdot0: float = 0.0,
+    x0: float = 0.0,
+    dense: bool = False,
+    dense_per_beat: Optional[int] = None,
 ) -> dict[str, Any]:
     """Open-loop simulation; see ``skimmer.simulate`` for the documented signature.
 
-    ``q``, ``p``: contiguous 1-D float64 arrays of length 1 or ``n_wingbeats``. Returns
-    float64 arrays ``t, x, xdot, y, ydot, wing_work`` and bool array ``attached`` (length
-    ``n_wingbeats + 1``), lists ``takeoff_times`` and ``reattach_times``, a ``stats`` dict
-    (``steps``, ``rejected``, ``events``, ``rhs_evals``) and, when ``dense_per_beat > 0``, a
-    ``dense`` dict of arrays ``t, x, xdot, y, ydot, attached``."""
+    ``q``, ``p``: contiguous 1-D float64 arrays of length 1 or ``n_wingbeats``; ``args``: the
+    settings the caller gave, under their config keys (``n_legs``, ``r``, ``frequency``, ``phi``,
+    ``meniscus``, ``rtol``, ``wetted``), ``params`` further keys of envs/beetle.toml; the rest
+    are the core's defaults. Returns float64 arrays ``t, x, xdot, y, ydot, wing_work`` and bool
+    array ``attached`` (length ``n_wingbeats + 1``), lists ``takeoff_times`` and
+    ``reattach_times``, a ``stats`` dict (``steps``, ``rejected``, ``events``, ``rhs_evals``)
+    and, with ``dense``, a ``dense`` dict of arrays ``t, x, xdot, y, ydot, attached``."""
+
+def defaults() -> dict[str, dict[str, Any]]:
+    """The core's defaults: ``{"physics": envs/beetle.toml, "simulate": envs/simulate.toml}``."""
+
+def tasks() -> list[dict[str, str]]:
+    """The task registry: per task ``name``, ``id`` (gymnasium id), ``doc`` and ``config`` (TOML)."""
 
 def constants(params: Optional[_Overrides] = None) -> dict[str, float]:
     """The model constants of a parameter set (``params``: overrides of envs/beetle.toml)."""
@@ -153,7 +182,7 @@ class BatchEnv:
         xdot: Optional[NDArray[np.float64]] = None,
         x: Optional[NDArray[np.float64]] = None,
     ) -> tuple[NDArray[np.float32], dict[str, NDArray[Any]]]:
-        """Resets every env; returns observations ``(n_envs, 4)`` and info arrays."""
+        """Resets every env; returns observations ``(n_envs, 4)`` and the packed info columns."""
     def step(
         self, actions: NDArray[np.float64]
     ) -> tuple[
@@ -181,6 +210,8 @@ class BatchEnv:
     def config(self) -> dict[str, Any]: ...
     @property
     def constants(self) -> dict[str, float]: ...
+    @property
+    def action_map(self) -> ActionMap: ...
 
 def simulate_batch(
     q: NDArray[np.float64],
@@ -190,14 +221,8 @@ def simulate_batch(
     ydot0: NDArray[np.float64],
     xdot0: NDArray[np.float64],
     threads: Optional[int],
-    legs: int,
-    r: float,
-    phi: float,
-    f: float,
-    meniscus: str,
-    rtol: float,
-    wetted: bool,
-    params: Optional[_Overrides],
+    args: Optional[_Overrides] = None,
+    params: Optional[_Overrides] = None,
     row_f: Optional[NDArray[np.float64]] = None,
     row_r: Optional[NDArray[np.float64]] = None,
     row_phi: Optional[NDArray[np.float64]] = None,
@@ -212,14 +237,8 @@ def lyapunov(
     beats: int,
     d0: float,
     threads: Optional[int],
-    legs: int,
-    r: float,
-    phi: float,
-    f: float,
-    meniscus: str,
-    rtol: float,
-    wetted: bool,
-    params: Optional[_Overrides],
+    args: Optional[_Overrides] = None,
+    params: Optional[_Overrides] = None,
     y0: Optional[float] = None,
 ) -> dict[str, Any]:
     """Largest Lyapunov exponents; see ``skimmer.lyapunov``."""

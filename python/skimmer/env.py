@@ -23,6 +23,15 @@ ActType = NDArray[np.float32]
 _START_KEYS = ("y", "ydot", "xdot", "x")
 
 
+def task_spec(task: str) -> dict[str, str]:
+    """The core's registry entry of ``task``: ``name``, ``id``, ``doc``, ``config`` (its TOML)."""
+    for spec in _core.tasks():
+        if spec["name"] == task:
+            return dict(spec)
+    known = ", ".join(repr(t["name"]) for t in _core.tasks())
+    raise ValueError(f"unknown task {task!r}; registered: {known}")
+
+
 def single_spaces() -> "tuple[spaces.Box[np.float32], spaces.Box[np.float32]]":
     """The single env's (observation, action) spaces."""
     lim = float(_core.OBS_LIMIT)  # scaled y, ẏ, ẋ are clipped to ±lim in Rust
@@ -51,9 +60,11 @@ def as_action(action: Any) -> NDArray[np.float64]:
 class SkimmerEnv(gym.Env[ObsType, ActType]):
     """The water-lily beetle on the water surface, one wingbeat per step.
 
-    ``task`` is ``"takeoff"`` or ``"skim"``; ``config`` keyword arguments override keys of
-    ``envs/<task>.toml`` (``key`` or ``"section.key"``), ``config_path`` loads another file.
-    See :class:`TakeoffEnv` and :class:`SkimEnv` for the task definitions.
+    ``task`` names a task of the core's registry (:func:`skimmer.tasks`: ``"takeoff"``,
+    ``"skim"``, …); ``config`` keyword arguments override keys of ``envs/<task>.toml`` (``key``
+    or ``"section.key"``), ``config_path`` loads another file of the same task. An instance's
+    ``__doc__`` is its task's description (action and observation spaces, rewards, starting
+    state, episode end), which the core holds next to the task's rules.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -70,6 +81,7 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         self.task = task
         self.render_mode = render_mode
         self._core = _core.Env(task, dict(config), config_path)
+        self.__doc__ = task_spec(task)["doc"]
         self.constants: dict[str, float] = dict(self._core.constants)
         self.observation_space, self.action_space = single_spaces()
         self._seeded = False
@@ -98,16 +110,20 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
             core_seed = int(self.np_random.integers(0, 2**63 - 1))
         else:
             core_seed = None  # continue this env's random stream
-        obs = self._core.reset(core_seed, **start)
+        obs, info = self._core.reset(core_seed, **start)
         self._seeded = True
         self._last_qp = (0.0, 0.0)
-        info = dict(self._core.state())
         return obs, info
 
     def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self._core.step(as_action(action))
         self._last_qp = (info["q"], info["p"])
         return obs, float(reward), bool(terminated), bool(truncated), info
+
+    @property
+    def action_map(self) -> "_core.ActionMap":
+        """The env's action ↔ (q, p) map (from its resolved ``[action]`` limits)."""
+        return self._core.action_map
 
     def get_state(self) -> bytes:
         """The exact dynamical state and random stream (restore with :meth:`set_state`: the next
@@ -138,54 +154,3 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
                 t=s["t"],
             )
         )
-
-
-class TakeoffEnv(SkimmerEnv):
-    """``skimmer/Takeoff-v0``: leave the water quickly and cheaply, from any start near rest.
-
-    **Action space** ``Box(-1, 1, (2,), float32)``: ``a[0]`` maps linearly to the lift amplitude
-    ``q = L / (m g)`` in ``[q_min, q_max]`` (default ``[0, 4]``), ``a[1]`` to the thrust-to-lift
-    ratio ``p`` in ``[p_min, p_max]`` (default ``[0, 1]``), held for one wingbeat. Out-of-range
-    actions are clipped to ``[-1, 1]``; the total force ``q·√(1+p²)`` is capped at ``force_max``
-    (default 4) by lowering ``q``. NaN/inf actions raise ``ValueError`` and change nothing.
-
-    **Observation space** ``Box(4,) float32``: ``[y/H, ẏ/(2πfH), ẋ/c_min, attached]`` with
-    ``H`` = 259.6 µm, ``2πfH`` = 0.189 m/s, ``c_min`` = 0.23 m/s, ``attached`` 1 or 0; the
-    first three are clipped to ±100 (y = 100 H = 26 mm is far out of the water's reach).
-
-    **Rewards** per wingbeat: ``-beat_cost - energy_cost·effort`` (effort = wing impulse in
-    units of ``m g / f``: ``q√(1+p²)(1+r)/π``), plus ``success_bonus`` on success.
-
-    **Starting state**: attached, ``y = y_rest + H·U(start_y)`` (``y_rest = -H``), ``ẏ =
-    2πfH·U(start_ydot)``, ``ẋ = c_min·U(start_xdot)``, drawn from the seed; ``reset(options=
-    {"y":…, "ydot":…, "xdot":…, "x":…})`` fixes any of them (SI units).
-
-    **Episode end**: terminated on success = airborne for ``success_beats`` (20) wingbeats
-    after the last meniscus break with no re-landing; truncated after ``horizon`` (200)
-    wingbeats or if the integrator exceeds its budget (``info["budget_exceeded"]``).
-    """
-
-    def __init__(self, render_mode: Optional[str] = None, config_path: Optional[str] = None, **config: Any) -> None:
-        super().__init__("takeoff", render_mode=render_mode, config_path=config_path, **config)
-
-
-class SkimEnv(SkimmerEnv):
-    """``skimmer/Skim-v0``: go far along the water without breaking the meniscus.
-
-    **Action space** as Takeoff-v0 with ``q ∈ [0, 4]``, ``p ∈ [0, 2]`` (body-angle range) and
-    ``force_max`` = 9.
-
-    **Observation space** as Takeoff-v0.
-
-    **Rewards** per wingbeat: ``Δx / (c_min/f) - energy_cost·effort`` (the first term is the
-    wingbeat's mean speed in units of c_min); a meniscus break costs ``break_penalty`` (50).
-
-    **Starting state**: attached near rest, ``y = y_rest + H·U(start_y)`` (default ``[0,
-    0.05]``), ``ẏ = ẋ = 0``; options as Takeoff-v0.
-
-    **Episode end**: terminated when the meniscus breaks; truncated after ``horizon`` (200)
-    wingbeats (``info["success"]`` is then true) or on an integrator budget overrun.
-    """
-
-    def __init__(self, render_mode: Optional[str] = None, config_path: Optional[str] = None, **config: Any) -> None:
-        super().__init__("skim", render_mode=render_mode, config_path=config_path, **config)

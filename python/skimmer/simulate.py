@@ -29,18 +29,18 @@ def simulate(
     p: Union[float, ArrayLike],
     n_wingbeats: int,
     *,
-    legs: int = 4,
-    r: float = 0.15,
-    phi: float = math.pi / 2,
-    f: float = 116.0,
+    legs: Optional[int] = None,
+    r: Optional[float] = None,
+    phi: Optional[float] = None,
+    f: Optional[float] = None,
     y0: Optional[float] = None,
     ydot0: float = 0.0,
     xdot0: float = 0.0,
-    meniscus: str = "literal",
-    rtol: float = 1e-10,
+    meniscus: Optional[str] = None,
+    rtol: Optional[float] = None,
     dense: bool = False,
-    dense_per_beat: int = 64,
-    wetted: bool = False,
+    dense_per_beat: Optional[int] = None,
+    wetted: Optional[bool] = None,
     x0: float = 0.0,
     params: Optional[dict[str, Any]] = None,
 ) -> dict[str, Any]:
@@ -51,6 +51,11 @@ def simulate(
     ``t = 0`` is ``phi``. ``y0=None`` starts at rest (``y = -H, ẏ = 0`` in the literal model).
     ``params`` overrides other keys of ``envs/beetle.toml`` (e.g. ``{"sigma": 0.05}``).
 
+    Every keyword left at ``None`` takes the core's default (one source: ``envs/beetle.toml``
+    for ``legs`` = ``n_legs``, ``r``, ``f`` = ``frequency``, ``meniscus``, ``wetted``;
+    ``envs/simulate.toml`` for ``phi``, ``rtol`` and ``dense_per_beat``; see
+    :func:`skimmer.defaults`). A key given both as a keyword and in ``params`` is an error.
+
     Returns numpy arrays ``t, x, xdot, y, ydot, attached, wing_work`` of length
     ``n_wingbeats + 1`` (state at each ``t = k/f``, SI units), lists ``takeoff_times`` (every
     meniscus break) and ``reattach_times``, integrator ``stats``, and with ``dense=True`` a
@@ -59,13 +64,26 @@ def simulate(
     n = _n_wingbeats(n_wingbeats)
     qa = _schedule("q", q, n)
     pa = _schedule("p", p, n)
-    if dense and dense_per_beat < 1:
-        raise ValueError(f"dense_per_beat must be >= 1, got {dense_per_beat}")
+    args = _setup_args(legs=legs, r=r, f=f, phi=phi, meniscus=meniscus, rtol=rtol, wetted=wetted)
     return _core.simulate(
-        qa, pa, n, int(legs), float(r), float(phi), float(f),
-        None if y0 is None else float(y0), float(ydot0), float(xdot0), str(meniscus),
-        float(rtol), int(dense_per_beat) if dense else 0, bool(wetted), float(x0), params,
+        qa, pa, n, args, params, None if y0 is None else float(y0), float(ydot0), float(xdot0), float(x0),
+        bool(dense), dense_per_beat,
     )
+
+
+# simulate()'s keyword names -> the config keys of envs/beetle.toml and envs/simulate.toml
+_KEYS = {"legs": "n_legs", "f": "frequency", "r": "r", "phi": "phi", "meniscus": "meniscus", "rtol": "rtol",
+         "wetted": "wetted"}
+
+
+def _setup_args(**kw: Any) -> dict[str, Any]:
+    """The keyword arguments the caller set, under their config keys (checked in Rust)."""
+    return {_KEYS[k]: v for k, v in kw.items() if v is not None}
+
+
+def defaults() -> dict[str, Any]:
+    """The core's defaults: ``{"physics": envs/beetle.toml, "simulate": envs/simulate.toml}``."""
+    return dict(_core.defaults())
 
 
 def constants(**params: Any) -> dict[str, float]:
@@ -83,13 +101,13 @@ def simulate_batch(
     ydot0: ArrayLike = 0.0,
     xdot0: ArrayLike = 0.0,
     threads: Optional[int] = None,
-    legs: int = 4,
-    r: ArrayLike = 0.15,
-    phi: ArrayLike = math.pi / 2,
-    f: ArrayLike = 116.0,
-    meniscus: str = "literal",
-    rtol: float = 1e-10,
-    wetted: bool = False,
+    legs: Optional[int] = None,
+    r: Optional[ArrayLike] = None,
+    phi: Optional[ArrayLike] = None,
+    f: Optional[ArrayLike] = None,
+    meniscus: Optional[str] = None,
+    rtol: Optional[float] = None,
+    wetted: Optional[bool] = None,
     params: Optional[dict[str, Any]] = None,
 ) -> dict[str, Any]:
     """Many open-loop runs at once, in parallel in Rust (``threads=None``: all cores).
@@ -99,6 +117,7 @@ def simulate_batch(
     parameter sweeps such as take-off maps) scalars or ``(B,)``. Returns
     arrays ``t, x, xdot, y, ydot, attached`` of shape ``(B, n_wingbeats + 1)`` and per-row lists
     ``takeoff_times``, ``reattach_times``; row b equals ``simulate`` of row b, bit for bit.
+    Keywords left at ``None`` take the core's defaults, as in :func:`simulate`.
     """
     n = _n_wingbeats(n_wingbeats)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
@@ -122,17 +141,19 @@ def simulate_batch(
         a = np.full(b, default) if v is None else np.broadcast_to(np.asarray(v, dtype=np.float64), (b,))
         return np.ascontiguousarray(a, dtype=np.float64)
 
-    def per_row(v: ArrayLike) -> Optional[np.ndarray]:
-        a = np.asarray(v, dtype=np.float64)
-        return None if a.ndim == 0 else col(a, 0.0)
+    def per_row(v: Optional[ArrayLike]) -> Optional[np.ndarray]:
+        if v is None or np.ndim(v) == 0:
+            return None
+        return col(v, 0.0)
 
-    def scalar(v: ArrayLike) -> float:
-        return float(np.asarray(v, dtype=np.float64).flat[0])
+    def scalar(v: Optional[ArrayLike]) -> Optional[float]:
+        return None if v is None or np.ndim(v) > 0 else float(np.asarray(v, dtype=np.float64))
 
+    args = _setup_args(legs=legs, r=scalar(r), f=scalar(f), phi=scalar(phi), meniscus=meniscus, rtol=rtol,
+                       wetted=wetted)
     return _core.simulate_batch(
         rows("q", qa), rows("p", pa), n, col(y0, math.nan), col(ydot0, 0.0),
-        col(xdot0, 0.0), threads, int(legs), scalar(r), scalar(phi), scalar(f), str(meniscus),
-        float(rtol), bool(wetted), params, per_row(f), per_row(r), per_row(phi),
+        col(xdot0, 0.0), threads, args, params, per_row(f), per_row(r), per_row(phi),
     )
 
 
@@ -144,13 +165,13 @@ def lyapunov(
     beats: int = 300,
     d0: float = 1e-7,
     threads: Optional[int] = None,
-    legs: int = 4,
-    r: float = 0.15,
-    phi: float = math.pi / 2,
-    f: float = 116.0,
-    meniscus: str = "literal",
-    rtol: float = 1e-10,
-    wetted: bool = False,
+    legs: Optional[int] = None,
+    r: Optional[float] = None,
+    phi: Optional[float] = None,
+    f: Optional[float] = None,
+    meniscus: Optional[str] = None,
+    rtol: Optional[float] = None,
+    wetted: Optional[bool] = None,
     y0: Optional[float] = None,
     params: Optional[dict[str, Any]] = None,
 ) -> dict[str, Any]:
@@ -161,8 +182,8 @@ def lyapunov(
     Returns arrays ``q``, ``exponent`` (−inf: both trajectories came to rest on a switch — a
     superstable orbit; NaN: took off during the transient), ``beats`` averaged, ``broke``."""
     qa = np.ascontiguousarray(np.atleast_1d(np.asarray(q, dtype=np.float64)))
+    args = _setup_args(legs=legs, r=r, f=f, phi=phi, meniscus=meniscus, rtol=rtol, wetted=wetted)
     return _core.lyapunov(
-        qa, float(p), _n_wingbeats(transient), _n_wingbeats(beats), float(d0), threads, int(legs),
-        float(r), float(phi), float(f), str(meniscus), float(rtol), bool(wetted), params,
+        qa, float(p), _n_wingbeats(transient), _n_wingbeats(beats), float(d0), threads, args, params,
         None if y0 is None else float(y0),
     )

@@ -18,8 +18,7 @@ from numpy.typing import NDArray
 from . import _core
 from .env import _START_KEYS, single_spaces
 
-__all__ = ["SkimmerVectorEnv", "TakeoffVectorEnv", "SkimVectorEnv", "single_spaces", "start_columns", "as_actions",
-           "unpack_info", "with_masks"]
+__all__ = ["SkimmerVectorEnv", "single_spaces", "start_columns", "as_actions", "unpack_info", "with_masks"]
 
 _MODES = {AutoresetMode.NEXT_STEP: "next_step", AutoresetMode.SAME_STEP: "same_step", AutoresetMode.DISABLED: "disabled"}
 _MODE_OF_NAME = {v: k for k, v in _MODES.items()}
@@ -148,6 +147,11 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
                 infos["_final_info"] = done
         return obs, rew, term, trunc, infos
 
+    @property
+    def action_map(self) -> "_core.ActionMap":
+        """The batch's action ↔ (q, p) map (from its resolved ``[action]`` limits)."""
+        return self._batch.action_map
+
     def get_state(self) -> list[bytes]:
         """Every env's exact state (see :meth:`skimmer.SkimmerEnv.get_state`)."""
         return [bytes(b) for b in self._batch.get_state()]
@@ -158,18 +162,3 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
     def state(self, i: int) -> dict[str, Any]:
         """SI state of env ``i``."""
         return dict(self._batch.state(i))
-
-
-class TakeoffVectorEnv(SkimmerVectorEnv):
-    __doc__ = SkimmerVectorEnv.__doc__
-
-    def __init__(self, num_envs: int, **kwargs: Any) -> None:
-        super().__init__(num_envs, "takeoff", **kwargs)
-
-
-class SkimVectorEnv(SkimmerVectorEnv):
-    __doc__ = SkimmerVectorEnv.__doc__
-
-    def __init__(self, num_envs: int, **kwargs: Any) -> None:
-        super().__init__(num_envs, "skim", **kwargs)
-

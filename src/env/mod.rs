@@ -1,424 +1,137 @@
-//! The reinforcement-learning environment: one step = one wingbeat.
+//! The environment layer: tasks, their configs, the env itself, observations, infos and state
+//! bytes. This file is the task registry: the one list of tasks the core (and so the Python
+//! package) knows.
 //!
-//! The stroke phase is 0 (start of a downstroke) at every step boundary, so a new amplitude
-//! never makes the wing force jump: it is 0 there whatever the action.
+//! Adding a task: write `src/env/<name>.rs` with a struct implementing [`task::TaskDef`] (copy
+//! `skim.rs`), write `envs/<name>.toml`, and add `<name>::<Type>` to the `tasks!` line below.
 
+pub mod config;
+pub mod environment;
+pub mod info;
 pub mod obs;
 pub mod snapshot;
 pub mod task;
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use std::path::Path;
 
-use crate::config::{TaskConfig, TaskKind};
-use crate::contact::Transition;
-use crate::dynamics::{Wing, WORK, X, XDOT, Y, YDOT};
-use crate::error::{ConfigError, SimError};
-use crate::forces::Model;
-use crate::integrate::{advance, Observer, SimState, Stats};
-use task::{BeatSummary, StartRanges};
+use crate::error::ConfigError;
+use crate::model::forces::Model;
+use config::TaskConfig;
+use task::{BeatSummary, Outcome, StartRanges, Task, TaskDef};
 
-pub use obs::{observation, OBS_DIM};
+pub use environment::{Env, StartState, StepResult};
+pub use info::{StepInfo, FIELDS};
+pub use obs::{observation, OBS_DIM, OBS_LIMIT};
+pub use snapshot::{EnvSnapshot, Phase};
 
-/// Built-in task files, embedded so an installed package needs no data files.
-pub const TAKEOFF_TOML: &str = include_str!("../../envs/takeoff.toml");
-pub const SKIM_TOML: &str = include_str!("../../envs/skim.toml");
-
-impl TaskConfig {
-    /// The built-in config of `task` ("takeoff" or "skim") with `overrides` applied.
-    pub fn builtin(task: &str, overrides: &toml::Table) -> Result<Self, ConfigError> {
-        match task {
-            "takeoff" => Self::from_toml_str(TAKEOFF_TOML, overrides),
-            "skim" => Self::from_toml_str(SKIM_TOML, overrides),
-            other => Err(ConfigError::invalid(
-                "task",
-                other,
-                "must be \"takeoff\" or \"skim\"",
-            )),
-        }
-    }
-}
-
-/// An explicit start state for `reset` (SI units); unset fields are drawn as usual.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct StartState {
-    pub y: Option<f64>,
-    pub ydot: Option<f64>,
-    pub xdot: Option<f64>,
-    pub x: Option<f64>,
-}
-
-/// Everything a step reports besides observation and reward (SI units).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct StepInfo {
-    pub t: f64,
-    pub x: f64,
-    pub xdot: f64,
-    pub y: f64,
-    pub ydot: f64,
-    pub attached: bool,
-    /// The lift amplitude and thrust ratio actually applied (after clipping and the cap).
-    pub q: f64,
-    pub p: f64,
-    /// Mechanical work of the wing force on the body during this wingbeat (J).
-    pub wing_work: f64,
-    /// Wing energy of this wingbeat: ∫|F_wing| dt × wingtip speed (J).
-    pub wing_energy: f64,
-    /// Wing effort of this wingbeat: ∫|F_wing| dt in units of m g / f.
-    pub effort: f64,
-    /// Meniscus breaks and re-attachments during this wingbeat.
-    pub breaks: u32,
-    pub reattaches: u32,
-    /// Time of the last break / re-attachment in the episode (NaN: none yet).
-    pub last_break_time: f64,
-    pub last_reattach_time: f64,
-    /// Time airborne since the last break (0 while attached).
-    pub airborne_time: f64,
-    /// Take-off achieved (Takeoff) or horizon reached without a break (Skim).
-    pub success: bool,
-    /// The integrator failed (step or event budget exceeded, step-size underflow, non-finite
-    /// state): the wingbeat is discarded, the state kept as before it, the episode truncated.
-    pub budget_exceeded: bool,
-    /// Wingbeats taken in this episode.
-    pub beat: u64,
-    /// Integrator work in this wingbeat.
-    pub stats: Stats,
-}
-
-/// The outcome of one step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepResult {
-    pub obs: [f32; OBS_DIM],
-    pub reward: f64,
-    pub terminated: bool,
-    pub truncated: bool,
-    pub info: StepInfo,
-}
-
-/// Counts breaks and re-attachments during one wingbeat (no allocation).
-#[derive(Default)]
-struct BeatEvents {
-    breaks: u32,
-    reattaches: u32,
-    last_break: Option<f64>,
-    last_reattach: Option<f64>,
-}
-
-impl Observer for BeatEvents {
-    fn on_transition(&mut self, t: f64, what: Transition) {
-        match what {
-            Transition::Break => {
-                self.breaks += 1;
-                self.last_break = Some(t);
-            }
-            Transition::Reattach => {
-                self.reattaches += 1;
-                self.last_reattach = Some(t);
-            }
-            _ => {}
-        }
-    }
-}
-
-/// The whole restorable state of an env (for exact replay).
-#[derive(Debug, Clone, PartialEq)]
-pub struct EnvSnapshot {
-    pub sim: SimState,
-    pub rng: ChaCha8Rng,
-    pub beat: u64,
-    pub phase: Phase,
-    pub last_break: Option<f64>,
-    pub last_reattach: Option<f64>,
-}
-
-/// Where the env is in its episode life cycle.
+/// A registered task's name, gymnasium id, built-in config text and description.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    NeedsReset,
-    Running,
-    Ended,
+pub struct TaskInfo {
+    pub name: &'static str,
+    pub id: &'static str,
+    pub toml: &'static str,
+    pub doc: &'static str,
 }
 
-/// One skimmer environment.
-#[derive(Debug, Clone)]
-pub struct Env {
-    cfg: TaskConfig,
-    model: Model,
-    sim: SimState,
-    rng: ChaCha8Rng,
-    beat: u64,
-    phase: Phase,
-    last_break: Option<f64>,
-    last_reattach: Option<f64>,
+/// Declares the task modules and builds [`AnyTask`] (a task chosen by name at run time) and
+/// [`TASKS`] from them.
+macro_rules! tasks {
+    ($($module:ident :: $ty:ident),+ $(,)?) => {
+        $(pub mod $module;)+
+
+        /// Any registered task, chosen at run time from a config's `task = "…"`.
+        #[derive(Debug, Clone, PartialEq)]
+        pub enum AnyTask {
+            $($ty($module::$ty),)+
+        }
+
+        /// Every registered task, in registration order.
+        pub const TASKS: &[TaskInfo] = &[$(TaskInfo {
+            name: <$module::$ty as TaskDef>::NAME,
+            id: <$module::$ty as TaskDef>::ID,
+            toml: <$module::$ty as TaskDef>::TOML,
+            doc: <$module::$ty as TaskDef>::DOC,
+        },)+];
+
+        impl Task for AnyTask {
+            fn name(&self) -> &'static str {
+                match self { $(AnyTask::$ty(t) => t.name(),)+ }
+            }
+            fn parse(name: &str, section: toml::Value) -> Result<Self, ConfigError> {
+                $(if name == <$module::$ty as TaskDef>::NAME {
+                    return Ok(AnyTask::$ty(<$module::$ty as Task>::parse(name, section)?));
+                })+
+                Err(unknown_task(name))
+            }
+            fn section(&self) -> toml::Value {
+                match self { $(AnyTask::$ty(t) => t.section(),)+ }
+            }
+            fn validate(&self, model: &Model) -> Result<(), ConfigError> {
+                match self { $(AnyTask::$ty(t) => Task::validate(t, model),)+ }
+            }
+            fn start(&self) -> StartRanges {
+                match self { $(AnyTask::$ty(t) => Task::start(t),)+ }
+            }
+            fn horizon(&self) -> u64 {
+                match self { $(AnyTask::$ty(t) => Task::horizon(t),)+ }
+            }
+            fn outcome(&self, beat: &BeatSummary) -> Outcome {
+                match self { $(AnyTask::$ty(t) => Task::outcome(t, beat),)+ }
+            }
+            fn survival_is_success(&self) -> bool {
+                match self { $(AnyTask::$ty(t) => t.survival_is_success(),)+ }
+            }
+        }
+    };
 }
 
-impl Env {
-    pub fn new(cfg: TaskConfig) -> Result<Self, ConfigError> {
-        cfg.validate()?;
-        let model = Model::new(cfg.physics.clone());
-        let mut env = Env {
-            cfg,
-            model,
-            sim: SimState {
-                t: 0.0,
-                u: [0.0; 5],
-                mode: crate::contact::Mode::Airborne,
-                fast: false,
-                h: 0.0,
-            },
-            rng: ChaCha8Rng::seed_from_u64(0),
-            beat: 0,
-            phase: Phase::NeedsReset,
-            last_break: None,
-            last_reattach: None,
+tasks! { takeoff::Takeoff, skim::Skim }
+
+fn unknown_task(name: &str) -> ConfigError {
+    let known: Vec<String> = TASKS.iter().map(|t| format!("{:?}", t.name)).collect();
+    ConfigError::invalid(
+        "task",
+        format!("{name:?}"),
+        &format!("unknown task; registered: {}", known.join(", ")),
+    )
+}
+
+/// The registered task called `name`.
+pub fn task_info(name: &str) -> Result<&'static TaskInfo, ConfigError> {
+    TASKS
+        .iter()
+        .find(|t| t.name == name)
+        .ok_or_else(|| unknown_task(name))
+}
+
+impl TaskConfig<AnyTask> {
+    /// The built-in config of the task `name` (`envs/<name>.toml`) with `overrides` applied.
+    pub fn builtin(name: &str, overrides: &toml::Table) -> Result<Self, ConfigError> {
+        Self::from_toml_str(task_info(name)?.toml, overrides)
+    }
+
+    /// The config an env of task `name` is built from: the built-in file, or the file at
+    /// `path`, which must be a config of that task; `overrides` applied either way.
+    pub fn load(
+        name: &str,
+        path: Option<&Path>,
+        overrides: &toml::Table,
+    ) -> Result<Self, ConfigError> {
+        let info = task_info(name)?;
+        let cfg = match path {
+            Some(p) => Self::from_file(p, overrides)?,
+            None => Self::from_toml_str(info.toml, overrides)?,
         };
-        // Until the first reset the claw sits at rest, attached.
-        let rest = [0.0, 0.0, env.model.rest_height(), 0.0];
-        env.sim = SimState::new(&env.model, &env.idle_wing(), 0.0, rest, true)
-            .map_err(|e| ConfigError::Parse(e.to_string()))?;
-        Ok(env)
-    }
-
-    pub fn config(&self) -> &TaskConfig {
-        &self.cfg
-    }
-    pub fn model(&self) -> &Model {
-        &self.model
-    }
-    pub fn state(&self) -> &SimState {
-        &self.sim
-    }
-    pub fn phase(&self) -> Phase {
-        self.phase
-    }
-
-    fn start_ranges(&self) -> StartRanges {
-        match self.cfg.task {
-            TaskKind::Takeoff => self.cfg.takeoff.as_ref().expect("validated").start(),
-            TaskKind::Skim => self.cfg.skim.as_ref().expect("validated").start(),
+        if cfg.task.name() != name {
+            return Err(ConfigError::invalid(
+                "task",
+                format!("{:?}", cfg.task.name()),
+                &format!(
+                    "the config file is for task {:?}, not {name:?}",
+                    cfg.task.name()
+                ),
+            ));
         }
-    }
-
-    fn horizon(&self) -> u64 {
-        match self.cfg.task {
-            TaskKind::Takeoff => self.cfg.takeoff.as_ref().expect("validated").horizon,
-            TaskKind::Skim => self.cfg.skim.as_ref().expect("validated").horizon,
-        }
-    }
-
-    /// The wing with no lift (used to classify a start state).
-    fn idle_wing(&self) -> Wing {
-        Wing {
-            lift: 0.0,
-            p: 0.0,
-            r: self.model.params.r,
-            phi: 0.0,
-        }
-    }
-
-    /// Starts an episode. `seed` reseeds the env's random stream; `start` fixes parts of the
-    /// start state (the rest are drawn from the task's ranges). On error nothing changes.
-    pub fn reset(
-        &mut self,
-        seed: Option<u64>,
-        start: &StartState,
-    ) -> Result<[f32; OBS_DIM], SimError> {
-        let mut rng = match seed {
-            Some(s) => ChaCha8Rng::seed_from_u64(s),
-            None => self.rng.clone(),
-        };
-        let r = self.start_ranges();
-        let m = &self.model;
-        let mut draw = |range: [f64; 2]| range[0] + (range[1] - range[0]) * rng.random::<f64>();
-        let y_drawn = m.rest_height() + m.h_max * draw(r.y);
-        let ydot_drawn = m.ydot_scale() * draw(r.ydot);
-        let xdot_drawn = m.params.c_min * draw(r.xdot);
-        let y = start.y.unwrap_or(y_drawn);
-        let ydot = start.ydot.unwrap_or(ydot_drawn);
-        let xdot = start.xdot.unwrap_or(xdot_drawn);
-        let x = start.x.unwrap_or(0.0);
-        if y > m.h_max && !m.params.wetted {
-            return Err(SimError::Input(format!(
-                "start y = {y} m is above the meniscus height H = {} m",
-                m.h_max
-            )));
-        }
-        let sim = SimState::new(m, &self.idle_wing(), 0.0, [x, xdot, y, ydot], true)?;
-        self.sim = sim;
-        self.rng = rng;
-        self.beat = 0;
-        self.phase = Phase::Running;
-        self.last_break = None;
-        self.last_reattach = None;
-        Ok(self.observe())
-    }
-
-    pub fn observe(&self) -> [f32; OBS_DIM] {
-        observation(&self.model, &self.sim)
-    }
-
-    /// Maps an action in [-1, 1]² (clipped) to (q, p), then caps q·√(1+p²) at `force_max`.
-    pub fn action_to_qp(&self, action: [f64; 2]) -> Result<(f64, f64), SimError> {
-        for (i, a) in action.iter().enumerate() {
-            if !a.is_finite() {
-                return Err(SimError::Action(format!(
-                    "action[{i}] = {a} is not finite (actions must be finite numbers in [-1, 1])"
-                )));
-            }
-        }
-        let lim = &self.cfg.action;
-        let u0 = 0.5 * (action[0].clamp(-1.0, 1.0) + 1.0);
-        let u1 = 0.5 * (action[1].clamp(-1.0, 1.0) + 1.0);
-        let mut q = lim.q_min + u0 * (lim.q_max - lim.q_min);
-        let p = lim.p_min + u1 * (lim.p_max - lim.p_min);
-        let total = q * (1.0 + p * p).sqrt();
-        if total > lim.force_max {
-            q = lim.force_max / (1.0 + p * p).sqrt();
-        }
-        Ok((q, p))
-    }
-
-    /// Wing effort of a whole wingbeat that starts a downstroke: ∫|F| dt / (m g / f).
-    pub fn effort(&self, q: f64, p: f64) -> f64 {
-        q * (1.0 + p * p).sqrt() * (1.0 + self.model.params.r) / std::f64::consts::PI
-    }
-
-    /// Advances one wingbeat. Bad actions and calls outside an episode are errors that leave the
-    /// env unchanged.
-    pub fn step(&mut self, action: [f64; 2]) -> Result<StepResult, SimError> {
-        match self.phase {
-            Phase::NeedsReset => {
-                return Err(SimError::State("step() called before reset()".into()))
-            }
-            Phase::Ended => {
-                return Err(SimError::State(
-                    "step() called after the episode ended; call reset()".into(),
-                ))
-            }
-            Phase::Running => {}
-        }
-        let (q, p) = self.action_to_qp(action)?;
-        let m = &self.model;
-        let period = m.period();
-        let wing = Wing {
-            lift: q * m.weight,
-            p,
-            r: m.params.r,
-            phi: 0.0,
-        };
-        let t_end = (self.beat + 1) as f64 * period;
-        let before = self.sim;
-        let mut ev = BeatEvents::default();
-        let mut sim = self.sim;
-        sim.u[WORK] = 0.0;
-        let result = advance(m, &self.cfg.solver, &wing, &mut sim, t_end, &mut ev);
-        let effort = self.effort(q, p);
-        let mut info = StepInfo {
-            q,
-            p,
-            effort,
-            wing_energy: effort * m.weight * period * m.params.wingtip_speed,
-            ..Default::default()
-        };
-        let budget_exceeded = match result {
-            Ok(stats) => {
-                info.stats = stats;
-                false
-            }
-            // Any integrator failure ends the episode as truncated: the env stays usable and
-            // no NaN leaves it.
-            Err(SimError::Budget { .. })
-            | Err(SimError::StepUnderflow { .. })
-            | Err(SimError::NonFinite { .. }) => true,
-            Err(e) => return Err(e),
-        };
-        self.beat += 1;
-        if budget_exceeded {
-            // Keep the last good state and forget what the discarded run saw; truncate.
-            sim = before;
-            sim.u[WORK] = 0.0;
-            ev = BeatEvents::default();
-        }
-        self.sim = sim;
-        if let Some(t) = ev.last_break {
-            self.last_break = Some(t);
-        }
-        if let Some(t) = ev.last_reattach {
-            self.last_reattach = Some(t);
-        }
-        let airborne_time = match (self.sim.attached(), self.last_break) {
-            (false, Some(tb)) => self.sim.t - tb,
-            _ => 0.0,
-        };
-        let summary = BeatSummary {
-            effort,
-            dx: self.sim.u[X] - before.u[X],
-            dx_scale: m.params.c_min * period,
-            broke: ev.breaks > 0,
-            airborne_time,
-            period,
-        };
-        let outcome = match self.cfg.task {
-            TaskKind::Takeoff => self
-                .cfg
-                .takeoff
-                .as_ref()
-                .expect("validated")
-                .outcome(&summary),
-            TaskKind::Skim => self.cfg.skim.as_ref().expect("validated").outcome(&summary),
-        };
-        let truncated = !outcome.terminated && (budget_exceeded || self.beat >= self.horizon());
-        let success = match self.cfg.task {
-            TaskKind::Takeoff => outcome.success,
-            TaskKind::Skim => truncated && !budget_exceeded && !outcome.terminated,
-        };
-        if outcome.terminated || truncated {
-            self.phase = Phase::Ended;
-        }
-        let s = &self.sim;
-        info.t = s.t;
-        info.x = s.u[X];
-        info.xdot = s.u[XDOT];
-        info.y = s.u[Y];
-        info.ydot = s.u[YDOT];
-        info.attached = s.attached();
-        info.wing_work = s.u[WORK];
-        info.breaks = ev.breaks;
-        info.reattaches = ev.reattaches;
-        info.last_break_time = self.last_break.unwrap_or(f64::NAN);
-        info.last_reattach_time = self.last_reattach.unwrap_or(f64::NAN);
-        info.airborne_time = airborne_time;
-        info.success = success;
-        info.budget_exceeded = budget_exceeded;
-        info.beat = self.beat;
-        Ok(StepResult {
-            obs: self.observe(),
-            reward: outcome.reward,
-            terminated: outcome.terminated,
-            truncated,
-            info,
-        })
-    }
-
-    /// Everything needed to replay the env exactly from here.
-    pub fn snapshot(&self) -> EnvSnapshot {
-        EnvSnapshot {
-            sim: self.sim,
-            rng: self.rng.clone(),
-            beat: self.beat,
-            phase: self.phase,
-            last_break: self.last_break,
-            last_reattach: self.last_reattach,
-        }
-    }
-
-    /// Restores a [`Env::snapshot`].
-    pub fn restore(&mut self, s: &EnvSnapshot) {
-        self.sim = s.sim;
-        self.rng = s.rng.clone();
-        self.beat = s.beat;
-        self.phase = s.phase;
-        self.last_break = s.last_break;
-        self.last_reattach = s.last_reattach;
+        Ok(cfg)
     }
 }

@@ -1,8 +1,8 @@
 //! The observation vector: the state scaled to O(1).
 
-use crate::dynamics::{XDOT, Y, YDOT};
-use crate::forces::Model;
 use crate::integrate::SimState;
+use crate::model::forces::Model;
+use crate::model::state::{XDOT, Y, YDOT};
 
 /// Length of the observation vector.
 pub const OBS_DIM: usize = 4;

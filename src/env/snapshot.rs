@@ -8,11 +8,29 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{EnvSnapshot, Phase};
-use crate::contact::{Level, Mode};
 use crate::error::SimError;
-use crate::forces::Branch;
 use crate::integrate::SimState;
+use crate::model::contact::{Level, Mode};
+use crate::model::forces::Branch;
+
+/// Where an env is in its episode life cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    NeedsReset,
+    Running,
+    Ended,
+}
+
+/// The whole restorable state of an env (for exact replay).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvSnapshot {
+    pub sim: SimState,
+    pub rng: ChaCha8Rng,
+    pub beat: u64,
+    pub phase: Phase,
+    pub last_break: Option<f64>,
+    pub last_reattach: Option<f64>,
+}
 
 const MAGIC: &[u8; 4] = b"SKS1";
 /// Encoded length in bytes.
@@ -126,41 +144,5 @@ impl EnvSnapshot {
             last_break: opt(lb),
             last_reattach: opt(lr),
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::env::{Env, StartState};
-    use crate::TaskConfig;
-
-    #[test]
-    fn bytes_round_trip_replays_exactly() {
-        let cfg = TaskConfig::builtin("takeoff", &toml::Table::new()).unwrap();
-        let mut a = Env::new(cfg.clone()).unwrap();
-        a.reset(Some(5), &StartState::default()).unwrap();
-        for _ in 0..7 {
-            a.step([0.9, -0.3]).unwrap();
-        }
-        let bytes = a.snapshot().to_bytes();
-        assert_eq!(bytes.len(), LEN);
-        let mut b = Env::new(cfg).unwrap();
-        b.restore(&EnvSnapshot::from_bytes(&bytes).unwrap());
-        for _ in 0..30 {
-            let (ra, rb) = (a.step([1.0, -1.0]), b.step([1.0, -1.0]));
-            match (ra, rb) {
-                (Ok(x), Ok(y)) => assert_eq!(format!("{x:?}"), format!("{y:?}")),
-                (Err(_), Err(_)) => break,
-                _ => panic!("diverged"),
-            }
-        }
-        // The random stream continues identically too.
-        let (oa, ob) = (
-            a.reset(None, &StartState::default()).unwrap(),
-            b.reset(None, &StartState::default()).unwrap(),
-        );
-        assert_eq!(oa, ob);
-        assert!(EnvSnapshot::from_bytes(&bytes[..10]).is_err());
     }
 }

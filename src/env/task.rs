@@ -1,120 +1,27 @@
-//! The two tasks: their config sections, rewards and episode ends.
+//! What a task is: its config section, start distribution, reward, episode end and success.
+//!
+//! A task is one file under `src/env/` with a struct that implements [`TaskDef`] (its TOML
+//! section, serde-checked), one file `envs/<name>.toml`, and one line in the `tasks!` list of
+//! `src/env/mod.rs`. The env and the batch are generic over [`Task`], which every [`TaskDef`]
+//! implements and so does the registry's `AnyTask` (the task chosen at run time, by name).
 
-use serde::{Deserialize, Serialize};
+use std::fmt::Debug;
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 
 use crate::error::ConfigError;
+use crate::model::forces::Model;
 
 /// A range `[a, b]` of a uniformly drawn start offset.
 pub type Range = [f64; 2];
 
-/// Seeded start-state ranges shared by both tasks (in units of H, 2πfH and c_min).
+/// Seeded start-state ranges (in units of H above the rest height, 2πfH and c_min).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StartRanges {
     pub y: Range,
     pub ydot: Range,
     pub xdot: Range,
-}
-
-fn check_range(field: &str, r: Range) -> Result<(), ConfigError> {
-    if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]) {
-        return Err(ConfigError::invalid(
-            field,
-            format!("[{}, {}]", r[0], r[1]),
-            "must be a finite range [a, b] with a <= b",
-        ));
-    }
-    Ok(())
-}
-
-fn check_non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
-    if !(v.is_finite() && v >= 0.0) {
-        return Err(ConfigError::invalid(
-            field,
-            v,
-            "must be a finite number >= 0",
-        ));
-    }
-    Ok(())
-}
-
-/// `[takeoff]`: leave the water and stay airborne.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TakeoffTask {
-    /// Wingbeats before truncation.
-    pub horizon: u64,
-    /// Airborne wingbeats after the last meniscus break that make a take-off.
-    pub success_beats: u64,
-    pub success_bonus: f64,
-    pub beat_cost: f64,
-    pub energy_cost: f64,
-    pub start_y: Range,
-    pub start_ydot: Range,
-    pub start_xdot: Range,
-}
-
-impl TakeoffTask {
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.horizon == 0 {
-            return Err(ConfigError::invalid("horizon", 0, "must be > 0"));
-        }
-        if self.success_beats == 0 {
-            return Err(ConfigError::invalid("success_beats", 0, "must be > 0"));
-        }
-        check_non_negative("success_bonus", self.success_bonus)?;
-        check_non_negative("beat_cost", self.beat_cost)?;
-        check_non_negative("energy_cost", self.energy_cost)?;
-        check_range("start_y", self.start_y)?;
-        check_range("start_ydot", self.start_ydot)?;
-        check_range("start_xdot", self.start_xdot)
-    }
-    pub fn start(&self) -> StartRanges {
-        StartRanges {
-            y: self.start_y,
-            ydot: self.start_ydot,
-            xdot: self.start_xdot,
-        }
-    }
-}
-
-/// `[skim]`: go far along the water without breaking the meniscus.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SkimTask {
-    pub horizon: u64,
-    pub break_penalty: f64,
-    pub energy_cost: f64,
-    pub start_y: Range,
-    pub start_ydot: Range,
-    pub start_xdot: Range,
-}
-
-impl SkimTask {
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.horizon == 0 {
-            return Err(ConfigError::invalid("horizon", 0, "must be > 0"));
-        }
-        check_non_negative("break_penalty", self.break_penalty)?;
-        check_non_negative("energy_cost", self.energy_cost)?;
-        check_range("start_y", self.start_y)?;
-        check_range("start_ydot", self.start_ydot)?;
-        check_range("start_xdot", self.start_xdot)
-    }
-    pub fn start(&self) -> StartRanges {
-        StartRanges {
-            y: self.start_y,
-            ydot: self.start_ydot,
-            xdot: self.start_xdot,
-        }
-    }
-}
-
-/// The task-specific part of a step's outcome.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outcome {
-    pub reward: f64,
-    pub terminated: bool,
-    pub success: bool,
 }
 
 /// What a task needs to know about one wingbeat.
@@ -132,31 +39,117 @@ pub struct BeatSummary {
     pub period: f64,
 }
 
-impl TakeoffTask {
-    pub fn outcome(&self, b: &BeatSummary) -> Outcome {
-        let success = b.airborne_time >= (self.success_beats as f64 - 1e-9) * b.period;
-        let mut reward = -self.beat_cost - self.energy_cost * b.effort;
-        if success {
-            reward += self.success_bonus;
+/// The task-specific part of a step's outcome.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    pub reward: f64,
+    pub terminated: bool,
+    pub success: bool,
+}
+
+/// The behaviour the env needs from a task (what [`crate::env::Env`] is generic over).
+pub trait Task: Clone + Debug + PartialEq + Send + Sync + 'static {
+    /// The task's name: its TOML section and `task = "…"` value.
+    fn name(&self) -> &'static str;
+    /// Reads the `[name]` section of a config whose `task = name`.
+    fn parse(name: &str, section: toml::Value) -> Result<Self, ConfigError>;
+    /// The section as TOML (the inverse of [`Task::parse`]).
+    fn section(&self) -> toml::Value;
+    /// Checks every key, against the physics where it matters (start ranges against H).
+    fn validate(&self, model: &Model) -> Result<(), ConfigError>;
+    fn start(&self) -> StartRanges;
+    /// Wingbeats before truncation.
+    fn horizon(&self) -> u64;
+    fn outcome(&self, beat: &BeatSummary) -> Outcome;
+    /// Whether reaching the horizon (no termination, no integrator failure) is a success.
+    fn survival_is_success(&self) -> bool;
+}
+
+/// One task's definition: a serde struct for its section plus its constants and rules.
+pub trait TaskDef:
+    Clone + Debug + PartialEq + Send + Sync + Serialize + DeserializeOwned + 'static
+{
+    /// The section name and `task = "…"` value, e.g. `"takeoff"`.
+    const NAME: &'static str;
+    /// The gymnasium id, e.g. `"skimmer/Takeoff-v0"`.
+    const ID: &'static str;
+    /// The built-in config file (`include_str!` of `envs/<name>.toml`).
+    const TOML: &'static str;
+    /// The gymnasium-style description: action, observation, reward, start, episode end.
+    const DOC: &'static str;
+    /// Reaching the horizon without an ending is a success (a survival task).
+    const SURVIVAL_IS_SUCCESS: bool = false;
+
+    fn validate(&self, model: &Model) -> Result<(), ConfigError>;
+    fn start(&self) -> StartRanges;
+    fn horizon(&self) -> u64;
+    fn outcome(&self, beat: &BeatSummary) -> Outcome;
+}
+
+impl<D: TaskDef> Task for D {
+    fn name(&self) -> &'static str {
+        D::NAME
+    }
+    fn parse(name: &str, section: toml::Value) -> Result<Self, ConfigError> {
+        if name != D::NAME {
+            return Err(ConfigError::invalid(
+                "task",
+                format!("{name:?}"),
+                &format!("this config is for task {name:?}, not {:?}", D::NAME),
+            ));
         }
-        Outcome {
-            reward,
-            terminated: success,
-            success,
-        }
+        section
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Parse(format!("[{}]: {e}", D::NAME)))
+    }
+    fn section(&self) -> toml::Value {
+        toml::Value::try_from(self).expect("a task section always serialises")
+    }
+    fn validate(&self, model: &Model) -> Result<(), ConfigError> {
+        TaskDef::validate(self, model)
+    }
+    fn start(&self) -> StartRanges {
+        TaskDef::start(self)
+    }
+    fn horizon(&self) -> u64 {
+        TaskDef::horizon(self)
+    }
+    fn outcome(&self, beat: &BeatSummary) -> Outcome {
+        TaskDef::outcome(self, beat)
+    }
+    fn survival_is_success(&self) -> bool {
+        D::SURVIVAL_IS_SUCCESS
     }
 }
 
-impl SkimTask {
-    pub fn outcome(&self, b: &BeatSummary) -> Outcome {
-        let mut reward = b.dx / b.dx_scale - self.energy_cost * b.effort;
-        if b.broke {
-            reward -= self.break_penalty;
-        }
-        Outcome {
-            reward,
-            terminated: b.broke,
-            success: false,
-        }
+/// A finite range `[a, b]` with `a <= b`.
+pub fn check_range(field: &str, r: Range) -> Result<(), ConfigError> {
+    if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]) {
+        return Err(ConfigError::invalid(
+            field,
+            format!("[{}, {}]", r[0], r[1]),
+            "must be a finite range [a, b] with a <= b",
+        ));
     }
+    Ok(())
+}
+
+/// A finite number `>= 0`.
+pub fn check_non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(ConfigError::invalid(
+            field,
+            v,
+            "must be a finite number >= 0",
+        ));
+    }
+    Ok(())
+}
+
+/// A horizon `> 0`.
+pub fn check_horizon(horizon: u64) -> Result<(), ConfigError> {
+    if horizon == 0 {
+        return Err(ConfigError::invalid("horizon", 0, "must be > 0"));
+    }
+    Ok(())
 }

@@ -1,7 +1,7 @@
 //! Dormand–Prince 5(4) (Hairer & Wanner's DOPRI5): one step, its error estimate and its
 //! 4th-order continuous extension (dense output).
 
-use crate::dynamics::{State, N};
+use crate::model::state::{State, N};
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;

@@ -5,9 +5,9 @@
 //! (already past the switch) is returned, so the restarted integration begins on the new side.
 
 use super::dopri5::Step;
-use crate::contact::{sides_at, Mode};
-use crate::dynamics::{Wing, XDOT, Y, YDOT};
-use crate::forces::Model;
+use crate::model::contact::{sides_at, Mode};
+use crate::model::forces::Model;
+use crate::model::state::{Wing, XDOT, Y, YDOT};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Event {

@@ -13,10 +13,11 @@ mod events;
 
 use serde::{Deserialize, Serialize};
 
-use crate::contact::{self, Mode, Transition};
-use crate::dynamics::{rhs, State, Wing, XDOT, Y, YDOT};
 use crate::error::{ConfigError, SimError};
-use crate::forces::Model;
+use crate::model::contact::{self, Level, Mode, Transition};
+use crate::model::forces::{Branch, Model};
+use crate::model::rhs::rhs;
+use crate::model::state::{State, Wing, XDOT, Y, YDOT};
 use dopri5::Step;
 use events::{find_event, Event};
 
@@ -390,8 +391,6 @@ fn apply_event<O: Observer>(
     down: bool,
     obs: &mut O,
 ) {
-    use crate::contact::Level;
-    use crate::forces::Branch;
     let c = m.params.c_min;
     let t = st.t;
     let cap = opts.capture_speed;

@@ -1,39 +1,22 @@
-//! `skimmer._core.BatchEnv` and `simulate_batch`: numpy in, numpy out, GIL released while
-//! stepping. Every array handed to Python is freshly allocated, so no caller ever sees a
-//! buffer change under it (SB3 keeps `_last_obs`).
+//! `skimmer._core.BatchEnv`: numpy in, numpy out, GIL released while stepping. Every array
+//! handed to Python is freshly allocated, so no caller ever sees a buffer change under it (SB3
+//! keeps `_last_obs`).
 
 use std::path::PathBuf;
 
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict};
 
-use super::{config_err, guard, load_config, model_constants, sim_err, sim_setup, state_dict};
+use super::convert::{config_dict, info_columns, model_constants, obs_matrix, state_dict};
+use super::env::{load_config, PyActionMap};
+use super::errors::{config_err, guard, sim_err};
 use crate::batch::{AutoReset, BatchEnv, Record};
-use crate::env::{EnvSnapshot, StartState, StepInfo, OBS_DIM};
-use crate::sim::{simulate_batch as core_simulate_batch, Row};
+use crate::env::{AnyTask, EnvSnapshot, StartState};
 use crate::TaskConfig;
-
-#[pyclass(name = "BatchEnv", module = "skimmer._core")]
-pub struct PyBatchEnv {
-    inner: BatchEnv,
-}
-
-fn obs_matrix<'py>(
-    py: Python<'py>,
-    recs: &[Record],
-    final_obs: bool,
-) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let mut v = Vec::with_capacity(recs.len() * OBS_DIM);
-    for r in recs {
-        v.extend_from_slice(if final_obs { &r.final_obs } else { &r.obs });
-    }
-    v.into_pyarray(py).reshape([recs.len(), OBS_DIM])
-}
 
 fn column<'py, T: numpy::Element>(
     py: Python<'py>,
@@ -44,102 +27,12 @@ fn column<'py, T: numpy::Element>(
 }
 
 fn infos<'py>(py: Python<'py>, recs: &[Record]) -> PyResult<Bound<'py, PyDict>> {
-    info_columns(py, recs, |r| &r.info)
+    info_columns(py, recs, |r: &Record| r.info)
 }
 
-/// Info keys by dtype; each group travels as one fresh (keys, n_envs) array, whose rows the
-/// Python side hands out as views (two dozen small arrays per step would cost more than
-/// stepping a few envs).
-const F64_KEYS: [&str; 13] = [
-    "t",
-    "x",
-    "xdot",
-    "y",
-    "ydot",
-    "q",
-    "p",
-    "wing_work",
-    "wing_energy",
-    "effort",
-    "last_break_time",
-    "last_reattach_time",
-    "airborne_time",
-];
-const I64_KEYS: [&str; 6] = [
-    "breaks",
-    "reattaches",
-    "beat",
-    "rhs_evals",
-    "events",
-    "steps",
-];
-const BOOL_KEYS: [&str; 3] = ["attached", "success", "budget_exceeded"];
-
-fn f64_fields(i: &StepInfo) -> [f64; F64_KEYS.len()] {
-    [
-        i.t,
-        i.x,
-        i.xdot,
-        i.y,
-        i.ydot,
-        i.q,
-        i.p,
-        i.wing_work,
-        i.wing_energy,
-        i.effort,
-        i.last_break_time,
-        i.last_reattach_time,
-        i.airborne_time,
-    ]
-}
-
-fn i64_fields(i: &StepInfo) -> [i64; I64_KEYS.len()] {
-    [
-        i.breaks as i64,
-        i.reattaches as i64,
-        i.beat as i64,
-        i.stats.rhs_evals as i64,
-        i.stats.events as i64,
-        (i.stats.steps + i.stats.rejected) as i64,
-    ]
-}
-
-fn bool_fields(i: &StepInfo) -> [bool; BOOL_KEYS.len()] {
-    [i.attached, i.success, i.budget_exceeded]
-}
-
-/// Scatters each env's fields into a (keys, n) row-major matrix in one pass over the envs.
-fn scatter<T: Copy + Default, const K: usize>(
-    recs: &[Record],
-    fields: impl Fn(&Record) -> [T; K],
-) -> Vec<T> {
-    let n = recs.len();
-    let mut m = vec![T::default(); K * n];
-    for (j, r) in recs.iter().enumerate() {
-        for (key, v) in fields(r).into_iter().enumerate() {
-            m[key * n + j] = v;
-        }
-    }
-    m
-}
-
-fn info_columns<'py>(
-    py: Python<'py>,
-    recs: &[Record],
-    get: impl Fn(&Record) -> &StepInfo,
-) -> PyResult<Bound<'py, PyDict>> {
-    let n = recs.len();
-    let f = scatter(recs, |r| f64_fields(get(r)));
-    let k = scatter(recs, |r| i64_fields(get(r)));
-    let b = scatter(recs, |r| bool_fields(get(r)));
-    let d = PyDict::new(py);
-    d.set_item("f64_keys", F64_KEYS.to_vec())?;
-    d.set_item("f64", f.into_pyarray(py).reshape([F64_KEYS.len(), n])?)?;
-    d.set_item("i64_keys", I64_KEYS.to_vec())?;
-    d.set_item("i64", k.into_pyarray(py).reshape([I64_KEYS.len(), n])?)?;
-    d.set_item("bool_keys", BOOL_KEYS.to_vec())?;
-    d.set_item("bool", b.into_pyarray(py).reshape([BOOL_KEYS.len(), n])?)?;
-    Ok(d)
+#[pyclass(name = "BatchEnv", module = "skimmer._core")]
+pub struct PyBatchEnv {
+    inner: BatchEnv<AnyTask>,
 }
 
 fn autoreset_mode(name: &str) -> PyResult<AutoReset> {
@@ -150,7 +43,7 @@ fn autoreset_mode(name: &str) -> PyResult<AutoReset> {
     })
 }
 
-fn optional_column(
+pub(crate) fn optional_column(
     name: &str,
     v: Option<PyReadonlyArray1<'_, f64>>,
     n: usize,
@@ -246,7 +139,10 @@ impl PyBatchEnv {
                 .map_err(sim_err)
         })?;
         let recs = self.inner.records();
-        Ok((obs_matrix(py, recs, false)?, infos(py, recs)?))
+        Ok((
+            obs_matrix(py, recs.iter().map(|r| r.obs))?,
+            infos(py, recs)?,
+        ))
     }
 
     /// Steps every env with `actions` of shape (n_envs, 2).
@@ -274,17 +170,17 @@ impl PyBatchEnv {
         let recs = self.inner.records();
         let same_step = self.inner.autoreset() == AutoReset::SameStep;
         let final_obs = if same_step {
-            Some(obs_matrix(py, recs, true)?)
+            Some(obs_matrix(py, recs.iter().map(|r| r.final_obs))?)
         } else {
             None
         };
         let final_info = if same_step {
-            Some(info_columns(py, recs, |r| &r.final_info)?)
+            Some(info_columns(py, recs, |r: &Record| r.final_info)?)
         } else {
             None
         };
         Ok((
-            obs_matrix(py, recs, false)?,
+            obs_matrix(py, recs.iter().map(|r| r.obs))?,
             column(py, recs, |r| r.reward),
             column(py, recs, |r| r.terminated),
             column(py, recs, |r| r.truncated),
@@ -384,149 +280,14 @@ impl PyBatchEnv {
 
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        super::config_dict(py, self.inner.envs()[0].config())
+        config_dict(py, self.inner.envs()[0].config())
     }
-}
 
-/// Batched open-loop simulation: rows of q / p schedules (shape (B,) or (B, n)) and starts.
-#[pyfunction]
-#[pyo3(signature = (q, p, n_wingbeats, y0, ydot0, xdot0, threads, legs, r, phi, f, meniscus, rtol, wetted, params, row_f=None, row_r=None, row_phi=None))]
-#[allow(clippy::too_many_arguments)]
-pub fn simulate_batch<'py>(
-    py: Python<'py>,
-    q: PyReadonlyArray2<'py, f64>,
-    p: PyReadonlyArray2<'py, f64>,
-    n_wingbeats: usize,
-    y0: PyReadonlyArray1<'py, f64>,
-    ydot0: PyReadonlyArray1<'py, f64>,
-    xdot0: PyReadonlyArray1<'py, f64>,
-    threads: Option<usize>,
-    legs: u32,
-    r: f64,
-    phi: f64,
-    f: f64,
-    meniscus: &str,
-    rtol: f64,
-    wetted: bool,
-    params: Option<&Bound<'py, PyDict>>,
-    row_f: Option<PyReadonlyArray1<'py, f64>>,
-    row_r: Option<PyReadonlyArray1<'py, f64>>,
-    row_phi: Option<PyReadonlyArray1<'py, f64>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let setup = sim_setup(legs, r, phi, f, meniscus, rtol, wetted, params)?;
-    let (qa, pa) = (q.as_array(), p.as_array());
-    let b = qa.shape()[0];
-    let (y0, ydot0, xdot0) = (y0.as_slice()?, ydot0.as_slice()?, xdot0.as_slice()?);
-    if pa.shape()[0] != b || y0.len() != b || ydot0.len() != b || xdot0.len() != b {
-        return Err(PyValueError::new_err(format!(
-            "q, p, y0, ydot0, xdot0 must all have {b} rows"
-        )));
+    /// The batch's action ↔ (q, p) map (every env has the same config).
+    #[getter]
+    fn action_map(&self) -> PyActionMap {
+        PyActionMap {
+            limits: self.inner.envs()[0].config().action.clone(),
+        }
     }
-    let row_f = optional_column("f", row_f, b)?;
-    let row_r = optional_column("r", row_r, b)?;
-    let row_phi = optional_column("phi", row_phi, b)?;
-    let rows: Vec<Row> = (0..b)
-        .map(|i| Row {
-            frequency: row_f.as_ref().map(|c| c[i]),
-            r: row_r.as_ref().map(|c| c[i]),
-            phi: row_phi.as_ref().map(|c| c[i]),
-            q: qa.row(i).to_vec(),
-            p: pa.row(i).to_vec(),
-            y0: (!y0[i].is_nan()).then_some(y0[i]),
-            ydot0: ydot0[i],
-            xdot0: xdot0[i],
-        })
-        .collect();
-    let results = guard(|| {
-        py.detach(|| core_simulate_batch(&setup, &rows, n_wingbeats, threads))
-            .map_err(sim_err)
-    })?;
-    let mut out: Vec<crate::sim::SimResult> = Vec::with_capacity(b);
-    for (i, res) in results.into_iter().enumerate() {
-        out.push(res.map_err(|e| PyValueError::new_err(format!("row {i}: {e}")))?);
-    }
-    let m = n_wingbeats + 1;
-    let stack =
-        |f: &dyn Fn(&crate::sim::SimResult) -> &Vec<f64>| -> PyResult<Bound<'py, PyArray2<f64>>> {
-            let mut v = Vec::with_capacity(b * m);
-            for r in &out {
-                v.extend_from_slice(f(r));
-            }
-            v.into_pyarray(py).reshape([b, m])
-        };
-    let d = PyDict::new(py);
-    d.set_item("t", stack(&|r| &r.t)?)?;
-    d.set_item("x", stack(&|r| &r.x)?)?;
-    d.set_item("xdot", stack(&|r| &r.xdot)?)?;
-    d.set_item("y", stack(&|r| &r.y)?)?;
-    d.set_item("ydot", stack(&|r| &r.ydot)?)?;
-    let mut att = Vec::with_capacity(b * m);
-    for r in &out {
-        att.extend_from_slice(&r.attached);
-    }
-    d.set_item("attached", att.into_pyarray(py).reshape([b, m])?)?;
-    let tt = PyList::empty(py);
-    let rt = PyList::empty(py);
-    for r in &out {
-        tt.append(PyList::new(py, &r.takeoff_times)?)?;
-        rt.append(PyList::new(py, &r.reattach_times)?)?;
-    }
-    d.set_item("takeoff_times", tt)?;
-    d.set_item("reattach_times", rt)?;
-    Ok(d)
-}
-
-/// Largest Lyapunov exponents for many q at once; see `skimmer.lyapunov`.
-#[pyfunction]
-#[pyo3(signature = (q, p, transient, beats, d0, threads, legs, r, phi, f, meniscus, rtol, wetted, params, y0=None))]
-#[allow(clippy::too_many_arguments)]
-pub fn lyapunov<'py>(
-    py: Python<'py>,
-    q: PyReadonlyArray1<'py, f64>,
-    p: f64,
-    transient: usize,
-    beats: usize,
-    d0: f64,
-    threads: Option<usize>,
-    legs: u32,
-    r: f64,
-    phi: f64,
-    f: f64,
-    meniscus: &str,
-    rtol: f64,
-    wetted: bool,
-    params: Option<&Bound<'py, PyDict>>,
-    y0: Option<f64>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let mut setup = sim_setup(legs, r, phi, f, meniscus, rtol, wetted, params)?;
-    setup.y0 = y0;
-    let qs = q.as_slice()?.to_vec();
-    let res = guard(|| {
-        py.detach(|| crate::analysis::lyapunov_batch(&setup, &qs, p, transient, beats, d0, threads))
-            .map_err(sim_err)
-    })?;
-    let d = PyDict::new(py);
-    d.set_item("q", qs.into_pyarray(py))?;
-    d.set_item(
-        "exponent",
-        res.iter()
-            .map(|l| l.exponent)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
-    d.set_item(
-        "beats",
-        res.iter()
-            .map(|l| l.beats as i64)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
-    d.set_item(
-        "broke",
-        res.iter()
-            .map(|l| l.broke)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
-    Ok(d)
 }

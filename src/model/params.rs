@@ -1,4 +1,4 @@
-//! Physical parameters of the beetle and the water (MODEL.md table), with validation.
+//! Physical parameters of the beetle and the water (docs/model.md#parameters), with validation.
 //!
 //! The defaults are not written here: they are parsed from `envs/beetle.toml`, embedded at build
 //! time, so that file is the single source of the paper's values.
@@ -60,7 +60,7 @@ pub struct Params {
     pub wetted: bool,
 }
 
-const BEETLE_TOML: &str = include_str!("../envs/beetle.toml");
+const BEETLE_TOML: &str = include_str!("../../envs/beetle.toml");
 
 impl Default for Params {
     /// The paper's values, from `envs/beetle.toml`.
@@ -139,9 +139,30 @@ impl Params {
     /// The defaults with the keys of `overrides` replaced (unknown keys rejected), validated.
     pub fn with_overrides(overrides: &toml::Table) -> Result<Self, ConfigError> {
         let mut table = toml::Table::try_from(Params::default()).map_err(ConfigError::parse)?;
-        crate::config::merge_known("physics", &mut table, overrides)?;
+        merge_known("physics", &mut table, overrides)?;
         let p: Params = table.try_into().map_err(ConfigError::parse)?;
         p.validate()?;
         Ok(p)
     }
+}
+
+/// Sets the keys of `overrides` in `table`, refusing keys `table` does not already have.
+pub fn merge_known(
+    section: &str,
+    table: &mut toml::Table,
+    overrides: &toml::Table,
+) -> Result<(), ConfigError> {
+    for (k, v) in overrides {
+        match table.get_mut(k) {
+            Some(slot) => *slot = v.clone(),
+            None => {
+                let known: Vec<&str> = table.keys().map(String::as_str).collect();
+                return Err(ConfigError::Unknown {
+                    key: format!("{section}.{k}"),
+                    known: known.join(", "),
+                });
+            }
+        }
+    }
+    Ok(())
 }

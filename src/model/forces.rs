@@ -1,11 +1,11 @@
-//! One pure function per force term of MODEL.md, each named after the paper's symbol.
+//! One pure function per force term of the model (docs/model.md#forces), each named after the paper's symbol.
 //!
 //! They take a [`Model`]: the parameters with the derived constants (F, H, drag prefactors)
 //! computed once, so a right-hand-side evaluation does no redundant arithmetic.
 
 use std::f64::consts::PI;
 
-use crate::params::{Meniscus, Params};
+use crate::model::params::{Meniscus, Params};
 
 /// Parameters plus the constants derived from them.
 #[derive(Debug, Clone, PartialEq)]

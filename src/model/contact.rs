@@ -1,9 +1,9 @@
 //! The contact state machine: attached (on a branch of S, or sliding on one of its switches)
 //! or airborne, and the transitions the integrator's events trigger.
 
-use crate::dynamics::{side_acceleration, State, Wing, Y, YDOT};
 use crate::error::SimError;
-use crate::forces::{Branch, Model};
+use crate::model::forces::{gravity, surface_tension, Branch, Model};
+use crate::model::state::{State, Wing, Y, YDOT};
 
 /// A switch of the surface-tension law on which the claw can rest (Filippov sliding).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,6 +60,13 @@ pub enum Transition {
     SlideEnd,
     /// Any other switch crossing (branch of S, or |ẋ| = c_min).
     Switch,
+}
+
+/// Vertical acceleration of a claw resting at the switch `y = level` (ẏ = 0, so no water drag)
+/// if it were on `branch`: the one-sided vector fields of the Filippov construction.
+#[inline]
+pub fn side_acceleration(m: &Model, lift_y: f64, level: f64, branch: Branch) -> f64 {
+    (lift_y - gravity(m) + surface_tension(m, level, branch)) / m.params.mass
 }
 
 /// One-sided accelerations (below, above) at a switch, at time `t` with half-stroke `down`.

@@ -1,0 +1,314 @@
+//! The reinforcement-learning environment: one step = one wingbeat (docs/model.md#env).
+//!
+//! The stroke phase is 0 (start of a downstroke) at every step boundary, so a new amplitude
+//! never makes the wing force jump: it is 0 there whatever the action.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::env::config::TaskConfig;
+use crate::env::info::{StepInfo, NO_EVENT_YET};
+use crate::env::obs::{observation, OBS_DIM};
+use crate::env::snapshot::{EnvSnapshot, Phase};
+use crate::env::task::{BeatSummary, Task};
+use crate::error::{ConfigError, SimError};
+use crate::integrate::{advance, Observer, SimState};
+use crate::model::contact::{Mode, Transition};
+use crate::model::forces::Model;
+use crate::model::state::{Wing, WORK, X, XDOT, Y, YDOT};
+
+/// An explicit start state for `reset` (SI units); unset fields are drawn as usual.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StartState {
+    pub y: Option<f64>,
+    pub ydot: Option<f64>,
+    pub xdot: Option<f64>,
+    pub x: Option<f64>,
+}
+
+/// The outcome of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepResult {
+    pub obs: [f32; OBS_DIM],
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: StepInfo,
+}
+
+/// Counts breaks and re-attachments during one wingbeat (no allocation).
+#[derive(Default)]
+struct BeatEvents {
+    breaks: u32,
+    reattaches: u32,
+    last_break: Option<f64>,
+    last_reattach: Option<f64>,
+}
+
+impl Observer for BeatEvents {
+    fn on_transition(&mut self, t: f64, what: Transition) {
+        match what {
+            Transition::Break => {
+                self.breaks += 1;
+                self.last_break = Some(t);
+            }
+            Transition::Reattach => {
+                self.reattaches += 1;
+                self.last_reattach = Some(t);
+            }
+            _ => {}
+        }
+    }
+}
+
+/// One skimmer environment.
+#[derive(Debug, Clone)]
+pub struct Env<T: Task> {
+    cfg: TaskConfig<T>,
+    model: Model,
+    sim: SimState,
+    rng: ChaCha8Rng,
+    beat: u64,
+    phase: Phase,
+    last_break: Option<f64>,
+    last_reattach: Option<f64>,
+}
+
+impl<T: Task> Env<T> {
+    pub fn new(cfg: TaskConfig<T>) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        let model = Model::new(cfg.physics.clone());
+        let mut env = Env {
+            cfg,
+            model,
+            sim: SimState {
+                t: 0.0,
+                u: [0.0; 5],
+                mode: Mode::Airborne,
+                fast: false,
+                h: 0.0,
+            },
+            rng: ChaCha8Rng::seed_from_u64(0),
+            beat: 0,
+            phase: Phase::NeedsReset,
+            last_break: None,
+            last_reattach: None,
+        };
+        // Until the first reset the claw sits at rest, attached.
+        let rest = [0.0, 0.0, env.model.rest_height(), 0.0];
+        env.sim = SimState::new(&env.model, &env.idle_wing(), 0.0, rest, true)
+            .map_err(|e| ConfigError::Parse(e.to_string()))?;
+        Ok(env)
+    }
+
+    pub fn config(&self) -> &TaskConfig<T> {
+        &self.cfg
+    }
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    pub fn state(&self) -> &SimState {
+        &self.sim
+    }
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+    /// The info that goes with the current state when no wingbeat led to it (after a reset).
+    pub fn reset_info(&self) -> StepInfo {
+        StepInfo::of_state(&self.sim)
+    }
+
+    /// The wing with no lift (used to classify a start state).
+    fn idle_wing(&self) -> Wing {
+        Wing {
+            lift: 0.0,
+            p: 0.0,
+            r: self.model.params.r,
+            phi: 0.0,
+        }
+    }
+
+    /// Starts an episode. `seed` reseeds the env's random stream; `start` fixes parts of the
+    /// start state (the rest are drawn from the task's ranges). On error nothing changes.
+    pub fn reset(
+        &mut self,
+        seed: Option<u64>,
+        start: &StartState,
+    ) -> Result<[f32; OBS_DIM], SimError> {
+        let mut rng = match seed {
+            Some(s) => ChaCha8Rng::seed_from_u64(s),
+            None => self.rng.clone(),
+        };
+        let r = self.cfg.task.start();
+        let m = &self.model;
+        let mut draw = |range: [f64; 2]| range[0] + (range[1] - range[0]) * rng.random::<f64>();
+        let y_drawn = m.rest_height() + m.h_max * draw(r.y);
+        let ydot_drawn = m.ydot_scale() * draw(r.ydot);
+        let xdot_drawn = m.params.c_min * draw(r.xdot);
+        let y = start.y.unwrap_or(y_drawn);
+        let ydot = start.ydot.unwrap_or(ydot_drawn);
+        let xdot = start.xdot.unwrap_or(xdot_drawn);
+        let x = start.x.unwrap_or(0.0);
+        if y > m.h_max && !m.params.wetted {
+            return Err(SimError::Input(format!(
+                "start y = {y} m is above the meniscus height H = {} m",
+                m.h_max
+            )));
+        }
+        let sim = SimState::new(m, &self.idle_wing(), 0.0, [x, xdot, y, ydot], true)?;
+        self.sim = sim;
+        self.rng = rng;
+        self.beat = 0;
+        self.phase = Phase::Running;
+        self.last_break = None;
+        self.last_reattach = None;
+        Ok(self.observe())
+    }
+
+    pub fn observe(&self) -> [f32; OBS_DIM] {
+        observation(&self.model, &self.sim)
+    }
+
+    /// Maps an action in [-1, 1]² (clipped) to (q, p), then caps q·√(1+p²) at `force_max`.
+    pub fn action_to_qp(&self, action: [f64; 2]) -> Result<(f64, f64), SimError> {
+        self.cfg.action.to_qp(action)
+    }
+
+    /// Wing effort of a whole wingbeat that starts a downstroke: ∫|F| dt / (m g / f).
+    pub fn effort(&self, q: f64, p: f64) -> f64 {
+        q * (1.0 + p * p).sqrt() * (1.0 + self.model.params.r) / std::f64::consts::PI
+    }
+
+    /// Advances one wingbeat. Bad actions and calls outside an episode are errors that leave the
+    /// env unchanged.
+    pub fn step(&mut self, action: [f64; 2]) -> Result<StepResult, SimError> {
+        match self.phase {
+            Phase::NeedsReset => {
+                return Err(SimError::State("step() called before reset()".into()))
+            }
+            Phase::Ended => {
+                return Err(SimError::State(
+                    "step() called after the episode ended; call reset()".into(),
+                ))
+            }
+            Phase::Running => {}
+        }
+        let (q, p) = self.action_to_qp(action)?;
+        let m = &self.model;
+        let period = m.period();
+        let wing = Wing {
+            lift: q * m.weight,
+            p,
+            r: m.params.r,
+            phi: 0.0,
+        };
+        let t_end = (self.beat + 1) as f64 * period;
+        let before = self.sim;
+        let mut ev = BeatEvents::default();
+        let mut sim = self.sim;
+        sim.u[WORK] = 0.0;
+        let result = advance(m, &self.cfg.solver, &wing, &mut sim, t_end, &mut ev);
+        let effort = self.effort(q, p);
+        let mut info = StepInfo {
+            q,
+            p,
+            effort,
+            wing_energy: effort * m.weight * period * m.params.wingtip_speed,
+            ..Default::default()
+        };
+        let budget_exceeded = match result {
+            Ok(stats) => {
+                info.stats = stats;
+                false
+            }
+            // Any integrator failure ends the episode as truncated: the env stays usable and
+            // no NaN leaves it.
+            Err(SimError::Budget { .. })
+            | Err(SimError::StepUnderflow { .. })
+            | Err(SimError::NonFinite { .. }) => true,
+            Err(e) => return Err(e),
+        };
+        self.beat += 1;
+        if budget_exceeded {
+            // Keep the last good state and forget what the discarded run saw; truncate.
+            sim = before;
+            sim.u[WORK] = 0.0;
+            ev = BeatEvents::default();
+        }
+        self.sim = sim;
+        if let Some(t) = ev.last_break {
+            self.last_break = Some(t);
+        }
+        if let Some(t) = ev.last_reattach {
+            self.last_reattach = Some(t);
+        }
+        let airborne_time = match (self.sim.attached(), self.last_break) {
+            (false, Some(tb)) => self.sim.t - tb,
+            _ => 0.0,
+        };
+        let summary = BeatSummary {
+            effort,
+            dx: self.sim.u[X] - before.u[X],
+            dx_scale: m.params.c_min * period,
+            broke: ev.breaks > 0,
+            airborne_time,
+            period,
+        };
+        let task = &self.cfg.task;
+        let outcome = task.outcome(&summary);
+        let truncated = !outcome.terminated && (budget_exceeded || self.beat >= task.horizon());
+        let success = if task.survival_is_success() {
+            truncated && !budget_exceeded && !outcome.terminated
+        } else {
+            outcome.success
+        };
+        if outcome.terminated || truncated {
+            self.phase = Phase::Ended;
+        }
+        let s = &self.sim;
+        info.t = s.t;
+        info.x = s.u[X];
+        info.xdot = s.u[XDOT];
+        info.y = s.u[Y];
+        info.ydot = s.u[YDOT];
+        info.attached = s.attached();
+        info.wing_work = s.u[WORK];
+        info.breaks = ev.breaks;
+        info.reattaches = ev.reattaches;
+        info.last_break_time = self.last_break.unwrap_or(NO_EVENT_YET);
+        info.last_reattach_time = self.last_reattach.unwrap_or(NO_EVENT_YET);
+        info.airborne_time = airborne_time;
+        info.success = success;
+        info.budget_exceeded = budget_exceeded;
+        info.beat = self.beat;
+        Ok(StepResult {
+            obs: self.observe(),
+            reward: outcome.reward,
+            terminated: outcome.terminated,
+            truncated,
+            info,
+        })
+    }
+
+    /// Everything needed to replay the env exactly from here.
+    pub fn snapshot(&self) -> EnvSnapshot {
+        EnvSnapshot {
+            sim: self.sim,
+            rng: self.rng.clone(),
+            beat: self.beat,
+            phase: self.phase,
+            last_break: self.last_break,
+            last_reattach: self.last_reattach,
+        }
+    }
+
+    /// Restores a [`Env::snapshot`].
+    pub fn restore(&mut self, s: &EnvSnapshot) {
+        self.sim = s.sim;
+        self.rng = s.rng.clone();
+        self.beat = s.beat;
+        self.phase = s.phase;
+        self.last_break = s.last_break;
+        self.last_reattach = s.last_reattach;
+    }
+}

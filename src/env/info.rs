@@ -1,0 +1,126 @@
+//! Everything a step reports besides observation and reward, and the one table of its fields
+//! that both bindings (single env and batch) emit, so both give the same keys and types.
+
+use crate::integrate::{SimState, Stats};
+use crate::model::state::{X, XDOT, Y, YDOT};
+
+/// `last_break_time` / `last_reattach_time` before the episode's first such event. A finite
+/// number, not NaN or None: infos then compare equal across identical runs (gymnasium's env
+/// checker), keep one type at every step (Minari), and fit a float array (the batch).
+pub const NO_EVENT_YET: f64 = -1.0;
+
+/// Everything a step reports besides observation and reward (SI units).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepInfo {
+    pub t: f64,
+    pub x: f64,
+    pub xdot: f64,
+    pub y: f64,
+    pub ydot: f64,
+    pub attached: bool,
+    /// The lift amplitude and thrust ratio actually applied (after clipping and the cap).
+    pub q: f64,
+    pub p: f64,
+    /// Mechanical work of the wing force on the body during this wingbeat (J).
+    pub wing_work: f64,
+    /// Wing energy of this wingbeat: ∫|F_wing| dt × wingtip speed (J).
+    pub wing_energy: f64,
+    /// Wing effort of this wingbeat: ∫|F_wing| dt in units of m g / f.
+    pub effort: f64,
+    /// Meniscus breaks and re-attachments during this wingbeat.
+    pub breaks: u32,
+    pub reattaches: u32,
+    /// Time of the last break / re-attachment in the episode ([`NO_EVENT_YET`]: none yet).
+    pub last_break_time: f64,
+    pub last_reattach_time: f64,
+    /// Time airborne since the last break (0 while attached).
+    pub airborne_time: f64,
+    /// Take-off achieved (Takeoff) or horizon reached without a break (Skim).
+    pub success: bool,
+    /// The integrator failed (step or event budget exceeded, step-size underflow, non-finite
+    /// state): the wingbeat is discarded, the state kept as before it, the episode truncated.
+    pub budget_exceeded: bool,
+    /// Wingbeats taken in this episode.
+    pub beat: u64,
+    /// Integrator work in this wingbeat.
+    pub stats: Stats,
+}
+
+impl StepInfo {
+    /// The info of a state no wingbeat has led to yet (a reset): no action, no events.
+    pub fn of_state(s: &SimState) -> Self {
+        StepInfo {
+            t: s.t,
+            x: s.u[X],
+            xdot: s.u[XDOT],
+            y: s.u[Y],
+            ydot: s.u[YDOT],
+            attached: s.attached(),
+            last_break_time: NO_EVENT_YET,
+            last_reattach_time: NO_EVENT_YET,
+            ..Default::default()
+        }
+    }
+}
+
+/// How a field is read and which dtype it has.
+#[derive(Clone, Copy)]
+pub enum Getter {
+    F64(fn(&StepInfo) -> f64),
+    I64(fn(&StepInfo) -> i64),
+    Bool(fn(&StepInfo) -> bool),
+}
+
+/// One step-info field: its key and its getter.
+#[derive(Clone, Copy)]
+pub struct Field {
+    pub key: &'static str,
+    pub get: Getter,
+}
+
+const fn f(key: &'static str, g: fn(&StepInfo) -> f64) -> Field {
+    Field {
+        key,
+        get: Getter::F64(g),
+    }
+}
+const fn i(key: &'static str, g: fn(&StepInfo) -> i64) -> Field {
+    Field {
+        key,
+        get: Getter::I64(g),
+    }
+}
+const fn b(key: &'static str, g: fn(&StepInfo) -> bool) -> Field {
+    Field {
+        key,
+        get: Getter::Bool(g),
+    }
+}
+
+/// Every info key, in order. `last_break_time` / `last_reattach_time` are [`NO_EVENT_YET`]
+/// (−1) before the first event; `steps` counts step attempts (accepted + rejected), `rhs_evals` and `events`
+/// the integrator's work in the wingbeat.
+pub const FIELDS: [Field; 22] = [
+    f("t", |s| s.t),
+    f("x", |s| s.x),
+    f("xdot", |s| s.xdot),
+    f("y", |s| s.y),
+    f("ydot", |s| s.ydot),
+    b("attached", |s| s.attached),
+    f("q", |s| s.q),
+    f("p", |s| s.p),
+    f("wing_work", |s| s.wing_work),
+    f("wing_energy", |s| s.wing_energy),
+    f("effort", |s| s.effort),
+    i("breaks", |s| s.breaks as i64),
+    i("reattaches", |s| s.reattaches as i64),
+    f("last_break_time", |s| s.last_break_time),
+    f("last_reattach_time", |s| s.last_reattach_time),
+    f("airborne_time", |s| s.airborne_time),
+    b("success", |s| s.success),
+    b("budget_exceeded", |s| s.budget_exceeded),
+    i("beat", |s| s.beat as i64),
+    i("rhs_evals", |s| s.stats.rhs_evals as i64),
+    i("events", |s| s.stats.events as i64),
+    i("steps", |s| (s.stats.steps + s.stats.rejected) as i64),
+];

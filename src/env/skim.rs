@@ -1,0 +1,78 @@
+//! `skimmer/Skim-v0`: go far along the water without breaking the meniscus.
+
+use serde::{Deserialize, Serialize};
+
+use crate::env::task::{
+    check_horizon, check_non_negative, check_range, BeatSummary, Outcome, Range, StartRanges,
+    TaskDef,
+};
+use crate::error::ConfigError;
+use crate::model::forces::Model;
+
+/// `[skim]`: go far along the water without breaking the meniscus.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Skim {
+    pub horizon: u64,
+    pub break_penalty: f64,
+    pub energy_cost: f64,
+    pub start_y: Range,
+    pub start_ydot: Range,
+    pub start_xdot: Range,
+}
+
+impl TaskDef for Skim {
+    const NAME: &'static str = "skim";
+    const ID: &'static str = "skimmer/Skim-v0";
+    const TOML: &'static str = include_str!("../../envs/skim.toml");
+    const SURVIVAL_IS_SUCCESS: bool = true;
+    const DOC: &'static str = "\
+skimmer/Skim-v0: go far along the water without breaking the meniscus.
+
+Action space: as Takeoff-v0 (Box(-1, 1, (2,), float32) mapped to q and p) with q in [0, 4],
+p in [0, 2] (the body-angle range) and force_max = 9.
+
+Observation space: as Takeoff-v0, [y/H, ydot/(2 pi f H), xdot/c_min, attached].
+
+Rewards per wingbeat: dx / (c_min/f) - energy_cost * effort (the first term is the wingbeat's
+mean speed in units of c_min); a meniscus break costs break_penalty (50).
+
+Starting state: attached near rest, y = y_rest + H * U(start_y) (default [0, 0.05]),
+ydot = xdot = 0; reset options as Takeoff-v0.
+
+Episode end: terminated when the meniscus breaks; truncated after horizon (200) wingbeats
+(info[\"success\"] is then true) or on an integrator budget overrun.";
+
+    fn validate(&self, _model: &Model) -> Result<(), ConfigError> {
+        check_horizon(self.horizon)?;
+        check_non_negative("break_penalty", self.break_penalty)?;
+        check_non_negative("energy_cost", self.energy_cost)?;
+        check_range("start_y", self.start_y)?;
+        check_range("start_ydot", self.start_ydot)?;
+        check_range("start_xdot", self.start_xdot)
+    }
+
+    fn start(&self) -> StartRanges {
+        StartRanges {
+            y: self.start_y,
+            ydot: self.start_ydot,
+            xdot: self.start_xdot,
+        }
+    }
+
+    fn horizon(&self) -> u64 {
+        self.horizon
+    }
+
+    fn outcome(&self, b: &BeatSummary) -> Outcome {
+        let mut reward = b.dx / b.dx_scale - self.energy_cost * b.effort;
+        if b.broke {
+            reward -= self.break_penalty;
+        }
+        Outcome {
+            reward,
+            terminated: b.broke,
+            success: false,
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! `skimmer/Takeoff-v0`: leave the water and stay airborne, quickly and cheaply.
+
+use serde::{Deserialize, Serialize};
+
+use crate::env::task::{
+    check_horizon, check_non_negative, check_range, BeatSummary, Outcome, Range, StartRanges,
+    TaskDef,
+};
+use crate::error::ConfigError;
+use crate::model::forces::Model;
+
+/// `[takeoff]`: leave the water and stay airborne.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Takeoff {
+    /// Wingbeats before truncation.
+    pub horizon: u64,
+    /// Airborne wingbeats after the last meniscus break that make a take-off.
+    pub success_beats: u64,
+    pub success_bonus: f64,
+    pub beat_cost: f64,
+    pub energy_cost: f64,
+    pub start_y: Range,
+    pub start_ydot: Range,
+    pub start_xdot: Range,
+}
+
+impl TaskDef for Takeoff {
+    const NAME: &'static str = "takeoff";
+    const ID: &'static str = "skimmer/Takeoff-v0";
+    const TOML: &'static str = include_str!("../../envs/takeoff.toml");
+    const DOC: &'static str = "\
+skimmer/Takeoff-v0: leave the water quickly and cheaply, from any start near rest.
+
+Action space: Box(-1, 1, (2,), float32). a[0] maps linearly to the lift amplitude q = L / (m g)
+in [q_min, q_max] (default [0, 4]), a[1] to the thrust-to-lift ratio p in [p_min, p_max]
+(default [0, 1]), held for one wingbeat. Out-of-range actions are clipped to [-1, 1]; the total
+force q*sqrt(1 + p^2) is capped at force_max (default 4) by lowering q. NaN/inf actions raise
+ValueError and change nothing.
+
+Observation space: Box(4,) float32, [y/H, ydot/(2 pi f H), xdot/c_min, attached] with
+H = 259.6 um, 2 pi f H = 0.189 m/s, c_min = 0.23 m/s, attached 1 or 0; the first three are
+clipped to +-100 (y = 100 H = 26 mm is far out of the water's reach).
+
+Rewards per wingbeat: -beat_cost - energy_cost * effort (effort = wing impulse in units of
+m g / f: q sqrt(1 + p^2) (1 + r) / pi), plus success_bonus on success.
+
+Starting state: attached, y = y_rest + H * U(start_y) (y_rest = -H), ydot = 2 pi f H *
+U(start_ydot), xdot = c_min * U(start_xdot), drawn from the seed; reset(options={\"y\": ...,
+\"ydot\": ..., \"xdot\": ..., \"x\": ...}) fixes any of them (SI units).
+
+Episode end: terminated on success = airborne for success_beats (20) wingbeats after the last
+meniscus break with no re-landing; truncated after horizon (200) wingbeats or if the integrator
+exceeds its budget (info[\"budget_exceeded\"]).";
+
+    fn validate(&self, _model: &Model) -> Result<(), ConfigError> {
+        check_horizon(self.horizon)?;
+        if self.success_beats == 0 {
+            return Err(ConfigError::invalid("success_beats", 0, "must be > 0"));
+        }
+        check_non_negative("success_bonus", self.success_bonus)?;
+        check_non_negative("beat_cost", self.beat_cost)?;
+        check_non_negative("energy_cost", self.energy_cost)?;
+        check_range("start_y", self.start_y)?;
+        check_range("start_ydot", self.start_ydot)?;
+        check_range("start_xdot", self.start_xdot)
+    }
+
+    fn start(&self) -> StartRanges {
+        StartRanges {
+            y: self.start_y,
+            ydot: self.start_ydot,
+            xdot: self.start_xdot,
+        }
+    }
+
+    fn horizon(&self) -> u64 {
+        self.horizon
+    }
+
+    fn outcome(&self, b: &BeatSummary) -> Outcome {
+        let success = b.airborne_time >= (self.success_beats as f64 - 1e-9) * b.period;
+        let mut reward = -self.beat_cost - self.energy_cost * b.effort;
+        if success {
+            reward += self.success_bonus;
+        }
+        Outcome {
+            reward,
+            terminated: success,
+            success,
+        }
+    }
+}

@@ -1,0 +1,238 @@
+//! Conversions between Python values and the core's types: config overrides, actions, the
+//! step-info table (one for the single env and the batch), states, constants.
+
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+use crate::env::config::TaskConfig;
+use crate::env::info::{Getter, StepInfo, FIELDS};
+use crate::env::task::Task;
+use crate::env::OBS_DIM;
+use crate::{Model, SimState};
+
+/// Python value → TOML value (for config overrides), naming the key on failure.
+fn to_toml(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    // numpy.bool_ has no __index__ and would otherwise pass as a float.
+    let type_name = v.get_type().name()?.to_string();
+    if type_name == "bool" || type_name == "bool_" {
+        return Ok(toml::Value::Boolean(v.is_truthy()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return Ok(toml::Value::Integer(v.extract().map_err(|_| {
+            PyValueError::new_err(format!("config key `{key}`: integer {v} out of range"))
+        })?));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(v.extract()?));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.extract()?;
+        let vals: PyResult<Vec<toml::Value>> = items.iter().map(|x| to_toml(key, x)).collect();
+        return Ok(toml::Value::Array(vals?));
+    }
+    // numpy scalars and other numbers: go through int / float.
+    if let Ok(i) = v.call_method0("__index__").and_then(|i| i.extract::<i64>()) {
+        return Ok(toml::Value::Integer(i));
+    }
+    if let Ok(f) = v.call_method0("__float__").and_then(|f| f.extract::<f64>()) {
+        return Ok(toml::Value::Float(f));
+    }
+    Err(PyTypeError::new_err(format!(
+        "config key `{key}`: unsupported value {} of type {}",
+        v.repr()?,
+        v.get_type().name()?
+    )))
+}
+
+/// A `{key: value}` dict (or None) as a TOML table.
+pub(crate) fn dict_to_table(d: Option<&Bound<'_, PyDict>>) -> PyResult<toml::Table> {
+    let mut t = toml::Table::new();
+    if let Some(d) = d {
+        for (k, v) in d.iter() {
+            let key: String = k
+                .extract()
+                .map_err(|_| PyTypeError::new_err(format!("config keys must be str, got {k}")))?;
+            let val = to_toml(&key, &v)?;
+            t.insert(key, val);
+        }
+    }
+    Ok(t)
+}
+
+/// TOML value → Python object (for reading a config back).
+pub(crate) fn from_toml<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        toml::Value::String(s) => PyString::new(py, s).into_any(),
+        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
+        toml::Value::Float(f) => PyFloat::new(py, *f).into_any(),
+        toml::Value::Boolean(b) => PyBool::new(py, *b).to_owned().into_any(),
+        toml::Value::Datetime(d) => PyString::new(py, &d.to_string()).into_any(),
+        toml::Value::Array(a) => {
+            let items: PyResult<Vec<Bound<'py, PyAny>>> =
+                a.iter().map(|x| from_toml(py, x)).collect();
+            PyList::new(py, items?)?.into_any()
+        }
+        toml::Value::Table(t) => {
+            let d = PyDict::new(py);
+            for (k, x) in t {
+                d.set_item(k, from_toml(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// Anything serde can write as TOML, as nested Python dicts.
+pub(crate) fn to_python<'py, S: serde::Serialize>(
+    py: Python<'py>,
+    v: &S,
+) -> PyResult<Bound<'py, PyAny>> {
+    let v = toml::Value::try_from(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    from_toml(py, &v)
+}
+
+/// A task config as nested Python dicts.
+pub(crate) fn config_dict<'py, T: Task>(
+    py: Python<'py>,
+    cfg: &TaskConfig<T>,
+) -> PyResult<Bound<'py, PyAny>> {
+    from_toml(py, &toml::Value::Table(cfg.to_table()))
+}
+
+/// Reads a length-2 float action from any array-like, with errors naming the problem.
+pub(crate) fn read_action(a: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
+    let v: Vec<f64> = if let Ok(arr) = a.extract::<PyReadonlyArray1<'_, f64>>() {
+        arr.as_slice()?.to_vec()
+    } else if let Ok(arr) = a.extract::<PyReadonlyArray1<'_, f32>>() {
+        arr.as_slice()?.iter().map(|&x| x as f64).collect()
+    } else {
+        a.extract::<Vec<f64>>().map_err(|_| {
+            PyValueError::new_err(format!(
+                "action must be a 1-D array of 2 floats, got {}",
+                a.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })?
+    };
+    if v.len() != 2 {
+        return Err(PyValueError::new_err(format!(
+            "action must have shape (2,), got {} elements",
+            v.len()
+        )));
+    }
+    Ok([v[0], v[1]])
+}
+
+/// An observation as a fresh float32 array.
+pub(crate) fn obs_array<'py>(py: Python<'py>, obs: &[f32; OBS_DIM]) -> Bound<'py, PyArray1<f32>> {
+    obs.to_vec().into_pyarray(py)
+}
+
+/// One env's info as a dict, every key of the table ([`FIELDS`]).
+pub(crate) fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for f in &FIELDS {
+        match f.get {
+            Getter::F64(g) => d.set_item(f.key, g(info))?,
+            Getter::I64(g) => d.set_item(f.key, g(info))?,
+            Getter::Bool(g) => d.set_item(f.key, g(info))?,
+        }
+    }
+    Ok(d)
+}
+
+/// The keys of the info table with one dtype, in table order.
+fn keys_of(kind: fn(&Getter) -> bool) -> Vec<&'static str> {
+    FIELDS
+        .iter()
+        .filter(|f| kind(&f.get))
+        .map(|f| f.key)
+        .collect()
+}
+
+/// Many envs' infos packed by dtype: `{"f64_keys": [...], "f64": (keys, n) array, "i64_keys",
+/// "i64", "bool_keys", "bool"}`; each group is one fresh array, whose rows the Python side
+/// hands out as views (two dozen small arrays per step would cost more than stepping envs).
+pub(crate) fn info_columns<'py, I>(
+    py: Python<'py>,
+    items: &[I],
+    get: impl Fn(&I) -> StepInfo,
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = items.len();
+    let infos: Vec<StepInfo> = items.iter().map(get).collect();
+    let d = PyDict::new(py);
+    let mut f64s: Vec<f64> = Vec::new();
+    let mut i64s: Vec<i64> = Vec::new();
+    let mut bools: Vec<bool> = Vec::new();
+    for f in &FIELDS {
+        match f.get {
+            Getter::F64(g) => f64s.extend(infos.iter().map(g)),
+            Getter::I64(g) => i64s.extend(infos.iter().map(g)),
+            Getter::Bool(g) => bools.extend(infos.iter().map(g)),
+        }
+    }
+    let f_keys = keys_of(|g| matches!(g, Getter::F64(_)));
+    let i_keys = keys_of(|g| matches!(g, Getter::I64(_)));
+    let b_keys = keys_of(|g| matches!(g, Getter::Bool(_)));
+    let matrix = |k: usize| [k, n];
+    d.set_item("f64", f64s.into_pyarray(py).reshape(matrix(f_keys.len()))?)?;
+    d.set_item("i64", i64s.into_pyarray(py).reshape(matrix(i_keys.len()))?)?;
+    d.set_item(
+        "bool",
+        bools.into_pyarray(py).reshape(matrix(b_keys.len()))?,
+    )?;
+    d.set_item("f64_keys", f_keys)?;
+    d.set_item("i64_keys", i_keys)?;
+    d.set_item("bool_keys", b_keys)?;
+    Ok(d)
+}
+
+/// Observations of many envs as a fresh (n, OBS_DIM) float32 array.
+pub(crate) fn obs_matrix<'py>(
+    py: Python<'py>,
+    obs: impl ExactSizeIterator<Item = [f32; OBS_DIM]>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let n = obs.len();
+    let mut v = Vec::with_capacity(n * OBS_DIM);
+    for o in obs {
+        v.extend_from_slice(&o);
+    }
+    v.into_pyarray(py).reshape([n, OBS_DIM])
+}
+
+/// An env's SI state as a dict: t, x, xdot, y, ydot, attached.
+pub(crate) fn state_dict<'py>(py: Python<'py>, s: &SimState) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("t", s.t)?;
+    d.set_item("x", s.u[0])?;
+    d.set_item("xdot", s.u[1])?;
+    d.set_item("y", s.u[2])?;
+    d.set_item("ydot", s.u[3])?;
+    d.set_item("attached", s.attached())?;
+    Ok(d)
+}
+
+/// The derived constants of a model: H, F, m g, 2πfH, c_min, period, rest height, q_static,
+/// r_claw, frequency, r.
+pub(crate) fn model_constants<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("H", m.h_max)?;
+    d.set_item("F", m.f_max)?;
+    d.set_item("weight", m.weight)?;
+    d.set_item("ydot_scale", m.ydot_scale())?;
+    d.set_item("c_min", m.params.c_min)?;
+    d.set_item("period", m.period())?;
+    d.set_item("rest_height", m.rest_height())?;
+    d.set_item("q_static", m.q_static())?;
+    d.set_item("r_claw", m.params.r_claw)?;
+    d.set_item("frequency", m.params.frequency)?;
+    d.set_item("r", m.params.r)?;
+    Ok(d)
+}
