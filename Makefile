@@ -41,26 +41,30 @@ $(RLLIB_VENV)/.deps: $(VENV)/.deps Makefile pyproject.toml
 
 # The main job: train a take-off policy (PPO, ~1 min on 2 cores), evaluate it against the
 # baselines on 1000 held-out episodes, and draw the pictures (learning curve, trajectory, video).
+# Runs write into runs/ (ignored by git); results/ holds the committed reference results, which
+# change only through `python -m train.promote runs/<what>` (README: "Promoting a run").
 demo: build
-	$(PY) -m train.train --env skimmer/Takeoff-v0 --algo ppo --no-progress
-	$(PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_ppo/best_model.zip feedback constant beetle random --json results/eval_takeoff.json
-	$(PY) -m train.plots
+	$(PY) -m train.train --env skimmer/Takeoff-v0 --algo ppo --no-progress --out runs/takeoff_ppo
+	$(PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy runs/takeoff_ppo/best_model.zip feedback constant beetle random --json runs/eval_takeoff.json
+	$(PY) -m train.plots --out runs
 
-# The hand-written controllers alone (no learning): table + trajectory plot in results/demo/.
+# The hand-written controllers alone (no learning): table + trajectory plot in runs/demo/.
 baseline-demo: build
-	$(PY) -m skimmer.demo --out results/demo
+	$(PY) -m skimmer.demo --out runs/demo
 
 train: build
-	$(PY) -m train.train --env skimmer/Takeoff-v0 --algo ppo
-	$(PY) -m train.train --env skimmer/Skim-v0 --algo ppo
+	$(PY) -m train.train --env skimmer/Takeoff-v0 --algo ppo --out runs/takeoff_ppo
+	$(PY) -m train.train --env skimmer/Skim-v0 --algo ppo --out runs/skim_ppo
 
+# The models of MODELS (default: the committed results/; `make evaluate MODELS=runs` after `make train`).
+MODELS ?= results
 evaluate: build
-	$(PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_ppo/best_model.zip feedback constant beetle random --json results/eval_takeoff.json
-	$(PY) -m train.evaluate --env skimmer/Skim-v0 --policy results/skim_ppo/best_model.zip results/skim_sac/best_model.zip feedback constant beetle random --json results/eval_skim.json
+	$(PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy $(MODELS)/takeoff_ppo/best_model.zip feedback constant beetle random --json runs/eval_takeoff.json
+	$(PY) -m train.evaluate --env skimmer/Skim-v0 --policy $(MODELS)/skim_ppo/best_model.zip $(wildcard $(MODELS)/skim_sac/best_model.zip) feedback constant beetle random --json runs/eval_skim.json
 
 figures: build
-	$(PY) -m train.plots
-	$(PY) -m skimmer.figures all --out results/figures
+	$(PY) -m train.plots --out runs
+	$(PY) -m skimmer.figures all --out runs/figures
 
 cargo-test:
 	cargo test -q

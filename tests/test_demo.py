@@ -12,6 +12,7 @@ def test_demo_writes_summary_and_plot(tmp_path: Path) -> None:
     demo.main(["--out", str(tmp_path), "--episodes", "8"])
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["resonance_pumping"]["success_rate"] == 1.0
-    assert summary["resonance_pumping"]["mean_effort_per_episode"] < summary["constant_max_lift"]["mean_effort_per_episode"]
+    pumping, constant = summary["resonance_pumping"], summary["constant_max_lift"]
+    assert pumping["mean_effort_per_episode"] < constant["mean_effort_per_episode"]
     png = (tmp_path / "takeoff_trajectory.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000

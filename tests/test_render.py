@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from skimmer.render import RenderState, blank_frame, render_side_view
+from skimmer.render import RenderState, blank_frame, render_side_view, state_of
 
 H = 259.6e-6
 R_CLAW = 57e-6
@@ -166,3 +166,30 @@ def test_png_writer_roundtrip(tmp_path: Path) -> None:
     raw = zlib.decompress(data[41 : 41 + length])
     rows = np.frombuffer(raw, dtype=np.uint8).reshape(320, 1 + 480 * 3)
     assert np.array_equal(rows[:, 1:].reshape(320, 480, 3), img)
+
+
+def test_state_of_an_env_matches_its_render() -> None:
+    import gymnasium as gym
+
+    import skimmer  # noqa: F401  (registers the environments)
+
+    env = gym.make("skimmer/Takeoff-v0", render_mode="rgb_array")
+    env.reset(seed=3)
+    env.step(np.array([0.5, -1.0], dtype=np.float32))
+    core: Any = env.unwrapped
+    info = dict(core._core.state())
+    q, p = core._last_qp
+    frame: Any = env.render()
+    assert np.array_equal(render_side_view(state_of(info, core.constants, q, p)), frame)
+    s = state_of(info, core.constants, q, p, core.config["action"])
+    assert (s.q_max, s.p_max) == (core.config["action"]["q_max"], core.config["action"]["p_max"])
+    assert s.H == core.constants["H"] and s.r_claw == core.constants["r_claw"]
+
+
+def test_gauges_scale_to_the_action_limits() -> None:
+    fixed = render_side_view(make_state(q=4.0, p=1.0))
+    full = render_side_view(make_state(q=4.0, p=1.0, q_max=4.0, p_max=1.0))
+    assert not np.array_equal(fixed, full)
+    bars = full[10:75, 8:40].astype(int)  # both bars full: no gauge background left inside them
+    assert not ((bars[..., 0] > 240) & (bars[..., 1] > 240) & (bars[..., 2] > 240)).any()
+    assert np.array_equal(render_side_view(make_state(q_max=None, p_max=None)), render_side_view(make_state()))

@@ -7,6 +7,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -15,7 +16,9 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: `train` package
 
 import skimmer  # noqa: E402,F401
-from train import baselines, evaluate, plots, sensitivity  # noqa: E402
+from skimmer import controllers  # noqa: E402
+from skimmer.rollout import perturbed_starts, reintegrate, rollout  # noqa: E402
+from train import baselines, evaluate, plots, promote, sensitivity  # noqa: E402
 from train import train as train_mod  # noqa: E402
 
 TAKEOFF, SKIM = "skimmer/Takeoff-v0", "skimmer/Skim-v0"
@@ -51,7 +54,7 @@ def test_mean_and_quantile_intervals() -> None:
 
 # --- rollouts with known answers --------------------------------------------------------------
 def test_no_lift_never_takes_off() -> None:
-    r = evaluate.evaluate(TAKEOFF, baselines.Constant(0.0, 0.0, "takeoff"), 50, seed=123)
+    r = evaluate.evaluate(TAKEOFF, controllers.make("constant", TAKEOFF, q=0.0, p=0.0), 50, seed=123)
     assert r["success_rate"] == 0.0 and r["successes"] == 0
     assert r["success_ci95"][0] == 0.0 and r["success_ci95"][1] < 0.075
     assert r["takeoff_ms_median"] is None and r["effort_mean"] == 0.0
@@ -70,9 +73,9 @@ def test_resonance_pumping_always_takes_off() -> None:
 
 
 def test_episodes_are_seeded_one_by_one_and_batch_size_free() -> None:
-    pol = baselines.ResonancePumping()
-    a = evaluate.rollout(TAKEOFF, pol, 9, seed=777, n_envs=4)
-    b = evaluate.rollout(TAKEOFF, pol, 9, seed=777, n_envs=9)
+    pol = controllers.ResonancePumping()
+    a = rollout(TAKEOFF, pol, 9, seed=777, n_envs=4)
+    b = rollout(TAKEOFF, pol, 9, seed=777, n_envs=9)
     for key in ("ret", "length", "effort", "last_break_time", "success"):
         np.testing.assert_array_equal(a[key], b[key])
     env = gym.make(TAKEOFF)
@@ -90,7 +93,7 @@ def test_episodes_are_seeded_one_by_one_and_batch_size_free() -> None:
 
 
 def test_skim_metrics_of_best_skimming_constant() -> None:
-    r = evaluate.evaluate(SKIM, baselines.Constant(2.5, 2.0, "skim"), 20)
+    r = evaluate.evaluate(SKIM, controllers.make("constant", SKIM, q=2.5, p=2.0), 20)
     assert r["success_rate"] == 1.0 and r["break_rate"] == 0.0
     assert r["speed_ms_mean"] == pytest.approx(0.259, abs=0.002)  # README: 0.259 m/s
     assert r["speed_bl_mean"] == pytest.approx(r["speed_ms_mean"] / 6e-3)
@@ -99,15 +102,15 @@ def test_skim_metrics_of_best_skimming_constant() -> None:
 
 
 def test_skim_distance_stops_before_the_break() -> None:
-    ep = evaluate.rollout(SKIM, baselines.Constant(4.0, 0.0, "skim"), 5, seed=5)  # breaks at once
+    ep = rollout(SKIM, controllers.make("constant", SKIM, q=4.0, p=0.0), 5, seed=5)  # breaks at once
     assert ep["broke"].all() and not ep["success"].any()
     assert (ep["x_before_break"] <= ep["x"]).all()
 
 
 def test_perturbed_starts_are_deterministic_and_in_range() -> None:
     c = skimmer.constants()
-    s1 = evaluate.perturbed_starts([1, 2, 3], c, 1.0)
-    s2 = evaluate.perturbed_starts([1, 2, 3], c, 1.0)
+    s1 = perturbed_starts([1, 2, 3], c, 1.0)
+    s2 = perturbed_starts([1, 2, 3], c, 1.0)
     for k in s1:
         np.testing.assert_array_equal(s1[k], s2[k])
     assert np.all((s1["y"] >= -c["H"]) & (s1["y"] <= 0.0)) and np.all(s1["xdot"] >= 0.0)
@@ -140,15 +143,91 @@ def test_baselines_map_to_their_q_and_p(tmp_path: Path) -> None:
         baselines.make("nope", TAKEOFF)
 
 
+def test_controllers_are_batch_policies_through_the_env_action_map() -> None:
+    obs = np.array([[0.0, 1.0, 0.0, 1.0], [0.0, -1.0, 0.0, 1.0], [5.0, -1.0, 0.0, 0.0]], dtype=np.float32)
+    for env_id in (TAKEOFF, SKIM):
+        am = skimmer.action_map(env_id)
+        for name in controllers.NAMES:
+            kw: dict[str, Any] = {"q": 1.5, "p": 0.5} if name == "constant" else {}
+            c = controllers.make(name, env_id, seed=1, **kw)
+            assert c.name and c.description, name
+            batch = c(obs)
+            assert batch.shape == (3, 2) and batch.dtype == np.float32, name
+            if name != "random":  # one observation is a batch of 1 and gives one action
+                np.testing.assert_array_equal(c(obs[1]), batch[1])
+                assert c(obs[1]).shape == (2,)
+        q, p = am.to_qp(controllers.make("constant", env_id, q=1.5, p=0.5)(obs).astype(np.float64))
+        np.testing.assert_allclose(q, 1.5)
+        np.testing.assert_allclose(p, 0.5)
+        q, p = am.to_qp(controllers.make("beetle", env_id)(obs[:1]).astype(np.float64))
+        assert (float(q[0]), float(p[0])) == pytest.approx(controllers.BEETLE[skimmer.task_of(env_id)], abs=1e-6)
+    # the action map of the env it runs on: other limits, other actions for the same (q, p)
+    wide = controllers.make("constant", TAKEOFF, q=2.0, p=0.0, env_kwargs={"q_max": 8.0})
+    np.testing.assert_allclose(wide(obs[0]), [-0.5, -1.0])
+    np.testing.assert_array_equal(controllers.resonance_pumping(obs[2]), [1.0, -1.0])  # airborne: full lift
+    with pytest.raises(ValueError):
+        controllers.make("constant", TAKEOFF)  # no (q, p)
+    with pytest.raises(ValueError):
+        controllers.make("beetle", TAKEOFF, q=1.0)  # not its parameter
+
+
+def test_recorded_rollout_is_the_single_env_episode() -> None:
+    pol = controllers.make("feedback", SKIM)
+    ep = rollout(SKIM, pol, 3, seed=41, n_envs=2, record=True)
+    assert ep.trajectories is not None and len(ep.trajectories) == 3 and ep["ret"] is ep.ret
+    env = gym.make(SKIM)
+    for k, traj in enumerate(ep.trajectories):
+        obs, info = env.reset(seed=41 + k)
+        assert traj.seed == 41 + k and traj.start == {key: float(info[key]) for key in traj.start}
+        for i in range(traj.length):
+            obs, rew, term, trunc, info = env.step(pol(obs))
+            assert rew == traj.rewards[i] and info["y"] == traj.info["y"][i] and info["q"] == traj.q[i]
+        assert term or trunc
+        assert traj.length == ep.length[k] and float(np.sum(traj.rewards)) == pytest.approx(ep.ret[k], rel=1e-12)
+    assert set(ep.arrays()) == set(ep.PER_EPISODE)
+
+
+def test_baselines_and_evaluate_do_not_import_each_other() -> None:
+    import subprocess
+
+    code = "import sys; import train.baselines; assert 'train.evaluate' not in sys.modules, sorted(sys.modules)"
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1])
+    src = Path(baselines.__file__).read_text()
+    assert "_LIMITS" not in src and "to_action(" not in src  # no copied action limits
+
+
+def test_runs_go_to_runs_and_promote_copies_into_results(tmp_path: Path) -> None:
+    import train
+
+    assert train.RUNS.name == "runs" and train.RESULTS.name == "results"
+    assert promote.target_of(train.RUNS / "takeoff_ppo") == train.RESULTS / "takeoff_ppo"
+    with pytest.raises(ValueError):
+        promote.target_of(train.RESULTS / "takeoff_ppo")  # only runs are promoted
+    runs, results = tmp_path / "runs", tmp_path / "results"
+    (runs / "takeoff_ppo" / "checkpoints").mkdir(parents=True)
+    (runs / "takeoff_ppo" / "best_model.zip").write_text("new")
+    (runs / "takeoff_ppo" / "checkpoints" / "ppo_1.zip").write_text("ckpt")
+    (runs / "eval_takeoff.json").write_text("{}")
+    (results / "takeoff_ppo").mkdir(parents=True)
+    (results / "takeoff_ppo" / "stale.txt").write_text("old")
+    dst = promote.promote(runs / "takeoff_ppo", runs=runs, results=results)
+    assert dst == results / "takeoff_ppo" and (dst / "best_model.zip").read_text() == "new"
+    assert not (dst / "stale.txt").exists() and not (dst / "checkpoints").exists()
+    assert promote.promote(runs / "eval_takeoff.json", runs=runs, results=results, dry_run=True) == \
+        results / "eval_takeoff.json"
+    assert not (results / "eval_takeoff.json").exists()
+
+
 def test_sensitivity_table_runs() -> None:
-    res = sensitivity.run(TAKEOFF, ["feedback"], episodes=8, scenarios=[("default", {}, 0.0), ("wetted", {"wetted": True}, 0.0)])
+    res = sensitivity.run(TAKEOFF, ["feedback"], episodes=8,
+                          scenarios=[("default", {}, 0.0), ("wetted", {"wetted": True}, 0.0)])
     assert [r["success_rate"] for r in res] == [1.0, 0.0]  # a wetted claw never takes off
     assert "wetted" in sensitivity.table(res, "takeoff")
 
 
 def test_reintegration_matches_the_env() -> None:
-    ep = plots.run_episode(TAKEOFF, baselines.ResonancePumping(), seed=2_000_000)
-    tr = plots.reintegrate(ep, dense_per_beat=8)
+    ep = plots.run_episode(TAKEOFF, controllers.ResonancePumping(), seed=2_000_000)
+    tr = reintegrate(ep, dense_per_beat=8)
     assert tr["max_dev_H"] < 1e-6 and len(tr["takeoff_times"]) >= 1
 
 
@@ -167,7 +246,8 @@ def test_smoke_train_save_reload_evaluate(tmp_path: Path, env_id: str, algo: str
     meta = train_mod.main(["--env", env_id, "--algo", algo, "--out", str(tmp_path), "--timesteps", "2048",
                            "--no-progress", "--quiet", "--hp", *hp])
     assert meta["num_timesteps"] >= 2048 and meta["algo"] == algo
-    for f in ("best_model.zip", "final_model.zip", "evaluations.npz", "train_meta.json", "config.yml", "vecnormalize.pkl"):
+    for f in ("best_model.zip", "final_model.zip", "evaluations.npz", "train_meta.json", "config.yml",
+              "vecnormalize.pkl"):
         assert (tmp_path / f).exists(), f
     assert any((tmp_path / "checkpoints").glob("*.zip"))
     ev = np.load(tmp_path / "evaluations.npz")

@@ -1,10 +1,14 @@
 """Training and evaluation of policies for ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0``.
 
 - ``python -m train.train``      SB3 PPO / SAC on the native SB3 VecEnv, configs in ``train/configs/``
-- ``python -m train.evaluate``   batched evaluation of a saved model or a baseline, JSON out
-- ``python -m train.baselines``  grid search of the best constant action (``results/baselines.json``)
+- ``python -m train.evaluate``   batched evaluation of a saved model or a controller, JSON out
+- ``python -m train.baselines``  grid search of the best constant action (``runs/baselines.json``)
 - ``python -m train.sensitivity`` the same metrics under perturbed starts and parameters
 - ``python -m train.plots``      learning curves, trajectories, skim speed profile, a short MP4
+- ``python -m train.promote``    copy a run from ``runs/`` into the committed ``results/``
+
+Runs write into ``runs/`` (ignored by git); the committed reference results in ``results/`` are
+only read, and change only through ``python -m train.promote``.
 
 Seed ranges (disjoint; env i of a batch reset with seed s is seeded s + i):
 
@@ -17,7 +21,13 @@ sensitivity            ``SENSITIVITY_SEED`` = 4 000 000 + k
 =====================  ===========================================================
 """
 
+from pathlib import Path
+
 from skimmer import task_of as task_of  # re-exported: the train modules import it from here
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results"  # committed reference results: read only (python -m train.promote updates them)
+RUNS = ROOT / "runs"  # where every run writes (ignored by git)
 
 EVAL_CALLBACK_SEED = 1_000_000
 EVAL_SEED = 2_000_000

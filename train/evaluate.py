@@ -1,27 +1,29 @@
 """Evaluate a policy (a saved SB3 model or a baseline) on K held-out episodes.
 
     python -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_ppo/best_model.zip \
-        --episodes 1000 --seed 2000000 --json results/takeoff_ppo/eval.json
+        --episodes 1000 --seed 2000000 --json runs/eval_takeoff.json
 
-``--policy`` is a baseline name (``random``, ``constant``, ``beetle``, ``feedback``; see
+``--policy`` is a controller name (``random``, ``constant`` = the best constant action,
+``beetle``, ``feedback``, ``resonance_pumping``, ``damped_skim``; see ``skimmer.controllers`` and
 ``train/baselines.py``), the path of a saved SB3 model (``.zip``; VecNormalize statistics next to
 it, ``<stem>_vecnormalize.pkl`` or ``vecnormalize.pkl``, are loaded when present) or an RLlib
 checkpoint folder (``python -m train.rllib_train``; needs ``ray[rllib]``; deterministic = the
-Gaussian mean). Every policy runs the same episodes through the same code below.
+Gaussian mean). Every policy runs the same episodes through the same loop,
+``skimmer.rollout.rollout``.
 
 **Episodes.** Episode k (k = 0 … K−1) starts from ``reset(seed=S + k)``, S = ``--seed``
 (default 2 000 000, disjoint from the training seeds 0 … n_envs−1, the EvalCallback's
-1 000 000 + k and the constant grid search's 3 000 000 + k). Episodes run in batches on the
-native gymnasium vector env (``skimmer.make_vec``, NEXT_STEP autoreset): each batch is reset with
-one seed, env i getting S + k, and stepped until every env has finished its first episode;
-so the results do not depend on the batch size or the thread count. Deterministic policies
-(``model.predict(deterministic=True)``).
+1 000 000 + k and the constant grid search's 3 000 000 + k), batched on the native vector env
+(the results do not depend on the batch size or the thread count; see ``skimmer.rollout``).
+Deterministic policies (``model.predict(deterministic=True)``).
 
 **JSON keys** (``--json``): ``env_id, policy, episodes, seeds`` ([first, last]),
 ``env_kwargs, perturb_start``; ``success_rate``, ``success_ci95`` (Wilson score interval),
 ``successes``; ``takeoff_ms_median``/``_p90`` and ``takeoff_beats_median``/``_p90`` (time of the
 last meniscus break, ``info["last_break_time"]``, of successful episodes; Takeoff only) with
-``*_ci95`` (percentile bootstrap, 2000 resamples); means with 95 % normal intervals
+``*_ci95`` (percentile bootstrap, 2000 resamples); means with 95 % normal intervals (every
+interval from ``scipy.stats``: ``binomtest(...).proportion_ci(method="wilson")``, ``bootstrap``,
+``norm``)
 (``<name>_mean``, ``<name>_ci95``) of ``return``, ``length`` (wingbeats), ``effort`` (Σ
 ``info["effort"]``, units of m g / f), ``wing_energy_uj`` (Σ ``info["wing_energy"]`` in µJ;
 ``wing_energy_j_mean`` in J), and for Skim ``speed_ms`` (x / t over the episode, m/s),
@@ -35,173 +37,92 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 from pathlib import Path
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import stats  # type: ignore[import-untyped]
 
-import skimmer
-from train import BODY_LENGTH, EVAL_SEED, task_of
+from skimmer import controllers
+from skimmer.rollout import Episodes, rollout
+from train import BODY_LENGTH, EVAL_SEED, baselines, task_of
+
+__all__ = ["wilson_interval", "mean_ci", "quantile_ci", "rollout", "summarize", "evaluate", "ModelPolicy",
+           "load_policy", "table", "main"]  # rollout: re-exported from skimmer.rollout
 
 BatchPolicy = Callable[[NDArray[np.float32]], NDArray[np.floating[Any]]]
-Z95 = 1.959963984540054
+CONFIDENCE = 0.95
+N_BOOT = 2000
 
 
-# --- statistics -------------------------------------------------------------------------------
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval for a binomial proportion (95 % by default)."""
+# --- statistics (scipy.stats) -----------------------------------------------------------------
+def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion (``scipy.stats.binomtest``)."""
     if n <= 0:
         return (0.0, 1.0)
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)  # exact at the ends (no round-off)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
-    return (lo, hi)
+    ci = stats.binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
-def mean_ci(x: NDArray[np.floating[Any]], z: float = Z95) -> tuple[Optional[float], Optional[list[float]]]:
-    """Mean and its normal 95 % interval (None for an empty sample)."""
+def mean_ci(
+    x: NDArray[np.floating[Any]], confidence: float = CONFIDENCE
+) -> tuple[Optional[float], Optional[list[float]]]:
+    """Mean and its normal-approximation interval (``scipy.stats.norm``; None for an empty sample)."""
     x = np.asarray(x, dtype=np.float64)
     if x.size == 0:
         return None, None
     m = float(x.mean())
     if x.size < 2:
         return m, [m, m]
-    h = z * float(x.std(ddof=1)) / math.sqrt(x.size)
-    return m, [m - h, m + h]
+    half = float(stats.norm.ppf(0.5 + confidence / 2)) * float(x.std(ddof=1)) / float(np.sqrt(x.size))
+    return m, [m - half, m + half]
 
 
 def quantile_ci(
-    x: NDArray[np.floating[Any]], q: float, n_boot: int = 2000, seed: int = 0
+    x: NDArray[np.floating[Any]], q: float, n_boot: int = N_BOOT, seed: int = 0, confidence: float = CONFIDENCE
 ) -> tuple[Optional[float], Optional[list[float]]]:
-    """Quantile ``q`` (0.5 = median) and its percentile-bootstrap 95 % interval."""
+    """Quantile ``q`` (0.5 = median) and its percentile-bootstrap interval (``scipy.stats.bootstrap``)."""
     x = np.asarray(x, dtype=np.float64)
     if x.size == 0:
         return None, None
     est = float(np.quantile(x, q))
-    rng = np.random.default_rng(seed)
-    boots = np.quantile(x[rng.integers(0, x.size, size=(n_boot, x.size))], q, axis=1)
-    return est, [float(np.quantile(boots, 0.025)), float(np.quantile(boots, 0.975))]
+    if x.size < 2:
+        return est, [est, est]
+    res = stats.bootstrap((x,), lambda s, axis: np.quantile(s, q, axis=axis), n_resamples=n_boot, vectorized=True,
+                          method="percentile", confidence_level=confidence, rng=np.random.default_rng(seed))
+    return est, [float(res.confidence_interval.low), float(res.confidence_interval.high)]
 
 
-# --- rollouts ---------------------------------------------------------------------------------
-def perturbed_starts(seeds: Sequence[int], constants: dict[str, float], scale: float) -> dict[str, NDArray[np.float64]]:
-    """Perturbed start states (SI) for the episodes ``seeds``, one numpy stream per seed.
-
-    ``y = −H + H·U(0, scale)`` (up to ``scale`` H above the rest height),
-    ``ẏ = 2πfH·U(−scale/2, scale/2)``, ``ẋ = c_min·U(0, scale)``; scale 1 is five times the
-    Takeoff-v0 start spread in y and ẏ and adds forward speeds up to c_min.
-    """
-    H, ys, c = constants["H"], constants["ydot_scale"], constants["c_min"]
-    u = np.array([np.random.default_rng([int(s), 7]).random(3) for s in seeds]).reshape(-1, 3)
-    return {
-        "y": -H + H * scale * u[:, 0],
-        "ydot": ys * scale * (u[:, 1] - 0.5),
-        "xdot": c * scale * u[:, 2],
-    }
-
-
-def rollout(
-    env_id: str,
-    policy: BatchPolicy,
-    episodes: int,
-    seed: int = EVAL_SEED,
-    *,
-    n_envs: int = 256,
-    threads: Optional[int] = None,
-    env_kwargs: Optional[dict[str, Any]] = None,
-    perturb_start: float = 0.0,
-    record_actions: bool = False,
-) -> dict[str, NDArray[Any]]:
-    """Runs ``episodes`` episodes (episode k seeded ``seed + k``); per-episode arrays."""
-    env_kwargs = dict(env_kwargs or {})
-    n = max(1, min(n_envs, episodes))
-    venv = skimmer.make_vec(env_id, n, threads=threads, **env_kwargs)
-    f = float(venv.constants["frequency"])
-    keys_f = ("ret", "effort", "energy", "t", "x", "x_before_break", "last_break_time")
-    out: dict[str, Any] = {k: np.zeros(episodes) for k in keys_f}
-    out.update({"length": np.zeros(episodes, dtype=np.int64), "success": np.zeros(episodes, dtype=bool),
-                "broke": np.zeros(episodes, dtype=bool), "budget_exceeded": np.zeros(episodes, dtype=bool)})
-    actions_log: list[list[NDArray[Any]]] = [[] for _ in range(episodes)] if record_actions else []
-    for start in range(0, episodes, n):
-        m = min(n, episodes - start)  # envs of this batch that count
-        options = None
-        if perturb_start > 0:
-            seeds = [seed + start + i for i in range(n)]
-            options = perturbed_starts(seeds, venv.constants, perturb_start)
-        obs, info = venv.reset(seed=seed + start, options=options)
-        active = np.zeros(n, dtype=bool)
-        active[:m] = True
-        ret = np.zeros(n)
-        effort = np.zeros(n)
-        energy = np.zeros(n)
-        length = np.zeros(n, dtype=np.int64)
-        x_prev = np.asarray(info["x"], dtype=np.float64).copy()
-        x_before = np.full(n, np.nan)
-        idx = np.arange(start, start + n)
-        while active.any():
-            act = np.asarray(policy(obs), dtype=np.float64).reshape(n, 2)
-            obs, rew, term, trunc, info = venv.step(act)
-            a = active
-            ret[a] += rew[a]
-            effort[a] += info["effort"][a]
-            energy[a] += info["wing_energy"][a]
-            length[a] += 1
-            if record_actions:
-                for i in np.flatnonzero(a):
-                    actions_log[idx[i]].append(np.array([info["q"][i], info["p"][i]]))
-            first_break = a & (info["breaks"] > 0) & np.isnan(x_before)
-            x_before[first_break] = x_prev[first_break]
-            x_prev = np.asarray(info["x"], dtype=np.float64).copy()
-            done = a & (term | trunc)
-            for i in np.flatnonzero(done):
-                k = idx[i]
-                out["ret"][k], out["effort"][k], out["energy"][k], out["length"][k] = ret[i], effort[i], energy[i], length[i]
-                out["t"][k], out["x"][k] = info["t"][i], info["x"][i]
-                out["success"][k] = bool(info["success"][i])
-                out["budget_exceeded"][k] = bool(info["budget_exceeded"][i])
-                out["last_break_time"][k] = info["last_break_time"][i]
-                out["broke"][k] = not math.isnan(x_before[i])
-                out["x_before_break"][k] = x_before[i] if out["broke"][k] else info["x"][i]
-            active &= ~done
-    venv.close()
-    out["frequency"] = np.array(f)
-    if record_actions:
-        out["actions"] = np.array([np.array(a) for a in actions_log], dtype=object)
-    return out
-
-
-def summarize(env_id: str, ep: dict[str, NDArray[Any]]) -> dict[str, Any]:
+def summarize(env_id: str, ep: Episodes) -> dict[str, Any]:
     """The metrics of :func:`rollout`'s per-episode arrays (keys: see the module doc)."""
     task = task_of(env_id)
-    n = int(ep["success"].size)
-    s = int(ep["success"].sum())
-    f = float(ep["frequency"])
+    n = int(ep.success.size)
+    s = int(ep.success.sum())
+    f = ep.frequency
     r: dict[str, Any] = {"episodes": n, "successes": s, "success_rate": s / n if n else float("nan"),
                          "success_ci95": list(wilson_interval(s, n))}
     if task == "takeoff":
-        t_to = ep["last_break_time"][ep["success"]]
+        t_to = ep.last_break_time[ep.success]
         for name, vals in (("takeoff_ms", 1e3 * t_to), ("takeoff_beats", t_to * f)):
             for qname, q in (("median", 0.5), ("p90", 0.9)):
                 est, ci = quantile_ci(vals, q)
                 r[f"{name}_{qname}"], r[f"{name}_{qname}_ci95"] = est, ci
     else:
-        r["break_rate"] = float(ep["broke"].mean()) if n else float("nan")
-        r["break_ci95"] = list(wilson_interval(int(ep["broke"].sum()), n))
+        r["break_rate"] = float(ep.broke.mean()) if n else float("nan")
+        r["break_ci95"] = list(wilson_interval(int(ep.broke.sum()), n))
         with np.errstate(invalid="ignore", divide="ignore"):
-            speed = np.where(ep["t"] > 0, ep["x"] / ep["t"], 0.0)
-        for name, vals in (("speed_ms", speed), ("speed_bl", speed / BODY_LENGTH), ("distance_mm", 1e3 * ep["x_before_break"])):
+            speed = np.where(ep.t > 0, ep.x / ep.t, 0.0)
+        for name, vals in (("speed_ms", speed), ("speed_bl", speed / BODY_LENGTH),
+                           ("distance_mm", 1e3 * ep.x_before_break)):
             r[f"{name}_mean"], r[f"{name}_ci95"] = mean_ci(vals)
-    for name, vals in (("return", ep["ret"]), ("length", ep["length"]), ("effort", ep["effort"]),
-                       ("wing_energy_uj", 1e6 * ep["energy"])):
+    means: list[tuple[str, NDArray[Any]]] = [("return", ep.ret), ("length", ep.length), ("effort", ep.effort),
+                                             ("wing_energy_uj", 1e6 * ep.energy)]
+    for name, vals in means:
         r[f"{name}_mean"], r[f"{name}_ci95"] = mean_ci(vals)
-    r["wing_energy_j_mean"] = float(ep["energy"].mean()) if n else None
-    r["budget_exceeded"] = int(ep["budget_exceeded"].sum())
+    r["wing_energy_j_mean"] = float(ep.energy.mean()) if n else None
+    r["budget_exceeded"] = int(ep.budget_exceeded.sum())
     return r
 
 
@@ -220,7 +141,7 @@ def evaluate(
     """Evaluates ``policy`` (a name or path for :func:`load_policy`, or a batch callable)."""
     t0 = time.perf_counter()
     name = policy if isinstance(policy, str) else getattr(policy, "name", repr(policy))
-    fn = load_policy(policy, env_id, seed=seed) if isinstance(policy, str) else policy
+    fn = load_policy(policy, env_id, seed=seed, env_kwargs=env_kwargs) if isinstance(policy, str) else policy
     ep = rollout(env_id, fn, episodes, seed, n_envs=n_envs, threads=threads, env_kwargs=env_kwargs,
                  perturb_start=perturb_start)
     res: dict[str, Any] = {"env_id": env_id, "policy": str(name), "description": getattr(fn, "description", ""),
@@ -229,7 +150,7 @@ def evaluate(
     res.update(summarize(env_id, ep))
     res["wall_s"] = time.perf_counter() - t0
     if per_episode:
-        res["per_episode"] = {k: v.tolist() for k, v in ep.items() if k not in ("frequency", "actions")}
+        res["per_episode"] = {k: v.tolist() for k, v in ep.arrays().items()}
     return res
 
 
@@ -289,12 +210,11 @@ class ModelPolicy:
         return out
 
 
-def load_policy(policy: str, env_id: str, seed: int = EVAL_SEED) -> BatchPolicy:
-    """A baseline by name, or a saved model by path."""
-    from train import baselines
-
-    if policy in baselines.NAMES:
-        made: BatchPolicy = baselines.make(policy, env_id, seed=seed)
+def load_policy(policy: str, env_id: str, seed: int = EVAL_SEED,
+                env_kwargs: Optional[dict[str, Any]] = None) -> BatchPolicy:
+    """A controller by name (for the env ``env_id`` under ``env_kwargs``), or a saved model by path."""
+    if policy in controllers.NAMES:  # "constant" is the best constant action (train.baselines)
+        made: BatchPolicy = baselines.make(policy, env_id, seed=seed, env_kwargs=env_kwargs)
         return made
     if Path(policy).is_dir():  # an RLlib checkpoint (python -m train.rllib_train), needs ray[rllib]
         from skimmer import rllib
@@ -304,7 +224,7 @@ def load_policy(policy: str, env_id: str, seed: int = EVAL_SEED) -> BatchPolicy:
         return rllib.load_policy(policy)
     if Path(policy).exists() or Path(policy + ".zip").exists():
         return ModelPolicy(policy, env_id)
-    raise ValueError(f"--policy must be one of {', '.join(baselines.NAMES)} or a model path, got {policy!r}")
+    raise ValueError(f"--policy must be one of {', '.join(controllers.NAMES)} or a model path, got {policy!r}")
 
 
 # --- table ------------------------------------------------------------------------------------
@@ -322,7 +242,8 @@ def table(results: Sequence[dict[str, Any]]) -> str:
         return ""
     task = task_of(results[0]["env_id"])
     if task == "takeoff":
-        head = ["policy", "success % [95 % CI]", "median T_to ms [CI]", "p90 T_to ms", "median wingbeats", "p90 wingbeats",
+        head = ["policy", "success % [95 % CI]", "median T_to ms [CI]", "p90 T_to ms", "median wingbeats",
+                "p90 wingbeats",
                 "effort/episode [CI]", "wing energy µJ [CI]", "return [CI]"]
         rows = [[r["policy"], _fmt(r["success_rate"], r["success_ci95"], 1, 100),
                  _fmt(r["takeoff_ms_median"], r["takeoff_ms_median_ci95"]), _fmt(r["takeoff_ms_p90"], None),
@@ -335,7 +256,8 @@ def table(results: Sequence[dict[str, Any]]) -> str:
         rows = [[r["policy"], _fmt(r["success_rate"], r["success_ci95"], 1, 100),
                  _fmt(r["speed_ms_mean"], r["speed_ms_ci95"], 4), _fmt(r["speed_bl_mean"], r["speed_bl_ci95"], 2),
                  _fmt(r["distance_mm_mean"], r["distance_mm_ci95"], 1), _fmt(r["effort_mean"], r["effort_ci95"]),
-                 _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1), _fmt(r["return_mean"], r["return_ci95"], 2)]
+                 _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1),
+                 _fmt(r["return_mean"], r["return_ci95"], 2)]
                 for r in results]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
@@ -346,7 +268,7 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", default="skimmer/Takeoff-v0")
     ap.add_argument("--policy", nargs="+", default=["feedback"],
-                    help="baseline name(s) (random, constant, beetle, feedback) or model path(s)")
+                    help=f"controller name(s) ({', '.join(controllers.NAMES)}) or model path(s)")
     ap.add_argument("--episodes", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=EVAL_SEED, help="episode k is seeded seed + k")
     ap.add_argument("--n-envs", type=int, default=256, help="batch size (results do not depend on it)")

@@ -1,6 +1,12 @@
 """Pictures of trained policies: learning curves, a take-off, the skim speed profile, short MP4s.
 
-    python -m train.plots            # reads results/{takeoff_ppo,skim_ppo,skim_sac}/, writes results/*.png, results/videos/
+    python -m train.plots            # writes runs/*.png, runs/videos/ (python -m train.promote to commit them)
+
+Runs and models: each run folder of ``results/`` with an ``evaluations.npz`` (and the models
+``<task>_ppo/best_model.zip``), where a folder of the same name in ``--out`` (``runs/``), a fresh
+run, takes the committed one's place; ``--runs``, ``--takeoff-model``, ``--skim-model`` choose
+others. Every episode runs through ``skimmer.rollout`` (recorded), with the env's constants and
+config (legs, frequency, c_min, action limits) read from the env.
 
 - ``learning_curves.png``: EvalCallback's ``evaluations.npz`` of each run (mean return ± std and
   success rate on the 1 000 000+ seeds against timesteps), with the baselines' mean return on
@@ -15,8 +21,10 @@
 - ``skim_speed_profile.png``: one Skim-v0 episode of the trained policy, the feedback baseline
   and the best constant: ẋ(t) (dense) and the mean speed of each wingbeat against c_min, y/H,
   and q, p per wingbeat.
-- ``videos/<run>-episode-0.mp4``: ``gymnasium.wrappers.RecordVideo`` over
-  ``render_mode="rgb_array"``, one frame per wingbeat (the stroke phase is 0 at every step).
+- ``videos/<run>-episode-0.mp4``: the env's side view (``skimmer.render``, what
+  ``render_mode="rgb_array"`` draws) of the recorded episode, one frame at the reset and one per
+  wingbeat (the stroke phase is 0 at every step), the gauges scaled to the env's action limits;
+  written with moviepy as ``gymnasium.wrappers.RecordVideo`` does.
 """
 
 from __future__ import annotations
@@ -26,13 +34,13 @@ import json
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-import gymnasium as gym
 import numpy as np
 
-import skimmer
-from train import EVAL_CALLBACK_SEED, EVAL_SEED, task_of
+from skimmer.render import render_side_view, state_of
+from skimmer.rollout import Trajectory, reintegrate, rollout
+from train import BODY_LENGTH, EVAL_CALLBACK_SEED, EVAL_SEED, RESULTS, RUNS, task_of
 from train.baselines import make as make_baseline
-from train.evaluate import ModelPolicy, rollout
+from train.evaluate import ModelPolicy
 
 COLORS = {"attached": "tab:blue", "airborne": "tab:red"}
 
@@ -46,58 +54,11 @@ def _mpl() -> Any:
     return plt
 
 
-def run_episode(env_id: str, policy: Callable[[np.ndarray], np.ndarray], seed: int,
-                env: Optional[gym.Env] = None) -> dict[str, Any]:
-    """One episode of a single env; start state, applied (q, p) per wingbeat, infos."""
-    env = env if env is not None else gym.make(env_id)
-    obs, info = env.reset(seed=seed)
-    start = dict(info)
-    qs, ps, infos = [], [], []
-    while True:
-        act = np.asarray(policy(obs[None, :]))[0]
-        obs, _, terminated, truncated, info = env.step(act)
-        qs.append(float(info["q"]))
-        ps.append(float(info["p"]))
-        infos.append(dict(info))
-        if terminated or truncated:
-            break
-    core: Any = env.unwrapped
-    return {"start": start, "q": np.array(qs), "p": np.array(ps), "infos": infos,
-            "config": core.config, "constants": dict(core.constants)}
-
-
-def reintegrate(ep: dict[str, Any], dense_per_beat: int = 64) -> dict[str, Any]:
-    """The episode re-integrated in-wingbeat with ``skimmer.simulate`` (phi = 0, env rtol).
-
-    One run over the whole (q, p) schedule from the env's start state. In the chaotic belt the
-    env's per-step restarts and one continuous run drift apart at round-off level and then
-    exponentially; if the run ends more than 1e-3 H from the env's states and the claw is
-    attached at every wingbeat start (Skim-v0), each wingbeat is instead re-integrated from the
-    env's own state at its start (exact to the integrator tolerance, ``piecewise = True``).
-    """
-    cfg, s = ep["config"], ep["start"]
-    ph = cfg["physics"]
-    kw: dict[str, Any] = dict(legs=int(ph["n_legs"]), r=float(ph["r"]), phi=0.0, f=float(ph["frequency"]),
-              rtol=float(cfg["solver"]["rtol"]), dense=True, dense_per_beat=dense_per_beat)
-    H = ep["constants"]["H"]
-    y_env = np.array([i["y"] for i in ep["infos"]])
-    tr = skimmer.simulate(ep["q"], ep["p"], len(ep["q"]), y0=s["y"], ydot0=s["ydot"], xdot0=s["xdot"], x0=s["x"], **kw)
-    tr["max_dev_H"] = float(np.max(np.abs(tr["y"][1:] - y_env)) / H)
-    tr["piecewise"] = False
-    starts = [s] + ep["infos"][:-1]
-    if tr["max_dev_H"] > 1e-3 and all(bool(st["attached"]) for st in starts):
-        f = float(ph["frequency"])
-        parts = [skimmer.simulate(ep["q"][k], ep["p"][k], 1, y0=st["y"], ydot0=st["ydot"], xdot0=st["xdot"],
-                                  x0=st["x"], **kw) for k, st in enumerate(starts)]
-        last = len(parts) - 1  # drop each wingbeat's end sample (the next one's start) but the last's
-        dense = {key: np.concatenate([p["dense"][key][: None if k == last else -1] for k, p in enumerate(parts)])
-                 for key in parts[0]["dense"]}
-        dense["t"] = dense["t"] + np.concatenate([np.full(len(p["dense"]["t"]) - (k != last), k / f)
-                                                  for k, p in enumerate(parts)])
-        y_end = np.array([p["y"][-1] for p in parts])
-        tr = {"dense": dense, "takeoff_times": [k / f + t for k, p in enumerate(parts) for t in p["takeoff_times"]],
-              "max_dev_H": float(np.max(np.abs(y_end - y_env)) / H), "piecewise": True}
-    return tr
+def run_episode(env_id: str, policy: Callable[[np.ndarray], Any], seed: int) -> Trajectory:
+    """One recorded episode (seeded ``seed``) through the shared rollout."""
+    ep = rollout(env_id, policy, 1, seed, record=True)
+    assert ep.trajectories is not None
+    return ep.trajectories[0]
 
 
 def _policies(task: str, model: Optional[Path]) -> list[tuple[str, Any]]:
@@ -108,8 +69,18 @@ def _policies(task: str, model: Optional[Path]) -> list[tuple[str, Any]]:
     fb = "resonance pumping" if task == "takeoff" else "damped skimming"
     pols.append((f"feedback: {fb}", make_baseline("feedback", env_id)))
     c = make_baseline("constant", env_id)
-    pols.append((f"best constant q={c.q:g}, p={c.p:g}", c))
+    pols.append((f"best constant q={getattr(c, 'q', 0.0):g}, p={getattr(c, 'p', 0.0):g}", c))
     return pols
+
+
+def _report(task: str, name: str, ep: Trajectory, tr: dict[str, Any]) -> None:
+    print(f"{task} {name}: {ep.length} wingbeats, re-integration vs env max |dy| = {tr['max_dev_H']:.1e} H"
+          + (" (per wingbeat)" if tr["piecewise"] else ""))
+
+
+def _env_line(ep: Trajectory) -> str:
+    ph = ep.config["physics"]
+    return f"{int(ph['n_legs'])} legs, {float(ph['frequency']):g} Hz"
 
 
 def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
@@ -118,12 +89,12 @@ def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Pat
     pols = _policies("takeoff", model)
     fig, axes = plt.subplots(3, len(pols), figsize=(4.6 * len(pols), 6.5), sharey="row",
                              gridspec_kw={"height_ratios": [3, 1, 1]}, squeeze=False)
+    ep = None
     for j, (name, pol) in enumerate(pols):
         ep = run_episode(env_id, pol, seed)
         tr = reintegrate(ep)
-        print(f"takeoff {name}: {len(ep['q'])} wingbeats, re-integration vs env max |dy| = {tr['max_dev_H']:.1e} H"
-              + (" (per wingbeat)" if tr["piecewise"] else ""))
-        H, f = ep["constants"]["H"], ep["constants"]["frequency"]
+        _report("takeoff", name, ep, tr)
+        H, f = ep.constants["H"], ep.constants["frequency"]
         d = tr["dense"]
         t_ms, y, att = 1e3 * d["t"], d["y"] / H, d["attached"].astype(bool)
         ax = axes[0, j]
@@ -133,26 +104,28 @@ def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Pat
         ax.plot(t_ms, np.where(~att, y, np.nan), color=COLORS["airborne"], lw=1.1, label="airborne")
         for tb in tr["takeoff_times"]:
             ax.axvline(1e3 * tb, color="tab:red", ls=":", lw=0.8)
-        last = ep["infos"][-1]
-        t_to = last["last_break_time"]
-        res = f"take-off {1e3 * t_to:.1f} ms" if last["success"] and t_to is not None else "no take-off"
-        ax.set_title(f"{name}\n{res}, effort {sum(i['effort'] for i in ep['infos']):.1f}", fontsize=9)
+        t_to = float(ep.info["last_break_time"][-1])
+        ok = bool(ep.info["success"][-1]) and np.isfinite(t_to)
+        res = f"take-off {1e3 * t_to:.1f} ms" if ok else "no take-off"
+        ax.set_title(f"{name}\n{res}, effort {float(np.sum(ep.info['effort'])):.1f}", fontsize=9)
         ax.set_ylim(-1.5, 10)
         if j == 0:
             ax.set_ylabel("claw height y / H")
             ax.legend(loc="upper left", fontsize=7)
-        tq = 1e3 * np.arange(len(ep["q"]) + 1) / f
-        axes[1, j].step(tq, np.r_[ep["q"], ep["q"][-1]], where="post", color="k")
-        axes[2, j].step(tq, np.r_[ep["p"], ep["p"][-1]], where="post", color="tab:green")
+        tq = 1e3 * np.arange(ep.length + 1) / f
+        axes[1, j].step(tq, np.r_[ep.q, ep.q[-1]], where="post", color="k")
+        axes[2, j].step(tq, np.r_[ep.p, ep.p[-1]], where="post", color="tab:green")
         axes[2, j].set_xlabel("t (ms)")
         for a in axes[:, j]:
             a.set_xlim(0, tq[-1])
+    assert ep is not None
+    lim = ep.config["action"]
     axes[1, 0].set_ylabel("q = L / mg")
     axes[2, 0].set_ylabel("p = T / L")
-    axes[1, 0].set_ylim(-0.2, 4.2)
-    axes[2, 0].set_ylim(-0.05, 1.05)
-    fig.suptitle(f"Takeoff-v0, seed {seed} (4 legs, 116 Hz; re-integrated with skimmer.simulate; dotted: meniscus breaks)",
-                 fontsize=10)
+    axes[1, 0].set_ylim(lim["q_min"] - 0.05 * (lim["q_max"] - lim["q_min"]), lim["q_max"] * 1.05)
+    axes[2, 0].set_ylim(lim["p_min"] - 0.05 * (lim["p_max"] - lim["p_min"]), lim["p_max"] * 1.05)
+    fig.suptitle(f"Takeoff-v0, seed {seed} ({_env_line(ep)}; re-integrated with skimmer.simulate; dotted: meniscus "
+                 "breaks)", fontsize=10)
     fig.tight_layout()
     path = out / "takeoff_trajectory.png"
     fig.savefig(path, dpi=110)
@@ -166,26 +139,26 @@ def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
     pols = _policies("skim", model)
     fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True, gridspec_kw={"height_ratios": [2, 2, 1.2]})
     colors = ["tab:purple", "tab:orange", "tab:gray"]
+    c = 0.0
     for (name, pol), col in zip(pols, colors):
         ep = run_episode(env_id, pol, seed)
         tr = reintegrate(ep, dense_per_beat=32)
-        print(f"skim {name}: {len(ep['q'])} wingbeats, re-integration vs env max |dy| = {tr['max_dev_H']:.1e} H"
-              + (" (per wingbeat)" if tr["piecewise"] else ""))
-        c, f, H = ep["constants"]["c_min"], ep["constants"]["frequency"], ep["constants"]["H"]
+        _report("skim", name, ep, tr)
+        c, f, H = ep.constants["c_min"], ep.constants["frequency"], ep.constants["H"]
         d = tr["dense"]
         t_ms = 1e3 * d["t"]
-        x = np.r_[ep["start"]["x"], [i["x"] for i in ep["infos"]]]
+        x = np.r_[ep.start["x"], ep.info["x"]]
         tb = 1e3 * np.arange(len(x)) / f
         v_beat = np.diff(x) * f
-        last = ep["infos"][-1]
-        mean_v = last["x"] / last["t"]
-        label = f"{name}: mean {mean_v:.3f} m/s ({mean_v / 6e-3:.0f} BL/s)" + ("" if last["success"] else ", breaks")
+        mean_v = float(ep.info["x"][-1] / ep.info["t"][-1])
+        label = (f"{name}: mean {mean_v:.3f} m/s ({mean_v / BODY_LENGTH:.0f} BL/s)"
+                 + ("" if bool(ep.info["success"][-1]) else ", breaks"))
         axes[0].plot(t_ms, d["xdot"], color=col, lw=0.4, alpha=0.35)
         axes[0].step(tb, np.r_[v_beat, v_beat[-1]], where="post", color=col, lw=1.4, label=label)
         axes[1].plot(t_ms, d["y"] / H, color=col, lw=0.5)
-        axes[2].step(tb, np.r_[ep["q"], ep["q"][-1]], where="post", color=col, lw=1.0)
-        axes[2].step(tb, np.r_[ep["p"], ep["p"][-1]], where="post", color=col, lw=1.0, ls="--")
-    axes[0].axhline(c, color="k", ls=":", lw=0.8, label="c_min = 0.23 m/s")
+        axes[2].step(tb, np.r_[ep.q, ep.q[-1]], where="post", color=col, lw=1.0)
+        axes[2].step(tb, np.r_[ep.p, ep.p[-1]], where="post", color=col, lw=1.0, ls="--")
+    axes[0].axhline(c, color="k", ls=":", lw=0.8, label=f"c_min = {c:.2f} m/s")
     axes[0].set_ylabel("ẋ (m/s); steps: wingbeat mean")
     axes[0].legend(fontsize=7, loc="lower right")
     axes[1].axhspan(-1, 1, color="tab:blue", alpha=0.08)
@@ -193,7 +166,8 @@ def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
     axes[1].set_ylabel("y / H (break above +1)")
     axes[2].set_ylabel("q (solid), p (dashed)")
     axes[2].set_xlabel("t (ms)")
-    fig.suptitle(f"Skim-v0, seed {seed}: speed profile (thin: in-wingbeat ẋ re-integrated with skimmer.simulate)", fontsize=10)
+    fig.suptitle(f"Skim-v0, seed {seed}: speed profile (thin: in-wingbeat ẋ re-integrated with skimmer.simulate)",
+                 fontsize=10)
     fig.tight_layout()
     path = out / "skim_speed_profile.png"
     fig.savefig(path, dpi=110)
@@ -226,8 +200,8 @@ def plot_learning_curves(runs: list[Path], out: Path, baseline_episodes: int = 2
         n_eval = int(np.load(rs[0] / "evaluations.npz")["results"].shape[1])
         for name, ls in (("feedback", "--"), ("constant", ":")):
             ep = rollout(env_id, make_baseline(name, env_id), n_eval, EVAL_CALLBACK_SEED)
-            ax.axhline(ep["ret"].mean(), color="k", ls=ls, lw=1, label=f"{name} baseline ({ep['ret'].mean():.1f})")
-            axs.axhline(100 * ep["success"].mean(), color="k", ls=ls, lw=1)
+            ax.axhline(ep.ret.mean(), color="k", ls=ls, lw=1, label=f"{name} baseline ({ep.ret.mean():.1f})")
+            axs.axhline(100 * ep.success.mean(), color="k", ls=ls, lw=1)
         ax.set_title(f"{env_id}: evaluation on seeds {EVAL_CALLBACK_SEED}+ ({n_eval} episodes)", fontsize=10)
         ax.set_ylabel("mean episode return (± std)")
         lo = min(float(np.load(r / "evaluations.npz")["results"].mean(axis=1).min()) for r in rs)
@@ -243,40 +217,58 @@ def plot_learning_curves(runs: list[Path], out: Path, baseline_episodes: int = 2
     return path
 
 
-def record_video(env_id: str, policy: Callable[[np.ndarray], np.ndarray], folder: Path, prefix: str,
+def video_frames(ep: Trajectory, width: int = 480, height: int = 320) -> list[np.ndarray]:
+    """The env's side view at the reset and after every wingbeat of a recorded episode."""
+    qs, ps = np.r_[0.0, ep.q], np.r_[0.0, ep.p]  # the last applied action (none at the reset)
+    return [render_side_view(state_of(st, ep.constants, qs[k], ps[k], ep.config["action"]), width, height)
+            for k, st in enumerate(ep.states())]
+
+
+def record_video(env_id: str, policy: Callable[[np.ndarray], Any], folder: Path, prefix: str,
                  seed: int = EVAL_SEED, fps: int = 10) -> list[Path]:
-    from gymnasium.wrappers import RecordVideo
+    """``<folder>/<prefix>-episode-0.mp4``: one recorded episode (seeded ``seed``) as a video."""
+    from moviepy.video.io.ImageSequenceClip import ImageSequenceClip  # type: ignore[import-untyped]
 
     folder.mkdir(parents=True, exist_ok=True)
-    env = RecordVideo(gym.make(env_id, render_mode="rgb_array"), str(folder), episode_trigger=lambda e: e == 0,
-                      name_prefix=prefix, fps=fps)
-    run_episode(env_id, policy, seed, env=env)
-    env.close()  # type: ignore[no-untyped-call, unused-ignore]
-    return sorted(folder.glob(f"{prefix}-episode-0.mp4"))
+    path = folder / f"{prefix}-episode-0.mp4"
+    clip = ImageSequenceClip(video_frames(run_episode(env_id, policy, seed)), fps=fps)
+    clip.write_videofile(str(path), logger=None)
+    clip.close()
+    return [path]
+
+
+def newest(name: str, out: Path, file: str = "") -> Path:
+    """``out/name`` (a fresh run) if it exists, else the committed ``results/name``."""
+    fresh = out / name
+    return fresh if (fresh / file).exists() else RESULTS / name
 
 
 def main(argv: Optional[list[str]] = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--results", type=Path, default=Path("results"))
-    ap.add_argument("--takeoff-model", type=Path, default=Path("results/takeoff_ppo/best_model.zip"))
-    ap.add_argument("--skim-model", type=Path, default=Path("results/skim_ppo/best_model.zip"))
-    ap.add_argument("--runs", type=Path, nargs="*", default=None, help="run folders with evaluations.npz")
+    ap.add_argument("--out", "--results", dest="out", type=Path, default=RUNS, help="output folder (default runs/)")
+    ap.add_argument("--takeoff-model", type=Path, default=None,
+                    help="default: <out>/takeoff_ppo/best_model.zip if it exists, else results/takeoff_ppo/…")
+    ap.add_argument("--skim-model", type=Path, default=None, help="default: as --takeoff-model, skim_ppo")
+    ap.add_argument("--runs", type=Path, nargs="*", default=None,
+                    help="run folders with evaluations.npz (default: those of results/, each replaced by <out>/<name>)")
     ap.add_argument("--seed", type=int, default=EVAL_SEED)
     ap.add_argument("--no-video", action="store_true")
     args = ap.parse_args(argv)
     import torch
 
     torch.set_num_threads(1)
-    out = args.results
+    out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    runs = args.runs if args.runs is not None else sorted(p.parent for p in out.glob("*/evaluations.npz"))
-    written = [plot_learning_curves(runs, out), plot_takeoff(args.takeoff_model, out, args.seed),
-               plot_skim(args.skim_model, out, args.seed)]
+    takeoff = args.takeoff_model or newest("takeoff_ppo", out, "best_model.zip") / "best_model.zip"
+    skim = args.skim_model or newest("skim_ppo", out, "best_model.zip") / "best_model.zip"
+    runs = args.runs if args.runs is not None else [
+        newest(p.parent.name, out, "evaluations.npz") for p in sorted(RESULTS.glob("*/evaluations.npz"))]
+    written = [plot_learning_curves(runs, out), plot_takeoff(takeoff, out, args.seed), plot_skim(skim, out, args.seed)]
     if not args.no_video:
-        for env_id, model, prefix, fps in (("skimmer/Takeoff-v0", args.takeoff_model, "takeoff_ppo", 10),
-                                           ("skimmer/Skim-v0", args.skim_model, "skim_ppo", 30)):
+        for env_id, model, fps in (("skimmer/Takeoff-v0", takeoff, 10), ("skimmer/Skim-v0", skim, 30)):
             if model.exists():
-                written += record_video(env_id, ModelPolicy(model, env_id), out / "videos", prefix, args.seed, fps)
+                written += record_video(env_id, ModelPolicy(model, env_id), out / "videos", model.parent.name,
+                                        args.seed, fps)
     for p in written:
         if p is not None:
             print(f"wrote {p}")

@@ -22,7 +22,9 @@ The stroke phase at the start cannot be perturbed: the env starts every wingbeat
 pre-roll of whole wingbeats would not change it either (each step is exactly one wingbeat); it
 would only change the start state, which the start perturbations above sample directly.
 
-Writes ``--json`` (default ``results/sensitivity_<task>.json``): one entry per scenario × policy.
+Writes ``--json`` (default ``runs/sensitivity_<task>.json``; the committed ones are
+``results/sensitivity_<task>.json``): one entry per scenario × policy. Controllers are built for
+each scenario's env (its action map); models are loaded once.
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ import json
 from pathlib import Path
 from typing import Any, Optional
 
-from train import SENSITIVITY_SEED, task_of
+from skimmer import controllers
+from train import RUNS, SENSITIVITY_SEED, task_of
 from train.evaluate import evaluate, load_policy
 
 SCENARIOS: list[tuple[str, dict[str, Any], float]] = [
@@ -59,10 +62,11 @@ def _cell(r: dict[str, Any], task: str) -> str:
 def run(env_id: str, policies: list[str], episodes: int = 1000, seed: int = SENSITIVITY_SEED,
         scenarios: Optional[list[tuple[str, dict[str, Any], float]]] = None) -> list[dict[str, Any]]:
     scenarios = scenarios if scenarios is not None else SCENARIOS
-    fns = {p: load_policy(p, env_id, seed=seed) for p in policies}
+    models = {p: load_policy(p, env_id, seed=seed) for p in policies if p not in controllers.NAMES}
     out = []
     for name, kw, scale in scenarios:
-        for p, fn in fns.items():
+        for p in policies:
+            fn = models[p] if p in models else load_policy(p, env_id, seed=seed, env_kwargs=kw)
             r = evaluate(env_id, fn, episodes, seed, env_kwargs=kw, perturb_start=scale)
             r["policy"], r["scenario"] = p, name
             out.append(r)
@@ -96,7 +100,7 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     results = run(args.env, [str(m) for m in args.model] + list(args.baselines), args.episodes, args.seed)
     print(f"{args.env}: {args.episodes} episodes per cell, seeds {args.seed}..{args.seed + args.episodes - 1}")
     print(table(results, task))
-    path = args.json or Path("results") / f"sensitivity_{task}.json"
+    path = args.json or RUNS / f"sensitivity_{task}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(results, indent=1))
     print(f"wrote {path}")

@@ -1,7 +1,7 @@
 """Train an SB3 agent on a skimmer task, hyperparameters from an rl-zoo3-style YAML config.
 
-    python -m train.train --env skimmer/Takeoff-v0 --algo ppo            # train/configs/takeoff_ppo.yml
-    python -m train.train --env skimmer/Skim-v0 --algo sac --out results/skim_sac --seed 1
+    python -m train.train --env skimmer/Takeoff-v0 --algo ppo      # train/configs/takeoff_ppo.yml -> runs/takeoff_ppo
+    python -m train.train --env skimmer/Skim-v0 --algo sac --out runs/skim_sac_s1 --seed 1
 
 Training envs: the native SB3 VecEnv ``skimmer.make_vec(env_id, n_envs, seed=seed,
 backend="sb3", **env_kwargs)`` (env i seeded ``seed + i``), optionally under ``VecNormalize``.
@@ -19,7 +19,8 @@ arguments), ``env_kwargs`` (task config overrides), and the skimmer extras ``eva
 mean action before the tanh-free Gaussian / the SAC actor's mean, e.g. ``[1.0, -1.0]`` = start
 near full lift, no thrust: exploration from q ≈ 0–4 never takes off by chance).
 
-Writes to ``--out``: ``best_model.zip`` (+ ``best_model_vecnormalize.pkl``; the final model if
+Writes to ``--out`` (default ``runs/<task>_<algo>``; ``python -m train.promote runs/<task>_<algo>``
+copies a run into the committed ``results/``): ``best_model.zip`` (+ ``best_model_vecnormalize.pkl``; the final model if
 no evaluation ran), ``final_model.zip``
 (+ ``vecnormalize.pkl``), ``evaluations.npz`` (EvalCallback: timesteps, results, ep_lengths,
 successes), ``checkpoints/``, ``config.yml`` (the resolved hyperparameters) and
@@ -38,12 +39,13 @@ from pathlib import Path
 from typing import Any, Callable, Optional
 
 import numpy as np
-import yaml
+import yaml  # type: ignore[import-untyped]
 
 import skimmer
-from train import EVAL_CALLBACK_SEED, task_of
+from train import EVAL_CALLBACK_SEED, RUNS, task_of
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+
 
 def algo_classes() -> dict[str, Any]:
     """``{"ppo": PPO, "sac": SAC, "td3": TD3, "a2c": A2C}`` (imported on call)."""
@@ -232,7 +234,7 @@ def train(
     t_start = time.perf_counter()
     load_start = _load_avg()
     config = Path(config) if config is not None else default_config_path(env_id, algo)
-    out = Path(out) if out is not None else Path("results") / f"{task_of(env_id)}_{algo}"
+    out = Path(out) if out is not None else RUNS / f"{task_of(env_id)}_{algo}"
     out.mkdir(parents=True, exist_ok=True)
     hp = load_config(config, env_id)
     hp.update(overrides or {})
@@ -301,7 +303,8 @@ def train(
 
     meta = {
         "env_id": env_id, "algo": algo, "seed": seed, "config": str(config), "hyperparameters": resolved,
-        "n_timesteps": n_timesteps, "num_timesteps": int(model.num_timesteps), "command": "python -m train.train " + " ".join(sys.argv[1:]),
+        "n_timesteps": n_timesteps, "num_timesteps": int(model.num_timesteps),
+        "command": "python -m train.train " + " ".join(sys.argv[1:]),
         "wall_s": time.perf_counter() - t_start, "learn_s": learn_s,
         "fps": model.num_timesteps / learn_s if learn_s > 0 else None,
         "loadavg_start": load_start, "loadavg_end": _load_avg(), "cpu_count": os.cpu_count(),
@@ -327,7 +330,7 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap.add_argument("--env", default="skimmer/Takeoff-v0")
     ap.add_argument("--algo", default="ppo", choices=["ppo", "sac", "td3", "a2c"])
     ap.add_argument("--config", type=Path, default=None, help="YAML (default train/configs/<task>_<algo>.yml)")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default results/<task>_<algo>)")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/<task>_<algo>)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
     ap.add_argument("--tensorboard", default=None, help="tensorboard log folder")

@@ -1,11 +1,12 @@
-"""The main job (for now): a hand-written controller flies ``skimmer/Takeoff-v0``.
+"""The hand-written controllers fly ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0`` (no learning).
 
-``python -m skimmer.demo --out results/demo`` evaluates resonance pumping and the best
-constant action on the same held-out seeds, prints a table, writes ``summary.json`` and plots
-one take-off trajectory (``takeoff_trajectory.png``): y(t) with the ±H band and the contact
-state, and q per wingbeat. The in-wingbeat trajectory is re-integrated with
-``skimmer.simulate`` from the env's own start state and q schedule (the env starts each
-wingbeat at stroke phase 0, so ``phi=0``).
+``python -m skimmer.demo --out runs/demo`` evaluates resonance pumping and constant maximal
+lift on the same held-out seeds, prints a table, runs a grid of constant actions on both tasks,
+writes ``summary.json`` and plots one take-off trajectory (``takeoff_trajectory.png``): y(t)
+with the ±H band and the contact state, and q per wingbeat. Every episode runs through
+``skimmer.rollout`` (episode k seeded ``seed + k``); the in-wingbeat trajectory is
+re-integrated with ``skimmer.simulate`` from the env's own start state, q schedule and config
+(``skimmer.rollout.reintegrate``; the env starts each wingbeat at stroke phase 0, so ``phi=0``).
 """
 
 from __future__ import annotations
@@ -15,71 +16,41 @@ import json
 import math
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-import skimmer  # noqa: F401  (registers the environments)
-from skimmer.controllers import Constant, resonance_pumping
-from skimmer.simulate import simulate
+import skimmer
 
-Policy = Callable[[np.ndarray], np.ndarray]
+from .controllers import ActionMap, Constant, Controller, make
+from .rollout import Trajectory, reintegrate, rollout
 
-
-def run_episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, Any]:
-    obs, info = env.reset(seed=seed)
-    start = dict(info)
-    qs: list[float] = []
-    effort = 0.0
-    while True:
-        obs, reward, terminated, truncated, info = env.step(policy(obs))
-        qs.append(info["q"])
-        effort += info["effort"]
-        if terminated or truncated:
-            break
-    return {
-        "success": bool(info["success"]),
-        "beats": len(qs),
-        "takeoff_time": info["last_break_time"] if info["success"] else None,
-        "effort": effort,
-        "speed": info["x"] / info["t"],
-        "start": start,
-        "q": qs,
-        "p": [0.0] * len(qs),
-    }
+TAKEOFF, SKIM = "skimmer/Takeoff-v0", "skimmer/Skim-v0"
 
 
-def evaluate(policy: Policy, episodes: int, seed0: int, env_id: str = "skimmer/Takeoff-v0") -> dict[str, Any]:
-    env = gym.make(env_id)
-    eps = [run_episode(env, policy, seed0 + i) for i in range(episodes)]
-    ok = [e for e in eps if e["success"]]
-    times = [e["takeoff_time"] for e in ok if e["takeoff_time"] is not None]
+def evaluate(policy: Controller, episodes: int, seed0: int, env_id: str = TAKEOFF) -> dict[str, Any]:
+    """Success rate, mean speed, median take-off time and mean effort of ``episodes`` episodes."""
+    ep = rollout(env_id, policy, episodes, seed0)
+    times = ep.last_break_time[ep.success]
     return {
         "episodes": episodes,
-        "success_rate": len(ok) / episodes,
-        "mean_speed": float(np.mean([e["speed"] for e in eps])),
-        "median_takeoff_ms": 1e3 * float(np.median(times)) if times else None,
-        "median_takeoff_beats": float(np.median([t * 116.0 for t in times])) if times else None,
-        "mean_effort_per_episode": float(np.mean([e["effort"] for e in eps])),
-        "example": eps[0],
+        "success_rate": float(ep.success.mean()),
+        "mean_speed": float(np.mean(ep.x / ep.t)),
+        "median_takeoff_ms": 1e3 * float(np.median(times)) if times.size else None,
+        "median_takeoff_beats": float(np.median(times * ep.frequency)) if times.size else None,
+        "mean_effort_per_episode": float(ep.effort.mean()),
     }
 
 
-def plot(example: dict[str, Any], out: Path, rtol: float) -> Path:
+def plot(example: Trajectory, out: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    c = skimmer.constants()
-    H, f = c["H"], c["frequency"]
-    s = example["start"]
-    n = len(example["q"])
-    tr = simulate(
-        np.array(example["q"]), 0.0, n, phi=0.0, y0=s["y"], ydot0=s["ydot"], xdot0=s["xdot"],
-        rtol=rtol, dense=True, dense_per_beat=64,
-    )
+    H, f = example.constants["H"], example.constants["frequency"]
+    n = example.length
+    tr = reintegrate(example, dense_per_beat=64)
     d = tr["dense"]
     fig, (ax, axq) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     t_ms = 1e3 * d["t"]
@@ -93,10 +64,11 @@ def plot(example: dict[str, Any], out: Path, rtol: float) -> Path:
         ax.axvline(1e3 * tb, color="tab:red", ls=":", lw=0.8)
     ax.set_ylim(-1.5, 8)
     ax.set_ylabel("claw height y / H")
-    ax.set_title("Takeoff-v0, resonance pumping (4 legs, 116 Hz): meniscus breaks (dotted)")
+    legs = int(example.config["physics"]["n_legs"])
+    ax.set_title(f"Takeoff-v0, resonance pumping ({legs} legs, {f:g} Hz): meniscus breaks (dotted)")
     ax.legend(loc="upper left", fontsize=8)
     tq = 1e3 * np.arange(n + 1) / f
-    axq.step(tq, np.r_[example["q"], example["q"][-1]], where="post", color="k")
+    axq.step(tq, np.r_[example.q, example.q[-1]], where="post", color="k")
     axq.set_ylabel("q = L / mg")
     axq.set_xlabel("t (ms)")
     fig.tight_layout()
@@ -106,18 +78,28 @@ def plot(example: dict[str, Any], out: Path, rtol: float) -> Path:
     return path
 
 
+def _q_max(am: ActionMap) -> float:
+    """The largest lift the env allows at p = p_min (its action [1, -1])."""
+    q, _ = am.to_qp(np.array([1.0, -1.0]))
+    return float(q)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/demo", type=Path)
+    ap.add_argument("--out", default="runs/demo", type=Path)
     ap.add_argument("--episodes", default=200, type=int)
     ap.add_argument("--seed", default=10_000, type=int, help="first evaluation seed")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
+    am_takeoff, am_skim = skimmer.action_map(TAKEOFF), skimmer.action_map(SKIM)
+    p0 = float(am_takeoff.to_qp(np.array([-1.0, -1.0]))[1])  # p_min: thrust only costs on Takeoff-v0
+    p_skim = float(am_skim.to_qp(np.array([-1.0, 1.0]))[1])  # p_max: the most thrust per lift
+    pumping = make("resonance_pumping", TAKEOFF)
     results = {
-        "resonance_pumping": evaluate(resonance_pumping, args.episodes, args.seed),
-        "constant_max_lift": evaluate(Constant(1.0, -1.0), args.episodes, args.seed),
+        "resonance_pumping": evaluate(pumping, args.episodes, args.seed),
+        "constant_max_lift": evaluate(Constant(_q_max(am_takeoff), p0, am_takeoff), args.episodes, args.seed),
     }
     print(f"Takeoff-v0, {args.episodes} episodes each (seeds {args.seed}..{args.seed + args.episodes - 1}):")
     print(f"{'policy':22} {'success':>8} {'median T_to (ms)':>17} {'(wingbeats)':>12} {'effort/episode':>15}")
@@ -128,26 +110,25 @@ def main(argv: list[str] | None = None) -> None:
             f"{name:22} {r['success_rate']:8.1%} {med if med is not None else math.nan:17.1f} "
             f"{medb if medb is not None else math.nan:12.1f} {r['mean_effort_per_episode']:15.1f}"
         )
-    # Constant actions, Takeoff-v0: p = 0 (thrust only costs), a grid of q.
-    print("\nconstant actions on Takeoff-v0 (p = 0):")
+    print(f"\nconstant actions on Takeoff-v0 (p = {p0:g}):")
     print(f"{'q':>6} {'success':>8} {'median T_to (ms)':>17}")
     grid: dict[float, dict[str, Any]] = {}
     for q in (3.0, 3.5, 3.7, 3.8, 3.9, 4.0):
-        r = evaluate(Constant(q / 2.0 - 1.0, -1.0), args.episodes, args.seed)
-        grid[q] = {k: v for k, v in r.items() if k != "example"}
+        r = evaluate(Constant(q, p0, am_takeoff), args.episodes, args.seed)
+        grid[q] = r
         med = r["median_takeoff_ms"]
         print(f"{q:6.2f} {r['success_rate']:8.1%} {med if med is not None else math.nan:17.1f}")
-    # Constant actions, Skim-v0: p = p_max = 2, a grid of q.
-    print("\nconstant actions on Skim-v0 (p = 2), 200 wingbeats:")
+    print(f"\nconstant actions on Skim-v0 (p = {p_skim:g}), 200 wingbeats:")
     print(f"{'q':>6} {'no break':>8} {'mean speed (m/s)':>17}")
     skim: dict[float, dict[str, Any]] = {}
     for q in (2.0, 2.25, 2.5, 2.75, 3.0):
-        r = evaluate(Constant(q / 2.0 - 1.0, 1.0), args.episodes // 2, args.seed, "skimmer/Skim-v0")
-        skim[q] = {k: v for k, v in r.items() if k not in ("example", "median_takeoff_ms", "median_takeoff_beats")}
+        r = evaluate(Constant(q, p_skim, am_skim), args.episodes // 2, args.seed, SKIM)
+        skim[q] = {k: v for k, v in r.items() if k not in ("median_takeoff_ms", "median_takeoff_beats")}
         print(f"{q:6.2f} {r['success_rate']:8.1%} {r['mean_speed']:17.3f}")
-    rtol = float(skimmer.TakeoffEnv().config["solver"]["rtol"])
-    path = plot(results["resonance_pumping"]["example"], args.out, rtol)
-    summary: dict[str, Any] = {k: {kk: vv for kk, vv in v.items() if kk != "example"} for k, v in results.items()}
+    example = rollout(TAKEOFF, pumping, 1, args.seed, record=True).trajectories
+    assert example is not None
+    path = plot(example[0], args.out)
+    summary: dict[str, Any] = dict(results)
     summary["takeoff_constant_grid"] = grid
     summary["skim_constant_grid"] = skim
     summary["wall_seconds"] = time.perf_counter() - t0

@@ -1,18 +1,6 @@
-"""Pure-numpy side-view renderer for the skimmer environment.
+"""The side-view scene: layout, colours, sky and water, the beetle, gauges; the frame functions.
 
-Draws the water-lily beetle skimming on the water surface, seen from the side,
-into an ``(height, width, 3)`` ``uint8`` RGB array (gymnasium ``rgb_array``).
-
-The vertical axis is exaggerated: the band ``[-H, +H]`` (``H`` = maximum
-meniscus height before it breaks) spans 40 % of the image height around the
-undisturbed water line. The horizontal axis is at true-ish scale (the 6 mm body
-is 90 px wide at 480x320) and the beetle stays centred while the water texture
-scrolls with ``x``. Everything is vectorised numpy; drawing primitives work on
-the bounding box of the shape only. The output depends only on the state and
-the image size (deterministic, no global state).
-
-Fixed pixel sizes (body 90x30 px, gauges, ...) are those of a 480x320 frame and
-are scaled by ``min(width / 480, height / 320)`` for other frame sizes.
+See :mod:`skimmer.render` for what is drawn and how it scales.
 """
 
 from __future__ import annotations
@@ -20,20 +8,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Optional
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["RenderState", "render_side_view", "blank_frame"]
+from .draw import Color, FloatArray, Image, arrow, dashed_hline, fill_ellipse, fill_rect, rect_outline, thick_line
+from .state import RenderState, default_constants
 
-Image = NDArray[np.uint8]
-FloatArray = NDArray[np.float32]
-Color = tuple[float, float, float]
+__all__ = ["render_side_view", "blank_frame"]
 
 _REF_WIDTH = 480
 _REF_HEIGHT = 320
-_DEFAULT_H = 259.6e-6
-_DEFAULT_R_CLAW = 57e-6
 
 # Geometry (pixels at the 480x320 reference size; scaled by ``k``).
 _WATER_ROW_FRAC = 0.55  # undisturbed water line, fraction of the height from the top
@@ -47,6 +33,8 @@ _MENISCUS_HALF_WIDTH = 70.0  # the meniscus profile reaches 0 this far from the 
 _TEXTURE_PERIOD_M = 12e-3  # every texture wavelength divides this period
 _TICK_SPACING_M = 2e-3
 _VEL_SCALE = 0.2  # m/s giving ~3/4 of the maximum velocity-arrow length
+_GAUGE_Q_FULL = 8.0  # full scale of the q and p gauges when the state carries no action limits
+_GAUGE_P_FULL = 3.0
 
 # Colours (RGB, 0..255).
 _SKY_TOP: Color = (140, 188, 232)
@@ -73,22 +61,6 @@ _GAUGE_P: Color = (235, 140, 30)
 
 
 @dataclass(frozen=True)
-class RenderState:
-    """What the renderer needs from the simulator (SI units)."""
-
-    y: float  # claw height above the undisturbed water level, m (negative = below)
-    ydot: float  # claw vertical velocity, m/s (small velocity arrow)
-    x: float  # forward position, m (scrolls the water texture)
-    attached: bool  # meniscus exists (claw pinned) or airborne
-    H: float  # maximum meniscus height before break, m (~259.6e-6)
-    r_claw: float  # contact-line radius at the claw, m (57e-6)
-    stroke_phase: float  # wing stroke phase, rad in [0, 2*pi); downstroke while sin >= 0
-    q: float  # lift amplitude / body weight this wingbeat (0..~8), gauge q/8
-    p: float  # thrust-to-lift ratio (0..~3), gauge p/3
-    t: float  # time, s (text-free progress indicator)
-
-
-@dataclass(frozen=True)
 class _Layout:
     width: int
     height: int
@@ -97,11 +69,6 @@ class _Layout:
     v_px_per_m: float  # vertical scale, px per metre (exaggerated)
     h_px_per_m: float  # horizontal scale, px per metre
     claw_col: float  # column of the claw point (the beetle stays centred)
-
-
-# --------------------------------------------------------------------------
-# Input sanitising
-# --------------------------------------------------------------------------
 
 
 def _finite(value: float, default: float) -> float:
@@ -116,9 +83,10 @@ def _finite(value: float, default: float) -> float:
 
 def _layout(width: int, height: int, H: float) -> _Layout:
     k = max(min(width / _REF_WIDTH, height / _REF_HEIGHT), 0.05)
-    h_val = _finite(H, _DEFAULT_H)
+    h_default = default_constants()["H"]
+    h_val = _finite(H, h_default)
     if not h_val > 0.0 or h_val > 1e3:
-        h_val = _DEFAULT_H
+        h_val = h_default
     return _Layout(
         width=width,
         height=height,
@@ -135,183 +103,6 @@ def _check_size(width: int, height: int) -> tuple[int, int]:
     if w < 1 or h < 1:
         raise ValueError(f"frame size must be at least 1x1, got {width}x{height}")
     return w, h
-
-
-# --------------------------------------------------------------------------
-# Drawing primitives (in place on a uint8 (H, W, 3) canvas; float math on the
-# shape's bounding box only)
-# --------------------------------------------------------------------------
-
-
-def _bbox(
-    img: Image, x0: float, x1: float, y0: float, y1: float
-) -> tuple[int, int, int, int] | None:
-    """Integer pixel box ``(r0, r1, c0, c1)`` covering [x0, x1] x [y0, y1], clipped."""
-    h, w = img.shape[:2]
-    c0 = max(int(math.floor(x0)), 0)
-    c1 = min(int(math.ceil(x1)) + 1, w)
-    r0 = max(int(math.floor(y0)), 0)
-    r1 = min(int(math.ceil(y1)) + 1, h)
-    if c0 >= c1 or r0 >= r1:
-        return None
-    return r0, r1, c0, c1
-
-
-def _blend(
-    img: Image, box: tuple[int, int, int, int], alpha: FloatArray, color: Color
-) -> None:
-    r0, r1, c0, c1 = box
-    sub = img[r0:r1, c0:c1]
-    f = sub.astype(np.float32)
-    f += (np.asarray(color, dtype=np.float32) - f) * alpha[..., None]
-    f += 0.5  # round; values stay within [0.5, 255.5)
-    sub[...] = f.astype(np.uint8)
-
-
-def _centres(box: tuple[int, int, int, int]) -> tuple[FloatArray, FloatArray]:
-    """Pixel-centre coordinates (column vector of rows ys, row vector of columns xs)."""
-    r0, r1, c0, c1 = box
-    ys = (np.arange(r0, r1, dtype=np.float32) + 0.5)[:, None]
-    xs = (np.arange(c0, c1, dtype=np.float32) + 0.5)[None, :]
-    return ys, xs
-
-
-def _fill_ellipse(
-    img: Image,
-    cx: float,
-    cy: float,
-    rx: float,
-    ry: float,
-    color: Color,
-    alpha: float = 1.0,
-) -> None:
-    """Anti-aliased filled axis-aligned ellipse."""
-    rx, ry = max(rx, 0.5), max(ry, 0.5)
-    box = _bbox(img, cx - rx - 1, cx + rx + 1, cy - ry - 1, cy + ry + 1)
-    if box is None:
-        return
-    ys, xs = _centres(box)
-    q = np.sqrt(((xs - cx) / rx) ** 2 + ((ys - cy) / ry) ** 2)
-    a = np.clip(0.5 - (q - 1.0) * min(rx, ry), 0.0, 1.0) * alpha
-    _blend(img, box, a.astype(np.float32), color)
-
-
-def _thick_line(
-    img: Image,
-    x0: float,
-    y0: float,
-    x1: float,
-    y1: float,
-    width: float,
-    color: Color,
-    alpha: float = 1.0,
-) -> None:
-    """Anti-aliased thick segment with round caps (distance-to-segment mask)."""
-    half = max(width, 0.5) * 0.5
-    pad = half + 1.0
-    box = _bbox(img, min(x0, x1) - pad, max(x0, x1) + pad, min(y0, y1) - pad, max(y0, y1) + pad)
-    if box is None:
-        return
-    ys, xs = _centres(box)
-    vx, vy = x1 - x0, y1 - y0
-    len2 = vx * vx + vy * vy
-    px, py = xs - x0, ys - y0
-    if len2 > 1e-12:
-        tt = np.clip((px * vx + py * vy) / len2, 0.0, 1.0)
-    else:
-        tt = np.zeros((1, 1), dtype=np.float32)
-    d = np.hypot(px - tt * vx, py - tt * vy)
-    a = np.clip(half + 0.5 - d, 0.0, 1.0) * alpha
-    _blend(img, box, a.astype(np.float32), color)
-
-
-def _fill_triangle(
-    img: Image,
-    pts: tuple[tuple[float, float], tuple[float, float], tuple[float, float]],
-    color: Color,
-    alpha: float = 1.0,
-) -> None:
-    """Anti-aliased filled triangle from signed distances to its three edges."""
-    xs_p = [p[0] for p in pts]
-    ys_p = [p[1] for p in pts]
-    box = _bbox(img, min(xs_p) - 1, max(xs_p) + 1, min(ys_p) - 1, max(ys_p) + 1)
-    if box is None:
-        return
-    (ax, ay), (bx, by), (qx, qy) = pts
-    area2 = (bx - ax) * (qy - ay) - (by - ay) * (qx - ax)
-    if abs(area2) < 1e-9:
-        return
-    sign = 1.0 if area2 > 0 else -1.0
-    ys, xs = _centres(box)
-    dists = []
-    for (ex0, ey0), (ex1, ey1) in (((ax, ay), (bx, by)), ((bx, by), (qx, qy)), ((qx, qy), (ax, ay))):
-        ex, ey = ex1 - ex0, ey1 - ey0
-        norm = math.hypot(ex, ey)
-        dists.append(sign * (ex * (ys - ey0) - ey * (xs - ex0)) / norm)
-    inside = np.minimum(np.minimum(dists[0], dists[1]), dists[2])
-    a = np.clip(inside + 0.5, 0.0, 1.0) * alpha
-    _blend(img, box, a.astype(np.float32), color)
-
-
-def _fill_rect(
-    img: Image, x0: float, y0: float, x1: float, y1: float, color: Color, alpha: float = 1.0
-) -> None:
-    """Filled rectangle [x0, x1) x [y0, y1), snapped to whole pixels."""
-    h, w = img.shape[:2]
-    c0, c1 = max(int(round(x0)), 0), min(int(round(x1)), w)
-    r0, r1 = max(int(round(y0)), 0), min(int(round(y1)), h)
-    if c0 >= c1 or r0 >= r1:
-        return
-    _blend(img, (r0, r1, c0, c1), np.full((r1 - r0, c1 - c0), alpha, dtype=np.float32), color)
-
-
-def _rect_outline(
-    img: Image, x0: float, y0: float, x1: float, y1: float, t: float, color: Color
-) -> None:
-    _fill_rect(img, x0, y0, x1, y0 + t, color)
-    _fill_rect(img, x0, y1 - t, x1, y1, color)
-    _fill_rect(img, x0, y0, x0 + t, y1, color)
-    _fill_rect(img, x1 - t, y0, x1, y1, color)
-
-
-def _dashed_hline(
-    img: Image,
-    row: float,
-    x0: float,
-    x1: float,
-    dash: float,
-    gap: float,
-    thickness: float,
-    color: Color,
-    alpha: float = 1.0,
-) -> None:
-    """Horizontal dashed line centred on ``row`` (pixel units), vertically anti-aliased."""
-    half = max(thickness, 0.5) * 0.5
-    box = _bbox(img, x0, x1 - 1, row - half - 1, row + half + 1)
-    if box is None:
-        return
-    ys, xs = _centres(box)
-    period = max(dash + gap, 1.0)
-    on = (np.mod(xs - x0, period) < dash).astype(np.float32)
-    a_rows = np.clip(half + 0.5 - np.abs(ys - row), 0.0, 1.0)
-    _blend(img, box, (a_rows * on * alpha).astype(np.float32), color)
-
-
-def _arrow(
-    img: Image,
-    x: float,
-    y_tail: float,
-    y_tip: float,
-    shaft: float,
-    head: float,
-    color: Color,
-) -> None:
-    """Vertical arrow from ``y_tail`` to ``y_tip`` (rows)."""
-    direction = 1.0 if y_tip > y_tail else -1.0
-    head = min(head, abs(y_tip - y_tail))
-    y_base = y_tip - direction * head
-    _thick_line(img, x, y_tail, x, y_base, shaft, color)
-    _fill_triangle(img, ((x, y_tip), (x - 0.6 * head, y_base), (x + 0.6 * head, y_base)), color)
 
 
 # --------------------------------------------------------------------------
@@ -333,7 +124,7 @@ def _static_layers(width: int, height: int) -> tuple[Image, Image, float]:
     frame's water is a column slice of the wider tile (scrolling = slicing).
     Both arrays are read-only.
     """
-    lay = _layout(width, height, _DEFAULT_H)
+    lay = _layout(width, height, math.nan)  # H only sets the vertical scale, unused here
     rows = np.arange(height, dtype=np.float32)
 
     s_sky = np.clip(rows / max(lay.water_row, 1.0), 0.0, 1.0)
@@ -445,7 +236,7 @@ def _water_scene(lay: _Layout, surface: FloatArray, x_mod: float) -> Image:
 def _draw_band(img: Image, lay: _Layout) -> None:
     half_band = 0.5 * _BAND_FRAC * lay.height  # = H in pixels
     for row in (lay.water_row - half_band, lay.water_row + half_band):
-        _dashed_hline(
+        dashed_hline(
             img, row, 0.0, float(lay.width), 8.0 * lay.k, 6.0 * lay.k, 1.2 * lay.k, _BAND, 0.85
         )
 
@@ -463,20 +254,20 @@ def _draw_beetle(
     # Legs: the pinned mid leg (hip -> knee -> claw) and a raised fore leg.
     hip = (cx - 4.0 * k, body_cy + 0.6 * ry)
     knee = (cx + 14.0 * k, 0.5 * (hip[1] + claw_y))
-    _thick_line(img, hip[0], hip[1], knee[0], knee[1], 3.0 * k, _LEG)
-    _thick_line(img, knee[0], knee[1], claw_x, claw_y, 2.5 * k, _LEG)
-    _thick_line(img, cx + 26 * k, body_cy + 0.6 * ry, cx + 48 * k, body_cy + ry + 10 * k, 2.5 * k, _LEG)
-    _thick_line(img, cx - 28 * k, body_cy + 0.5 * ry, cx - 50 * k, body_cy + ry + 12 * k, 2.5 * k, _LEG)
+    thick_line(img, hip[0], hip[1], knee[0], knee[1], 3.0 * k, _LEG)
+    thick_line(img, knee[0], knee[1], claw_x, claw_y, 2.5 * k, _LEG)
+    thick_line(img, cx + 26 * k, body_cy + 0.6 * ry, cx + 48 * k, body_cy + ry + 10 * k, 2.5 * k, _LEG)
+    thick_line(img, cx - 28 * k, body_cy + 0.5 * ry, cx - 50 * k, body_cy + ry + 12 * k, 2.5 * k, _LEG)
 
     # Body, elytra shine, head, antenna.
-    _fill_ellipse(img, cx, body_cy, rx, ry, _BODY)
-    _fill_ellipse(img, cx - 6 * k, body_cy - 0.45 * ry, 0.7 * rx, 0.28 * ry, _ELYTRA_SHINE, 0.6)
+    fill_ellipse(img, cx, body_cy, rx, ry, _BODY)
+    fill_ellipse(img, cx - 6 * k, body_cy - 0.45 * ry, 0.7 * rx, 0.28 * ry, _ELYTRA_SHINE, 0.6)
     head_x = cx + 0.95 * rx
-    _fill_ellipse(img, head_x, body_cy + 0.15 * ry, 11.0 * k, 9.0 * k, _HEAD)
-    _thick_line(img, head_x + 6 * k, body_cy - 0.2 * ry, head_x + 26 * k, body_cy - ry - 10 * k, 1.5 * k, _LEG)
+    fill_ellipse(img, head_x, body_cy + 0.15 * ry, 11.0 * k, 9.0 * k, _HEAD)
+    thick_line(img, head_x + 6 * k, body_cy - 0.2 * ry, head_x + 26 * k, body_cy - ry - 10 * k, 1.5 * k, _LEG)
 
     # Claw point: yellow when pinned in the meniscus, grey when airborne.
-    _fill_ellipse(img, claw_x, claw_y, 3.0 * k, 3.0 * k, _CLAW_PINNED if attached else _CLAW_FREE)
+    fill_ellipse(img, claw_x, claw_y, 3.0 * k, 3.0 * k, _CLAW_PINNED if attached else _CLAW_FREE)
 
     # Wing from the body top, pointing backwards, elevation 0.8*sin(phase).
     angle = 0.8 * math.sin(stroke_phase)
@@ -484,7 +275,7 @@ def _draw_beetle(
     px, py = cx - 6.0 * k, body_cy - 0.85 * ry
     ex = px - _WING_LEN * k * math.cos(angle)
     ey = py - _WING_LEN * k * math.sin(angle)
-    _thick_line(img, px, py, ex, ey, 4.0 * k, _WING_DOWN if downstroke else _WING_UP, 0.9)
+    thick_line(img, px, py, ex, ey, 4.0 * k, _WING_DOWN if downstroke else _WING_UP, 0.9)
     return cx, body_cy
 
 
@@ -494,23 +285,29 @@ def _draw_velocity_arrow(img: Image, lay: _Layout, body_cy: float, ydot: float) 
     if abs(length) < 3.0 * k:
         return
     x = lay.claw_col + _BODY_RX * k + 34.0 * k
-    _arrow(img, x, body_cy, body_cy - length, 2.0 * k, 7.0 * k, _VEL_ARROW)
+    arrow(img, x, body_cy, body_cy - length, 2.0 * k, 7.0 * k, _VEL_ARROW)
 
 
-def _draw_gauges(img: Image, lay: _Layout, q: float, p: float) -> None:
+def _full_scale(value: Optional[float], default: float) -> float:
+    v = _finite(value, default) if value is not None else default
+    return v if 0.0 < v < 1e30 else default
+
+
+def _draw_gauges(img: Image, lay: _Layout, q: float, p: float, q_full: float, p_full: float) -> None:
+    """The q and p bars, full at ``q_full`` and ``p_full``; a tick at q = 1 (lift = weight)."""
     k = lay.k
     bar_w, bar_h, pad, gap = 12.0 * k, 70.0 * k, 8.0 * k, 8.0 * k
     frame = max(1.0, round(k))
-    for i, (frac, color) in enumerate(((q / 8.0, _GAUGE_Q), (p / 3.0, _GAUGE_P))):
+    for i, (frac, color) in enumerate(((q / q_full, _GAUGE_Q), (p / p_full, _GAUGE_P))):
         x0 = pad + i * (bar_w + gap)
         y0, y1 = pad, pad + bar_h
         f = min(max(frac, 0.0), 1.0)
-        _fill_rect(img, x0, y0, x0 + bar_w, y1, _GAUGE_BG, 0.75)
-        _fill_rect(img, x0, y1 - f * bar_h, x0 + bar_w, y1, color)
-        _rect_outline(img, x0, y0, x0 + bar_w, y1, frame, _GAUGE_FRAME)
-        if i == 0:  # q = 1 (lift = weight) reference tick
-            yq = y1 - bar_h / 8.0
-            _fill_rect(img, x0 - 3 * k, yq - 0.5 * frame, x0 + bar_w, yq + 0.5 * frame, _GAUGE_FRAME)
+        fill_rect(img, x0, y0, x0 + bar_w, y1, _GAUGE_BG, 0.75)
+        fill_rect(img, x0, y1 - f * bar_h, x0 + bar_w, y1, color)
+        rect_outline(img, x0, y0, x0 + bar_w, y1, frame, _GAUGE_FRAME)
+        if i == 0 and q_full >= 1.0:  # q = 1 (lift = weight) reference tick
+            yq = y1 - bar_h / q_full
+            fill_rect(img, x0 - 3 * k, yq - 0.5 * frame, x0 + bar_w, yq + 0.5 * frame, _GAUGE_FRAME)
 
 
 def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float) -> None:
@@ -518,20 +315,20 @@ def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float) -> None
     k = lay.k
     r = 10.0 * k
     cx, cy = lay.width - 8.0 * k - r, 8.0 * k + r
-    _fill_ellipse(img, cx, cy, r, r, _GAUGE_FRAME)
-    _fill_ellipse(img, cx, cy, r - 1.5 * k, r - 1.5 * k, _GAUGE_BG)
+    fill_ellipse(img, cx, cy, r, r, _GAUGE_FRAME)
+    fill_ellipse(img, cx, cy, r - 1.5 * k, r - 1.5 * k, _GAUGE_BG)
     # Hand at the stroke phase (0 = right, counter-clockwise), coloured by half-stroke.
     color = _WING_DOWN if math.sin(stroke_phase) >= 0.0 else _WING_UP
     hx = cx + (r - 3.0 * k) * math.cos(stroke_phase)
     hy = cy - (r - 3.0 * k) * math.sin(stroke_phase)
-    _thick_line(img, cx, cy, hx, hy, 2.0 * k, color)
+    thick_line(img, cx, cy, hx, hy, 2.0 * k, color)
     # Progress bar below it: fills over each simulated 100 ms.
     frac = (t % 0.1) / 0.1 if t >= 0.0 else 0.0
     bw = 2.0 * r + 16.0 * k
     x0 = lay.width - 8.0 * k - bw
     y0 = cy + r + 5.0 * k
-    _fill_rect(img, x0, y0, x0 + bw, y0 + 5.0 * k, _GAUGE_BG, 0.75)
-    _fill_rect(img, x0, y0, x0 + frac * bw, y0 + 5.0 * k, _GAUGE_FRAME)
+    fill_rect(img, x0, y0, x0 + bw, y0 + 5.0 * k, _GAUGE_BG, 0.75)
+    fill_rect(img, x0, y0, x0 + frac * bw, y0 + 5.0 * k, _GAUGE_FRAME)
 
 
 # --------------------------------------------------------------------------
@@ -542,7 +339,7 @@ def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float) -> None
 def blank_frame(width: int, height: int) -> NDArray[np.uint8]:
     """The empty scene (sky, flat undisturbed water, ±H band), ``(height, width, 3)`` uint8."""
     w, h = _check_size(width, height)
-    lay = _layout(w, h, _DEFAULT_H)
+    lay = _layout(w, h, math.nan)  # H only sets the vertical scale, unused here
     surface = np.full(w, lay.water_row, dtype=np.float32)
     img = _water_scene(lay, surface, 0.0)
     _draw_band(img, lay)
@@ -563,7 +360,7 @@ def render_side_view(state: RenderState, width: int = 480, height: int = 320) ->
     y = _finite(state.y, 0.0)
     ydot = _finite(state.ydot, 0.0)
     x = _finite(state.x, 0.0)
-    r_claw = _finite(state.r_claw, _DEFAULT_R_CLAW)
+    r_claw = _finite(state.r_claw, default_constants()["r_claw"])
     phase = _finite(state.stroke_phase, 0.0)
     phase = math.fmod(phase, 2.0 * math.pi)  # exact for any finite float
     q = _finite(state.q, 0.0)
@@ -588,10 +385,10 @@ def render_side_view(state: RenderState, width: int = 480, height: int = 320) ->
 
     arrow_x = lay.claw_col - _BODY_RX * k - 22.0 * k
     if clamped_up:
-        _arrow(img, arrow_x, 26.0 * k, 2.0 * k, 3.0 * k, 10.0 * k, _CLAMP_ARROW)
+        arrow(img, arrow_x, 26.0 * k, 2.0 * k, 3.0 * k, 10.0 * k, _CLAMP_ARROW)
     elif clamped_down:
-        _arrow(img, arrow_x, h - 26.0 * k, h - 2.0 * k, 3.0 * k, 10.0 * k, _CLAMP_ARROW)
+        arrow(img, arrow_x, h - 26.0 * k, h - 2.0 * k, 3.0 * k, 10.0 * k, _CLAMP_ARROW)
 
-    _draw_gauges(img, lay, q, p)
+    _draw_gauges(img, lay, q, p, _full_scale(state.q_max, _GAUGE_Q_FULL), _full_scale(state.p_max, _GAUGE_P_FULL))
     _draw_clock(img, lay, t, phase)
     return img

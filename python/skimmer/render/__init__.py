@@ -1,0 +1,28 @@
+"""Pure-numpy side-view renderer for the skimmer environment.
+
+Draws the water-lily beetle skimming on the water surface, seen from the side,
+into an ``(height, width, 3)`` ``uint8`` RGB array (gymnasium ``rgb_array``).
+
+The vertical axis is exaggerated: the band ``[-H, +H]`` (``H`` = maximum
+meniscus height before it breaks, from the env's constants) spans 40 % of the
+image height around the undisturbed water line. The horizontal axis is at
+true-ish scale (the 6 mm body is 90 px wide at 480x320) and the beetle stays
+centred while the water texture scrolls with ``x``. Everything is vectorised
+numpy; drawing primitives work on the bounding box of the shape only. The
+output depends only on the state and the image size (deterministic, no global
+state).
+
+Fixed pixel sizes (body 90x30 px, gauges, ...) are those of a 480x320 frame and
+are scaled by ``min(width / 480, height / 320)`` for other frame sizes.
+
+- :mod:`.state`: :class:`RenderState` and :func:`state_of` (from an env's state and constants);
+- :mod:`.draw`: the anti-aliased drawing primitives;
+- :mod:`.scene`: the scene and the frame functions :func:`render_side_view`, :func:`blank_frame`.
+"""
+
+from __future__ import annotations
+
+from .scene import blank_frame, render_side_view
+from .state import RenderState, state_of
+
+__all__ = ["RenderState", "state_of", "render_side_view", "blank_frame"]

@@ -1,0 +1,237 @@
+"""One rollout loop for every evaluation, baseline search, plot and demo.
+
+    from skimmer.rollout import rollout
+    ep = rollout("skimmer/Takeoff-v0", policy, episodes=1000, seed=2_000_000)
+    ep.success.mean(), ep.ret.mean()
+
+**Episodes.** Episode k (k = 0 … K−1) starts from ``reset(seed=S + k)``. Episodes run in
+batches on the native gymnasium vector env (``skimmer.make_vec``, NEXT_STEP autoreset): each
+batch is reset with one seed, env i getting S + k, and stepped until every env has finished its
+first episode; so the results do not depend on the batch size or the thread count, and episode k
+is bit-identical to a single env reset with seed S + k. ``policy`` is a batch policy
+``obs (N, 4) -> actions (N, 2)`` (:mod:`skimmer.controllers`, a saved model, …).
+
+**Per-episode metrics** (:class:`Episodes`, arrays of length K): ``ret`` (return), ``length``
+(wingbeats), ``effort`` (Σ ``info["effort"]``), ``energy`` (Σ ``info["wing_energy"]``, J),
+``t`` and ``x`` at the end, ``x_before_break`` (x at the start of the wingbeat whose break comes
+first, or at the end), ``last_break_time`` (NaN if none), ``success``, ``broke``,
+``budget_exceeded``; plus the env's ``frequency``, ``constants`` and resolved ``config``.
+
+**Recording** (``record=True``): each episode's :class:`Trajectory` (start state, every
+wingbeat's info, the policy's actions and the rewards), for plots, videos and
+:func:`reintegrate`. The model itself is specified in docs/model.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, Callable, Optional, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+import skimmer
+
+__all__ = ["BatchPolicy", "Episodes", "Trajectory", "rollout", "perturbed_starts", "reintegrate", "START_KEYS"]
+
+BatchPolicy = Callable[[NDArray[np.float32]], Any]
+START_KEYS = ("t", "x", "xdot", "y", "ydot", "attached")  # the SI state in a reset info
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class Trajectory:
+    """One recorded episode: start state, per-wingbeat infos, actions and rewards."""
+
+    seed: int
+    start: dict[str, float]  # SI state at the reset (START_KEYS; attached as 1.0 / 0.0)
+    info: dict[str, NDArray[Any]]  # every info key, one entry per wingbeat (the state at its end)
+    actions: FloatArray  # (length, 2), as the policy returned them
+    rewards: FloatArray
+    config: dict[str, Any]
+    constants: dict[str, float]
+
+    @property
+    def length(self) -> int:
+        return int(self.rewards.size)
+
+    @property
+    def q(self) -> FloatArray:
+        return np.asarray(self.info["q"], dtype=np.float64)
+
+    @property
+    def p(self) -> FloatArray:
+        return np.asarray(self.info["p"], dtype=np.float64)
+
+    def states(self) -> list[dict[str, float]]:
+        """The SI state at every wingbeat boundary (the start, then the end of each wingbeat)."""
+        return [self.start] + [{k: float(self.info[k][i]) for k in START_KEYS} for i in range(self.length)]
+
+
+@dataclass
+class Episodes:
+    """Per-episode arrays of :func:`rollout` (``ep["ret"]`` is ``ep.ret``)."""
+
+    env_id: str
+    seed: int  # episode k was seeded seed + k
+    ret: FloatArray
+    length: NDArray[np.int64]
+    effort: FloatArray
+    energy: FloatArray
+    t: FloatArray
+    x: FloatArray
+    x_before_break: FloatArray
+    last_break_time: FloatArray
+    success: NDArray[np.bool_]
+    broke: NDArray[np.bool_]
+    budget_exceeded: NDArray[np.bool_]
+    frequency: float
+    constants: dict[str, float]
+    config: dict[str, Any]
+    trajectories: Optional[list[Trajectory]] = field(default=None, repr=False)
+
+    PER_EPISODE = ("ret", "length", "effort", "energy", "t", "x", "x_before_break", "last_break_time", "success",
+                   "broke", "budget_exceeded")
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in {f.name for f in fields(self)}:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __len__(self) -> int:
+        return int(self.ret.size)
+
+    def arrays(self) -> dict[str, NDArray[Any]]:
+        """The per-episode arrays by name."""
+        return {k: getattr(self, k) for k in self.PER_EPISODE}
+
+
+def perturbed_starts(seeds: Sequence[int], constants: dict[str, float], scale: float) -> dict[str, FloatArray]:
+    """Perturbed start states (SI) for the episodes ``seeds``, one numpy stream per seed.
+
+    ``y = −H + H·U(0, scale)`` (up to ``scale`` H above the rest height),
+    ``ẏ = 2πfH·U(−scale/2, scale/2)``, ``ẋ = c_min·U(0, scale)``; scale 1 is five times the
+    Takeoff-v0 start spread in y and ẏ and adds forward speeds up to c_min.
+    """
+    H, ys, c = constants["H"], constants["ydot_scale"], constants["c_min"]
+    u = np.array([np.random.default_rng([int(s), 7]).random(3) for s in seeds]).reshape(-1, 3)
+    return {
+        "y": -H + H * scale * u[:, 0],
+        "ydot": ys * scale * (u[:, 1] - 0.5),
+        "xdot": c * scale * u[:, 2],
+    }
+
+
+def rollout(
+    env_id: str,
+    policy: BatchPolicy,
+    episodes: int,
+    seed: int,
+    *,
+    n_envs: int = 256,
+    threads: Optional[int] = None,
+    env_kwargs: Optional[dict[str, Any]] = None,
+    perturb_start: float = 0.0,
+    record: bool = False,
+) -> Episodes:
+    """Runs ``episodes`` episodes of ``policy`` (episode k seeded ``seed + k``); see the module doc.
+
+    ``perturb_start > 0`` draws the start states with :func:`perturbed_starts` (reset options);
+    ``env_kwargs`` are config overrides; ``record`` keeps every episode's :class:`Trajectory`.
+    """
+    env_kwargs = dict(env_kwargs or {})
+    n = max(1, min(n_envs, episodes))
+    venv = skimmer.make_vec(env_id, n, threads=threads, **env_kwargs)
+    constants, config = dict(venv.constants), dict(venv.config)
+    out = {k: np.zeros(episodes) for k in ("ret", "effort", "energy", "t", "x", "x_before_break", "last_break_time")}
+    length = np.zeros(episodes, dtype=np.int64)
+    flags = {k: np.zeros(episodes, dtype=bool) for k in ("success", "broke", "budget_exceeded")}
+    trajectories: list[Trajectory] = []
+    for start in range(0, episodes, n):
+        m = min(n, episodes - start)  # envs of this batch that count
+        options = perturbed_starts([seed + start + i for i in range(n)], constants, perturb_start) \
+            if perturb_start > 0 else None
+        obs, info = venv.reset(seed=seed + start, options=options)
+        starts = [{k: float(info[k][i]) for k in START_KEYS} for i in range(m)] if record else []
+        log: list[tuple[NDArray[Any], NDArray[Any], dict[str, NDArray[Any]]]] = []
+        active = np.zeros(n, dtype=bool)
+        active[:m] = True
+        ret, effort, energy = np.zeros(n), np.zeros(n), np.zeros(n)
+        steps = np.zeros(n, dtype=np.int64)
+        x_prev = np.asarray(info["x"], dtype=np.float64).copy()
+        x_before = np.full(n, np.nan)
+        while active.any():
+            act = np.asarray(policy(obs), dtype=np.float64).reshape(n, 2)
+            obs, rew, term, trunc, info = venv.step(act)
+            a = active
+            ret[a] += rew[a]
+            effort[a] += info["effort"][a]
+            energy[a] += info["wing_energy"][a]
+            steps[a] += 1
+            if record:
+                log.append((act, np.asarray(rew, dtype=np.float64).copy(),
+                            {k: np.array(v) for k, v in info.items() if not k.startswith("_")}))
+            first_break = a & (info["breaks"] > 0) & np.isnan(x_before)
+            x_before[first_break] = x_prev[first_break]
+            x_prev = np.asarray(info["x"], dtype=np.float64).copy()
+            done = a & (term | trunc)
+            for i in np.flatnonzero(done):
+                k = start + i
+                out["ret"][k], out["effort"][k], out["energy"][k], length[k] = ret[i], effort[i], energy[i], steps[i]
+                out["t"][k], out["x"][k] = info["t"][i], info["x"][i]
+                flags["success"][k] = bool(info["success"][i])
+                flags["budget_exceeded"][k] = bool(info["budget_exceeded"][i])
+                out["last_break_time"][k] = info["last_break_time"][i]
+                flags["broke"][k] = not math.isnan(x_before[i])
+                out["x_before_break"][k] = x_before[i] if flags["broke"][k] else info["x"][i]
+            active &= ~done
+        for j in range(m if record else 0):
+            L = int(steps[j])
+            trajectories.append(Trajectory(
+                seed=seed + start + j, start=starts[j],
+                info={key: np.array([row[2][key][j] for row in log[:L]]) for key in log[0][2]},
+                actions=np.array([row[0][j] for row in log[:L]]).reshape(L, 2),
+                rewards=np.array([row[1][j] for row in log[:L]]), config=config, constants=constants))
+    venv.close()
+    return Episodes(env_id=env_id, seed=seed, ret=out["ret"], length=length, effort=out["effort"],
+                    energy=out["energy"], t=out["t"], x=out["x"], x_before_break=out["x_before_break"],
+                    last_break_time=out["last_break_time"], success=flags["success"], broke=flags["broke"],
+                    budget_exceeded=flags["budget_exceeded"], frequency=float(constants["frequency"]),
+                    constants=constants, config=config, trajectories=trajectories if record else None)
+
+
+def reintegrate(traj: Trajectory, dense_per_beat: int = 64) -> dict[str, Any]:
+    """The episode re-integrated in-wingbeat with ``skimmer.simulate`` (phi = 0, the env's config).
+
+    One run over the whole applied (q, p) schedule from the env's start state (``phi=0``: each env
+    step starts a downstroke; the env's legs, r, frequency and rtol). In the chaotic belt the
+    env's per-step restarts and one continuous run drift apart at round-off level and then
+    exponentially; if the run ends more than 1e-3 H from the env's states and the claw is
+    attached at every wingbeat start (Skim-v0), each wingbeat is instead re-integrated from the
+    env's own state at its start (exact to the integrator tolerance, ``piecewise = True``).
+    ``max_dev_H`` is the largest deviation from the env's states at the wingbeat boundaries.
+    """
+    ph, s = traj.config["physics"], traj.start
+    kw: dict[str, Any] = dict(legs=int(ph["n_legs"]), r=float(ph["r"]), phi=0.0, f=float(ph["frequency"]),
+                              rtol=float(traj.config["solver"]["rtol"]), dense=True, dense_per_beat=dense_per_beat)
+    H = traj.constants["H"]
+    q, p, n = traj.q, traj.p, traj.length
+    y_env = np.asarray(traj.info["y"], dtype=np.float64)
+    tr = skimmer.simulate(q, p, n, y0=s["y"], ydot0=s["ydot"], xdot0=s["xdot"], x0=s["x"], **kw)
+    tr["max_dev_H"] = float(np.max(np.abs(tr["y"][1:] - y_env)) / H)
+    tr["piecewise"] = False
+    starts = traj.states()[:-1]
+    if tr["max_dev_H"] > 1e-3 and all(bool(st["attached"]) for st in starts):
+        f = float(ph["frequency"])
+        parts = [skimmer.simulate(q[k], p[k], 1, y0=st["y"], ydot0=st["ydot"], xdot0=st["xdot"], x0=st["x"], **kw)
+                 for k, st in enumerate(starts)]
+        last = len(parts) - 1  # drop each wingbeat's end sample (the next one's start) but the last's
+        dense = {key: np.concatenate([pt["dense"][key][: None if k == last else -1] for k, pt in enumerate(parts)])
+                 for key in parts[0]["dense"]}
+        dense["t"] = dense["t"] + np.concatenate([np.full(len(pt["dense"]["t"]) - (k != last), k / f)
+                                                  for k, pt in enumerate(parts)])
+        y_end = np.array([pt["y"][-1] for pt in parts])
+        tr = {"dense": dense, "takeoff_times": [k / f + t for k, pt in enumerate(parts) for t in pt["takeoff_times"]],
+              "max_dev_H": float(np.max(np.abs(y_end - y_env)) / H), "piecewise": True}
+    return tr
