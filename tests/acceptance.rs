@@ -57,7 +57,7 @@ fn q_6_5_breaks_in_the_second_downstroke() {
     let t0 = res.takeoff_times[0];
     assert!(t0 > 1.0 / f && t0 < 2.0 / f, "first break at {t0}");
     // The claw is thrown up by the second downstroke (t f in [0.75, 1.25]) and crosses +H just
-    // after it ends (MODEL.md's model gives t f = 1.267).
+    // after it ends (the model of docs/model.md gives t f = 1.267).
     assert!(
         t0 * f > 0.75 && t0 * f < 1.3,
         "first break at t f = {}",

@@ -1,4 +1,4 @@
-//! Every force function of `src/forces.rs` against MODEL.md's check values and its branch rules.
+//! Every force function of `src/model/forces.rs` against the check values of docs/model.md#check-values and its branch rules.
 
 use skimmer::model::forces::{
     self, air_drag, capillary_wave_drag, capillary_wave_drag_branch, gravity, max_capillary_force,
@@ -96,7 +96,7 @@ fn drags_at_0_3_m_per_s() {
     let c = capillary_wave_drag(&m, 0.3);
     assert_close("A_x(0.3)", a, 6.1e-6, 0.01);
     assert_close("C_x(0.3)", c, 36.1e-6, 0.01);
-    // ≈ 7× the airborne drag (MODEL.md: "C_x ≈ 36.1 µN (≈ 7× airborne drag)"; 5.9× exactly).
+    // ≈ 7× the airborne drag (the specification says "C_x ≈ 36.1 µN (≈ 7× airborne drag)"; 5.9× exactly; docs/model.md#check-values).
     assert!(c / a > 5.5 && c / a < 7.5, "C_x/A_x = {}", c / a);
     // Air drag is independent of the legs; wave drag scales with them.
     let m2 = model(2, Meniscus::Literal, false);

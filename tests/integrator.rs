@@ -501,7 +501,7 @@ fn fast_landing_on_minus_h_chatters_with_decaying_bounces() {
     for &y in &res.y {
         assert!(y <= -0.9 * h + 1e-12 && y > -1.1 * h, "y/H = {}", y / h);
     }
-    // Still bouncing after 50 wingbeats (documents the chatter MODEL.md describes).
+    // Still bouncing after 50 wingbeats (documents the chatter of docs/model.md#sliding).
     assert!(res.ydot[40..].iter().any(|&v| v != 0.0));
     eprintln!(
         "from -0.9H: {} events in 50 wingbeats, final y/H = {}, ydot = {} m/s",

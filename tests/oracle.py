@@ -1,6 +1,6 @@
 """An independent, slow, pure-Python oracle of skimmer's interfacial-flight model.
 
-Written from ``/work/shared/MODEL.md`` only (the Rust core in ``src/`` was not read), for
+Written from the model specification (``docs/model.md``) only (the Rust core in ``src/`` was not read), for
 cross-checking ``skimmer.simulate`` and the environments in tests.
 
 Integrator: scipy's DOP853 (``scipy.integrate.DOP853``, the stepper that
@@ -9,7 +9,7 @@ Integrator: scipy's DOP853 (``scipy.integrate.DOP853``, the stepper that
 does) makes solve_ivp's brentq return the start time again when the claw comes back within the
 first step, and (b) solve_ivp takes the event state from the dense output, whose error DOP853
 does not control (at rtol 1e-10 that cost ~1e-9 scaled per bounce in the chattering literal
-cases). Every switch of MODEL.md is handled by restarting in the new mode:
+cases). Every switch of the model is handled by restarting in the new mode:
 
 * stroke reversals ``sin(2πft+φ) = 0`` and wingbeat boundaries are known times: the
   integration is split there;
@@ -43,7 +43,7 @@ from scipy.optimize import brentq
 
 __all__ = ["Model", "simulate_oracle", "OracleEnv", "CAPTURE_SPEED"]
 
-CAPTURE_SPEED = 1e-4  # m/s, MODEL.md's capture speed for Filippov sliding
+CAPTURE_SPEED = 1e-4  # m/s, the specification's capture speed for Filippov sliding
 MAX_STEP_PER_PERIOD = 1.0 / 32.0  # largest DOP853 step, in wingbeat periods (see _Sim)
 
 # y branches while attached
@@ -62,7 +62,7 @@ def _sech(z: float) -> float:
 
 
 class Model:
-    """MODEL.md's parameters (defaults: G. nymphaeae) and derived constants."""
+    """The model's parameters (defaults: G. nymphaeae) and derived constants."""
 
     def __init__(self, legs: int = 4, r: float = 0.15, f: float = 116.0, meniscus: str = "literal",
                  wetted: bool = False, **over: float) -> None:
@@ -557,7 +557,7 @@ def simulate_oracle(q: Any, p: Any, n_wingbeats: int, *, legs: int = 4, r: float
                     ydot0: float = 0.0, xdot0: float = 0.0, meniscus: str = "literal",
                     rtol: float = 1e-10, wetted: bool = False,
                     _debug_log: Optional[list] = None) -> dict[str, Any]:
-    """Open-loop run of MODEL.md's model, same conventions and keys as ``skimmer.simulate``."""
+    """Open-loop run of the model, same conventions and keys as ``skimmer.simulate``."""
     n = int(n_wingbeats)
     qa = _sched("q", q, n)
     pa = _sched("p", p, n)

@@ -1,4 +1,4 @@
-"""skimmer's core against an independent pure-Python oracle of MODEL.md (``tests/oracle.py``).
+"""skimmer's core against an independent pure-Python oracle of the model specification (docs/model.md) (``tests/oracle.py``).
 
 (a) the oracle reproduces the public test vectors; (b) ``skimmer.simulate`` agrees with the
 oracle over short horizons (literal and symmetric menisci, 2 and 4 legs, rest and off-rest
@@ -45,7 +45,7 @@ def scaled_errors(a: dict[str, Any], b: dict[str, Any], rows: slice = slice(None
     )
 
 
-# ---- model constants (MODEL.md check values) --------------------------------------------------
+# ---- model constants (docs/model.md#check-values) --------------------------------------------------
 def test_oracle_constants_match_model_md_and_skimmer() -> None:
     m4, m2 = Model(legs=4), Model(legs=2)
     assert m4.H == pytest.approx(259.6e-6, abs=0.05e-6)

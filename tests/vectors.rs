@@ -1,5 +1,5 @@
-//! The public test vectors of `shared/reference/public_vectors.json`: per-wingbeat states from an
-//! independent scipy DOP853 implementation at rtol 1e-12 (MODEL.md, "Test vectors").
+//! The public test vectors of `tests/data/public_vectors.json`: per-wingbeat states from an
+//! independent scipy DOP853 implementation at rtol 1e-12 (docs/model.md#test-vectors).
 
 use skimmer::{simulate, Meniscus, Params, SimSetup, SolverOptions};
 
