@@ -63,7 +63,9 @@ def test_period3_window_is_stable_but_visits_the_saddle_region() -> None:
 def test_optimal_takeoff_frequency_bands(legs: int, target: float) -> None:
     """The minimum-lift take-off frequency (first break, 1 s horizon, coarse grid): the floor
     band holds ≈30 Hz for 2 legs and ≈60 Hz for 4 legs, and not the physiological 116 Hz."""
-    o = an.optimal_takeoff_frequency(legs, q_values=np.round(np.arange(0.95, 1.5, 0.05), 3), f_values=np.arange(10.0, 121.0, 10.0))
+    o = an.optimal_takeoff_frequency(
+        legs, q_values=np.round(np.arange(0.95, 1.5, 0.05), 3), f_values=np.arange(10.0, 121.0, 10.0)
+    )
     fb = o["first_break"]
     assert fb["q_floor"] < 1.2
     assert fb["band_lo"] <= target <= fb["band_hi"], fb["band"]
@@ -124,9 +126,23 @@ def test_figures_quick_write_png_and_json(tmp_path: Path) -> None:
         assert set(row) == {"claim", "paper", "skimmer", "agreement", "command", "note"}
         assert row["claim"] and row["paper"] and row["skimmer"] and row["agreement"] and row["command"]
     claims = " ".join(r["claim"] for r in rows)
-    for key in ("H_claw", "L_max", "2 legs", "4 legs", "air drag equals capillary drag", "c_min", "Period-3", "Chaotic belt",
-                "Frequency minimising the lift needed to take off, 2 legs", "Frequency minimising the lift needed to take off, 4 legs",
-                "oscillation amplitude", "Horizontal displacement", "Mean horizontal speed", "L = 137 µN", "Lyapunov"):
+    for key in (
+        "H_claw",
+        "L_max",
+        "2 legs",
+        "4 legs",
+        "air drag equals capillary drag",
+        "c_min",
+        "Period-3",
+        "Chaotic belt",
+        "Frequency minimising the lift needed to take off, 2 legs",
+        "Frequency minimising the lift needed to take off, 4 legs",
+        "oscillation amplitude",
+        "Horizontal displacement",
+        "Mean horizontal speed",
+        "L = 137 µN",
+        "Lyapunov",
+    ):
         assert key in claims, key
     bif = json.loads((tmp_path / "bifurcation.json").read_text())
     assert bif["benchmark"]["n_q"] >= 40 and bif["summary"]["counts"]["chaotic"] > 0
@@ -136,3 +152,19 @@ def test_single_figure_command(tmp_path: Path) -> None:
     assert figures.main(["drag", "--quick", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "drag.png").exists() and (tmp_path / "drag.json").exists()
     assert not (tmp_path / "table.md").exists()
+
+
+def test_paper_values_are_data_with_one_claim_function_each() -> None:
+    """Every entry of paper_values.toml has a claim function and the fields the table needs."""
+    from skimmer.analysis.claims import CLAIMS
+
+    values = an.paper_values()
+    assert set(values) == set(CLAIMS)
+    for key, e in values.items():
+        assert e["claim"] and e["paper"] and e["source"] and e["command"], key
+
+
+def test_figures_default_out_is_runs_figures(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert figures.main(["drag", "--quick"]) == 0
+    assert (tmp_path / "runs" / "figures" / "drag.json").exists()
