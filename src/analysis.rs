@@ -16,8 +16,8 @@ use crate::error::SimError;
 use crate::integrate::{advance, Quiet, SimState};
 use crate::model::forces::Model;
 use crate::model::state::{Wing, XDOT, Y, YDOT};
-use crate::pool::build_pool;
-use crate::sim::SimSetup;
+use crate::pool::{Cancel, Pool};
+use crate::sim::{check_work, SimSetup};
 
 /// The result for one (q, p).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,9 +44,14 @@ pub fn largest_lyapunov(
     transient: usize,
     beats: usize,
     d0: f64,
+    cancel: &Cancel,
 ) -> Result<Lyapunov, SimError> {
-    setup.params.validate()?;
-    setup.solver.validate()?;
+    setup.validate()?;
+    for (name, v) in [("q", q), ("p", p)] {
+        if !v.is_finite() {
+            return Err(SimError::Input(format!("`{name}` must be finite, got {v}")));
+        }
+    }
     if !(d0.is_finite() && d0 > 0.0) {
         return Err(SimError::Input(format!("d0 must be > 0, got {d0}")));
     }
@@ -73,6 +78,9 @@ pub fn largest_lyapunov(
         )
     };
     for _ in 0..transient {
+        if cancel.is_cancelled() {
+            return Err(SimError::Interrupted);
+        }
         step(&mut a, k)?;
         k += 1;
         if !a.attached() {
@@ -98,6 +106,9 @@ pub fn largest_lyapunov(
     let mut n = 0usize;
     let floor = 1e-12 * d0;
     for _ in 0..beats {
+        if cancel.is_cancelled() {
+            return Err(SimError::Interrupted);
+        }
         step(&mut a, k)?;
         step(&mut b, k)?;
         k += 1;
@@ -144,11 +155,15 @@ pub fn lyapunov_batch(
     beats: usize,
     d0: f64,
     threads: Option<usize>,
+    cancel: &Cancel,
 ) -> Result<Vec<Lyapunov>, SimError> {
-    let pool = build_pool(threads.map(|t| t.max(1))).map_err(SimError::Input)?;
+    // Two trajectories per q, no output arrays: only the work is bounded.
+    check_work(2 * qs.len(), transient + beats)?;
+    let mut pool = Pool::new(threads).map_err(SimError::Input)?;
+    let pool = pool.get().map_err(SimError::Input)?;
     pool.install(|| {
         qs.par_iter()
-            .map(|&q| largest_lyapunov(setup, q, p, transient, beats, d0))
+            .map(|&q| largest_lyapunov(setup, q, p, transient, beats, d0, cancel))
             .collect()
     })
 }

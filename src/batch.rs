@@ -9,10 +9,10 @@ use crate::env::config::TaskConfig;
 use crate::env::environment::{Env, StartState};
 use crate::env::info::StepInfo;
 use crate::env::obs::OBS_DIM;
-use crate::env::snapshot::Phase;
+use crate::env::snapshot::{EnvSnapshot, Phase};
 use crate::env::task::Task;
 use crate::error::{ConfigError, SimError};
-use crate::pool::{available_threads, build_pool};
+use crate::pool::{available_threads, Pool, MAX_THREADS};
 
 /// What happens to an env whose episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,12 +64,34 @@ pub struct Record {
     pub final_info: StepInfo,
 }
 
+/// The most envs one batch may hold (each is a few hundred bytes; more would be a typo).
+pub const MAX_ENVS: usize = 1 << 20;
+
 /// A batch of envs.
 pub struct BatchEnv<T: Task> {
     envs: Vec<Env<T>>,
-    pool: rayon::ThreadPool,
-    autoreset: AutoReset,
     records: Vec<Record>,
+    /// Second buffers of the same length: a step or reset writes here and swaps them in only if
+    /// every env succeeded, so a failure leaves the whole batch as it was (and costs no
+    /// allocation).
+    staged: Vec<Env<T>>,
+    staged_records: Vec<Record>,
+    pool: Pool,
+    autoreset: AutoReset,
+}
+
+/// A vector of `n` copies of `v`, or an error (not an abort) when memory runs out.
+fn filled<V: Clone>(what: &str, n: usize, v: V) -> Result<Vec<V>, ConfigError> {
+    let mut out = Vec::new();
+    out.try_reserve_exact(n).map_err(|_| {
+        ConfigError::invalid(
+            "n_envs",
+            n,
+            &format!("cannot allocate {what} for {n} envs (out of memory)"),
+        )
+    })?;
+    out.resize(n, v);
+    Ok(out)
 }
 
 impl<T: Task> BatchEnv<T> {
@@ -80,21 +102,33 @@ impl<T: Task> BatchEnv<T> {
         threads: Option<usize>,
         autoreset: AutoReset,
     ) -> Result<Self, ConfigError> {
-        if n == 0 {
-            return Err(ConfigError::invalid("n_envs", 0, "must be >= 1"));
+        if n == 0 || n > MAX_ENVS {
+            return Err(ConfigError::invalid(
+                "n_envs",
+                n,
+                &format!("must lie in [1, {MAX_ENVS}]"),
+            ));
         }
-        if threads == Some(0) {
-            return Err(ConfigError::invalid("threads", 0, "must be >= 1"));
+        if let Some(t) = threads {
+            if t == 0 || t > MAX_THREADS {
+                return Err(ConfigError::invalid(
+                    "threads",
+                    t,
+                    &format!("must lie in [1, {MAX_THREADS}]"),
+                ));
+            }
         }
         let env = Env::new(cfg)?;
-        let pool = build_pool(threads).map_err(|e| {
+        let pool = Pool::new(threads).map_err(|e| {
             ConfigError::invalid("threads", threads.unwrap_or_else(available_threads), &e)
         })?;
         Ok(BatchEnv {
-            envs: vec![env; n],
+            envs: filled("the envs", n, env.clone())?,
+            staged: filled("the envs", n, env)?,
+            records: filled("the records", n, Record::default())?,
+            staged_records: filled("the records", n, Record::default())?,
             pool,
             autoreset,
-            records: vec![Record::default(); n],
         })
     }
 
@@ -105,7 +139,7 @@ impl<T: Task> BatchEnv<T> {
         self.envs.is_empty()
     }
     pub fn threads(&self) -> usize {
-        self.pool.current_num_threads()
+        self.pool.threads()
     }
     pub fn autoreset(&self) -> AutoReset {
         self.autoreset
@@ -113,17 +147,73 @@ impl<T: Task> BatchEnv<T> {
     pub fn envs(&self) -> &[Env<T>] {
         &self.envs
     }
-    pub fn envs_mut(&mut self) -> &mut [Env<T>] {
-        &mut self.envs
-    }
     /// The records of the last `step` / `reset`.
     pub fn records(&self) -> &[Record] {
         &self.records
     }
 
+    /// Restores every env from `snaps` (one per env); each is checked against its env first, and
+    /// on any error no env changes.
+    pub fn restore(&mut self, snaps: &[EnvSnapshot]) -> Result<(), SimError> {
+        if snaps.len() != self.envs.len() {
+            return Err(SimError::Input(format!(
+                "{} states for {} envs",
+                snaps.len(),
+                self.envs.len()
+            )));
+        }
+        for (i, (env, s)) in self.envs.iter().zip(snaps).enumerate() {
+            env.check_snapshot(s)
+                .map_err(|e| SimError::Input(format!("state {i}: {e}")))?;
+        }
+        for (env, s) in self.envs.iter_mut().zip(snaps) {
+            env.restore(s)?;
+        }
+        Ok(())
+    }
+
     /// A chunk size that gives each worker several pieces (the envs' costs differ: chaos).
     fn chunk(&self) -> usize {
         self.envs.len().div_ceil(self.threads() * 4).max(1)
+    }
+
+    /// Runs `f` on every (env, record) pair of the staged copies, in parallel chunks (or inline
+    /// on one worker), then swaps the copies in if every call succeeded.
+    fn transact(
+        &mut self,
+        f: impl Fn(usize, &mut Env<T>, &mut Record) -> Result<(), SimError> + Sync,
+    ) -> Result<(), SimError> {
+        self.staged.clone_from_slice(&self.envs);
+        let n = self.envs.len();
+        let chunk = self.chunk();
+        let run = |c: usize, envs: &mut [Env<T>], recs: &mut [Record]| -> Result<(), SimError> {
+            for (j, (env, rec)) in envs.iter_mut().zip(recs.iter_mut()).enumerate() {
+                f(c * chunk + j, env, rec)?;
+            }
+            Ok(())
+        };
+        if self.threads() == 1 || n == 1 {
+            // Handing work to a pool thread costs a wake-up (~10 µs); on one worker, or for one
+            // env, stepping on the caller's thread gives the same results sooner.
+            run(0, &mut self.staged, &mut self.staged_records)?;
+        } else {
+            let (staged, recs) = (&mut self.staged, &mut self.staged_records);
+            let pool = self.pool.get().map_err(SimError::Input)?;
+            let results: Vec<Result<(), SimError>> = pool.install(|| {
+                staged
+                    .par_chunks_mut(chunk)
+                    .zip(recs.par_chunks_mut(chunk))
+                    .enumerate()
+                    .map(|(c, (envs, recs))| run(c, envs, recs))
+                    .collect()
+            });
+            for r in results {
+                r?;
+            }
+        }
+        std::mem::swap(&mut self.envs, &mut self.staged);
+        std::mem::swap(&mut self.records, &mut self.staged_records);
+        Ok(())
     }
 
     /// Resets every env: env i is seeded `seed + i` (wrapping), or continues its stream when
@@ -143,37 +233,17 @@ impl<T: Task> BatchEnv<T> {
                 )));
             }
         }
-        // Work on copies, so a failure (one impossible start) changes neither envs nor records.
-        let mut fresh = self.envs.clone();
-        let mut records = self.records.clone();
-        let chunk = self.chunk();
-        let results: Vec<Result<(), SimError>> = self.pool.install(|| {
-            fresh
-                .par_chunks_mut(chunk)
-                .zip(records.par_chunks_mut(chunk))
-                .enumerate()
-                .map(|(c, (envs, recs))| {
-                    for (j, (env, rec)) in envs.iter_mut().zip(recs.iter_mut()).enumerate() {
-                        let i = c * chunk + j;
-                        let start = starts.map_or(StartState::default(), |s| s[i]);
-                        let obs = env.reset(seed.map(|s| s.wrapping_add(i as u64)), &start)?;
-                        *rec = Record {
-                            obs,
-                            reset: true,
-                            info: env.reset_info(),
-                            ..Default::default()
-                        };
-                    }
-                    Ok(())
-                })
-                .collect()
-        });
-        for r in results {
-            r?;
-        }
-        self.envs = fresh;
-        self.records = records;
-        Ok(())
+        self.transact(|i, env, rec| {
+            let start = starts.map_or(StartState::default(), |s| s[i]);
+            let obs = env.reset(seed.map(|s| s.wrapping_add(i as u64)), &start)?;
+            *rec = Record {
+                obs,
+                reset: true,
+                info: env.reset_info(),
+                ..Default::default()
+            };
+            Ok(())
+        })
     }
 
     /// Steps every env with its row of `actions` (length 2·N, row-major). Bad actions (NaN,
@@ -211,32 +281,11 @@ impl<T: Task> BatchEnv<T> {
                 _ => {}
             }
         }
-        let chunk = self.chunk();
         let mode = self.autoreset;
-        let run =
-            |envs: &mut [Env<T>], recs: &mut [Record], acts: &[f64]| -> Result<(), SimError> {
-                for ((env, rec), a) in envs.iter_mut().zip(recs.iter_mut()).zip(acts.chunks(2)) {
-                    *rec = step_one(env, [a[0], a[1]], mode)?;
-                }
-                Ok(())
-            };
-        if self.threads() == 1 || n == 1 {
-            // Handing work to a pool thread costs a wake-up (~10 µs); on one worker, or for one
-            // env, stepping on the caller's thread gives the same results sooner.
-            return run(&mut self.envs, &mut self.records, actions);
-        }
-        let results: Vec<Result<(), SimError>> = self.pool.install(|| {
-            self.envs
-                .par_chunks_mut(chunk)
-                .zip(self.records.par_chunks_mut(chunk))
-                .zip(actions.par_chunks(2 * chunk))
-                .map(|((envs, recs), acts)| run(envs, recs, acts))
-                .collect()
-        });
-        for r in results {
-            r?;
-        }
-        Ok(())
+        self.transact(|i, env, rec| {
+            *rec = step_one(env, [actions[2 * i], actions[2 * i + 1]], mode)?;
+            Ok(())
+        })
     }
 }
 

@@ -50,4 +50,10 @@ pub enum SimError {
     NonFinite { t: f64 },
     #[error("{0}")]
     State(String),
+    /// The call would need more memory or work than the documented limits allow.
+    #[error("too large: {0}")]
+    TooLarge(String),
+    /// Stopped on request (Ctrl-C in Python) before it finished.
+    #[error("interrupted")]
+    Interrupted,
 }

@@ -11,7 +11,7 @@ use crate::model::contact::{Mode, Transition};
 use crate::model::forces::Model;
 use crate::model::params::Params;
 use crate::model::state::{Wing, WORK, X, XDOT, Y, YDOT};
-use crate::pool::build_pool;
+use crate::pool::{Cancel, Pool};
 
 /// Initial condition and forcing phase of an open-loop run.
 #[derive(Debug, Clone, PartialEq)]
@@ -185,11 +185,85 @@ impl Observer for Recorder<'_> {
     }
 }
 
+/// The largest |φ| accepted (rad): any phase is one in [0, 2π); far larger values lose the
+/// precision of 2πft + φ and make the stroke reversals unresolvable.
+pub const MAX_PHI: f64 = 1e4;
+/// The most output one call may produce (bytes); more is refused up front.
+pub const MAX_OUTPUT_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
+/// The most wingbeats one call may integrate (all rows and twins together).
+pub const MAX_WINGBEATS: f64 = 2e9;
+
+/// Output bytes of one run of `n` wingbeats: 7 per-wingbeat arrays of n + 1 values, and
+/// `dense_per_beat` dense samples of 6 arrays per wingbeat.
+pub fn output_bytes(n: usize, dense_per_beat: u32) -> f64 {
+    (n as f64 + 1.0) * 7.0 * 8.0 + n as f64 * dense_per_beat as f64 * (5.0 * 8.0 + 1.0)
+}
+
+/// Refuses a call whose output or work exceeds the limits, with the estimate in the message.
+pub fn check_size(runs: usize, n: usize, dense_per_beat: u32) -> Result<(), SimError> {
+    let bytes = runs as f64 * output_bytes(n, dense_per_beat);
+    if bytes > MAX_OUTPUT_BYTES {
+        return Err(SimError::TooLarge(format!(
+            "{runs} run(s) of {n} wingbeats{} would return about {:.1} GB (the limit is {:.0} GB); \
+             simulate in pieces (the final state of one piece is the start of the next)",
+            if dense_per_beat > 0 { format!(" at {dense_per_beat} dense samples per wingbeat") } else { String::new() },
+            bytes / 1e9,
+            MAX_OUTPUT_BYTES / 1e9
+        )));
+    }
+    check_work(runs, n)
+}
+
+/// Refuses a call that would integrate more than [`MAX_WINGBEATS`] wingbeats in all.
+pub fn check_work(runs: usize, n: usize) -> Result<(), SimError> {
+    let beats = runs as f64 * n as f64;
+    if beats > MAX_WINGBEATS {
+        return Err(SimError::TooLarge(format!(
+            "{beats:e} wingbeats in one call (the limit is {MAX_WINGBEATS:e})"
+        )));
+    }
+    Ok(())
+}
+
+impl SimSetup {
+    /// Checks the parameters, the solver, the phase and the start.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.params.validate()?;
+        self.solver.validate()?;
+        if !(self.phi.is_finite() && self.phi.abs() <= MAX_PHI) {
+            return Err(SimError::Input(format!(
+                "`phi` must be a finite phase with |phi| <= {MAX_PHI:e} rad, got {:?}",
+                self.phi
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A vector with room for `n` values, or [`SimError::TooLarge`] instead of an abort.
+fn with_capacity<V>(n: usize) -> Result<Vec<V>, SimError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| SimError::TooLarge(format!("cannot allocate {n} output values")))?;
+    Ok(v)
+}
+
 /// Integrates `n` wingbeats with lift amplitude `q[k]·m g` and thrust ratio `p[k]` over
 /// wingbeat k, `t ∈ [k/f, (k+1)/f)`. `q` and `p` have length 1 (held) or `n`.
 pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimResult, SimError> {
-    setup.params.validate()?;
-    setup.solver.validate()?;
+    simulate_until(setup, q, p, n, &Cancel::new())
+}
+
+/// [`simulate`], stopping with [`SimError::Interrupted`] at the next wingbeat once `cancel` is set.
+pub fn simulate_until(
+    setup: &SimSetup,
+    q: &[f64],
+    p: &[f64],
+    n: usize,
+    cancel: &Cancel,
+) -> Result<SimResult, SimError> {
+    setup.validate()?;
+    check_size(1, n, setup.dense_per_beat)?;
     for (name, v) in [("q", q), ("p", p)] {
         if v.len() != 1 && v.len() != n {
             return Err(SimError::Input(format!(
@@ -202,12 +276,6 @@ pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimR
                 "`{name}` must be finite, got {bad}"
             )));
         }
-    }
-    if !setup.phi.is_finite() {
-        return Err(SimError::Input(format!(
-            "`phi` must be finite, got {}",
-            setup.phi
-        )));
     }
     let m = Model::new(setup.params.clone());
     // An empty schedule (n = 0) has no wingbeat: classify the start with no lift.
@@ -227,8 +295,29 @@ pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimR
     let xy = [setup.x0, setup.xdot0, y0, setup.ydot0];
     let mut st = SimState::new(&m, &first, 0.0, xy, true)?;
 
-    let mut res = SimResult::default();
-    let mut dense = (setup.dense_per_beat > 0).then(Dense::default);
+    let mut res = SimResult {
+        t: with_capacity(n + 1)?,
+        x: with_capacity(n + 1)?,
+        xdot: with_capacity(n + 1)?,
+        y: with_capacity(n + 1)?,
+        ydot: with_capacity(n + 1)?,
+        attached: with_capacity(n + 1)?,
+        wing_work: with_capacity(n + 1)?,
+        ..Default::default()
+    };
+    let samples = n * setup.dense_per_beat as usize + 1;
+    let mut dense = if setup.dense_per_beat > 0 {
+        Some(Dense {
+            t: with_capacity(samples)?,
+            x: with_capacity(samples)?,
+            xdot: with_capacity(samples)?,
+            y: with_capacity(samples)?,
+            ydot: with_capacity(samples)?,
+            attached: with_capacity(samples)?,
+        })
+    } else {
+        None
+    };
     let dt = m.period() / setup.dense_per_beat.max(1) as f64;
     let push = |res: &mut SimResult, st: &SimState| {
         res.t.push(st.t);
@@ -251,6 +340,9 @@ pub fn simulate(setup: &SimSetup, q: &[f64], p: &[f64], n: usize) -> Result<SimR
             next: 0,
         };
         for k in 0..n {
+            if cancel.is_cancelled() {
+                return Err(SimError::Interrupted);
+            }
             let wing = wing_k(k);
             let t_end = (k + 1) as f64 / m.params.frequency;
             let s = advance(&m, &setup.solver, &wing, &mut st, t_end, &mut rec)?;
@@ -286,9 +378,13 @@ pub fn simulate_batch(
     rows: &[Row],
     n: usize,
     threads: Option<usize>,
+    cancel: &Cancel,
 ) -> Result<Vec<Result<SimResult, SimError>>, SimError> {
     use rayon::prelude::*;
-    let pool = build_pool(threads.map(|t| t.max(1))).map_err(SimError::Input)?;
+    base.validate()?;
+    check_size(rows.len(), n, base.dense_per_beat)?;
+    let mut pool = Pool::new(threads).map_err(SimError::Input)?;
+    let pool = pool.get().map_err(SimError::Input)?;
     Ok(pool.install(|| {
         rows.par_iter()
             .map(|row| {
@@ -305,7 +401,7 @@ pub fn simulate_batch(
                 if let Some(phi) = row.phi {
                     setup.phi = phi;
                 }
-                simulate(&setup, &row.q, &row.p, n)
+                simulate_until(&setup, &row.q, &row.p, n, cancel)
             })
             .collect()
     }))

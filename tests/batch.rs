@@ -393,9 +393,9 @@ fn disabled_mode_refuses_to_step_an_ended_env() {
     // running envs do not move.
     b.reset(Some(SEED), None).unwrap();
     b.step(&act).unwrap();
-    let mut s = b.envs()[1].snapshot();
-    s.phase = Phase::Ended;
-    b.envs_mut()[1].restore(&s);
+    let mut snaps: Vec<EnvSnapshot> = b.envs().iter().map(|e| e.snapshot()).collect();
+    snaps[1].phase = Phase::Ended;
+    b.restore(&snaps).unwrap();
     let before = snaps_fp(&b);
     let err = b.step(&act).unwrap_err();
     assert!(err.to_string().contains("env 1"), "{err}");

@@ -18,10 +18,15 @@ def _schedule(name: str, v: ArrayLike, n: int) -> np.ndarray:
     return np.ascontiguousarray(a)
 
 
-def _n_wingbeats(n: Any) -> int:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"n_wingbeats must be a non-negative integer, got {n!r}")
+def _count(name: str, n: Any, minimum: int = 0) -> int:
+    """An integer argument (not a bool, not a float that would be truncated) >= ``minimum``."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {n!r}")
     return int(n)
+
+
+def _n_wingbeats(n: Any) -> int:
+    return _count("n_wingbeats", n)
 
 
 def simulate(
@@ -64,6 +69,8 @@ def simulate(
     n = _n_wingbeats(n_wingbeats)
     qa = _schedule("q", q, n)
     pa = _schedule("p", p, n)
+    if dense_per_beat is not None:
+        dense_per_beat = _count("dense_per_beat", dense_per_beat, minimum=1)
     args = _setup_args(legs=legs, r=r, f=f, phi=phi, meniscus=meniscus, rtol=rtol, wetted=wetted)
     return _core.simulate(
         qa, pa, n, args, params, None if y0 is None else float(y0), float(ydot0), float(xdot0), float(x0),
@@ -184,6 +191,6 @@ def lyapunov(
     qa = np.ascontiguousarray(np.atleast_1d(np.asarray(q, dtype=np.float64)))
     args = _setup_args(legs=legs, r=r, f=f, phi=phi, meniscus=meniscus, rtol=rtol, wetted=wetted)
     return _core.lyapunov(
-        qa, float(p), _n_wingbeats(transient), _n_wingbeats(beats), float(d0), threads, args, params,
+        qa, float(p), _count("transient", transient), _count("beats", beats), float(d0), threads, args, params,
         None if y0 is None else float(y0),
     )

@@ -11,7 +11,7 @@ use crate::env::task::Task;
 use crate::error::{ConfigError, SimError};
 use crate::integrate::SolverOptions;
 use crate::model::forces::Model;
-use crate::model::params::{merge_known, Params};
+use crate::model::params::{check_in, merge_known, Params};
 
 /// Lift and thrust limits; actions in [-1, 1] map linearly onto them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -27,19 +27,19 @@ pub struct ActionLimits {
     pub force_max: f64,
 }
 
+/// The largest lift amplitude, thrust ratio and total force (q in units of m g) an action
+/// range may reach: far beyond any insect, finite so rewards and efforts stay finite.
+pub const MAX_Q: f64 = 100.0;
+pub const MAX_P: f64 = 100.0;
+pub const MAX_FORCE: f64 = 1000.0;
+
 impl ActionLimits {
     pub fn validate(&self) -> Result<(), ConfigError> {
-        for (k, v) in [
-            ("q_min", self.q_min),
-            ("q_max", self.q_max),
-            ("p_min", self.p_min),
-            ("p_max", self.p_max),
-            ("force_max", self.force_max),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(ConfigError::invalid(k, v, "must be a finite number >= 0"));
-            }
-        }
+        check_in("q_min", self.q_min, 0.0, MAX_Q)?;
+        check_in("q_max", self.q_max, 0.0, MAX_Q)?;
+        check_in("p_min", self.p_min, 0.0, MAX_P)?;
+        check_in("p_max", self.p_max, 0.0, MAX_P)?;
+        check_in("force_max", self.force_max, 0.0, MAX_FORCE)?;
         if self.q_max < self.q_min {
             return Err(ConfigError::invalid(
                 "q_max",

@@ -13,7 +13,7 @@ use crate::env::snapshot::{EnvSnapshot, Phase};
 use crate::env::task::{BeatSummary, Task};
 use crate::error::{ConfigError, SimError};
 use crate::integrate::{advance, Observer, SimState};
-use crate::model::contact::{Mode, Transition};
+use crate::model::contact::{self, Mode, Transition};
 use crate::model::forces::Model;
 use crate::model::state::{Wing, WORK, X, XDOT, Y, YDOT};
 
@@ -72,7 +72,25 @@ pub struct Env<T: Task> {
     phase: Phase,
     last_break: Option<f64>,
     last_reattach: Option<f64>,
+    /// [`fingerprint`] of the resolved config: a state carries it, so it restores only here.
+    fingerprint: u64,
 }
+
+/// FNV-1a (64 bit) of a config's TOML text: the same in every process and on every machine.
+pub fn fingerprint(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// How far from its region (in units of H) a stored height may lie and still count as in it.
+const REGION_SLACK: f64 = 1e-6;
+
+/// Bounds of an explicit start (docs/model.md#env): far outside them the model has nothing to
+/// say, and a large x would lose the distance reward to rounding.
+pub const START_Y_LIMIT_H: f64 = 100.0;
+pub const START_SPEED_LIMIT: f64 = 100.0;
+pub const START_X_LIMIT_M: f64 = 1000.0;
 
 impl<T: Task> Env<T> {
     pub fn new(cfg: TaskConfig<T>) -> Result<Self, ConfigError> {
@@ -93,7 +111,9 @@ impl<T: Task> Env<T> {
             phase: Phase::NeedsReset,
             last_break: None,
             last_reattach: None,
+            fingerprint: 0,
         };
+        env.fingerprint = fingerprint(&env.cfg.to_toml_string());
         // Until the first reset the claw sits at rest, attached.
         let rest = [0.0, 0.0, env.model.rest_height(), 0.0];
         env.sim = SimState::new(&env.model, &env.idle_wing(), 0.0, rest, true)
@@ -154,6 +174,18 @@ impl<T: Task> Env<T> {
                 "start y = {y} m is above the meniscus height H = {} m",
                 m.h_max
             )));
+        }
+        for (name, v, limit, unit) in [
+            ("y", y, START_Y_LIMIT_H * m.h_max, "100 H"),
+            ("ydot", ydot, START_SPEED_LIMIT * m.ydot_scale(), "100 (2 pi f H)"),
+            ("xdot", xdot, START_SPEED_LIMIT * m.params.c_min, "100 c_min"),
+            ("x", x, START_X_LIMIT_M, "1000 m"),
+        ] {
+            if !(v.abs() <= limit) {
+                return Err(SimError::Input(format!(
+                    "start {name} = {v:?} is outside [-{limit:e}, {limit:e}] (|{name}| <= {unit})"
+                )));
+            }
         }
         let sim = SimState::new(m, &self.idle_wing(), 0.0, [x, xdot, y, ydot], true)?;
         self.sim = sim;
@@ -293,6 +325,7 @@ impl<T: Task> Env<T> {
     /// Everything needed to replay the env exactly from here.
     pub fn snapshot(&self) -> EnvSnapshot {
         EnvSnapshot {
+            fingerprint: self.fingerprint,
             sim: self.sim,
             rng: self.rng.clone(),
             beat: self.beat,
@@ -302,13 +335,66 @@ impl<T: Task> Env<T> {
         }
     }
 
-    /// Restores a [`Env::snapshot`].
-    pub fn restore(&mut self, s: &EnvSnapshot) {
+    /// Whether `s` is a state this env could have produced: the same config (fingerprint), a
+    /// time on the wingbeat grid of its beat counter, a mode that matches the height, events in
+    /// the past. An error names what is off.
+    pub fn check_snapshot(&self, s: &EnvSnapshot) -> Result<(), SimError> {
+        let bad = |why: String| Err(SimError::Input(format!("impossible env state: {why}")));
+        if s.fingerprint != self.fingerprint {
+            return bad(format!(
+                "it comes from an env with another config (fingerprint {:016x}, this env's {:016x}: \
+                 a different task, physics, solver or action setting)",
+                s.fingerprint, self.fingerprint
+            ));
+        }
+        let m = &self.model;
+        let period = m.period();
+        let (t, beat) = (s.sim.t, s.beat);
+        let horizon = self.cfg.task.horizon();
+        let on_grid = |b: u64| t == b as f64 * period;
+        match s.phase {
+            Phase::NeedsReset if beat != 0 || t != 0.0 => {
+                return bad(format!("before any reset, but t = {t} s and beat = {beat}"))
+            }
+            Phase::Running if beat >= horizon || !on_grid(beat) => {
+                return bad(format!(
+                    "running at beat {beat} (horizon {horizon}) with t = {t} s (expected beat / f)"
+                ))
+            }
+            Phase::Ended if beat == 0 || beat > horizon || !(on_grid(beat) || on_grid(beat - 1)) => {
+                return bad(format!("ended at beat {beat} (horizon {horizon}) with t = {t} s"))
+            }
+            _ => {}
+        }
+        if let Err(why) = contact::consistent(m, s.sim.mode, &s.sim.u, REGION_SLACK) {
+            return bad(why);
+        }
+        let (c, xdot) = (m.params.c_min, s.sim.u[XDOT].abs());
+        if (s.sim.fast && xdot < c * (1.0 - REGION_SLACK)) || (!s.sim.fast && xdot > c * (1.0 + REGION_SLACK)) {
+            return bad(format!("|xdot| = {xdot} m/s does not match the wave-drag branch flag"));
+        }
+        if !(s.sim.h >= 0.0 && s.sim.h <= 100.0 * period) {
+            return bad(format!("step-size suggestion h = {} s", s.sim.h));
+        }
+        for (name, v) in [("last break", s.last_break), ("last re-attachment", s.last_reattach)] {
+            if let Some(te) = v {
+                if !(te >= 0.0 && te <= t) || s.phase == Phase::NeedsReset {
+                    return bad(format!("{name} at t = {te} s, but the state is at t = {t} s"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Restores a [`Env::snapshot`] after [`Env::check_snapshot`]; on error nothing changes.
+    pub fn restore(&mut self, s: &EnvSnapshot) -> Result<(), SimError> {
+        self.check_snapshot(s)?;
         self.sim = s.sim;
         self.rng = s.rng.clone();
         self.beat = s.beat;
         self.phase = s.phase;
         self.last_break = s.last_break;
         self.last_reattach = s.last_reattach;
+        Ok(())
     }
 }

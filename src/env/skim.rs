@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::env::task::{
-    check_horizon, check_non_negative, check_range, BeatSummary, Outcome, Range, StartRanges,
+    check_horizon, check_non_negative, check_start, BeatSummary, Outcome, Range, StartRanges,
     TaskDef,
 };
 use crate::error::ConfigError;
@@ -43,13 +43,11 @@ ydot = xdot = 0; reset options as Takeoff-v0.
 Episode end: terminated when the meniscus breaks; truncated after horizon (200) wingbeats
 (info[\"success\"] is then true) or on an integrator budget overrun.";
 
-    fn validate(&self, _model: &Model) -> Result<(), ConfigError> {
+    fn validate(&self, model: &Model) -> Result<(), ConfigError> {
         check_horizon(self.horizon)?;
         check_non_negative("break_penalty", self.break_penalty)?;
         check_non_negative("energy_cost", self.energy_cost)?;
-        check_range("start_y", self.start_y)?;
-        check_range("start_ydot", self.start_ydot)?;
-        check_range("start_xdot", self.start_xdot)
+        check_start(model, &TaskDef::start(self))
     }
 
     fn start(&self) -> StartRanges {

@@ -1,9 +1,11 @@
 //! A byte encoding of [`EnvSnapshot`], for pickling and exact replay across processes.
 //!
-//! Layout (little endian): magic `SKS1`, t, the 5 state components and the step suggestion h
+//! Layout (little endian): magic `SKS2`, the config fingerprint (u64), t, the 5 state components and the step suggestion h
 //! (f64), mode code (u8) and fast flag (u8), beat (u64), phase (u8), last break and last
 //! re-attachment (f64, NaN = none), then the ChaCha8 stream: seed (32 bytes), stream (u64) and
-//! word position (u128). Nothing else is needed for the next steps to be bit-identical.
+//! word position (u128). Nothing else is needed for the next steps to be bit-identical;
+//! [`crate::env::Env::check_snapshot`] decides whether a decoded state is one its env could have
+//! produced.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -24,6 +26,8 @@ pub enum Phase {
 /// The whole restorable state of an env (for exact replay).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EnvSnapshot {
+    /// The fingerprint of the config of the env it came from (it restores only into such an env).
+    pub fingerprint: u64,
     pub sim: SimState,
     pub rng: ChaCha8Rng,
     pub beat: u64,
@@ -32,9 +36,9 @@ pub struct EnvSnapshot {
     pub last_reattach: Option<f64>,
 }
 
-const MAGIC: &[u8; 4] = b"SKS1";
+const MAGIC: &[u8; 4] = b"SKS2";
 /// Encoded length in bytes.
-pub const LEN: usize = 4 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32 + 8 + 16;
+pub const LEN: usize = 4 + 8 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32 + 8 + 16;
 
 fn mode_code(m: Mode) -> u8 {
     match m {
@@ -65,6 +69,7 @@ impl EnvSnapshot {
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut b = Vec::with_capacity(LEN);
         b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&self.fingerprint.to_le_bytes());
         b.extend_from_slice(&self.sim.t.to_le_bytes());
         for v in self.sim.u {
             b.extend_from_slice(&v.to_le_bytes());
@@ -88,10 +93,14 @@ impl EnvSnapshot {
 
     pub fn from_bytes(b: &[u8]) -> Result<Self, SimError> {
         let bad = |why: &str| SimError::Input(format!("not a skimmer env state: {why}"));
-        if b.len() != LEN || &b[..4] != MAGIC {
-            return Err(bad("wrong length or magic"));
+        if b.starts_with(b"SKS1") {
+            return Err(bad("a state of an older skimmer version (SKS1, no config fingerprint)"));
         }
-        let mut at = 4;
+        if b.len() != LEN || &b[..4] != MAGIC {
+            return Err(bad(&format!("expected {LEN} bytes starting with SKS2, got {} bytes", b.len())));
+        }
+        let fingerprint = u64::from_le_bytes(b[4..12].try_into().expect("8 bytes"));
+        let mut at = 12;
         let mut f64_ = || {
             let v = f64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
             at += 8;
@@ -131,6 +140,7 @@ impl EnvSnapshot {
         rng.set_stream(stream);
         rng.set_word_pos(word_pos);
         Ok(EnvSnapshot {
+            fingerprint,
             sim: SimState {
                 t,
                 u,

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::env::task::{
-    check_horizon, check_non_negative, check_range, BeatSummary, Outcome, Range, StartRanges,
+    check_horizon, check_non_negative, check_start, BeatSummary, Outcome, Range, StartRanges,
     TaskDef,
 };
 use crate::error::ConfigError;
@@ -53,7 +53,7 @@ Episode end: terminated on success = airborne for success_beats (20) wingbeats a
 meniscus break with no re-landing; truncated after horizon (200) wingbeats or if the integrator
 exceeds its budget (info[\"budget_exceeded\"]).";
 
-    fn validate(&self, _model: &Model) -> Result<(), ConfigError> {
+    fn validate(&self, model: &Model) -> Result<(), ConfigError> {
         check_horizon(self.horizon)?;
         if self.success_beats == 0 {
             return Err(ConfigError::invalid("success_beats", 0, "must be > 0"));
@@ -61,9 +61,7 @@ exceeds its budget (info[\"budget_exceeded\"]).";
         check_non_negative("success_bonus", self.success_bonus)?;
         check_non_negative("beat_cost", self.beat_cost)?;
         check_non_negative("energy_cost", self.energy_cost)?;
-        check_range("start_y", self.start_y)?;
-        check_range("start_ydot", self.start_ydot)?;
-        check_range("start_xdot", self.start_xdot)
+        check_start(model, &TaskDef::start(self))
     }
 
     fn start(&self) -> StartRanges {

@@ -134,22 +134,65 @@ pub fn check_range(field: &str, r: Range) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// A finite number `>= 0`.
+/// The largest reward weight (bonus, cost, penalty) a task accepts: larger ones would only
+/// drown the other terms, and keep every reward far from overflow.
+pub const MAX_REWARD_WEIGHT: f64 = 1e6;
+
+/// The longest episode a task accepts, in wingbeats (24 h at 116 Hz).
+pub const MAX_HORIZON: u64 = 10_000_000;
+
+/// A reward weight in `[0, MAX_REWARD_WEIGHT]`.
 pub fn check_non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
-    if !(v.is_finite() && v >= 0.0) {
+    if !(v.is_finite() && (0.0..=MAX_REWARD_WEIGHT).contains(&v)) {
         return Err(ConfigError::invalid(
             field,
             v,
-            "must be a finite number >= 0",
+            &format!("must lie in [0, {MAX_REWARD_WEIGHT:e}]"),
         ));
     }
     Ok(())
 }
 
-/// A horizon `> 0`.
+/// A horizon in `[1, MAX_HORIZON]`.
 pub fn check_horizon(horizon: u64) -> Result<(), ConfigError> {
-    if horizon == 0 {
-        return Err(ConfigError::invalid("horizon", 0, "must be > 0"));
+    if horizon == 0 || horizon > MAX_HORIZON {
+        return Err(ConfigError::invalid(
+            "horizon",
+            horizon,
+            &format!("must lie in [1, {MAX_HORIZON}]"),
+        ));
+    }
+    Ok(())
+}
+
+/// The start ranges against the physics: every drawn start must be one the model can take —
+/// an attached claw at most at H (the meniscus would have broken above it, unless wetted) and
+/// at least 100 H below the water line; speeds within 100 of their scales.
+pub fn check_start(model: &Model, start: &StartRanges) -> Result<(), ConfigError> {
+    check_range("start_y", start.y)?;
+    check_range("start_ydot", start.ydot)?;
+    check_range("start_xdot", start.xdot)?;
+    let (h, rest) = (model.h_max, model.rest_height());
+    let y_hi = if model.params.wetted { 100.0 * h } else { h };
+    let (lo, hi) = ((-100.0 * h - rest) / h, (y_hi - rest) / h);
+    if start.y[0] < lo || start.y[1] > hi {
+        return Err(ConfigError::invalid(
+            "start_y",
+            format!("[{}, {}]", start.y[0], start.y[1]),
+            &format!(
+                "must lie in [{lo}, {hi}]: y = rest height + H·U(a, b) must stay within [-100 H, {}]",
+                if model.params.wetted { "100 H" } else { "H" }
+            ),
+        ));
+    }
+    for (field, r) in [("start_ydot", start.ydot), ("start_xdot", start.xdot)] {
+        if r[0] < -100.0 || r[1] > 100.0 {
+            return Err(ConfigError::invalid(
+                field,
+                format!("[{}, {}]", r[0], r[1]),
+                "must lie in [-100, 100] (units of 2 pi f H and c_min)",
+            ));
+        }
     }
     Ok(())
 }

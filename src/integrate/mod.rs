@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ConfigError, SimError};
 use crate::model::contact::{self, Level, Mode, Transition};
 use crate::model::forces::{Branch, Model};
+use crate::model::params::check_in;
 use crate::model::rhs::rhs;
 use crate::model::state::{State, Wing, XDOT, Y, YDOT};
 use dopri5::Step;
@@ -29,7 +30,7 @@ pub struct SolverOptions {
     /// component is `rtol` times its scale (1 mm for x, c_min for ẋ, H for y, 2πfH for ẏ).
     pub rtol: f64,
     /// A claw that reaches a switch of S slower than this (m/s), with both sides pushing into
-    /// it, is captured there (Filippov sliding, ẏ := 0) instead of chattering (MODEL.md).
+    /// it, is captured there (Filippov sliding, ẏ := 0) instead of chattering (docs/model.md#sliding).
     pub capture_speed: f64,
     /// Step attempts allowed per wingbeat before the integration gives up.
     pub max_steps_per_beat: u64,
@@ -57,33 +58,26 @@ impl SolverOptions {
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if !(self.rtol.is_finite() && self.rtol >= 1e-14 && self.rtol <= 1e-2) {
-            return Err(ConfigError::invalid(
-                "rtol",
-                self.rtol,
-                "must lie in [1e-14, 1e-2]",
-            ));
-        }
-        if !(self.capture_speed.is_finite() && self.capture_speed >= 0.0) {
-            return Err(ConfigError::invalid(
-                "capture_speed",
-                self.capture_speed,
-                "must be a finite number >= 0",
-            ));
-        }
-        if self.max_steps_per_beat == 0 {
-            return Err(ConfigError::invalid("max_steps_per_beat", 0, "must be > 0"));
-        }
-        if self.max_events_per_beat == 0 {
-            return Err(ConfigError::invalid(
-                "max_events_per_beat",
-                0,
-                "must be > 0",
-            ));
+        check_in("rtol", self.rtol, 1e-14, 1e-2)?;
+        check_in("capture_speed", self.capture_speed, 0.0, 1.0)?;
+        for (field, v) in [
+            ("max_steps_per_beat", self.max_steps_per_beat),
+            ("max_events_per_beat", self.max_events_per_beat),
+        ] {
+            if v == 0 || v > MAX_BUDGET {
+                return Err(ConfigError::invalid(
+                    field,
+                    v,
+                    &format!("must lie in [1, {MAX_BUDGET}]"),
+                ));
+            }
         }
         Ok(())
     }
 }
+
+/// The largest per-wingbeat step or event budget: bounds the work of one wingbeat.
+pub const MAX_BUDGET: u64 = 10_000_000;
 
 /// The complete dynamical state: restoring it restores the future bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,7 +168,13 @@ pub fn next_phase_point(m: &Model, wing: &Wing, t: f64, offset: f64) -> f64 {
     let mut k = (theta / pi).floor() + 1.0;
     let tiny = 8.0 * f64::EPSILON * t.abs().max(m.period());
     let mut tk = (k * pi - wing.phi + offset) / m.omega;
-    while tk <= t + tiny {
+    // Rounding can leave the first candidate at or before t; the next one is half a stroke
+    // later. Bounded: where t or φ is so large that k + 1 == k, no later point is found and
+    // [`advance`] refuses the time instead of looping.
+    for _ in 0..4 {
+        if tk > t + tiny {
+            break;
+        }
         k += 1.0;
         tk = (k * pi - wing.phi + offset) / m.omega;
     }
@@ -229,6 +229,13 @@ pub fn advance<O: Observer>(
 
     while st.t < t_end {
         let t_b = next_phase_point(m, wing, st.t, 0.0).min(t_end);
+        if !(t_b > st.t) {
+            return Err(SimError::Input(format!(
+                "t = {} s with stroke phase {} rad is beyond the resolution of the stroke \
+                 phase (2 pi f t + phi loses its fraction)",
+                st.t, wing.phi
+            )));
+        }
         let down = stroke_is_down(m, wing, st.t, t_b);
         st.mode = contact::recheck_sliding(m, wing, st.mode, st.t, down);
         let mut k1 = rhs(m, wing, st.mode, st.fast, down, st.t, &st.u);

@@ -179,3 +179,39 @@ pub fn recheck_sliding(m: &Model, wing: &Wing, mode: Mode, t: f64, down: bool) -
     }
     mode
 }
+
+/// Whether the continuous state `u` can be in `mode`: a sliding claw sits exactly on its switch
+/// with ẏ = 0; a free one lies on its branch's interval (within `slack`·H); an airborne one at
+/// y ≥ 0; every component finite. The error says what is off.
+pub fn consistent(m: &Model, mode: Mode, u: &State, slack: f64) -> Result<(), String> {
+    if let Some(v) = u.iter().find(|v| !v.is_finite()) {
+        return Err(format!("non-finite state component {v}"));
+    }
+    let (y, ydot) = (u[Y], u[YDOT]);
+    let tol = slack * m.h_max;
+    match mode {
+        Mode::Sliding(level) => {
+            if y != level.height(m) || ydot != 0.0 {
+                return Err(format!(
+                    "sliding on {level:?} (y = {} m) but y = {y} m, ydot = {ydot} m/s",
+                    level.height(m)
+                ));
+            }
+        }
+        Mode::Free(branch) => {
+            let (lo, hi) = branch.interval(m);
+            if !(y >= lo - tol && y <= hi + tol) {
+                return Err(format!("attached on branch {branch:?} [{lo}, {hi}] m but y = {y} m"));
+            }
+            if branch == Branch::Above && !m.params.wetted {
+                return Err("attached above H, but the meniscus is not wetted".into());
+            }
+        }
+        Mode::Airborne => {
+            if y < -tol {
+                return Err(format!("airborne below the water line, y = {y} m"));
+            }
+        }
+    }
+    Ok(())
+}

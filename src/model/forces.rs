@@ -159,7 +159,7 @@ pub fn sech(z: f64) -> f64 {
     2.0 * e / (1.0 + e * e)
 }
 
-/// The branches of the surface-tension law S(y) (MODEL.md), for an attached claw.
+/// The branches of the surface-tension law S(y) (docs/model.md#surface-tension), for an attached claw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Branch {
     /// y < −H: S = +F (contact line slips along the tarsus).

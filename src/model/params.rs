@@ -12,7 +12,7 @@ use crate::error::ConfigError;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Meniscus {
-    /// `S = +F sech((y - H)/R)`: the paper's Eq. S_y read literally (MODEL.md default).
+    /// `S = +F sech((y - H)/R)`: the paper's Eq. S_y read literally (the default; docs/model.md#meniscus-readings).
     Literal,
     /// `S = +F sech((|y| - H)/R)`: mirror image of the upper branch.
     Symmetric,
@@ -74,56 +74,72 @@ impl Default for Params {
     }
 }
 
-fn positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(
-            field,
-            v,
-            "must be a finite number > 0",
-        ))
-    }
-}
+/// The accepted range of every numeric parameter (SI units), wide around the beetle's values
+/// but finite, so that no accepted parameter set can overflow a force, a reward or a time
+/// (docs/model.md#parameters lists them).
+pub const RANGES: [(&str, f64, f64); 15] = [
+    ("mass", 1e-8, 1e-3),
+    ("gravity", 0.1, 100.0),
+    ("sigma", 1e-3, 1.0),
+    ("r_claw", 1e-7, 1e-3),
+    ("capillary_length", 1e-5, 0.1),
+    ("c_min", 1e-3, 10.0),
+    ("rho_water", 1.0, 1e5),
+    ("rho_air", 0.0, 100.0),
+    ("cd_body", 0.0, 100.0),
+    ("body_a", 1e-5, 1.0),
+    ("body_b", 1e-5, 1.0),
+    ("cd_leg", 0.0, 100.0),
+    ("frequency", 1.0, 1e4),
+    ("r", 0.0, 1.0),
+    ("wingtip_speed", 0.0, 1e3),
+];
 
-fn non_negative(field: &'static str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= 0.0 {
+/// `v` is finite and inside `[lo, hi]`.
+pub fn check_in(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
         Err(ConfigError::invalid(
             field,
-            v,
-            "must be a finite number >= 0",
+            format!("{v:?}"),
+            &format!("must be a finite number in [{lo:e}, {hi:e}]"),
         ))
     }
 }
 
 impl Params {
+    fn numeric(&self) -> [f64; 15] {
+        [
+            self.mass,
+            self.gravity,
+            self.sigma,
+            self.r_claw,
+            self.capillary_length,
+            self.c_min,
+            self.rho_water,
+            self.rho_air,
+            self.cd_body,
+            self.body_a,
+            self.body_b,
+            self.cd_leg,
+            self.frequency,
+            self.r,
+            self.wingtip_speed,
+        ]
+    }
+
     /// Checks every field; the error names the first bad field and its value.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("mass", self.mass)?;
-        positive("gravity", self.gravity)?;
-        positive("sigma", self.sigma)?;
-        positive("r_claw", self.r_claw)?;
-        positive("capillary_length", self.capillary_length)?;
-        positive("c_min", self.c_min)?;
-        positive("rho_water", self.rho_water)?;
-        non_negative("rho_air", self.rho_air)?;
-        non_negative("cd_body", self.cd_body)?;
-        positive("body_a", self.body_a)?;
-        positive("body_b", self.body_b)?;
-        non_negative("cd_leg", self.cd_leg)?;
-        positive("frequency", self.frequency)?;
-        non_negative("wingtip_speed", self.wingtip_speed)?;
+        for ((field, lo, hi), v) in RANGES.iter().zip(self.numeric()) {
+            check_in(field, v, *lo, *hi)?;
+        }
         if self.n_legs != 2 && self.n_legs != 4 {
             return Err(ConfigError::invalid(
                 "n_legs",
                 self.n_legs,
                 "must be 2 or 4",
             ));
-        }
-        if !(self.r.is_finite() && (0.0..=1.0).contains(&self.r)) {
-            return Err(ConfigError::invalid("r", self.r, "must lie in [0, 1]"));
         }
         // H = R ln(2κ⁻¹/R) > 0 needs the capillary length to exceed half the claw radius.
         if 2.0 * self.capillary_length <= self.r_claw {

@@ -202,22 +202,16 @@ impl PyBatchEnv {
 
     /// Restores `get_state()`; on a bad state (or count) no env changes.
     fn set_state(&mut self, states: Vec<Vec<u8>>) -> PyResult<()> {
-        if states.len() != self.inner.len() {
-            return Err(PyValueError::new_err(format!(
-                "{} states for {} envs",
-                states.len(),
-                self.inner.len()
-            )));
-        }
         let snaps: Vec<EnvSnapshot> = states
             .iter()
-            .map(|b| EnvSnapshot::from_bytes(b))
+            .enumerate()
+            .map(|(i, b)| {
+                EnvSnapshot::from_bytes(b)
+                    .map_err(|e| crate::error::SimError::Input(format!("state {i}: {e}")))
+            })
             .collect::<Result<_, _>>()
             .map_err(sim_err)?;
-        for (env, s) in self.inner.envs_mut().iter_mut().zip(&snaps) {
-            env.restore(s);
-        }
-        Ok(())
+        self.inner.restore(&snaps).map_err(sim_err)
     }
 
     /// Pickling (and `copy.deepcopy`): config, size, threads, autoreset mode and exact states.

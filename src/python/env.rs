@@ -125,8 +125,7 @@ impl PyEnv {
     /// Restores a `get_state()`: the next steps are bit-identical to the original's.
     fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
         let snap = EnvSnapshot::from_bytes(state).map_err(sim_err)?;
-        self.inner.restore(&snap);
-        Ok(())
+        self.inner.restore(&snap).map_err(sim_err)
     }
 
     /// Pickling (and `copy.deepcopy`): the resolved config and the exact state.

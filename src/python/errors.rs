@@ -1,25 +1,78 @@
 //! The one mapping of core errors (and panics) to Python exceptions.
 
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use std::panic::AssertUnwindSafe;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::error::{ConfigError, SimError};
+use crate::pool::Cancel;
+
+/// The message of a panic payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+fn internal(msg: String) -> PyErr {
+    PyRuntimeError::new_err(format!(
+        "internal error in skimmer's Rust core (please report): {msg}"
+    ))
+}
+
+/// Runs `work` on a helper thread with the GIL released while this (the calling) thread
+/// checks for signals every 50 ms: on Ctrl-C it cancels the work (which stops at its next
+/// wingbeat) and raises the signal's exception (KeyboardInterrupt) at once. For the long
+/// science calls; a panic in `work` becomes a `RuntimeError`.
+pub(crate) fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&Cancel) -> Result<T, SimError> + Send,
+) -> PyResult<T> {
+    let cancel = Cancel::new();
+    let done = AtomicBool::new(false);
+    let caller = std::thread::current();
+    std::thread::scope(|s| {
+        let handle = s.spawn(|| {
+            let r = std::panic::catch_unwind(AssertUnwindSafe(|| work(&cancel)));
+            done.store(true, Ordering::Release);
+            caller.unpark();
+            r
+        });
+        loop {
+            let finished = py.detach(|| {
+                if !done.load(Ordering::Acquire) {
+                    std::thread::park_timeout(Duration::from_millis(50));
+                }
+                done.load(Ordering::Acquire)
+            });
+            if finished {
+                break;
+            }
+            if let Err(e) = py.check_signals() {
+                cancel.cancel();
+                let _ = py.detach(|| handle.join());
+                return Err(e);
+            }
+        }
+        match handle.join() {
+            Ok(Ok(Ok(v))) => Ok(v),
+            Ok(Ok(Err(e))) => Err(sim_err(e)),
+            Ok(Err(payload)) | Err(payload) => Err(internal(panic_message(payload.as_ref()))),
+        }
+    })
+}
 
 /// Runs `f`, turning a Rust panic into a Python `RuntimeError` (pyo3 would raise
 /// `PanicException`, a `BaseException` that `except Exception` does not catch).
 pub(crate) fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+    match std::panic::catch_unwind(AssertUnwindSafe(f)) {
         Ok(r) => r,
-        Err(payload) => {
-            let msg = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            Err(PyRuntimeError::new_err(format!(
-                "internal error in skimmer's Rust core (please report): {msg}"
-            )))
-        }
+        Err(payload) => Err(internal(panic_message(payload.as_ref()))),
     }
 }
 
@@ -34,12 +87,15 @@ pub(crate) fn config_err(e: ConfigError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// Bad input is a `ValueError`; a call out of order or an integrator failure a `RuntimeError`.
+/// Bad input is a `ValueError`, a call too large for memory a `MemoryError`; a call out of
+/// order or an integrator failure a `RuntimeError`.
 pub(crate) fn sim_err(e: SimError) -> PyErr {
     match e {
         SimError::Action(_) | SimError::Input(_) | SimError::Config(_) => {
             PyValueError::new_err(e.to_string())
         }
+        SimError::TooLarge(_) => PyMemoryError::new_err(e.to_string()),
+        SimError::Interrupted => PyKeyboardInterrupt::new_err(e.to_string()),
         _ => PyRuntimeError::new_err(e.to_string()),
     }
 }

@@ -8,11 +8,11 @@ use pyo3::types::{PyDict, PyList};
 
 use super::batch::optional_column;
 use super::convert::{dict_to_table, model_constants, to_python};
-use super::errors::{config_err, guard, sim_err};
+use super::errors::{config_err, interruptible};
 use crate::env::{task_info, TASKS};
 use crate::model::forces::{air_drag, capillary_wave_drag, water_drag};
 use crate::sim::{
-    simulate as core_simulate, simulate_batch as core_simulate_batch, Row, SimDefaults, SimSetup,
+    simulate_batch as core_simulate_batch, simulate_until, Row, SimDefaults, SimSetup,
 };
 use crate::{Model, Params};
 
@@ -58,9 +58,8 @@ fn simulate<'py>(
     }
     let qv = q.as_slice()?.to_vec();
     let pv = p.as_slice()?.to_vec();
-    let res = guard(|| {
-        py.detach(|| core_simulate(&setup, &qv, &pv, n_wingbeats))
-            .map_err(sim_err)
+    let res = interruptible(py, |cancel| {
+        simulate_until(&setup, &qv, &pv, n_wingbeats, cancel)
     })?;
     let d = PyDict::new(py);
     d.set_item("t", res.t.into_pyarray(py))?;
@@ -209,9 +208,8 @@ fn simulate_batch<'py>(
             xdot0: xdot0[i],
         })
         .collect();
-    let results = guard(|| {
-        py.detach(|| core_simulate_batch(&setup, &rows, n_wingbeats, threads))
-            .map_err(sim_err)
+    let results = interruptible(py, |cancel| {
+        core_simulate_batch(&setup, &rows, n_wingbeats, threads, cancel)
     })?;
     let mut out: Vec<crate::sim::SimResult> = Vec::with_capacity(b);
     for (i, res) in results.into_iter().enumerate() {
@@ -267,9 +265,8 @@ fn lyapunov<'py>(
     let mut setup = sim_setup(args, params)?;
     setup.y0 = y0;
     let qs = q.as_slice()?.to_vec();
-    let res = guard(|| {
-        py.detach(|| crate::analysis::lyapunov_batch(&setup, &qs, p, transient, beats, d0, threads))
-            .map_err(sim_err)
+    let res = interruptible(py, |cancel| {
+        crate::analysis::lyapunov_batch(&setup, &qs, p, transient, beats, d0, threads, cancel)
     })?;
     let d = PyDict::new(py);
     d.set_item("q", qs.into_pyarray(py))?;

@@ -1,0 +1,201 @@
+//! Inputs that used to hang, abort, jam a batch or restore an impossible state (the core's side
+//! of the reliability guarantees; the Python side is tests/test_limits.py).
+
+use skimmer::batch::{AutoReset, BatchEnv, MAX_ENVS};
+use skimmer::env::{Env, EnvSnapshot, Phase, StartState};
+use skimmer::model::contact::{Level, Mode};
+use skimmer::pool::{Cancel, Pool};
+use skimmer::sim::{simulate_until, MAX_PHI};
+use skimmer::{simulate, ConfigError, Params, SimError, SimSetup, TaskConfig};
+
+fn over(pairs: &[(&str, toml::Value)]) -> toml::Table {
+    pairs.iter().map(|(k, v)| (k.to_string(), v.clone())).collect()
+}
+
+fn cfg(task: &str, pairs: &[(&str, toml::Value)]) -> TaskConfig {
+    TaskConfig::builtin(task, &over(pairs)).unwrap()
+}
+
+fn running_env(task: &str) -> Env<skimmer::AnyTask> {
+    let mut e = Env::new(cfg(task, &[])).unwrap();
+    e.reset(Some(3), &StartState::default()).unwrap();
+    for _ in 0..5 {
+        e.step([0.4, 0.1]).unwrap();
+    }
+    e
+}
+
+#[track_caller]
+fn rejects(e: &Env<skimmer::AnyTask>, s: &EnvSnapshot, needle: &str) {
+    let err = e.check_snapshot(s).unwrap_err().to_string();
+    assert!(err.contains(needle), "`{err}` does not mention `{needle}`");
+    // The round trip through bytes is rejected the same way.
+    let back = EnvSnapshot::from_bytes(&s.to_bytes()).unwrap();
+    assert!(e.check_snapshot(&back).is_err());
+}
+
+#[test]
+fn huge_phases_and_times_are_refused_not_looped() {
+    let mut setup = SimSetup::new(Params::default());
+    for phi in [3e16, -1e300, MAX_PHI * 1.0001] {
+        setup.phi = phi;
+        let e = simulate(&setup, &[1.0], &[0.0], 1).unwrap_err();
+        assert!(e.to_string().contains("phi"), "{e}");
+    }
+    setup.phi = MAX_PHI; // the largest accepted phase still integrates
+    assert_eq!(simulate(&setup, &[1.0], &[0.0], 3).unwrap().t.len(), 4);
+    // A restored time far off the wingbeat grid (1e17 s) is refused before any step.
+    let e = running_env("takeoff");
+    let mut s = e.snapshot();
+    s.sim.t = 1e17;
+    rejects(&e, &s, "t = ");
+}
+
+#[test]
+fn sizes_are_checked_up_front() {
+    let setup = SimSetup::new(Params::default());
+    let e = simulate(&setup, &[1.5], &[1.0], 1_000_000_000).unwrap_err();
+    assert!(matches!(e, SimError::TooLarge(_)), "{e}");
+    let mut dense = setup.clone();
+    dense.dense_per_beat = u32::MAX;
+    assert!(matches!(simulate(&dense, &[1.5], &[1.0], 10), Err(SimError::TooLarge(_))));
+    let c = cfg("takeoff", &[]);
+    for n in [0, MAX_ENVS + 1, 10_000_000, 1 << 62] {
+        let e = BatchEnv::new(c.clone(), n, Some(1), AutoReset::NextStep).err().unwrap();
+        assert!(e.to_string().contains("n_envs"), "{e}");
+    }
+    for t in [0, 100_000] {
+        assert!(BatchEnv::new(c.clone(), 2, Some(t), AutoReset::NextStep).is_err());
+        assert!(Pool::new(Some(t)).is_err());
+    }
+}
+
+#[test]
+fn a_cancelled_run_stops_at_the_next_wingbeat() {
+    let setup = SimSetup::new(Params::default());
+    let cancel = Cancel::new();
+    cancel.cancel();
+    let e = simulate_until(&setup, &[1.5], &[1.0], 1_000_000, &cancel).unwrap_err();
+    assert_eq!(e, SimError::Interrupted);
+}
+
+#[test]
+fn start_ranges_are_checked_against_the_physics() {
+    // rest height −H plus 2.5 H reaches above H: refused when the config is made, not at a reset.
+    for task in ["takeoff", "skim"] {
+        let e = TaskConfig::builtin(task, &over(&[("start_y", toml::Value::Array(vec![0.0.into(), 2.5.into()]))]))
+            .unwrap_err();
+        assert!(e.to_string().contains("start_y"), "{e}");
+        // up to exactly H is fine; wetted claws may start higher
+        cfg(task, &[("start_y", toml::Value::Array(vec![0.0.into(), 2.0.into()]))]);
+        cfg(
+            task,
+            &[("start_y", toml::Value::Array(vec![0.0.into(), 2.5.into()])), ("wetted", true.into())],
+        );
+        let e = TaskConfig::builtin(task, &over(&[("start_ydot", toml::Value::Array(vec![0.0.into(), 1e3.into()]))]))
+            .unwrap_err();
+        assert!(e.to_string().contains("start_ydot"), "{e}");
+    }
+}
+
+#[test]
+fn every_config_value_is_bounded() {
+    for (key, v) in [
+        ("p_max", toml::Value::Float(1e155)),
+        ("q_max", toml::Value::Float(1e3)),
+        ("force_max", toml::Value::Float(1e9)),
+        ("c_min", toml::Value::Float(5e-324)),
+        ("mass", toml::Value::Float(1.0)),
+        ("frequency", toml::Value::Float(1e9)),
+        ("rtol", toml::Value::Float(1e-20)),
+        ("capture_speed", toml::Value::Float(1e9)),
+        ("max_steps_per_beat", toml::Value::Integer(i64::MAX)),
+        ("energy_cost", toml::Value::Float(1e300)),
+        ("horizon", toml::Value::Integer(i64::MAX)),
+    ] {
+        let task = if key == "horizon" || key == "energy_cost" { "skim" } else { "takeoff" };
+        let e: ConfigError = TaskConfig::builtin(task, &over(&[(key, v.clone())])).unwrap_err();
+        assert!(e.to_string().contains(key), "{key}: {e}");
+    }
+}
+
+#[test]
+fn a_failed_batch_reset_changes_no_env() {
+    let mut b = BatchEnv::new(cfg("takeoff", &[]), 4, Some(2), AutoReset::NextStep).unwrap();
+    b.reset(Some(1), None).unwrap();
+    b.step(&[0.5; 8]).unwrap();
+    let before: Vec<Vec<u8>> = b.envs().iter().map(|e| e.snapshot().to_bytes()).collect();
+    let h = b.envs()[0].model().h_max;
+    let mut starts = vec![StartState::default(); 4];
+    starts[2].y = Some(2.0 * h); // above H: this env cannot start
+    assert!(b.reset(Some(9), Some(&starts)).is_err());
+    let after: Vec<Vec<u8>> = b.envs().iter().map(|e| e.snapshot().to_bytes()).collect();
+    assert_eq!(before, after, "a failed reset moved some envs");
+    b.step(&[0.5; 8]).unwrap(); // and the batch is still usable
+}
+
+#[test]
+fn foreign_and_impossible_states_are_refused() {
+    let e = running_env("takeoff");
+    let good = e.snapshot();
+    e.check_snapshot(&good).unwrap();
+    // A state of a 50 Hz env does not restore into a 116 Hz one.
+    let other = running_env_with("takeoff", &[("frequency", 50.0.into())]);
+    rejects(&e, &other.snapshot(), "config");
+    let h = e.model().h_max;
+    // An attached claw at 50 H.
+    let mut s = good.clone();
+    s.sim.u[2] = 50.0 * h;
+    rejects(&e, &s, "branch");
+    // Sliding off its switch.
+    let mut s = good.clone();
+    s.sim.mode = Mode::Sliding(Level::Zero);
+    s.sim.u[2] = -0.5 * h;
+    rejects(&e, &s, "sliding");
+    // An infinite last break, a break in the future.
+    let mut s = good.clone();
+    s.last_break = Some(f64::INFINITY);
+    rejects(&e, &s, "last break");
+    // A beat counter that wrapped (or ran past the horizon).
+    let mut s = good.clone();
+    s.beat = u64::MAX;
+    rejects(&e, &s, "beat");
+    // An unreset env with a time.
+    let mut s = good.clone();
+    s.phase = Phase::NeedsReset;
+    rejects(&e, &s, "before any reset");
+    // The wave-drag flag must match the speed.
+    let mut s = good;
+    s.sim.u[1] = 3.0 * e.model().params.c_min;
+    s.sim.fast = false;
+    rejects(&e, &s, "xdot");
+}
+
+fn running_env_with(task: &str, pairs: &[(&str, toml::Value)]) -> Env<skimmer::AnyTask> {
+    let mut e = Env::new(cfg(task, pairs)).unwrap();
+    e.reset(Some(3), &StartState::default()).unwrap();
+    e.step([0.4, 0.1]).unwrap();
+    e
+}
+
+#[test]
+fn states_an_env_produces_always_restore() {
+    // Every state along episodes of both tasks (including ended ones, budget overruns and
+    // take-offs) passes the checks: they reject only what an env could not have produced.
+    for task in ["takeoff", "skim"] {
+        for (seed, a) in [(1u64, [1.0, 1.0]), (2, [0.2, -0.5]), (3, [-1.0, 1.0]), (4, [0.9, 0.3])] {
+            let mut e = Env::new(cfg(task, &[("horizon", 60.into())])).unwrap();
+            let fresh = Env::new(cfg(task, &[("horizon", 60.into())])).unwrap();
+            fresh.check_snapshot(&e.snapshot()).unwrap();
+            e.reset(Some(seed), &StartState::default()).unwrap();
+            loop {
+                fresh.check_snapshot(&e.snapshot()).unwrap();
+                let r = e.step(a).unwrap();
+                if r.terminated || r.truncated {
+                    fresh.check_snapshot(&e.snapshot()).unwrap();
+                    break;
+                }
+            }
+        }
+    }
+}

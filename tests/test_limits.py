@@ -1,0 +1,162 @@
+"""Inputs that used to hang, abort or panic: each now fails fast with a clear exception (or
+works), and nothing the core raises is a ``BaseException`` outside ``Exception``
+(``KeyboardInterrupt`` on Ctrl-C aside). The Rust side is ``tests/hardening.rs``."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+import struct
+import threading
+import time
+from typing import Any, Callable
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import skimmer
+
+TAKEOFF = "skimmer/Takeoff-v0"
+
+
+def fails_fast(call: Callable[[], Any], exc: type[BaseException], match: str, seconds: float = 2.0) -> None:
+    t0 = time.perf_counter()
+    with pytest.raises(exc, match=match):
+        call()
+    assert time.perf_counter() - t0 < seconds
+
+
+@pytest.mark.parametrize(
+    "call, exc, match",
+    [
+        (lambda: skimmer.simulate(1.0, 0.0, 1, phi=3e16), ValueError, "phi"),
+        (lambda: skimmer.simulate_batch(np.array([1.0, 2.0]), 0.0, 1, phi=np.array([0.0, 3e16])), ValueError, "phi"),
+        (lambda: skimmer.lyapunov([1.0], phi=3e16, transient=1, beats=1), ValueError, "phi"),
+        (lambda: skimmer.lyapunov([np.nan]), ValueError, "q"),
+        (lambda: skimmer.simulate(1.5, 1.0, 10**9), MemoryError, "GB"),
+        (lambda: skimmer.simulate(1.0, 0.0, 10, dense=True, dense_per_beat=2**32 - 1), MemoryError, "GB"),
+        (lambda: skimmer.simulate_batch(np.ones(1000), 1.0, 10**7), MemoryError, "GB"),
+        (lambda: skimmer.make_vec(TAKEOFF, 2**62), ValueError, "n_envs"),
+        (lambda: skimmer.make_vec(TAKEOFF, 10**7), ValueError, "n_envs"),
+        (lambda: skimmer.make_vec(TAKEOFF, 2, threads=10**6), ValueError, "threads"),
+        (lambda: skimmer.simulate(1.0, 0.0, 1, legs=4.9), ValueError, "n_legs"),
+        (lambda: skimmer.simulate(1.0, 0.0, 1, dense=True, dense_per_beat=1.5), ValueError, "dense_per_beat"),
+        (lambda: gym.make(TAKEOFF, p_max=1e155), ValueError, "p_max"),
+        (lambda: gym.make("skimmer/Skim-v0", c_min=5e-324), ValueError, "c_min"),
+        (lambda: gym.make(TAKEOFF, start_y=[0.0, 5.0], horizon=3), ValueError, "start_y"),
+        (lambda: gym.make("skimmer/Skim-v0").reset(seed=0, options={"x": 1e16}), ValueError, "x"),
+    ],
+)
+def test_bad_sizes_and_values_fail_fast_with_a_clear_error(call: Callable[[], Any], exc: type, match: str) -> None:
+    fails_fast(call, exc, match)
+
+
+def test_empty_batches_and_schedules_are_fine() -> None:
+    r = skimmer.simulate_batch(np.zeros(0), 1.0, 3)
+    assert r["y"].shape == (0, 4) and r["takeoff_times"] == []
+    assert skimmer.simulate(1.0, 0.0, 0)["t"].tolist() == [0.0]
+
+
+def _state_with(env: Any, offset: int, fmt: str, value: Any) -> bytes:
+    b = bytearray(env.unwrapped.get_state())
+    struct.pack_into(fmt, b, offset, value)
+    return bytes(b)
+
+
+# Byte offsets of the state layout (src/env/snapshot.rs): magic 4, fingerprint 8, t 8, u 5x8, h 8,
+# mode 1, fast 1, beat 8, phase 1, last break 8, last re-attachment 8, ...
+T_AT, Y_AT, MODE_AT, BEAT_AT, LAST_BREAK_AT = 12, 12 + 8 + 16, 12 + 8 + 40 + 8, 12 + 8 + 40 + 8 + 2, 12 + 8 + 40 + 8 + 2 + 8 + 1
+
+
+@pytest.mark.parametrize(
+    "offset, fmt, value, match",
+    [
+        (T_AT, "<d", 1e17, "t = "),
+        (Y_AT, "<d", 50 * 259.6e-6, "branch"),
+        (MODE_AT, "<B", 5, "sliding"),  # Sliding(Zero) away from y = 0
+        (BEAT_AT, "<Q", 2**64 - 1, "beat"),
+        (LAST_BREAK_AT, "<d", float("inf"), "last break"),
+    ],
+)
+def test_impossible_states_are_refused_and_change_nothing(offset: int, fmt: str, value: Any, match: str) -> None:
+    env = gym.make(TAKEOFF)
+    env.reset(seed=4)
+    for _ in range(3):
+        env.step(np.array([0.3, 0.0], np.float32))
+    before = env.unwrapped.get_state()
+    bad = _state_with(env, offset, fmt, value)
+    with pytest.raises(ValueError, match=match):
+        env.unwrapped.set_state(bad)
+    assert env.unwrapped.get_state() == before
+    env.step(np.array([0.3, 0.0], np.float32))  # still usable
+
+
+def test_a_state_restores_only_into_an_env_of_the_same_config() -> None:
+    slow = gym.make(TAKEOFF, frequency=50.0)
+    slow.reset(seed=1)
+    slow.step(np.zeros(2, np.float32))
+    env = gym.make(TAKEOFF)
+    env.reset(seed=1)
+    with pytest.raises(ValueError, match="config"):
+        env.unwrapped.set_state(slow.unwrapped.get_state())
+    vec = skimmer.make_vec(TAKEOFF, 2, seed=0)
+    vec.reset()
+    other = skimmer.make_vec(TAKEOFF, 2, seed=0, horizon=10)
+    other.reset()
+    before = vec.get_state()
+    with pytest.raises(ValueError, match="state 0"):
+        vec.set_state(other.get_state())
+    assert vec.get_state() == before
+
+
+def _forked_child_steps(conn: Any, vec: Any) -> None:
+    obs, _ = vec.reset(seed=3)
+    obs, *_ = vec.step(np.zeros((vec.num_envs, 2), np.float32))
+    conn.send(obs.tolist())
+    conn.close()
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_batch_inherited_through_fork_works_in_the_child(threads: int) -> None:
+    vec = skimmer.make_vec(TAKEOFF, 4, threads=threads)
+    vec.reset(seed=3)  # the parent's pool has run
+    ref, *_ = vec.step(np.zeros((4, 2), np.float32))
+    parent, child = mp.get_context("fork").Pipe()
+    p = mp.get_context("fork").Process(target=_forked_child_steps, args=(child, vec))
+    p.start()
+    assert parent.poll(30), "the forked child hung"
+    got = parent.recv()
+    p.join(10)
+    assert p.exitcode == 0
+    assert np.array_equal(np.array(got, np.float32), ref)  # the same steps as in the parent
+
+
+def _interrupt_after(seconds: float) -> threading.Timer:
+    t = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t.start()
+    return t
+
+
+@pytest.mark.skipif(threading.current_thread() is not threading.main_thread(), reason="signals go to the main thread")
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: skimmer.simulate(1.5, 1.0, 10**6),
+        lambda: skimmer.simulate_batch(np.full(64, 1.5), 1.0, 10**5, threads=2),
+        lambda: skimmer.lyapunov(np.full(16, 1.5), transient=10**5, beats=10**5),
+    ],
+    ids=["simulate", "simulate_batch", "lyapunov"],
+)
+def test_ctrl_c_interrupts_a_long_call_promptly(call: Callable[[], Any]) -> None:
+    timer = _interrupt_after(0.3)
+    t0 = time.perf_counter()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            call()
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - t0 < 2.0
+    assert skimmer.simulate(1.0, 0.0, 2)["t"].size == 3  # the core is still usable
