@@ -180,8 +180,8 @@ def test_state_of_an_env_matches_its_render() -> None:
     info = dict(core._core.state())
     q, p = core._last_qp
     frame: Any = env.render()
-    assert np.array_equal(render_side_view(state_of(info, core.constants, q, p)), frame)
     s = state_of(info, core.constants, q, p, core.config["action"])
+    assert np.array_equal(render_side_view(s), frame)
     assert (s.q_max, s.p_max) == (core.config["action"]["q_max"], core.config["action"]["p_max"])
     assert s.H == core.constants["H"] and s.r_claw == core.constants["r_claw"]
 

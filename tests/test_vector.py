@@ -394,7 +394,7 @@ def test_bad_constructor_arguments() -> None:
         ({"ydot": [0.0, 0.1]}, "broadcast|per env|shape"),  # 2 values for 3 envs
         ({"xdot": [0.0, np.nan, 0.0]}, "finite"),
         ({"y": np.inf}, "finite"),
-        ({"y": [-1e-4, 1.0, -1e-4]}, "above"),  # env 1 above the meniscus
+        ({"y": [-1e-4, 1.0, -1e-4]}, "above|outside"),  # env 1 above the meniscus (or out of range)
     ],
 )
 def test_bad_reset_options_raise_and_change_no_env(options: dict[str, Any], match: str) -> None:

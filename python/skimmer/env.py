@@ -2,25 +2,126 @@
 
 Python only converts and checks shapes here; the physics, the action mapping, the rewards and
 the episode ends all live in Rust (``src/env``).
+
+**Exact replay.** ``env.get_state()`` captures an env's dynamics and random stream;
+``set_state`` on another env of the same config makes it the same env: the next steps *and* the
+next resets (also unseeded ones) are bit-identical. On a ``gymnasium.make`` env, whose wrappers
+do not forward attributes, use :func:`get_state` / :func:`set_state` of this module (they reach
+the :class:`SkimmerEnv` through ``env.unwrapped`` and update the wrappers that track the episode).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Optional, SupportsFloat
+import operator
+from collections.abc import Mapping
+from typing import Any, Optional, SupportsFloat, Union
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
 from numpy.typing import NDArray
 
 from . import _core
-from .render import RenderState, render_side_view
+from .render import render_side_view, state_of
+
+__all__ = [
+    "SkimmerEnv",
+    "task_spec",
+    "single_spaces",
+    "as_action",
+    "get_state",
+    "set_state",
+    "check_seed",
+    "start_value",
+    "start_options",
+    "plain_config",
+    "state_bytes",
+]
 
 ObsType = NDArray[np.float32]
 ActType = NDArray[np.float32]
+StateBytes = Union[bytes, bytearray, memoryview]
+"""An env state: ``bytes`` or any bytes-like object (``bytearray``, ``memoryview``, a uint8 array)."""
 
 _START_KEYS = ("y", "ydot", "xdot", "x")
+_U64 = 2**64  # the core's seeds are unsigned 64-bit integers
+
+
+def check_seed(seed: Any, n: int = 1, what: str = "seed") -> Optional[int]:
+    """``seed`` as a Python int such that ``seed, …, seed + n - 1`` (the seeds of ``n`` envs) are
+    unsigned 64-bit integers; ``None`` stays ``None``. ``TypeError`` for a non-integer (a bool or
+    a float too), ``ValueError`` naming the value when out of range."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)):
+        raise TypeError(f"{what} must be an integer, got {seed!r}")
+    try:
+        s = operator.index(seed)
+    except TypeError:
+        raise TypeError(f"{what} must be an integer, got {seed!r}") from None
+    if s < 0 or s + n - 1 >= _U64:
+        span = "" if n == 1 else f" (and {what} + {n - 1} for the last of {n} envs)"
+        raise ValueError(f"{what} must be in [0, 2**64){span}, got {s}")
+    return s
+
+
+def start_value(key: str, v: Any) -> float:
+    """One reset option's value: a finite real number (``ValueError`` naming ``key`` otherwise)."""
+    try:
+        a = np.asarray(v)
+    except Exception:  # pragma: no cover - exotic objects
+        a = np.asarray(None, dtype=object)
+    if a.ndim != 0 or a.dtype.kind not in "iuf":
+        raise ValueError(f"reset option {key!r} must be a finite number, got {v!r}")
+    fv = float(a)
+    if not math.isfinite(fv):
+        raise ValueError(f"reset option {key!r} must be finite, got {v!r}")
+    return fv
+
+
+def start_options(options: Any) -> Mapping[str, Any]:
+    """Checks that reset ``options`` are a mapping of known start keys (``y``, ``ydot``, ``xdot``,
+    ``x``); returns it (``{}`` for ``None``). The values are checked by the caller."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"reset options must be a dict, got {options!r}")
+    for k in options:
+        if k not in _START_KEYS:
+            raise ValueError(f"unknown reset option {k!r}; known: {', '.join(_START_KEYS)}")
+    return options
+
+
+def plain_config(config: Mapping[str, Any]) -> dict[str, Any]:
+    """Config overrides with numpy arrays and scalars as Python lists and scalars (what the core
+    reads), inside lists, tuples and dicts too."""
+
+    def plain(v: Any) -> Any:
+        if isinstance(v, np.ndarray):
+            return v.tolist()
+        if isinstance(v, np.generic):
+            return v.item()
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        if isinstance(v, Mapping):
+            return {k: plain(x) for k, x in v.items()}
+        return v
+
+    return {k: plain(v) for k, v in config.items()}
+
+
+def state_bytes(state: Any) -> bytes:
+    """An env state (bytes or any bytes-like object) as ``bytes`` (``TypeError`` otherwise)."""
+    if isinstance(state, bytes):
+        return state
+    if isinstance(state, str):
+        raise TypeError("an env state is bytes (from get_state()), got a str")
+    try:
+        return bytes(memoryview(state))
+    except TypeError:
+        raise TypeError(f"an env state is bytes (from get_state()), got {type(state).__name__}") from None
 
 
 def task_spec(task: str) -> dict[str, str]:
@@ -62,9 +163,10 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
 
     ``task`` names a task of the core's registry (:func:`skimmer.tasks`: ``"takeoff"``,
     ``"skim"``, …); ``config`` keyword arguments override keys of ``envs/<task>.toml`` (``key``
-    or ``"section.key"``), ``config_path`` loads another file of the same task. An instance's
-    ``__doc__`` is its task's description (action and observation spaces, rewards, starting
-    state, episode end), which the core holds next to the task's rules.
+    or ``"section.key"``; numpy arrays and scalars are read as lists and numbers),
+    ``config_path`` loads another file of the same task. An instance's ``__doc__`` is its task's
+    description (action and observation spaces, rewards, starting state, episode end), which the
+    core holds next to the task's rules.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -80,11 +182,12 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.task = task
         self.render_mode = render_mode
-        self._core = _core.Env(task, dict(config), config_path)
+        self._core = _core.Env(task, plain_config(config), config_path)
         self.__doc__ = task_spec(task)["doc"]
         self.constants: dict[str, float] = dict(self._core.constants)
         self.observation_space, self.action_space = single_spaces()
-        self._seeded = False
+        self._fresh_state = bytes(self._core.get_state())  # a never-reset env's state
+        self._seeded = False  # False until the core's stream is seeded (first reset or a restore)
         self._last_qp = (0.0, 0.0)
 
     @property
@@ -95,22 +198,28 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
     ) -> tuple[ObsType, dict[str, Any]]:
-        super().reset(seed=seed)
-        start: dict[str, float] = {}
-        for k, v in (options or {}).items():
-            if k not in _START_KEYS:
-                raise ValueError(f"unknown reset option {k!r}; known: {', '.join(_START_KEYS)}")
-            fv = float(v)
-            if not math.isfinite(fv):
-                raise ValueError(f"reset option {k!r} must be finite, got {v!r}")
-            start[k] = fv
-        if seed is not None:
-            core_seed: Optional[int] = int(seed)
+        """Starts an episode. ``seed`` (an integer in ``[0, 2**64)``) reseeds the env; without one
+        the env continues its random stream (a new env's first reset draws a seed from
+        ``np_random``). ``options`` fix parts of the start state: ``y``, ``ydot``, ``xdot``, ``x``
+        (SI, finite numbers); the others are drawn as usual. On an error nothing changes."""
+        s = check_seed(seed)
+        start = {k: start_value(k, v) for k, v in start_options(options).items()}
+        rng, rng_seed = self._np_random, self._np_random_seed
+        rng_state = None if rng is None else rng.bit_generator.state
+        if s is not None:
+            core_seed: Optional[int] = s
         elif not self._seeded:
             core_seed = int(self.np_random.integers(0, 2**63 - 1))
         else:
             core_seed = None  # continue this env's random stream
-        obs, info = self._core.reset(core_seed, **start)
+        try:
+            obs, info = self._core.reset(core_seed, **start)
+        except BaseException:
+            self._np_random, self._np_random_seed = rng, rng_seed  # undo the draw
+            if rng is not None and rng_state is not None:
+                rng.bit_generator.state = rng_state
+            raise
+        super().reset(seed=s)
         self._seeded = True
         self._last_qp = (0.0, 0.0)
         return obs, info
@@ -130,27 +239,66 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         steps are bit-identical). Pickling and ``copy.deepcopy`` carry the same state."""
         return bytes(self._core.get_state())
 
-    def set_state(self, state: bytes) -> None:
-        self._core.set_state(state)
+    def set_state(self, state: StateBytes) -> None:
+        """Restores a :meth:`get_state` (``bytes`` or any bytes-like object) of an env of the same
+        config: this env becomes that one. The next steps are bit-identical, and so is the next
+        reset: an unseeded one continues the restored random stream (a state taken before any
+        reset restores a new env, whose first unseeded reset draws a seed from ``np_random``).
+        The last action shown by :meth:`render` is cleared. On a bad state nothing changes.
+
+        Through ``gymnasium.make``'s wrappers (``OrderEnforcing`` would refuse a ``step`` before
+        ``reset``) call :func:`skimmer.env.set_state` ``(env, state)`` instead; calling
+        ``env.unwrapped.set_state(state)`` is equivalent once the wrapped env has been reset.
+        """
+        b = state_bytes(state)
+        self._core.set_state(b)
+        self._seeded = b != self._fresh_state
+        self._last_qp = (0.0, 0.0)
 
     def render(self) -> Optional[NDArray[np.uint8]]:
+        """The side view (``rgb_array`` mode; ``None`` otherwise), its gauges scaled to the env's
+        action limits, as in the videos."""
         if self.render_mode != "rgb_array":
             return None
-        s = self._core.state()
-        c = self.constants
-        phase = (2.0 * math.pi * s["t"] * c["frequency"]) % (2.0 * math.pi)
-        q, p = self._last_qp
-        return render_side_view(
-            RenderState(
-                y=s["y"],
-                ydot=s["ydot"],
-                x=s["x"],
-                attached=bool(s["attached"]),
-                H=c["H"],
-                r_claw=c["r_claw"],
-                stroke_phase=phase,
-                q=q,
-                p=p,
-                t=s["t"],
-            )
-        )
+        return render_side_view(state_of(self._core.state(), self.constants, *self._last_qp, self.config["action"]))
+
+
+def _skimmer_env(env: gym.Env[Any, Any]) -> SkimmerEnv:
+    base = env.unwrapped
+    if not isinstance(base, SkimmerEnv):
+        raise TypeError(f"not a skimmer env (its unwrapped env is a {type(base).__name__})")
+    return base
+
+
+def get_state(env: gym.Env[Any, Any]) -> bytes:
+    """The state of a :class:`SkimmerEnv`, wrapped or not (``gymnasium.make``): see
+    :meth:`SkimmerEnv.get_state`."""
+    return _skimmer_env(env).get_state()
+
+
+def set_state(env: gym.Env[Any, Any], state: StateBytes) -> None:
+    """Restores ``state`` (a :meth:`SkimmerEnv.get_state`) into ``env``, a :class:`SkimmerEnv`
+    or one wrapped by ``gymnasium.make`` or other wrappers: ``env.unwrapped.set_state(state)``,
+    then the wrappers that track the episode are told where it stands, so ``env.step`` may
+    follow at once, as after a ``reset``:
+
+    - ``OrderEnforcing``: marked as reset;
+    - ``PassiveEnvChecker``: its first-step check still runs, against no earlier reset data;
+    - ``TimeLimit``: its step count is the restored episode's (its wingbeats so far).
+
+    Other wrappers' own data (observation statistics, episode returns, …) are not part of the
+    env state and are left as they are. On a bad state nothing changes.
+    """
+    base = _skimmer_env(env)
+    base.set_state(state)
+    beat = int(round(float(base._core.state()["t"]) / base.constants["period"]))
+    e: gym.Env[Any, Any] = env
+    while isinstance(e, gym.Wrapper):
+        if isinstance(e, OrderEnforcing):
+            e._has_reset = True
+        elif isinstance(e, PassiveEnvChecker):
+            if not e.checked_step and e._previous_data is None:
+                e._previous_data = (None, {})  # what its data-reuse check compares the first step with
+        elif isinstance(e, TimeLimit):
+            e._elapsed_steps = beat  # type: ignore[assignment]  # typed None in gymnasium
+        e = e.env

@@ -4,12 +4,17 @@ Same-step reset, as SB3 expects: a done env's ``infos[i]`` carries ``terminal_ob
 ``TimeLimit.truncated`` and ``episode`` (``r``, ``l``, ``t``), so ``VecMonitor``,
 ``VecNormalize`` and ``evaluate_policy`` work unchanged. Every observation array returned is
 fresh: SB3 keeps ``_last_obs`` across steps.
+
+``seed()`` and ``set_options()`` follow ``DummyVecEnv``: they apply to the next ``reset()`` only
+(env i seeded ``seed + i``; a dict of options for every env, a list for one env each), and are
+checked when given (``ValueError`` naming the bad value, nothing changed).
 """
 
 from __future__ import annotations
 
+import copy
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, Optional, Union
 
 import gymnasium as gym
@@ -18,6 +23,7 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from . import _core
+from .env import StateBytes, check_seed, plain_config, start_options, start_value, state_bytes
 from .vector import as_actions, single_spaces, start_columns, unpack_info
 
 # Per-env info dicts cost Python time per env and step; SB3 reads none of these, so keep the few
@@ -50,6 +56,22 @@ def _fresh_seed() -> int:
     return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(2))
 
 
+def _reset_batch(batch: _core.BatchEnv, seed: Optional[int], options: list[dict[str, float]]) -> NDArray[np.float32]:
+    """``batch.reset(seed, ...)`` with per-env start options (env i: ``options[i]``, any subset of
+    the keys). The core takes whole columns; where some envs give a key and others do not, the
+    others' values are those they draw: a reset draws every start variable whatever is given, so
+    a first reset without options, undone, yields them. On an error the batch is unchanged."""
+    keys = sorted({k for o in options for k in o})
+    if all(len(o) == len(keys) for o in options):
+        return batch.reset(seed, **{k: np.array([o[k] for o in options], dtype=np.float64) for k in keys})[0]
+    before = batch.get_state()
+    batch.reset(seed)
+    drawn = [batch.state(i) for i in range(len(options))]
+    batch.set_state(before)
+    cols = {k: np.array([o.get(k, float(d[k])) for o, d in zip(options, drawn)], dtype=np.float64) for k in keys}
+    return batch.reset(seed, **cols)[0]
+
+
 class SkimmerVecEnv(VecEnv):
     """``n_envs`` envs of ``task`` stepped in Rust on ``threads`` workers (``None``: all cores)."""
 
@@ -63,28 +85,33 @@ class SkimmerVecEnv(VecEnv):
         config_path: Optional[str] = None,
         **config: Any,
     ) -> None:
-        self._batch = _core.BatchEnv(task, int(n_envs), dict(config), config_path, threads, "same_step")
+        first_seed = check_seed(seed, max(int(n_envs), 1))
+        self._batch = _core.BatchEnv(task, int(n_envs), plain_config(config), config_path, threads, "same_step")
         obs_space, act_space = single_spaces()
         self.num_envs = int(n_envs)
         self._views = [EnvView(self, i) for i in range(self.num_envs)]  # before VecEnv asks for render_mode
         super().__init__(int(n_envs), obs_space, act_space)
         self.task = task
-        self._seed: Optional[int] = seed
-        self._start_options: dict[str, Any] = {}
+        # SB3's pending seeds and options (VecEnv._seeds / _options): the next reset()'s only.
+        if first_seed is not None:
+            self._seeds = [first_seed + i for i in range(self.num_envs)]
+        self._options: list[dict[str, float]] = [{} for _ in range(self.num_envs)]
         self._actions: Optional[NDArray[np.float64]] = None
         self._ep_ret = np.zeros(self.num_envs)
         self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
         self._t0 = time.perf_counter()
-        self._reset_once = False
+        self._fresh_states = self.get_state()  # the states of never-reset envs
+        self._reset_once = False  # False until the envs' streams are seeded (first reset or a restore)
 
     # --- VecEnv interface ----------------------------------------------------------------------
     def reset(self) -> VecEnvObs:
-        seed = self._seed
+        seed = self._seeds[0]
         if seed is None and not self._reset_once:
             seed = _fresh_seed()
-        obs, _ = self._batch.reset(seed, **start_columns(self._start_options, self.num_envs))
-        self._seed = None  # seeds apply to the next reset only, as in SB3
-        self._start_options = {}
+        obs = _reset_batch(self._batch, seed, self._options)
+        # Seeds and options are only used once, as in SB3
+        self._reset_seeds()
+        self._reset_options()
         self._reset_once = True
         self._ep_ret[:] = 0.0
         self._ep_len[:] = 0
@@ -118,8 +145,11 @@ class SkimmerVecEnv(VecEnv):
             if done[i]:
                 d["terminal_observation"] = final_obs[i].copy()
                 d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
-                d["episode"] = {"r": float(self._ep_ret[i]), "l": int(self._ep_len[i]),
-                                "t": round(time.perf_counter() - self._t0, 6)}
+                d["episode"] = {
+                    "r": float(self._ep_ret[i]),
+                    "l": int(self._ep_len[i]),
+                    "t": round(time.perf_counter() - self._t0, 6),
+                }
                 self._ep_ret[i] = 0.0
                 self._ep_len[i] = 0
             infos.append(d)
@@ -129,17 +159,68 @@ class SkimmerVecEnv(VecEnv):
         self._actions = None
 
     def seed(self, seed: Optional[int] = None) -> Sequence[Optional[int]]:
-        if seed is None:
-            seed = _fresh_seed()
-        self._seed = int(seed)
-        return [int(seed) + i for i in range(self.num_envs)]
+        """Seeds the next ``reset()`` (env i: ``seed + i``, all in ``[0, 2**64)``; ``None``: a fresh
+        random seed). Returns the per-env seeds."""
+        s = _fresh_seed() if seed is None else check_seed(seed, self.num_envs)
+        assert s is not None
+        self._seeds = [s + i for i in range(self.num_envs)]
+        return list(self._seeds)
 
     def set_options(self, options: Optional[Union[list[dict[str, Any]], dict[str, Any]]] = None) -> None:
-        if isinstance(options, list):
-            keys = {k for o in options for k in o}
-            self._start_options = {k: np.array([o[k] for o in options], dtype=np.float64) for k in keys}
-        else:
-            self._start_options = dict(options or {})
+        """Start options for the next ``reset()`` only, as SB3's ``VecEnv.set_options``: a dict
+        for every env (a value may also be an array of one number per env), a list of one dict
+        (or ``None``) per env; keys ``y``, ``ydot``, ``xdot``, ``x`` (SI, finite). An env that
+        gives no value for a key draws it as usual. ``None`` clears them. Checked at once
+        (including the core's checks of a start, e.g. ``y`` above the meniscus): ``ValueError``
+        naming the bad value, and the pending options are left as they were."""
+        per_env = self._per_env_options(options)
+        probe = copy.deepcopy(self._batch)  # a dry run of the next reset on a copy
+        _reset_batch(probe, self._seeds[0] if self._seeds[0] is not None else 0, per_env)
+        self._options = per_env
+
+    def _per_env_options(self, options: Any) -> list[dict[str, float]]:
+        n = self.num_envs
+        if options is None:
+            return [{} for _ in range(n)]
+        if isinstance(options, Mapping):
+            cols = start_columns(options, n)
+            return [{k: float(c[i]) for k, c in cols.items()} for i in range(n)]
+        if not isinstance(options, (list, tuple)):
+            raise ValueError(f"options must be a dict, a list of {n} dicts or None, got {options!r}")
+        if len(options) != n:
+            raise ValueError(f"{len(options)} per-env options for {n} envs (one dict, or None, per env)")
+        out: list[dict[str, float]] = []
+        for i, o in enumerate(options):
+            if o is not None and not isinstance(o, Mapping):
+                raise ValueError(f"options of env {i} must be a dict or None, got {o!r}")
+            try:
+                out.append({k: start_value(k, v) for k, v in start_options(o).items()})
+            except ValueError as e:
+                raise ValueError(f"options of env {i}: {e}") from None
+        return out
+
+    # --- exact replay --------------------------------------------------------------------------
+    def get_state(self) -> list[bytes]:
+        """Every env's exact state (the same states as :meth:`skimmer.vector.SkimmerVectorEnv.get_state`)."""
+        return [bytes(b) for b in self._batch.get_state()]
+
+    def set_state(self, states: Sequence[StateBytes]) -> None:
+        """Restores a :meth:`get_state` (one bytes-like state per env) of a batch of the same
+        config: this VecEnv becomes that one. The next steps are bit-identical, and so is the
+        next ``reset()``: without a seed it continues the restored streams. Pending seeds and
+        options (:meth:`seed`, :meth:`set_options`, the constructor's ``seed``) are not part of
+        the state and are dropped; the ``episode`` statistics of the infos count from the
+        restore. Restoring never-reset envs gives a new VecEnv (its first unseeded reset draws a
+        fresh seed). On a bad state (or count) nothing changes."""
+        if isinstance(states, (bytes, bytearray, memoryview, str)):
+            raise TypeError("states must be a list of per-env states (from get_state())")
+        bs = [state_bytes(b) for b in states]
+        self._batch.set_state(bs)
+        self._reset_once = bs != self._fresh_states
+        self._reset_seeds()
+        self._reset_options()
+        self._ep_ret[:] = 0.0
+        self._ep_len[:] = 0
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         return [getattr(self._views[i], attr_name) for i in self._get_indices(indices)]
@@ -148,7 +229,9 @@ class SkimmerVecEnv(VecEnv):
         for i in self._get_indices(indices):
             setattr(self._views[i], attr_name, value)
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
         return [getattr(self._views[i], method_name)(*method_args, **method_kwargs) for i in self._get_indices(indices)]
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:

@@ -7,6 +7,7 @@ seeded ``s + i``; results are bit-identical for any thread count.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any, Optional, Union
 
 import numpy as np
@@ -16,24 +17,35 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from . import _core
-from .env import _START_KEYS, single_spaces
+from .env import StateBytes, check_seed, plain_config, single_spaces, start_options, state_bytes
 
 __all__ = ["SkimmerVectorEnv", "single_spaces", "start_columns", "as_actions", "unpack_info", "with_masks"]
 
-_MODES = {AutoresetMode.NEXT_STEP: "next_step", AutoresetMode.SAME_STEP: "same_step", AutoresetMode.DISABLED: "disabled"}
+_MODES = {
+    AutoresetMode.NEXT_STEP: "next_step",
+    AutoresetMode.SAME_STEP: "same_step",
+    AutoresetMode.DISABLED: "disabled",
+}
 _MODE_OF_NAME = {v: k for k, v in _MODES.items()}
 
 
-def start_columns(options: Optional[dict[str, Any]], n: int) -> dict[str, NDArray[np.float64]]:
-    """Reset options (scalars or length-n arrays of y, ydot, xdot, x in SI) as per-env columns."""
+def start_columns(options: Optional[Mapping[str, Any]], n: int) -> dict[str, NDArray[np.float64]]:
+    """Reset options (finite numbers: scalars, or one value per env, of y, ydot, xdot, x in SI) as
+    per-env columns; ``ValueError`` naming the option otherwise (as the single env's checks)."""
     cols: dict[str, NDArray[np.float64]] = {}
-    for k, v in (options or {}).items():
-        if k not in _START_KEYS:
-            raise ValueError(f"unknown reset option {k!r}; known: {', '.join(_START_KEYS)}")
-        a = np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)).copy()
-        if not np.all(np.isfinite(a)):
+    for k, v in start_options(options).items():
+        try:
+            a = np.asarray(v)
+        except Exception:  # pragma: no cover - ragged or exotic values
+            a = np.asarray(None, dtype=object)
+        if a.dtype.kind not in "iuf":
+            raise ValueError(f"reset option {k!r} must be finite numbers, got {v!r}")
+        if a.shape not in ((), (n,)):
+            raise ValueError(f"reset option {k!r} must be a number or one per env ({n}), got shape {a.shape}")
+        col = np.broadcast_to(a.astype(np.float64), (n,)).copy()
+        if not np.all(np.isfinite(col)):
             raise ValueError(f"reset option {k!r} must be finite, got {v!r}")
-        cols[k] = a
+        cols[k] = col
     return cols
 
 
@@ -63,10 +75,11 @@ def unpack_info(packed: dict[str, Any]) -> dict[str, NDArray[Any]]:
 class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
     """``num_envs`` skimmer envs of one task, stepped in Rust (GIL released).
 
-    ``threads=None`` uses all available cores; ``seed`` seeds the first ``reset()`` that gives none. ``autoreset_mode`` is ``NEXT_STEP`` (default: an
-    ended env is reset by the next step, whose action it ignores, with reward 0) or ``SAME_STEP``
-    (reset at once; ``info["final_obs"]`` / ``info["final_info"]`` hold the last observation and
-    info). Config keywords are those of the single env.
+    ``threads=None`` uses all available cores; ``seed`` seeds the first ``reset()`` that gives
+    none (env i gets ``seed + i``; all must be in ``[0, 2**64)``). ``autoreset_mode`` is
+    ``NEXT_STEP`` (default: an ended env is reset by the next step, whose action it ignores, with
+    reward 0) or ``SAME_STEP`` (reset at once; ``info["final_obs"]`` / ``info["final_info"]``
+    hold the last observation and info). Config keywords are those of the single env.
     """
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -90,15 +103,17 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
             raise ValueError(f"unsupported autoreset_mode {autoreset_mode!r}")
         self.task = task
         self.num_envs = int(num_envs)
-        self._batch = _core.BatchEnv(task, self.num_envs, dict(config), config_path, threads, _MODES[mode])
+        pending = check_seed(seed, max(int(num_envs), 1))
+        self._batch = _core.BatchEnv(task, self.num_envs, plain_config(config), config_path, threads, _MODES[mode])
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.constants: dict[str, float] = dict(self._batch.constants)
         self.single_observation_space, self.single_action_space = single_spaces()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.render_mode = None
-        self._seeded = False
-        self._pending_seed = seed  # used by the first reset() that passes no seed
+        self._fresh_states = self.get_state()  # the states of never-reset envs
+        self._seeded = False  # False until the envs' streams are seeded (first reset or a restore)
+        self._pending_seed = pending  # used by the first reset() that passes no seed
 
     @property
     def threads(self) -> int:
@@ -111,20 +126,42 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
     def reset(
         self, *, seed: Optional[Union[int, list[int]]] = None, options: Optional[dict[str, Any]] = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Resets every env. ``seed`` (env i gets ``seed + i``; or the list ``[seed, seed + 1, …]``)
+        reseeds the envs; without one each env continues its random stream (the first reset uses
+        the constructor's ``seed``, or draws one from ``np_random``). ``options``: start values
+        ``y``, ``ydot``, ``xdot``, ``x`` (SI; a number for all envs or one per env). On an error
+        nothing changes."""
         if isinstance(seed, (list, tuple)):
-            if len(seed) != self.num_envs or any(s != seed[0] + i for i, s in enumerate(seed)):
+            if len(seed) != self.num_envs:
+                raise ValueError(f"{len(seed)} per-env seeds for {self.num_envs} envs")
+            first = check_seed(seed[0], self.num_envs)
+            assert first is not None
+            if any(check_seed(x) != first + i for i, x in enumerate(seed)):
                 raise ValueError("per-env seeds must be consecutive, [s, s + 1, …] (env i is seeded s + i)")
-            seed = int(seed[0])
-        if seed is None and self._pending_seed is not None:
-            seed, self._pending_seed = self._pending_seed, None
-        if seed is not None:
-            self._np_random, self._np_random_seed = seeding.np_random(seed)
-            core_seed: Optional[int] = int(seed)
+            s: Optional[int] = first
+        else:
+            s = check_seed(seed, self.num_envs)
+        cols = start_columns(options, self.num_envs)
+        if s is None:
+            s = self._pending_seed
+        rng, rng_seed = self._np_random, self._np_random_seed
+        rng_state = None if rng is None else rng.bit_generator.state
+        if s is not None:
+            core_seed: Optional[int] = s
         elif not self._seeded:
             core_seed = int(self.np_random.integers(0, 2**62))
         else:
             core_seed = None
-        obs, info = self._batch.reset(core_seed, **start_columns(options, self.num_envs))
+        try:
+            obs, info = self._batch.reset(core_seed, **cols)
+        except BaseException:
+            self._np_random, self._np_random_seed = rng, rng_seed  # undo the draw
+            if rng is not None and rng_state is not None:
+                rng.bit_generator.state = rng_state
+            raise
+        if s is not None:
+            self._np_random, self._np_random_seed = seeding.np_random(s)
+        self._pending_seed = None
         self._seeded = True
         return obs, with_masks(unpack_info(info), np.ones(self.num_envs, dtype=bool))
 
@@ -156,8 +193,19 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
         """Every env's exact state (see :meth:`skimmer.SkimmerEnv.get_state`)."""
         return [bytes(b) for b in self._batch.get_state()]
 
-    def set_state(self, states: list[bytes]) -> None:
-        self._batch.set_state(states)
+    def set_state(self, states: Sequence[StateBytes]) -> None:
+        """Restores a :meth:`get_state` (one bytes-like state per env) of a batch of the same
+        config: this batch becomes that one. The next steps are bit-identical, and so is the next
+        reset: an unseeded one continues the restored streams. A seed still pending from the
+        constructor is dropped (it is not part of the state); restoring the states of never-reset
+        envs gives a new batch, whose first unseeded reset draws a seed from ``np_random``. On a
+        bad state (or count) nothing changes."""
+        if isinstance(states, (bytes, bytearray, memoryview, str)):
+            raise TypeError("states must be a list of per-env states (from get_state())")
+        bs = [state_bytes(b) for b in states]
+        self._batch.set_state(bs)
+        self._seeded = bs != self._fresh_states
+        self._pending_seed = None
 
     def state(self, i: int) -> dict[str, Any]:
         """SI state of env ``i``."""

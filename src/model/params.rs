@@ -80,7 +80,7 @@ impl Default for Params {
 pub const RANGES: [(&str, f64, f64); 15] = [
     ("mass", 1e-8, 1e-3),
     ("gravity", 0.1, 100.0),
-    ("sigma", 1e-3, 1.0),
+    ("sigma", 1e-5, 1.0),
     ("r_claw", 1e-7, 1e-3),
     ("capillary_length", 1e-5, 0.1),
     ("c_min", 1e-3, 10.0),
