@@ -115,18 +115,18 @@ fn invalid(p: Params, field: &str, value: &str) {
 #[test]
 fn validate_names_field_and_value() {
     let d = Params::default;
-    invalid(Params { mass: -1.0, ..d() }, "mass", "-1");
+    invalid(Params { mass: -1.0, ..d() }, "mass", "-1.0");
     invalid(
         Params {
             mass: -2.5e-6,
             ..d()
         },
         "mass",
-        &(-2.5e-6f64).to_string(),
+        &format!("{:?}", -2.5e-6f64),
     );
     invalid(Params { n_legs: 3, ..d() }, "n_legs", "3");
     invalid(Params { n_legs: 0, ..d() }, "n_legs", "0");
-    invalid(Params { r: 2.0, ..d() }, "r", "2");
+    invalid(Params { r: 2.0, ..d() }, "r", "2.0");
     invalid(Params { r: -0.1, ..d() }, "r", "-0.1");
     invalid(
         Params {
@@ -134,7 +134,7 @@ fn validate_names_field_and_value() {
             ..d()
         },
         "frequency",
-        "0",
+        "0.0",
     );
     invalid(
         Params {
@@ -158,7 +158,7 @@ fn validate_names_field_and_value() {
             ..d()
         },
         "rho_air",
-        "-1",
+        "-1.0",
     );
     // H = R ln(2κ⁻¹/R) ≤ 0.
     invalid(

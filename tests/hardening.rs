@@ -9,7 +9,10 @@ use skimmer::sim::{simulate_until, MAX_PHI};
 use skimmer::{simulate, ConfigError, Params, SimError, SimSetup, TaskConfig};
 
 fn over(pairs: &[(&str, toml::Value)]) -> toml::Table {
-    pairs.iter().map(|(k, v)| (k.to_string(), v.clone())).collect()
+    pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect()
 }
 
 fn cfg(task: &str, pairs: &[(&str, toml::Value)]) -> TaskConfig {
@@ -58,10 +61,15 @@ fn sizes_are_checked_up_front() {
     assert!(matches!(e, SimError::TooLarge(_)), "{e}");
     let mut dense = setup.clone();
     dense.dense_per_beat = u32::MAX;
-    assert!(matches!(simulate(&dense, &[1.5], &[1.0], 10), Err(SimError::TooLarge(_))));
+    assert!(matches!(
+        simulate(&dense, &[1.5], &[1.0], 10),
+        Err(SimError::TooLarge(_))
+    ));
     let c = cfg("takeoff", &[]);
     for n in [0, MAX_ENVS + 1, 10_000_000, 1 << 62] {
-        let e = BatchEnv::new(c.clone(), n, Some(1), AutoReset::NextStep).err().unwrap();
+        let e = BatchEnv::new(c.clone(), n, Some(1), AutoReset::NextStep)
+            .err()
+            .unwrap();
         assert!(e.to_string().contains("n_envs"), "{e}");
     }
     for t in [0, 100_000] {
@@ -83,17 +91,32 @@ fn a_cancelled_run_stops_at_the_next_wingbeat() {
 fn start_ranges_are_checked_against_the_physics() {
     // rest height −H plus 2.5 H reaches above H: refused when the config is made, not at a reset.
     for task in ["takeoff", "skim"] {
-        let e = TaskConfig::builtin(task, &over(&[("start_y", toml::Value::Array(vec![0.0.into(), 2.5.into()]))]))
-            .unwrap_err();
+        let e = TaskConfig::builtin(
+            task,
+            &over(&[("start_y", toml::Value::Array(vec![0.0.into(), 2.5.into()]))]),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("start_y"), "{e}");
         // up to exactly H is fine; wetted claws may start higher
-        cfg(task, &[("start_y", toml::Value::Array(vec![0.0.into(), 2.0.into()]))]);
         cfg(
             task,
-            &[("start_y", toml::Value::Array(vec![0.0.into(), 2.5.into()])), ("wetted", true.into())],
+            &[("start_y", toml::Value::Array(vec![0.0.into(), 2.0.into()]))],
         );
-        let e = TaskConfig::builtin(task, &over(&[("start_ydot", toml::Value::Array(vec![0.0.into(), 1e3.into()]))]))
-            .unwrap_err();
+        cfg(
+            task,
+            &[
+                ("start_y", toml::Value::Array(vec![0.0.into(), 2.5.into()])),
+                ("wetted", true.into()),
+            ],
+        );
+        let e = TaskConfig::builtin(
+            task,
+            &over(&[(
+                "start_ydot",
+                toml::Value::Array(vec![0.0.into(), 1e3.into()]),
+            )]),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("start_ydot"), "{e}");
     }
 }
@@ -113,7 +136,11 @@ fn every_config_value_is_bounded() {
         ("energy_cost", toml::Value::Float(1e300)),
         ("horizon", toml::Value::Integer(i64::MAX)),
     ] {
-        let task = if key == "horizon" || key == "energy_cost" { "skim" } else { "takeoff" };
+        let task = if key == "horizon" || key == "energy_cost" {
+            "skim"
+        } else {
+            "takeoff"
+        };
         let e: ConfigError = TaskConfig::builtin(task, &over(&[(key, v.clone())])).unwrap_err();
         assert!(e.to_string().contains(key), "{key}: {e}");
     }
@@ -183,7 +210,12 @@ fn states_an_env_produces_always_restore() {
     // Every state along episodes of both tasks (including ended ones, budget overruns and
     // take-offs) passes the checks: they reject only what an env could not have produced.
     for task in ["takeoff", "skim"] {
-        for (seed, a) in [(1u64, [1.0, 1.0]), (2, [0.2, -0.5]), (3, [-1.0, 1.0]), (4, [0.9, 0.3])] {
+        for (seed, a) in [
+            (1u64, [1.0, 1.0]),
+            (2, [0.2, -0.5]),
+            (3, [-1.0, 1.0]),
+            (4, [0.9, 0.3]),
+        ] {
             let mut e = Env::new(cfg(task, &[("horizon", 60.into())])).unwrap();
             let fresh = Env::new(cfg(task, &[("horizon", 60.into())])).unwrap();
             fresh.check_snapshot(&e.snapshot()).unwrap();
@@ -197,5 +229,13 @@ fn states_an_env_produces_always_restore() {
                 }
             }
         }
+    }
+}
+
+#[test]
+fn levels_load() {
+    for spec in skimmer::env::env_specs() {
+        let cfg = TaskConfig::load(spec.name, None, &toml::Table::new()).unwrap();
+        assert_eq!(skimmer::env::task::Task::name(&cfg.task), spec.task.name);
     }
 }

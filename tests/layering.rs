@@ -30,6 +30,7 @@ const ORDER: &[&str] = &[
     "env/task.rs",
     "env/takeoff.rs",
     "env/skim.rs",
+    "env/variation.rs",
     "env/config.rs",
     "env/obs.rs",
     "env/info.rs",

@@ -11,40 +11,56 @@ from typing import Any
 import gymnasium as gym
 
 from . import _core
-from .env import SkimmerEnv
+from .env import SkimmerEnv, get_state, set_state
 from .simulate import constants, defaults, lyapunov, simulate, simulate_batch
 
 __version__: str = _core.__version__
 
 __all__ = ["SkimmerEnv", "simulate", "simulate_batch", "lyapunov", "constants", "defaults", "make_vec", "task_of",
-           "tasks", "action_map", "__version__"]
+           "tasks", "levels", "env_name", "action_map", "get_state", "set_state", "__version__"]
 
 
-def tasks() -> list[dict[str, str]]:
-    """The core's task registry: one dict per task with ``name``, ``id`` (the gymnasium id),
-    ``doc`` (action, observation, reward, start, end) and ``config`` (its built-in TOML)."""
+def tasks() -> list[dict[str, Any]]:
+    """The core's registry of tasks and benchmark levels: one dict per env id with ``name`` (what
+    the core builds), ``id`` (the gymnasium id), ``task`` (the task it is, or is a level of),
+    ``level`` (bool), ``doc`` (action, observation, reward, start, end) and ``config``."""
     return [dict(t) for t in _core.tasks()]
 
 
-# The registered env ids and their tasks (the Rust task names), from the core.
-_TASKS = {t["id"]: t["name"] for t in _core.tasks()}
+# The registered env ids, from the core.
+_SPECS: dict[str, dict[str, Any]] = {t["id"]: dict(t) for t in _core.tasks()}
+
+
+def _spec(env_id: str) -> dict[str, Any]:
+    if env_id not in _SPECS:
+        raise ValueError(f"unknown env_id {env_id!r}; registered: {', '.join(_SPECS)}")
+    return _SPECS[env_id]
 
 
 def task_of(env_id: str) -> str:
-    """``"takeoff"`` or ``"skim"`` for a registered env id (``ValueError`` otherwise)."""
-    if env_id not in _TASKS:
-        raise ValueError(f"unknown env_id {env_id!r}; registered: {', '.join(_TASKS)}")
-    return _TASKS[env_id]
+    """The task of a registered env id: ``"takeoff"`` or ``"skim"`` (a level's too); ``ValueError``
+    for an unknown id."""
+    return str(_spec(env_id)["task"])
+
+
+def env_name(env_id: str) -> str:
+    """The core's name of a registered env id: its task, or its level (e.g. ``"takeoff-noisy"``)."""
+    return str(_spec(env_id)["name"])
+
+
+def levels(task: "str | None" = None) -> list[str]:
+    """The benchmark levels' env ids (of one task, if given)."""
+    return [i for i, t in _SPECS.items() if t["level"] and (task is None or t["task"] == task)]
 
 
 def _register() -> None:
-    for env_id, task in _TASKS.items():
+    for env_id, spec in _SPECS.items():
         if env_id not in gym.registry:
             gym.register(
                 id=env_id,
                 entry_point="skimmer.env:SkimmerEnv",
                 vector_entry_point="skimmer.vector:SkimmerVectorEnv",
-                kwargs={"task": task},
+                kwargs={"task": spec["name"]},
             )
 
 
@@ -68,7 +84,7 @@ def make_vec(
     ``threads=None`` uses all available cores; env i is seeded ``seed + i``. ``config`` keys
     override the task config as for ``gymnasium.make``. One Rust batch underneath both.
     """
-    task = task_of(env_id)
+    task = env_name(env_id)
     if backend == "gymnasium":
         from .vector import SkimmerVectorEnv
 
@@ -83,4 +99,4 @@ def make_vec(
 def action_map(env_id: str, *, config_path: "str | None" = None, **config: Any) -> "_core.ActionMap":
     """The action ↔ (q, p) map of ``env_id`` with ``config`` overrides (as for ``gymnasium.make``):
     ``to_qp(actions)`` and ``to_action(q, p)``, vectorised, computed in Rust."""
-    return _core.ActionMap(task_of(env_id), dict(config), config_path)
+    return _core.ActionMap(env_name(env_id), dict(config), config_path)

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use crate::env::task::Task;
+use crate::env::variation::{Actuation, Disturbance, Domain, Sensing};
 use crate::error::{ConfigError, SimError};
 use crate::integrate::SolverOptions;
 use crate::model::forces::Model;
@@ -111,7 +112,15 @@ pub struct TaskConfig<T: Task> {
     pub solver: SolverOptions,
     pub action: ActionLimits,
     pub task: T,
+    /// What a benchmark level varies (all off by default; docs/tasks.md).
+    pub sensing: Sensing,
+    pub actuation: Actuation,
+    pub disturbance: Disturbance,
+    pub domain: Domain,
 }
+
+/// The optional sections, every key off by default.
+const VARIATION_SECTIONS: [&str; 4] = ["sensing", "actuation", "disturbance", "domain"];
 
 fn section_mut<'a>(
     root: &'a mut toml::Table,
@@ -159,12 +168,17 @@ impl<T: Task> TaskConfig<T> {
         // in the solver defaults, so every solver key can be overridden.
         fill_defaults(&mut root, "physics", &Params::default())?;
         fill_defaults(&mut root, "solver", &SolverOptions::default())?;
+        fill_defaults(&mut root, "sensing", &Sensing::default())?;
+        fill_defaults(&mut root, "actuation", &Actuation::default())?;
+        fill_defaults(&mut root, "disturbance", &Disturbance::default())?;
+        fill_defaults(&mut root, "domain", &Domain::default())?;
 
         let task_section = match root.remove("task") {
             Some(toml::Value::String(s)) => s,
             _ => return Err(ConfigError::Parse("missing `task = \"<name>\"`".into())),
         };
-        let sections = ["physics", "solver", "action", task_section.as_str()];
+        let mut sections = vec!["physics", "solver", "action", task_section.as_str()];
+        sections.extend(VARIATION_SECTIONS);
         for (key, value) in overrides {
             let (sec, k) = match key.split_once('.') {
                 Some((s, k)) => (s.to_string(), k.to_string()),
@@ -187,6 +201,10 @@ impl<T: Task> TaskConfig<T> {
         let action: ActionLimits = part("action", &mut root)?
             .try_into()
             .map_err(|e: toml::de::Error| ConfigError::Parse(format!("[action]: {e}")))?;
+        let sensing: Sensing = parse_section("sensing", &mut root)?;
+        let actuation: Actuation = parse_section("actuation", &mut root)?;
+        let disturbance: Disturbance = parse_section("disturbance", &mut root)?;
+        let domain: Domain = parse_section("domain", &mut root)?;
         let section = root.remove(&task_section).ok_or_else(|| {
             ConfigError::Parse(format!(
                 "task = {task_section:?} needs a [{task_section}] section"
@@ -196,7 +214,10 @@ impl<T: Task> TaskConfig<T> {
         if let Some(extra) = root.keys().next() {
             return Err(ConfigError::Unknown {
                 key: extra.clone(),
-                known: format!("task, physics, solver, action, {task_section}"),
+                known: format!(
+                    "task, physics, solver, action, {task_section}, {}",
+                    VARIATION_SECTIONS.join(", ")
+                ),
             });
         }
         let cfg = TaskConfig {
@@ -204,6 +225,10 @@ impl<T: Task> TaskConfig<T> {
             solver,
             action,
             task: T::parse(&task_section, section)?,
+            sensing,
+            actuation,
+            disturbance,
+            domain,
         };
         cfg.validate()?;
         Ok(cfg)
@@ -227,6 +252,19 @@ impl<T: Task> TaskConfig<T> {
         t.insert("solver".into(), value(toml::Value::try_from(&self.solver)));
         t.insert("action".into(), value(toml::Value::try_from(&self.action)));
         t.insert(self.task.name().into(), self.task.section());
+        t.insert(
+            "sensing".into(),
+            value(toml::Value::try_from(&self.sensing)),
+        );
+        t.insert(
+            "actuation".into(),
+            value(toml::Value::try_from(&self.actuation)),
+        );
+        t.insert(
+            "disturbance".into(),
+            value(toml::Value::try_from(&self.disturbance)),
+        );
+        t.insert("domain".into(), value(toml::Value::try_from(&self.domain)));
         t
     }
 
@@ -243,8 +281,24 @@ impl<T: Task> TaskConfig<T> {
         self.physics.validate()?;
         self.solver.validate()?;
         self.action.validate()?;
+        self.sensing.validate()?;
+        self.actuation.validate()?;
+        self.disturbance.validate()?;
+        self.domain.validate()?;
         self.task.validate(&Model::new(self.physics.clone()))
     }
+}
+
+/// Takes section `name` out of `root` and deserializes it (errors name the section).
+fn parse_section<S: serde::de::DeserializeOwned>(
+    name: &str,
+    root: &mut toml::Table,
+) -> Result<S, ConfigError> {
+    let v = root
+        .remove(name)
+        .ok_or_else(|| ConfigError::Parse(format!("missing section [{name}]")))?;
+    v.try_into()
+        .map_err(|e: toml::de::Error| ConfigError::Parse(format!("[{name}]: {e}")))
 }
 
 /// The one section of `sections` that has `key` (for an override given without its section).

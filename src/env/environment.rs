@@ -7,10 +7,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::env::config::TaskConfig;
+use crate::env::config::MAX_P;
 use crate::env::info::{StepInfo, NO_EVENT_YET};
-use crate::env::obs::{observation, OBS_DIM};
+use crate::env::obs::{observation, OBS_DIM, OBS_LIMIT};
 use crate::env::snapshot::{EnvSnapshot, Phase};
 use crate::env::task::{BeatSummary, Task};
+use crate::env::variation::{normal, Domain};
 use crate::error::{ConfigError, SimError};
 use crate::integrate::{advance, Observer, SimState};
 use crate::model::contact::{self, Mode, Transition};
@@ -72,6 +74,12 @@ pub struct Env<T: Task> {
     phase: Phase,
     last_break: Option<f64>,
     last_reattach: Option<f64>,
+    /// The episode's domain factors (σ, r, mass; 1 unless `[domain]` varies them).
+    factors: [f64; 3],
+    /// The last commanded q (for `[actuation] q_rate_max`) and the last measured observation
+    /// (for `[sensing] obs_delay`).
+    prev_q: f64,
+    prev_obs: [f32; OBS_DIM],
     /// [`fingerprint`] of the resolved config: a state carries it, so it restores only here.
     fingerprint: u64,
 }
@@ -111,6 +119,9 @@ impl<T: Task> Env<T> {
             phase: Phase::NeedsReset,
             last_break: None,
             last_reattach: None,
+            factors: [1.0; 3],
+            prev_q: 0.0,
+            prev_obs: [0.0; OBS_DIM],
             fingerprint: 0,
         };
         env.fingerprint = fingerprint(&env.cfg.to_toml_string());
@@ -160,11 +171,17 @@ impl<T: Task> Env<T> {
             None => self.rng.clone(),
         };
         let r = self.cfg.task.start();
-        let m = &self.model;
         let mut draw = |range: [f64; 2]| range[0] + (range[1] - range[0]) * rng.random::<f64>();
-        let y_drawn = m.rest_height() + m.h_max * draw(r.y);
-        let ydot_drawn = m.ydot_scale() * draw(r.ydot);
-        let xdot_drawn = m.params.c_min * draw(r.xdot);
+        let (uy, uydot, uxdot) = (draw(r.y), draw(r.ydot), draw(r.xdot));
+        // The episode's physics: the config's, or drawn around it (after the start, so a level
+        // without [domain] draws exactly what the plain task draws).
+        let factors = self.cfg.domain.draw(&mut rng);
+        let episode_model = (factors != self.factors)
+            .then(|| Model::new(Domain::apply(&self.cfg.physics, factors)));
+        let m = episode_model.as_ref().unwrap_or(&self.model);
+        let y_drawn = m.rest_height() + m.h_max * uy;
+        let ydot_drawn = m.ydot_scale() * uydot;
+        let xdot_drawn = m.params.c_min * uxdot;
         let y = start.y.unwrap_or(y_drawn);
         let ydot = start.ydot.unwrap_or(ydot_drawn);
         let xdot = start.xdot.unwrap_or(xdot_drawn);
@@ -177,8 +194,18 @@ impl<T: Task> Env<T> {
         }
         for (name, v, limit, unit) in [
             ("y", y, START_Y_LIMIT_H * m.h_max, "100 H"),
-            ("ydot", ydot, START_SPEED_LIMIT * m.ydot_scale(), "100 (2 pi f H)"),
-            ("xdot", xdot, START_SPEED_LIMIT * m.params.c_min, "100 c_min"),
+            (
+                "ydot",
+                ydot,
+                START_SPEED_LIMIT * m.ydot_scale(),
+                "100 (2 pi f H)",
+            ),
+            (
+                "xdot",
+                xdot,
+                START_SPEED_LIMIT * m.params.c_min,
+                "100 c_min",
+            ),
             ("x", x, START_X_LIMIT_M, "1000 m"),
         ] {
             if !(v.abs() <= limit) {
@@ -187,18 +214,73 @@ impl<T: Task> Env<T> {
                 )));
             }
         }
-        let sim = SimState::new(m, &self.idle_wing(), 0.0, [x, xdot, y, ydot], true)?;
+        let idle = Wing {
+            lift: 0.0,
+            p: 0.0,
+            r: m.params.r,
+            phi: 0.0,
+        };
+        let sim = SimState::new(m, &idle, 0.0, [x, xdot, y, ydot], true)?;
+        if let Some(m) = episode_model {
+            self.model = m;
+        }
+        self.factors = factors;
         self.sim = sim;
         self.rng = rng;
         self.beat = 0;
         self.phase = Phase::Running;
         self.last_break = None;
         self.last_reattach = None;
-        Ok(self.observe())
+        self.prev_q = 0.0;
+        let obs = self.measure();
+        self.prev_obs = obs;
+        Ok(obs)
     }
 
+    /// The true state as an observation (no sensing noise, no delay).
     pub fn observe(&self) -> [f32; OBS_DIM] {
         observation(&self.model, &self.sim)
+    }
+
+    /// What the policy sees of the current state: [`Env::observe`] with `[sensing]` applied
+    /// (noise drawn from the env's stream, velocities hidden); the delay is the caller's.
+    fn measure(&mut self) -> [f32; OBS_DIM] {
+        let mut obs = self.observe();
+        let s = &self.cfg.sensing;
+        if s.obs_noise > 0.0 {
+            let rng = &mut self.rng;
+            for v in obs.iter_mut().take(3) {
+                *v =
+                    (f64::from(*v) + s.obs_noise * normal(rng)).clamp(-OBS_LIMIT, OBS_LIMIT) as f32;
+            }
+        }
+        if s.partial {
+            obs[1] = 0.0;
+            obs[2] = 0.0;
+        }
+        obs
+    }
+
+    /// (q, p) after `[actuation]`: the rate limit on the commanded q, then multiplicative
+    /// noise on both, then the force cap again.
+    fn actuate(&mut self, q: f64, p: f64) -> (f64, f64) {
+        let a = &self.cfg.actuation;
+        let mut q = q;
+        if a.q_rate_max > 0.0 {
+            q = q.clamp(self.prev_q - a.q_rate_max, self.prev_q + a.q_rate_max);
+        }
+        self.prev_q = q;
+        let mut p = p;
+        if a.q_noise > 0.0 || a.p_noise > 0.0 {
+            q *= (1.0 + a.q_noise * normal(&mut self.rng)).max(0.0);
+            p *= (1.0 + a.p_noise * normal(&mut self.rng)).max(0.0);
+            let lim = &self.cfg.action;
+            p = p.min(MAX_P);
+            if q * (1.0 + p * p).sqrt() > lim.force_max {
+                q = lim.force_max / (1.0 + p * p).sqrt();
+            }
+        }
+        (q, p)
     }
 
     /// Maps an action in [-1, 1]² (clipped) to (q, p), then caps q·√(1+p²) at `force_max`.
@@ -226,6 +308,13 @@ impl<T: Task> Env<T> {
             Phase::Running => {}
         }
         let (q, p) = self.action_to_qp(action)?;
+        let (q, p) = self.actuate(q, p);
+        let kick = {
+            let d = &self.cfg.disturbance;
+            let rng = &mut self.rng;
+            (d.kick_prob > 0.0 && self.sim.attached() && rng.random::<f64>() < d.kick_prob)
+                .then(|| d.kick_ydot * normal(rng))
+        };
         let m = &self.model;
         let period = m.period();
         let wing = Wing {
@@ -238,6 +327,15 @@ impl<T: Task> Env<T> {
         let before = self.sim;
         let mut ev = BeatEvents::default();
         let mut sim = self.sim;
+        if let Some(k) = kick {
+            // A ripple changes ẏ at the wingbeat's start; the mode is classified anew (a claw
+            // resting on a switch is knocked off it).
+            let u = sim.u;
+            let kicked = [u[X], u[XDOT], u[Y], u[YDOT] + k * m.ydot_scale()];
+            let h = sim.h;
+            sim = SimState::new(m, &wing, sim.t, kicked, true)?;
+            sim.h = h;
+        }
         sim.u[WORK] = 0.0;
         let result = advance(m, &self.cfg.solver, &wing, &mut sim, t_end, &mut ev);
         let effort = self.effort(q, p);
@@ -313,8 +411,14 @@ impl<T: Task> Env<T> {
         info.success = success;
         info.budget_exceeded = budget_exceeded;
         info.beat = self.beat;
+        let measured = self.measure();
+        let obs = if self.cfg.sensing.obs_delay > 0 {
+            std::mem::replace(&mut self.prev_obs, measured)
+        } else {
+            measured
+        };
         Ok(StepResult {
-            obs: self.observe(),
+            obs,
             reward: outcome.reward,
             terminated: outcome.terminated,
             truncated,
@@ -326,6 +430,9 @@ impl<T: Task> Env<T> {
     pub fn snapshot(&self) -> EnvSnapshot {
         EnvSnapshot {
             fingerprint: self.fingerprint,
+            factors: self.factors,
+            prev_q: self.prev_q,
+            prev_obs: self.prev_obs,
             sim: self.sim,
             rng: self.rng.clone(),
             beat: self.beat,
@@ -347,7 +454,25 @@ impl<T: Task> Env<T> {
                 s.fingerprint, self.fingerprint
             ));
         }
-        let m = &self.model;
+        let d = &self.cfg.domain;
+        let spreads = [d.sigma_spread, d.r_spread, d.mass_spread];
+        if s.factors
+            .iter()
+            .zip(spreads)
+            .any(|(f, sp)| !((f - 1.0).abs() <= sp))
+        {
+            return bad(format!(
+                "domain factors {:?} outside the config's spreads {spreads:?}",
+                s.factors
+            ));
+        }
+        if !(s.prev_q.is_finite() && s.prev_q >= 0.0 && s.prev_q <= self.cfg.action.q_max)
+            || s.prev_obs.iter().any(|v| !(v.abs() <= OBS_LIMIT as f32))
+        {
+            return bad("the last command or observation is out of range".into());
+        }
+        let episode = Model::new(Domain::apply(&self.cfg.physics, s.factors));
+        let m = &episode;
         let period = m.period();
         let (t, beat) = (s.sim.t, s.beat);
         let horizon = self.cfg.task.horizon();
@@ -361,8 +486,12 @@ impl<T: Task> Env<T> {
                     "running at beat {beat} (horizon {horizon}) with t = {t} s (expected beat / f)"
                 ))
             }
-            Phase::Ended if beat == 0 || beat > horizon || !(on_grid(beat) || on_grid(beat - 1)) => {
-                return bad(format!("ended at beat {beat} (horizon {horizon}) with t = {t} s"))
+            Phase::Ended
+                if beat == 0 || beat > horizon || !(on_grid(beat) || on_grid(beat - 1)) =>
+            {
+                return bad(format!(
+                    "ended at beat {beat} (horizon {horizon}) with t = {t} s"
+                ))
             }
             _ => {}
         }
@@ -370,16 +499,25 @@ impl<T: Task> Env<T> {
             return bad(why);
         }
         let (c, xdot) = (m.params.c_min, s.sim.u[XDOT].abs());
-        if (s.sim.fast && xdot < c * (1.0 - REGION_SLACK)) || (!s.sim.fast && xdot > c * (1.0 + REGION_SLACK)) {
-            return bad(format!("|xdot| = {xdot} m/s does not match the wave-drag branch flag"));
+        if (s.sim.fast && xdot < c * (1.0 - REGION_SLACK))
+            || (!s.sim.fast && xdot > c * (1.0 + REGION_SLACK))
+        {
+            return bad(format!(
+                "|xdot| = {xdot} m/s does not match the wave-drag branch flag"
+            ));
         }
         if !(s.sim.h >= 0.0 && s.sim.h <= 100.0 * period) {
             return bad(format!("step-size suggestion h = {} s", s.sim.h));
         }
-        for (name, v) in [("last break", s.last_break), ("last re-attachment", s.last_reattach)] {
+        for (name, v) in [
+            ("last break", s.last_break),
+            ("last re-attachment", s.last_reattach),
+        ] {
             if let Some(te) = v {
                 if !(te >= 0.0 && te <= t) || s.phase == Phase::NeedsReset {
-                    return bad(format!("{name} at t = {te} s, but the state is at t = {t} s"));
+                    return bad(format!(
+                        "{name} at t = {te} s, but the state is at t = {t} s"
+                    ));
                 }
             }
         }
@@ -389,6 +527,12 @@ impl<T: Task> Env<T> {
     /// Restores a [`Env::snapshot`] after [`Env::check_snapshot`]; on error nothing changes.
     pub fn restore(&mut self, s: &EnvSnapshot) -> Result<(), SimError> {
         self.check_snapshot(s)?;
+        if s.factors != self.factors {
+            self.model = Model::new(Domain::apply(&self.cfg.physics, s.factors));
+        }
+        self.factors = s.factors;
+        self.prev_q = s.prev_q;
+        self.prev_obs = s.prev_obs;
         self.sim = s.sim;
         self.rng = s.rng.clone();
         self.beat = s.beat;

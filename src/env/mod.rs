@@ -4,6 +4,8 @@
 //!
 //! Adding a task: write `src/env/<name>.rs` with a struct implementing [`task::TaskDef`] (copy
 //! `skim.rs`), write `envs/<name>.toml`, and add `<name>::<Type>` to the `tasks!` line below.
+//! Adding a benchmark level (a variant of a task): write `envs/levels/<name>.toml` with `task`,
+//! `description` and only the keys that differ, and add one `level!` line to [`LEVELS`].
 
 pub mod config;
 pub mod environment;
@@ -11,6 +13,7 @@ pub mod info;
 pub mod obs;
 pub mod snapshot;
 pub mod task;
+pub mod variation;
 
 use std::path::Path;
 
@@ -87,6 +90,179 @@ macro_rules! tasks {
 
 tasks! { takeoff::Takeoff, skim::Skim }
 
+/// A benchmark level: a registered variant of a task, whose file holds only what differs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LevelInfo {
+    pub name: &'static str,
+    pub id: &'static str,
+    /// `envs/levels/<file>`: `task = "…"`, `description = "…"` and the changed sections.
+    pub toml: &'static str,
+}
+
+macro_rules! level {
+    ($name:literal, $id:literal, $file:literal) => {
+        LevelInfo {
+            name: $name,
+            id: $id,
+            toml: include_str!(concat!("../../envs/levels/", $file)),
+        }
+    };
+}
+
+/// Every registered level, by axis: physics, sensing, actuation, disturbances.
+pub const LEVELS: &[LevelInfo] = &[
+    level!(
+        "takeoff-2legs",
+        "skimmer/Takeoff-TwoLegs-v0",
+        "takeoff_2legs.toml"
+    ),
+    level!(
+        "takeoff-weak",
+        "skimmer/Takeoff-Weak-v0",
+        "takeoff_weak.toml"
+    ),
+    level!(
+        "takeoff-random",
+        "skimmer/Takeoff-Random-v0",
+        "takeoff_random.toml"
+    ),
+    level!(
+        "takeoff-noisy",
+        "skimmer/Takeoff-Noisy-v0",
+        "takeoff_noisy.toml"
+    ),
+    level!(
+        "takeoff-partial",
+        "skimmer/Takeoff-Partial-v0",
+        "takeoff_partial.toml"
+    ),
+    level!(
+        "takeoff-delayed",
+        "skimmer/Takeoff-Delayed-v0",
+        "takeoff_delayed.toml"
+    ),
+    level!(
+        "takeoff-shaky",
+        "skimmer/Takeoff-Shaky-v0",
+        "takeoff_shaky.toml"
+    ),
+    level!(
+        "takeoff-sluggish",
+        "skimmer/Takeoff-Sluggish-v0",
+        "takeoff_sluggish.toml"
+    ),
+    level!(
+        "takeoff-ripples",
+        "skimmer/Takeoff-Ripples-v0",
+        "takeoff_ripples.toml"
+    ),
+    level!("skim-random", "skimmer/Skim-Random-v0", "skim_random.toml"),
+    level!("skim-noisy", "skimmer/Skim-Noisy-v0", "skim_noisy.toml"),
+    level!(
+        "skim-partial",
+        "skimmer/Skim-Partial-v0",
+        "skim_partial.toml"
+    ),
+    level!("skim-shaky", "skimmer/Skim-Shaky-v0", "skim_shaky.toml"),
+    level!(
+        "skim-ripples",
+        "skimmer/Skim-Ripples-v0",
+        "skim_ripples.toml"
+    ),
+];
+
+/// Something `gymnasium.make` can build: a task, or a level of one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvSpec {
+    pub name: &'static str,
+    pub id: &'static str,
+    /// The task it is (or is a level of).
+    pub task: &'static TaskInfo,
+    /// The level's changes as `section.key` overrides of the task's file (empty for a task).
+    pub changes: toml::Table,
+    /// The level's one-line description (empty for a task).
+    pub description: String,
+}
+
+impl EnvSpec {
+    /// The task's description, with the level's appended.
+    pub fn doc(&self) -> String {
+        if self.description.is_empty() {
+            self.task.doc.to_string()
+        } else {
+            format!(
+                "{}\n\nLevel {}: {}",
+                self.task.doc, self.id, self.description
+            )
+        }
+    }
+}
+
+/// The spec of a task or level by name.
+pub fn env_spec(name: &str) -> Result<EnvSpec, ConfigError> {
+    if let Ok(task) = task_info(name) {
+        return Ok(EnvSpec {
+            name: task.name,
+            id: task.id,
+            task,
+            changes: toml::Table::new(),
+            description: String::new(),
+        });
+    }
+    let level = LEVELS.iter().find(|l| l.name == name).ok_or_else(|| {
+        let known: Vec<String> = TASKS
+            .iter()
+            .map(|t| t.name)
+            .chain(LEVELS.iter().map(|l| l.name))
+            .map(|n| format!("{n:?}"))
+            .collect();
+        ConfigError::invalid(
+            "task",
+            format!("{name:?}"),
+            &format!("unknown task or level; registered: {}", known.join(", ")),
+        )
+    })?;
+    let mut root: toml::Table = level.toml.parse().map_err(ConfigError::parse)?;
+    let text = |root: &mut toml::Table, key: &str| match root.remove(key) {
+        Some(toml::Value::String(s)) => Ok(s),
+        _ => Err(ConfigError::Parse(format!(
+            "level {name:?} needs `{key} = \"…\"`"
+        ))),
+    };
+    let task = task_info(&text(&mut root, "task")?)?;
+    let description = text(&mut root, "description")?;
+    let mut changes = toml::Table::new();
+    for (section, v) in root {
+        let toml::Value::Table(t) = v else {
+            return Err(ConfigError::invalid(
+                &section,
+                "(not a table)",
+                "must be a [section]",
+            ));
+        };
+        for (k, x) in t {
+            changes.insert(format!("{section}.{k}"), x);
+        }
+    }
+    Ok(EnvSpec {
+        name: level.name,
+        id: level.id,
+        task,
+        changes,
+        description,
+    })
+}
+
+/// Every task and level, tasks first.
+pub fn env_specs() -> Vec<EnvSpec> {
+    TASKS
+        .iter()
+        .map(|t| t.name)
+        .chain(LEVELS.iter().map(|l| l.name))
+        .map(|n| env_spec(n).expect("every registered task and level parses"))
+        .collect()
+}
+
 fn unknown_task(name: &str) -> ConfigError {
     let known: Vec<String> = TASKS.iter().map(|t| format!("{:?}", t.name)).collect();
     ConfigError::invalid(
@@ -110,28 +286,35 @@ impl TaskConfig<AnyTask> {
         Self::from_toml_str(task_info(name)?.toml, overrides)
     }
 
-    /// The config an env of task `name` is built from: the built-in file, or the file at
-    /// `path`, which must be a config of that task; `overrides` applied either way.
+    /// The config an env of task or level `name` is built from: the task's built-in file (or
+    /// the file at `path`, which must be a config of that task), then the level's changes,
+    /// then `overrides`.
     pub fn load(
         name: &str,
         path: Option<&Path>,
         overrides: &toml::Table,
     ) -> Result<Self, ConfigError> {
-        let info = task_info(name)?;
-        let cfg = match path {
-            Some(p) => Self::from_file(p, overrides)?,
-            None => Self::from_toml_str(info.toml, overrides)?,
+        let spec = env_spec(name)?;
+        let base = match path {
+            Some(p) => Self::from_file(p, &spec.changes)?,
+            None => Self::from_toml_str(spec.task.toml, &spec.changes)?,
         };
-        if cfg.task.name() != name {
+        if base.task.name() != spec.task.name {
             return Err(ConfigError::invalid(
                 "task",
-                format!("{:?}", cfg.task.name()),
+                format!("{:?}", base.task.name()),
                 &format!(
-                    "the config file is for task {:?}, not {name:?}",
-                    cfg.task.name()
+                    "the config file is for task {:?}, not {:?}",
+                    base.task.name(),
+                    spec.task.name
                 ),
             ));
         }
-        Ok(cfg)
+        if overrides.is_empty() {
+            return Ok(base);
+        }
+        // The user's keys go on top of the level's (two passes, so a bare key of the user's
+        // always wins over a dotted one of the level's).
+        Self::from_toml_str(&base.to_toml_string(), overrides)
     }
 }

@@ -3,7 +3,8 @@
 //! Layout (little endian): magic `SKS2`, the config fingerprint (u64), t, the 5 state components and the step suggestion h
 //! (f64), mode code (u8) and fast flag (u8), beat (u64), phase (u8), last break and last
 //! re-attachment (f64, NaN = none), then the ChaCha8 stream: seed (32 bytes), stream (u64) and
-//! word position (u128). Nothing else is needed for the next steps to be bit-identical;
+//! word position (u128), the domain factors (3 f64), the last commanded q (f64) and the last
+//! observation (4 f32). Nothing else is needed for the next steps to be bit-identical;
 //! [`crate::env::Env::check_snapshot`] decides whether a decoded state is one its env could have
 //! produced.
 
@@ -28,6 +29,10 @@ pub enum Phase {
 pub struct EnvSnapshot {
     /// The fingerprint of the config of the env it came from (it restores only into such an env).
     pub fingerprint: u64,
+    /// The episode's domain factors (σ, r, mass), the last commanded q, the last observation.
+    pub factors: [f64; 3],
+    pub prev_q: f64,
+    pub prev_obs: [f32; 4],
     pub sim: SimState,
     pub rng: ChaCha8Rng,
     pub beat: u64,
@@ -38,7 +43,7 @@ pub struct EnvSnapshot {
 
 const MAGIC: &[u8; 4] = b"SKS2";
 /// Encoded length in bytes.
-pub const LEN: usize = 4 + 8 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32 + 8 + 16;
+pub const LEN: usize = 4 + 8 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32 + 8 + 16 + 4 * 8 + 4 * 4;
 
 fn mode_code(m: Mode) -> u8 {
     match m {
@@ -88,16 +93,28 @@ impl EnvSnapshot {
         b.extend_from_slice(&self.rng.get_seed());
         b.extend_from_slice(&self.rng.get_stream().to_le_bytes());
         b.extend_from_slice(&self.rng.get_word_pos().to_le_bytes());
+        for v in self.factors {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b.extend_from_slice(&self.prev_q.to_le_bytes());
+        for v in self.prev_obs {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
         b
     }
 
     pub fn from_bytes(b: &[u8]) -> Result<Self, SimError> {
         let bad = |why: &str| SimError::Input(format!("not a skimmer env state: {why}"));
         if b.starts_with(b"SKS1") {
-            return Err(bad("a state of an older skimmer version (SKS1, no config fingerprint)"));
+            return Err(bad(
+                "a state of an older skimmer version (SKS1, no config fingerprint)",
+            ));
         }
         if b.len() != LEN || &b[..4] != MAGIC {
-            return Err(bad(&format!("expected {LEN} bytes starting with SKS2, got {} bytes", b.len())));
+            return Err(bad(&format!(
+                "expected {LEN} bytes starting with SKS2, got {} bytes",
+                b.len()
+            )));
         }
         let fingerprint = u64::from_le_bytes(b[4..12].try_into().expect("8 bytes"));
         let mut at = 12;
@@ -133,6 +150,20 @@ impl EnvSnapshot {
         let stream = u64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
         at += 8;
         let word_pos = u128::from_le_bytes(b[at..at + 16].try_into().expect("16 bytes"));
+        at += 16;
+        let mut factors = [0.0; 3];
+        for f in &mut factors {
+            *f = f64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
+            at += 8;
+        }
+        let prev_q = f64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"));
+        at += 8;
+        let mut prev_obs = [0.0f32; 4];
+        for o in &mut prev_obs {
+            *o = f32::from_le_bytes(b[at..at + 4].try_into().expect("4 bytes"));
+            at += 4;
+        }
+        debug_assert_eq!(at, LEN);
         if !(t.is_finite() && u.iter().all(|v| v.is_finite()) && h.is_finite()) {
             return Err(bad("non-finite state"));
         }
@@ -141,6 +172,9 @@ impl EnvSnapshot {
         rng.set_word_pos(word_pos);
         Ok(EnvSnapshot {
             fingerprint,
+            factors,
+            prev_q,
+            prev_obs,
             sim: SimState {
                 t,
                 u,

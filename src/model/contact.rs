@@ -201,7 +201,9 @@ pub fn consistent(m: &Model, mode: Mode, u: &State, slack: f64) -> Result<(), St
         Mode::Free(branch) => {
             let (lo, hi) = branch.interval(m);
             if !(y >= lo - tol && y <= hi + tol) {
-                return Err(format!("attached on branch {branch:?} [{lo}, {hi}] m but y = {y} m"));
+                return Err(format!(
+                    "attached on branch {branch:?} [{lo}, {hi}] m but y = {y} m"
+                ));
             }
             if branch == Branch::Above && !m.params.wetted {
                 return Err("attached above H, but the meniscus is not wetted".into());

@@ -9,7 +9,7 @@ use pyo3::types::{PyDict, PyList};
 use super::batch::optional_column;
 use super::convert::{dict_to_table, model_constants, to_python};
 use super::errors::{config_err, interruptible};
-use crate::env::{task_info, TASKS};
+use crate::env::{env_specs, task_info, LEVELS};
 use crate::model::forces::{air_drag, capillary_wave_drag, water_drag};
 use crate::sim::{
     simulate_batch as core_simulate_batch, simulate_until, Row, SimDefaults, SimSetup,
@@ -110,17 +110,21 @@ fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-/// The registered tasks: a list of dicts with `name`, `id`, `doc` and `config` (the built-in
-/// config file's text).
+/// The registered tasks and levels: a list of dicts with `name`, `id`, `task` (the task's name:
+/// itself, or the one a level varies), `level` (bool), `doc` and `config` (the task's built-in
+/// file, or the level's file of changes).
 #[pyfunction]
 fn tasks<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     let l = PyList::empty(py);
-    for t in TASKS {
+    for spec in env_specs() {
         let d = PyDict::new(py);
-        d.set_item("name", t.name)?;
-        d.set_item("id", t.id)?;
-        d.set_item("doc", t.doc)?;
-        d.set_item("config", t.toml)?;
+        let level = LEVELS.iter().find(|lv| lv.name == spec.name);
+        d.set_item("name", spec.name)?;
+        d.set_item("id", spec.id)?;
+        d.set_item("task", spec.task.name)?;
+        d.set_item("level", level.is_some())?;
+        d.set_item("doc", spec.doc())?;
+        d.set_item("config", level.map_or(spec.task.toml, |lv| lv.toml))?;
         l.append(d)?;
     }
     Ok(l)

@@ -1,0 +1,59 @@
+"""Every benchmark level is registered from the core, documented, and passes both env checkers;
+its vector env and its SB3 VecEnv step; a level's name resolves to its task."""
+
+from __future__ import annotations
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import skimmer
+
+LEVELS = skimmer.levels()
+
+
+def test_levels_are_registered_with_their_task() -> None:
+    assert len(LEVELS) >= 10
+    assert set(skimmer.levels("takeoff")) | set(skimmer.levels("skim")) == set(LEVELS)
+    for env_id in LEVELS:
+        spec = {t["id"]: t for t in skimmer.tasks()}[env_id]
+        assert spec["level"] and env_id in gym.registry
+        assert skimmer.task_of(env_id) == spec["task"] and skimmer.env_name(env_id) == spec["name"]
+        for part in ("Action space", "Observation space", "Rewards", "Starting state", "Episode end", "Level"):
+            assert part in spec["doc"], (env_id, part)
+
+
+@pytest.mark.parametrize("env_id", LEVELS)
+def test_every_level_passes_both_checkers(env_id: str) -> None:
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(gym.make(env_id), warn=True)
+    env.reset(seed=1)
+    a = np.array([0.2, -0.3], np.float32)
+    copy = pickle.loads(pickle.dumps(env.unwrapped))
+    o1 = env.step(a)
+    o2 = copy.step(a)
+    assert np.array_equal(o1[0], o2[0]) and o1[1] == o2[1]
+
+
+@pytest.mark.parametrize("env_id", LEVELS[:3] + skimmer.levels("skim")[:2])
+def test_levels_batch_like_their_single_env(env_id: str) -> None:
+    vec = skimmer.make_vec(env_id, 3, seed=11, threads=2)
+    obs, _ = vec.reset()
+    single = gym.make(env_id)
+    o, _ = single.reset(seed=11)
+    assert np.array_equal(obs[0], o)
+    acts = np.random.default_rng(0).uniform(-1, 1, (5, 3, 2)).astype(np.float32)
+    for a in acts:
+        ov, rv, tv, *_ = vec.step(a)
+        os_, rs, ts, *_ = single.step(a[0])
+        assert np.array_equal(ov[0], os_) and rv[0] == rs
+        if tv[0]:
+            break
+    sb3 = skimmer.make_vec(env_id, 2, seed=3, backend="sb3")
+    assert sb3.reset().shape == (2, 4)
