@@ -3,6 +3,7 @@
 //! 1. Open-loop `simulate` at fixed q (p = 1, from y = −H/2), per tolerance: wingbeats/s and the
 //!    integrator's work per wingbeat.
 //! 2. One `Env` stepped in Rust at its task's default tolerance, under random and constant actions.
+//! 3. The native batch in Rust alone, N = 256, 1 and 2 threads.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -91,7 +92,39 @@ fn env_rows() {
     }
 }
 
+/// 3. The native batch in Rust alone (no Python), random actions, N = 256: the ceiling of the
+///    Python-visible rate (`python -m skimmer.bench`).
+fn batch_rows() {
+    use skimmer::batch::{AutoReset, BatchEnv};
+    println!(
+        "\n{:>8} {:>6} {:>8} {:>14}",
+        "task", "N", "threads", "env-steps/s"
+    );
+    for task in ["takeoff", "skim"] {
+        for threads in [1, 2] {
+            let n = 256;
+            let cfg = TaskConfig::builtin(task, &toml::Table::new()).unwrap();
+            let mut b = BatchEnv::new(cfg, n, Some(threads), AutoReset::NextStep).unwrap();
+            b.reset(Some(0), None).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            let actions: Vec<Vec<f64>> = (0..64)
+                .map(|_| (0..2 * n).map(|_| rng.random_range(-1.0..1.0)).collect())
+                .collect();
+            let mut best = 0.0f64;
+            for _ in 0..3 {
+                let t0 = Instant::now();
+                for a in &actions {
+                    b.step(a).unwrap();
+                }
+                best = best.max((64 * n) as f64 / t0.elapsed().as_secs_f64());
+            }
+            println!("{task:>8} {n:>6} {threads:>8} {best:>14.0}");
+        }
+    }
+}
+
 fn main() {
     open_loop();
     env_rows();
+    batch_rows();
 }

@@ -183,11 +183,16 @@ impl<T: Task> BatchEnv<T> {
         &mut self,
         f: impl Fn(usize, &mut Env<T>, &mut Record) -> Result<(), SimError> + Sync,
     ) -> Result<(), SimError> {
-        self.staged.clone_from_slice(&self.envs);
         let n = self.envs.len();
         let chunk = self.chunk();
-        let run = |c: usize, envs: &mut [Env<T>], recs: &mut [Record]| -> Result<(), SimError> {
-            for (j, (env, rec)) in envs.iter_mut().zip(recs.iter_mut()).enumerate() {
+        // Each worker copies its own envs into the staging buffer, then steps the copies.
+        let run = |c: usize,
+                   staged: &mut [Env<T>],
+                   recs: &mut [Record],
+                   live: &[Env<T>]|
+         -> Result<(), SimError> {
+            staged.clone_from_slice(live);
+            for (j, (env, rec)) in staged.iter_mut().zip(recs.iter_mut()).enumerate() {
                 f(c * chunk + j, env, rec)?;
             }
             Ok(())
@@ -195,16 +200,17 @@ impl<T: Task> BatchEnv<T> {
         if self.threads() == 1 || n == 1 {
             // Handing work to a pool thread costs a wake-up (~10 µs); on one worker, or for one
             // env, stepping on the caller's thread gives the same results sooner.
-            run(0, &mut self.staged, &mut self.staged_records)?;
+            run(0, &mut self.staged, &mut self.staged_records, &self.envs)?;
         } else {
-            let (staged, recs) = (&mut self.staged, &mut self.staged_records);
+            let (staged, recs, live) = (&mut self.staged, &mut self.staged_records, &self.envs);
             let pool = self.pool.get().map_err(SimError::Input)?;
             let results: Vec<Result<(), SimError>> = pool.install(|| {
                 staged
                     .par_chunks_mut(chunk)
                     .zip(recs.par_chunks_mut(chunk))
+                    .zip(live.par_chunks(chunk))
                     .enumerate()
-                    .map(|(c, (envs, recs))| run(c, envs, recs))
+                    .map(|(c, ((s, r), l))| run(c, s, r, l))
                     .collect()
             });
             for r in results {

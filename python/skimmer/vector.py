@@ -58,13 +58,26 @@ def as_actions(actions: Any, n: int) -> NDArray[np.float64]:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
+_MASK_KEYS: dict[str, str] = {}
+
+
 def with_masks(info: dict[str, Any], mask: NDArray[np.bool_]) -> dict[str, Any]:
     """gymnasium's vector-info layout: every key has the boolean ``_key`` mask ``mask``."""
     out: dict[str, Any] = {}
     for k, v in info.items():
         out[k] = v
-        out["_" + k] = mask
+        mk = _MASK_KEYS.get(k)
+        if mk is None:
+            mk = _MASK_KEYS.setdefault(k, "_" + k)
+        out[mk] = mask
     return out
+
+
+def all_true(n: int) -> NDArray[np.bool_]:
+    """A read-only all-true mask of length ``n``: shared between steps, so it must never change."""
+    m = np.ones(n, dtype=bool)
+    m.flags.writeable = False
+    return m
 
 
 def unpack_info(packed: dict[str, Any]) -> dict[str, NDArray[Any]]:
@@ -105,6 +118,7 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
         self.num_envs = int(num_envs)
         pending = check_seed(seed, max(int(num_envs), 1))
         self._batch = _core.BatchEnv(task, self.num_envs, plain_config(config), config_path, threads, _MODES[mode])
+        self._all = all_true(self.num_envs)  # the mask of keys every env has, every step (read-only)
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.constants: dict[str, float] = dict(self._batch.constants)
         self.single_observation_space, self.single_action_space = single_spaces()
@@ -163,13 +177,13 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
             self._np_random, self._np_random_seed = seeding.np_random(s)
         self._pending_seed = None
         self._seeded = True
-        return obs, with_masks(unpack_info(info), np.ones(self.num_envs, dtype=bool))
+        return obs, with_masks(unpack_info(info), self._all)
 
     def step(
         self, actions: Any
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
         obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(as_actions(actions, self.num_envs))
-        infos = with_masks(unpack_info(info), np.ones(self.num_envs, dtype=bool))
+        infos = with_masks(unpack_info(info), self._all)
         if final_obs is not None and final_info is not None:
             # SAME_STEP, as gymnasium's SyncVectorEnv: a done env's info is its reset info; the
             # ended episode's last observation and info sit in final_obs / final_info.

@@ -27,7 +27,7 @@ fn column<'py, T: numpy::Element>(
 }
 
 fn infos<'py>(py: Python<'py>, recs: &[Record]) -> PyResult<Bound<'py, PyDict>> {
-    info_columns(py, recs, |r: &Record| r.info)
+    info_columns(py, recs, |r: &Record| &r.info)
 }
 
 #[pyclass(name = "BatchEnv", module = "skimmer._core")]
@@ -175,7 +175,7 @@ impl PyBatchEnv {
             None
         };
         let final_info = if same_step {
-            Some(info_columns(py, recs, |r: &Record| r.final_info)?)
+            Some(info_columns(py, recs, |r: &Record| &r.final_info)?)
         } else {
             None
         };

@@ -3,7 +3,9 @@
 
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::intern;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use crate::env::config::TaskConfig;
@@ -148,13 +150,21 @@ pub(crate) fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound
     Ok(d)
 }
 
-/// The keys of the info table with one dtype, in table order.
-fn keys_of(kind: fn(&Getter) -> bool) -> Vec<&'static str> {
-    FIELDS
-        .iter()
-        .filter(|f| kind(&f.get))
-        .map(|f| f.key)
-        .collect()
+/// The keys of the info table by dtype (f64, i64, bool), in table order, as Python tuples
+/// made once per process: the batch hands the same key objects out at every step.
+fn key_tuples(py: Python<'_>) -> PyResult<&[Py<PyTuple>; 3]> {
+    static KEYS: PyOnceLock<[Py<PyTuple>; 3]> = PyOnceLock::new();
+    KEYS.get_or_try_init(py, || {
+        let of = |kind: fn(&Getter) -> bool| -> PyResult<Py<PyTuple>> {
+            let keys: Vec<&str> = FIELDS.iter().filter(|f| kind(&f.get)).map(|f| f.key).collect();
+            Ok(PyTuple::new(py, keys)?.unbind())
+        };
+        Ok([
+            of(|g| matches!(g, Getter::F64(_)))?,
+            of(|g| matches!(g, Getter::I64(_)))?,
+            of(|g| matches!(g, Getter::Bool(_)))?,
+        ])
+    })
 }
 
 /// Many envs' infos packed by dtype: `{"f64_keys": [...], "f64": (keys, n) array, "i64_keys",
@@ -163,34 +173,29 @@ fn keys_of(kind: fn(&Getter) -> bool) -> Vec<&'static str> {
 pub(crate) fn info_columns<'py, I>(
     py: Python<'py>,
     items: &[I],
-    get: impl Fn(&I) -> StepInfo,
+    get: impl Fn(&I) -> &StepInfo,
 ) -> PyResult<Bound<'py, PyDict>> {
     let n = items.len();
-    let infos: Vec<StepInfo> = items.iter().map(get).collect();
     let d = PyDict::new(py);
-    let mut f64s: Vec<f64> = Vec::new();
-    let mut i64s: Vec<i64> = Vec::new();
-    let mut bools: Vec<bool> = Vec::new();
+    let count = |kind: fn(&Getter) -> bool| FIELDS.iter().filter(|f| kind(&f.get)).count() * n;
+    let mut f64s: Vec<f64> = Vec::with_capacity(count(|g| matches!(g, Getter::F64(_))));
+    let mut i64s: Vec<i64> = Vec::with_capacity(count(|g| matches!(g, Getter::I64(_))));
+    let mut bools: Vec<bool> = Vec::with_capacity(count(|g| matches!(g, Getter::Bool(_))));
     for f in &FIELDS {
         match f.get {
-            Getter::F64(g) => f64s.extend(infos.iter().map(g)),
-            Getter::I64(g) => i64s.extend(infos.iter().map(g)),
-            Getter::Bool(g) => bools.extend(infos.iter().map(g)),
+            Getter::F64(g) => f64s.extend(items.iter().map(|i| g(&get(i)))),
+            Getter::I64(g) => i64s.extend(items.iter().map(|i| g(&get(i)))),
+            Getter::Bool(g) => bools.extend(items.iter().map(|i| g(&get(i)))),
         }
     }
-    let f_keys = keys_of(|g| matches!(g, Getter::F64(_)));
-    let i_keys = keys_of(|g| matches!(g, Getter::I64(_)));
-    let b_keys = keys_of(|g| matches!(g, Getter::Bool(_)));
-    let matrix = |k: usize| [k, n];
-    d.set_item("f64", f64s.into_pyarray(py).reshape(matrix(f_keys.len()))?)?;
-    d.set_item("i64", i64s.into_pyarray(py).reshape(matrix(i_keys.len()))?)?;
-    d.set_item(
-        "bool",
-        bools.into_pyarray(py).reshape(matrix(b_keys.len()))?,
-    )?;
-    d.set_item("f64_keys", f_keys)?;
-    d.set_item("i64_keys", i_keys)?;
-    d.set_item("bool_keys", b_keys)?;
+    let [f_keys, i_keys, b_keys] = key_tuples(py)?;
+    let rows = |k: &Py<PyTuple>| [k.bind(py).len(), n];
+    d.set_item(intern!(py, "f64"), f64s.into_pyarray(py).reshape(rows(f_keys))?)?;
+    d.set_item(intern!(py, "i64"), i64s.into_pyarray(py).reshape(rows(i_keys))?)?;
+    d.set_item(intern!(py, "bool"), bools.into_pyarray(py).reshape(rows(b_keys))?)?;
+    d.set_item(intern!(py, "f64_keys"), f_keys.bind(py))?;
+    d.set_item(intern!(py, "i64_keys"), i_keys.bind(py))?;
+    d.set_item(intern!(py, "bool_keys"), b_keys.bind(py))?;
     Ok(d)
 }
 
