@@ -147,6 +147,7 @@ pub fn largest_lyapunov(
 }
 
 /// [`largest_lyapunov`] for many q values at once, in parallel over `threads` workers.
+#[allow(clippy::too_many_arguments)] // the scan's whole setting, plus the pool and the cancel flag
 pub fn lyapunov_batch(
     setup: &SimSetup,
     qs: &[f64],

@@ -2,7 +2,9 @@
 //! cycle, the wingbeat phase at step boundaries, the two tasks' outcomes and snapshot/restore.
 
 use skimmer::env::{Env, Phase, StartState, StepResult, OBS_DIM};
-use skimmer::model::state::Wing;
+use skimmer::integrate::{advance, Quiet};
+use skimmer::model::contact::{Level, Mode};
+use skimmer::model::state::{Wing, WORK};
 use skimmer::{AnyTask, SimError, TaskConfig};
 
 fn env(task: &str) -> Env<AnyTask> {
@@ -258,30 +260,57 @@ fn steps_end_on_wingbeat_boundaries_with_zero_wing_force() {
     let mut e = env("takeoff");
     e.reset(Some(11), &StartState::default()).unwrap();
     let m = e.model().clone();
+    let solver = e.config().solver.clone();
     let f = m.params.frequency;
+    let mut phase_sensitive = 0;
     for k in 1..=200usize {
+        let before = *e.state();
         let r = e.step(action_at(k)).unwrap();
         let t = e.state().t;
         assert_eq!(r.info.t, t);
         assert_eq!(r.info.beat, k as u64);
+        assert!(!r.info.budget_exceeded);
         assert!(
             (t - k as f64 / f).abs() < 1e-12,
             "step {k} ends at t = {t}, not k/f = {}",
             k as f64 / f
         );
-        // The env's stroke phase is 0 at every boundary: L_y = 0 whatever the amplitude.
-        let wing = Wing {
-            lift: 4.0 * m.weight,
-            p: 1.0,
-            r: m.params.r,
-            phi: 0.0,
+        // The env's own stroke phase, read from what it did: the wingbeat it just ran is, bit
+        // for bit, the integration of the wing with phase 0 at t = 0 (so 0, L_y = 0, at every
+        // boundary k/f) from the state it started in, and not that of a wing shifted by π/2.
+        let replay = |phi: f64| {
+            let wing = Wing {
+                lift: r.info.q * m.weight,
+                p: r.info.p,
+                r: m.params.r,
+                phi,
+            };
+            let mut s = before;
+            s.u[WORK] = 0.0;
+            advance(
+                &m,
+                &solver,
+                &wing,
+                &mut s,
+                k as f64 * m.period(),
+                &mut Quiet,
+            )
+            .unwrap();
+            (s, wing)
         };
-        let ly = wing.lift_y_at(&m, t);
-        assert!(ly.abs() < 1e-9 * wing.lift, "L_y({t}) = {ly:e}");
+        let (s0, wing) = replay(0.0);
+        assert_eq!(*e.state(), s0, "step {k} is not the phase-0 wingbeat");
+        assert!(wing.lift_y_at(&m, t).abs() < 1e-9 * wing.lift.max(1e-30));
+        if r.info.q > 0.0 {
+            let (s90, _) = replay(std::f64::consts::FRAC_PI_2);
+            assert_ne!(s90.u, s0.u, "step {k}: the phase does not matter?");
+            phase_sensitive += 1;
+        }
         if r.terminated || r.truncated {
             break;
         }
     }
+    assert!(phase_sensitive > 20, "{phase_sensitive} steps with lift");
 }
 
 /// The bang-bang feedback controller: full lift while rising or airborne, none otherwise.
@@ -408,7 +437,7 @@ fn snapshot_restore_replays_bit_for_bit() {
         };
         let first = run(&mut e);
         let after_first = e.snapshot();
-        e.restore(&snap);
+        e.restore(&snap).unwrap();
         assert_eq!(e.snapshot(), snap);
         let second = run(&mut e);
         assert!(!first.is_empty());
@@ -416,7 +445,7 @@ fn snapshot_restore_replays_bit_for_bit() {
         assert_eq!(e.snapshot(), after_first);
         // Restoring into a fresh env (same config) replays too.
         let mut other = env(task);
-        other.restore(&snap);
+        other.restore(&snap).unwrap();
         assert_eq!(run(&mut other), first);
     }
 }
@@ -450,7 +479,7 @@ fn budget_exceeded_step_reports_no_events_of_the_discarded_trajectory() {
     // ...so the outcome must not describe the discarded trajectory.
     assert_eq!(r.info.breaks, 0, "breaks of a discarded trajectory");
     assert!(
-        r.info.last_break_time.is_nan(),
+        r.info.last_break_time == skimmer::env::info::NO_EVENT_YET,
         "last break at {} s, after the state's t = {} s",
         r.info.last_break_time,
         r.info.t
@@ -476,7 +505,8 @@ mod snapshot_bytes {
         let bytes = a.snapshot().to_bytes();
         assert_eq!(bytes.len(), LEN);
         let mut b = Env::new(cfg).unwrap();
-        b.restore(&EnvSnapshot::from_bytes(&bytes).unwrap());
+        b.restore(&EnvSnapshot::from_bytes(&bytes).unwrap())
+            .unwrap();
         for _ in 0..30 {
             let (ra, rb) = (a.step([1.0, -1.0]), b.step([1.0, -1.0]));
             match (ra, rb) {
@@ -493,4 +523,500 @@ mod snapshot_bytes {
         assert_eq!(oa, ob);
         assert!(EnvSnapshot::from_bytes(&bytes[..10]).is_err());
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The reward terms, the airborne wingbeat in closed form, re-landing, the horizon's last
+// wingbeat, sliding and capture on y = 0, and the force cap inside the shipped tasks.
+
+/// The Takeoff section of a takeoff env's config.
+fn takeoff_section(e: &Env<AnyTask>) -> skimmer::env::takeoff::Takeoff {
+    match &e.config().task {
+        AnyTask::Takeoff(t) => t.clone(),
+        other => panic!("not a takeoff env: {other:?}"),
+    }
+}
+
+fn skim_section(e: &Env<AnyTask>) -> skimmer::env::skim::Skim {
+    match &e.config().task {
+        AnyTask::Skim(t) => t.clone(),
+        other => panic!("not a skim env: {other:?}"),
+    }
+}
+
+/// ∫|F_wing| dt over one wingbeat of phase 0, in units of m g / f, by composite Simpson on each
+/// half-stroke (written from docs/model.md#wing-force, not from `Env::effort`).
+fn effort_by_quadrature(q: f64, p: f64, r: f64) -> f64 {
+    let n = 2000; // panels per half-stroke (even)
+    let half = |scale: f64, from: f64| {
+        let h = std::f64::consts::PI / n as f64;
+        let g = |k: usize| scale * (from + k as f64 * h).sin().abs();
+        let mut s = g(0) + g(n);
+        for k in 1..n {
+            s += if k % 2 == 1 { 4.0 } else { 2.0 } * g(k);
+        }
+        s * h / 3.0
+    };
+    // θ = 2πft runs over [0, 2π]; ∫ dt = ∫ dθ / (2πf), and the unit m g / f makes it / (2π).
+    let theta_integral = half(1.0, 0.0) + half(r, std::f64::consts::PI);
+    q * (1.0 + p * p).sqrt() * theta_integral / (2.0 * std::f64::consts::PI)
+}
+
+#[test]
+fn takeoff_reward_is_beat_cost_plus_energy_cost_times_effort() {
+    let mut e = env("takeoff");
+    let task = takeoff_section(&e);
+    let m = e.model().clone();
+    let lim = e.config().action.clone();
+    e.reset(Some(4), &StartState::default()).unwrap();
+    let mut checked = 0;
+    for k in 0..60 {
+        let a = action_at(k);
+        let r = e.step(a).unwrap();
+        // (q, p) from the documented map: clip, linear, cap q·√(1+p²) at force_max.
+        let u = a.map(|v| 0.5 * (v.clamp(-1.0, 1.0) + 1.0));
+        let p = lim.p_min + u[1] * (lim.p_max - lim.p_min);
+        let q =
+            (lim.q_min + u[0] * (lim.q_max - lim.q_min)).min(lim.force_max / (1.0 + p * p).sqrt());
+        assert!(
+            (r.info.q - q).abs() < 1e-12 && (r.info.p - p).abs() < 1e-12,
+            "beat {k}"
+        );
+        let effort = effort_by_quadrature(q, p, m.params.r);
+        let closed = q * (1.0 + p * p).sqrt() * (1.0 + m.params.r) / std::f64::consts::PI;
+        assert!(
+            (effort - closed).abs() < 1e-9 * closed.max(1.0),
+            "{effort} vs {closed}"
+        );
+        assert!(
+            (r.info.effort - effort).abs() < 1e-9 * effort.max(1.0),
+            "beat {k}"
+        );
+        let energy = effort * m.weight * m.period() * m.params.wingtip_speed;
+        assert!((r.info.wing_energy - energy).abs() <= 1e-9 * energy.max(1e-30));
+        let mut want = -task.beat_cost - task.energy_cost * effort;
+        if r.info.success {
+            want += task.success_bonus;
+        }
+        assert!(
+            (r.reward - want).abs() < 1e-9,
+            "beat {k}: reward {} vs {want}",
+            r.reward
+        );
+        checked += 1;
+        if r.terminated || r.truncated {
+            break;
+        }
+    }
+    assert!(checked > 10);
+    // The success bonus, on the feedback controller's take-off.
+    let mut obs = e.reset(Some(0), &StartState::default()).unwrap();
+    loop {
+        let r = e.step(feedback(&obs)).unwrap();
+        obs = r.obs;
+        let base = -task.beat_cost - task.energy_cost * r.info.effort;
+        if r.info.success {
+            assert!((r.reward - (base + task.success_bonus)).abs() < 1e-9);
+            break;
+        }
+        assert!((r.reward - base).abs() < 1e-9);
+        assert!(!r.terminated && !r.truncated, "no take-off");
+    }
+}
+
+#[test]
+fn skim_reward_is_distance_in_c_min_over_f_minus_effort_and_break_penalty() {
+    let mut e = env("skim");
+    let task = skim_section(&e);
+    let m = e.model().clone();
+    let unit = m.params.c_min / m.params.frequency;
+    for seed in 0..3u64 {
+        e.reset(Some(seed), &StartState::default()).unwrap();
+        let mut x = e.state().u[0];
+        let mut broke = false;
+        for k in 0..200 {
+            // Varied gaits, then full lift without thrust, which breaks the meniscus.
+            let a = if k < 20 { action_at(k) } else { [1.0, -1.0] };
+            let r = e.step(a).unwrap();
+            let effort = effort_by_quadrature(r.info.q, r.info.p, m.params.r);
+            let mut want = (r.info.x - x) / unit - task.energy_cost * effort;
+            if r.info.breaks > 0 {
+                want -= task.break_penalty;
+                broke = true;
+                assert!(r.terminated && !r.truncated && !r.info.success);
+            }
+            assert!(
+                (r.reward - want).abs() < 1e-9 * want.abs().max(1.0),
+                "seed {seed} beat {k}: reward {} vs {want}",
+                r.reward
+            );
+            x = r.info.x;
+            if r.terminated || r.truncated {
+                break;
+            }
+        }
+        assert!(broke, "seed {seed}: full lift never broke the meniscus");
+    }
+}
+
+#[test]
+fn airborne_wingbeat_matches_the_closed_form_of_a_phase_0_stroke() {
+    // Airborne and without air drag, m ẍ = T_x and m ÿ = L_y − m g exactly, so over a wingbeat of
+    // phase 0 (downstroke on [0, T/2], upstroke on [T/2, T]), ω = 2πf:
+    //   Δẏ = q g (1 − r)·2/ω − g T,   Δy = ẏ₀ T − g T²/2 + q g T (3 − r)/(2ω),
+    //   Δẋ = p q g (1 − r)·2/ω,       Δx = ẋ₀ T + p q g T (3 − r)/(2ω),
+    // and the wing work is the whole change of kinetic + potential energy. A wing of phase π/2
+    // would change Δy by ~q g T/ω ≈ 2 H at q = 4: this reads the env's phase independently.
+    let mut e = env_with(
+        "takeoff",
+        &[
+            ("rho_air", 0.0.into()),
+            ("rtol", 1e-10.into()),
+            ("success_beats", 1000.into()),
+            ("horizon", 40.into()),
+        ],
+    );
+    let m = e.model().clone();
+    let (h, vs) = (m.h_max, m.ydot_scale());
+    let g = m.params.gravity;
+    let (r_ratio, tp) = (m.params.r, m.period());
+    let w = 2.0 * std::f64::consts::PI * m.params.frequency;
+    e.reset(
+        Some(0),
+        &StartState {
+            y: Some(0.9 * h),
+            ydot: Some(0.5 * vs),
+            xdot: Some(0.1),
+            x: Some(0.0),
+        },
+    )
+    .unwrap();
+    let first = e.step([1.0, -1.0]).unwrap();
+    assert_eq!(first.info.breaks, 1, "no break in the first wingbeat");
+    let mut checked = 0;
+    for k in 0..39 {
+        let s0 = *e.state();
+        let a = [1.0, -1.0 + 0.1 * (k % 7) as f64];
+        let r = e.step(a).unwrap();
+        if s0.attached() || r.info.attached || r.info.breaks + r.info.reattaches > 0 {
+            break;
+        }
+        let (q, p) = (r.info.q, r.info.p);
+        let [x0, xd0, y0, yd0, _] = s0.u;
+        let dyd = q * g * (1.0 - r_ratio) * 2.0 / w - g * tp;
+        let dy = yd0 * tp - 0.5 * g * tp * tp + q * g * tp * (3.0 - r_ratio) / (2.0 * w);
+        let dxd = p * q * g * (1.0 - r_ratio) * 2.0 / w;
+        let dx = xd0 * tp + p * q * g * tp * (3.0 - r_ratio) / (2.0 * w);
+        assert!((r.info.y - y0 - dy).abs() < 1e-8 * h, "beat {k}: Δy");
+        assert!((r.info.ydot - yd0 - dyd).abs() < 1e-8 * vs, "beat {k}: Δẏ");
+        assert!((r.info.x - x0 - dx).abs() < 1e-9, "beat {k}: Δx");
+        assert!(
+            (r.info.xdot - xd0 - dxd).abs() < 1e-8 * m.params.c_min,
+            "beat {k}: Δẋ"
+        );
+        let mass = m.params.mass;
+        let de = 0.5 * mass * (r.info.xdot.powi(2) - xd0 * xd0 + r.info.ydot.powi(2) - yd0 * yd0)
+            + m.weight * (r.info.y - y0);
+        assert!(
+            (r.info.wing_work - de).abs() < 1e-7 * m.weight * h,
+            "beat {k}: wing work {} vs energy gained {de}",
+            r.info.wing_work
+        );
+        // The airborne time runs from the break.
+        assert!((r.info.airborne_time - (r.info.t - r.info.last_break_time)).abs() < 1e-15);
+        checked += 1;
+    }
+    assert!(checked >= 10, "only {checked} airborne wingbeats");
+}
+
+#[test]
+fn re_landing_inside_an_episode_resets_the_airborne_time() {
+    let mut e = env("takeoff");
+    let task = takeoff_section(&e);
+    let m = e.model().clone();
+    let (h, vs, tp) = (m.h_max, m.ydot_scale(), m.period());
+    e.reset(
+        Some(0),
+        &StartState {
+            y: Some(0.9 * h),
+            ydot: Some(0.5 * vs),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // Full lift: the meniscus breaks in the first wingbeat.
+    let r = e.step([1.0, -1.0]).unwrap();
+    assert_eq!((r.info.breaks, r.info.reattaches), (1, 0));
+    assert!(!r.info.attached && !r.terminated && !r.truncated);
+    let first_break = r.info.last_break_time;
+    assert!(first_break > 0.0 && first_break < tp);
+    assert_eq!(r.info.last_reattach_time, skimmer::env::info::NO_EVENT_YET);
+    assert!((r.info.airborne_time - (r.info.t - first_break)).abs() < 1e-15);
+    // No lift: the beetle falls back onto the water, and the episode goes on.
+    let mut landed = None;
+    for k in 2..=20u64 {
+        let r = e.step([-1.0, -1.0]).unwrap();
+        assert_eq!(r.info.beat, k);
+        assert!(!r.terminated && !r.truncated && !r.info.success, "beat {k}");
+        if r.info.reattaches > 0 {
+            assert_eq!(r.info.reattaches, 1);
+            assert!(r.info.attached, "re-attached and still airborne?");
+            assert_eq!(r.info.airborne_time, 0.0, "airborne time not reset");
+            let tr = r.info.last_reattach_time;
+            assert!(tr > r.info.t - tp && tr <= r.info.t, "re-landing at {tr} s");
+            assert!(tr > first_break);
+            assert_eq!(r.info.last_break_time, first_break);
+            landed = Some(tr);
+            break;
+        }
+        assert!(!r.info.attached);
+        assert!((r.info.airborne_time - (r.info.t - first_break)).abs() < 1e-15);
+        assert!(r.info.airborne_time < task.success_beats as f64 * tp);
+    }
+    let landed = landed.expect("the beetle never landed again");
+    // Take off again with the feedback rule: the success counts from the *second* break.
+    let mut obs = e.observe();
+    let mut second_break = None;
+    loop {
+        let r = e.step(feedback(&obs)).unwrap();
+        obs = r.obs;
+        assert!(!r.truncated, "no second take-off within the horizon");
+        if r.info.breaks > 0 {
+            second_break = Some(r.info.last_break_time);
+        }
+        assert!(r.info.last_reattach_time >= landed);
+        if r.info.success {
+            let tb = second_break.expect("success without a second break");
+            assert!(tb > landed);
+            assert_eq!(r.info.last_break_time, tb);
+            assert!(r.info.airborne_time >= task.success_beats as f64 * tp - 1e-9);
+            assert!((r.info.airborne_time - (r.info.t - tb)).abs() < 1e-15);
+            assert!(r.terminated);
+            break;
+        }
+    }
+}
+
+#[test]
+fn success_and_break_on_the_horizons_last_wingbeat_terminate() {
+    // Takeoff: find the wingbeat k of the feedback rule's take-off, then make it the last one.
+    let mut e = env("takeoff");
+    let run = |e: &mut Env<AnyTask>| -> Vec<StepResult> {
+        let mut obs = e.reset(Some(3), &StartState::default()).unwrap();
+        let mut out = Vec::new();
+        loop {
+            let r = e.step(feedback(&obs)).unwrap();
+            obs = r.obs;
+            out.push(r);
+            if r.terminated || r.truncated {
+                return out;
+            }
+        }
+    };
+    let full = run(&mut e);
+    let k = full.len();
+    assert!(full[k - 1].info.success && k > 1);
+    for (horizon, success) in [(k, true), (k - 1, false)] {
+        let mut short = env_with("takeoff", &[("horizon", (horizon as i64).into())]);
+        let rs = run(&mut short);
+        assert_eq!(rs.len(), horizon);
+        let last = rs[horizon - 1];
+        // terminated wins over truncated; success says whether the take-off happened.
+        assert_eq!(last.terminated, success, "horizon {horizon}");
+        assert_eq!(last.truncated, !success, "horizon {horizon}");
+        assert_eq!(last.info.success, success);
+        assert_eq!(
+            fingerprint(&last) == fingerprint(&full[horizon - 1]),
+            success
+        );
+        assert_eq!(short.phase(), Phase::Ended);
+    }
+
+    // Skim: full lift breaks the meniscus at some wingbeat k; as the last wingbeat it still
+    // terminates with the penalty, and is no success (the survival task's success needs the
+    // horizon reached without termination).
+    let break_run = |e: &mut Env<AnyTask>| -> Vec<StepResult> {
+        e.reset(Some(1), &StartState::default()).unwrap();
+        let mut out = Vec::new();
+        loop {
+            let r = e.step([1.0, -1.0]).unwrap();
+            out.push(r);
+            if r.terminated || r.truncated {
+                return out;
+            }
+        }
+    };
+    let mut e = env("skim");
+    let penalty = skim_section(&e).break_penalty;
+    let full = break_run(&mut e);
+    let k = full.len();
+    assert!(full[k - 1].info.breaks > 0 && full[k - 1].terminated);
+    let mut short = env_with("skim", &[("horizon", (k as i64).into())]);
+    let rs = break_run(&mut short);
+    let last = rs[k - 1];
+    assert!(last.terminated && !last.truncated && !last.info.success);
+    assert!(last.reward < -0.5 * penalty);
+    assert_eq!(fingerprint(&last), fingerprint(&full[k - 1]));
+    // One wingbeat fewer: truncated without a break, which is the survival task's success.
+    if k > 1 {
+        let mut shorter = env_with("skim", &[("horizon", (k as i64 - 1).into())]);
+        let rs = break_run(&mut shorter);
+        let last = rs[k - 2];
+        assert!(!last.terminated && last.truncated && last.info.success);
+        assert_eq!(last.info.breaks, 0);
+    }
+}
+
+/// A takeoff env whose menisci are strong enough (σ = 1 N/m: F·sech(H/R) = 1.39 m g) that with
+/// no lift the claw can rest on y = 0: a_below = +0.39 g, a_above = −2.39 g push into it.
+fn strong_meniscus_env(capture_speed: Option<f64>) -> Env<AnyTask> {
+    let mut pairs = vec![("sigma", 1.0.into()), ("rtol", 1e-9.into())];
+    if let Some(c) = capture_speed {
+        pairs.push(("capture_speed", c.into()));
+    }
+    env_with("takeoff", &pairs)
+}
+
+/// Starts at y = 0 moving down at `v`, steps one wingbeat without lift; the final mode.
+fn arrival_at_zero(e: &mut Env<AnyTask>, v: f64) -> Mode {
+    e.reset(
+        Some(0),
+        &StartState {
+            y: Some(0.0),
+            ydot: Some(-v),
+            xdot: Some(0.0),
+            x: Some(0.0),
+        },
+    )
+    .unwrap();
+    // It dips onto the lower branch, is pulled back up and reaches y = 0 again at ≈ v.
+    let r = e.step([-1.0, -1.0]).unwrap();
+    assert_eq!(r.info.q, 0.0);
+    assert!(r.info.attached && !r.info.budget_exceeded);
+    e.state().mode
+}
+
+#[test]
+fn capture_speed_decides_between_sliding_on_zero_and_crossing() {
+    let default_capture = skimmer::SolverOptions::default().capture_speed;
+    let mut e = strong_meniscus_env(None);
+    assert_eq!(e.config().solver.capture_speed, default_capture);
+    // A slow arrival (half the capture speed) is captured: it rests exactly on y = 0.
+    assert_eq!(
+        arrival_at_zero(&mut e, 0.5 * default_capture),
+        Mode::Sliding(Level::Zero)
+    );
+    assert_eq!((e.state().u[2], e.state().u[3]), (0.0, 0.0));
+    // …and stays there, bit for bit, while |L_y − m g| < F sech(H/R) (q = 0.3 here).
+    let a_small = [2.0 * 0.3 / 4.0 - 1.0, -1.0];
+    for _ in 0..5 {
+        let r = e.step(a_small).unwrap();
+        assert!((r.info.q - 0.3).abs() < 1e-12);
+        assert_eq!((r.info.y, r.info.ydot), (0.0, 0.0));
+        assert_eq!(e.state().mode, Mode::Sliding(Level::Zero));
+    }
+    // Full lift pushes L_y − m g past F sech(H/R): it leaves the switch upward.
+    let r = e.step([1.0, -1.0]).unwrap();
+    assert!(
+        r.info.y != 0.0 || r.info.breaks > 0,
+        "still on y = 0 under full lift"
+    );
+    assert_ne!(e.state().mode, Mode::Sliding(Level::Zero));
+
+    // A fast arrival (ten times the capture speed) crosses and bounces on.
+    let mut e = strong_meniscus_env(None);
+    let mode = arrival_at_zero(&mut e, 10.0 * default_capture);
+    assert!(!matches!(mode, Mode::Sliding(_)), "{mode:?}");
+    assert!(e.state().u[2] != 0.0 || e.state().u[3] != 0.0);
+    // The threshold is the config's: capture_speed = 0 lets the slow one cross too, and a
+    // capture speed of 1e-2 m/s catches the fast one.
+    let mut e = strong_meniscus_env(Some(0.0));
+    let mode = arrival_at_zero(&mut e, 0.5 * default_capture);
+    assert!(!matches!(mode, Mode::Sliding(_)), "{mode:?}");
+    let mut e = strong_meniscus_env(Some(1e-2));
+    assert_eq!(
+        arrival_at_zero(&mut e, 10.0 * default_capture),
+        Mode::Sliding(Level::Zero)
+    );
+    // Without the strong meniscus the claw cannot rest on y = 0 with no lift (m g > F sech(H/R)):
+    // even a slow arrival is not captured.
+    let mut e = env("takeoff");
+    let mode = arrival_at_zero(&mut e, 0.5 * default_capture);
+    assert_ne!(mode, Mode::Sliding(Level::Zero));
+}
+
+#[test]
+fn force_cap_inside_the_shipped_tasks() {
+    let linear = |e: &Env<AnyTask>, a: [f64; 2]| {
+        let l = &e.config().action;
+        let u = a.map(|v| 0.5 * (v.clamp(-1.0, 1.0) + 1.0));
+        (
+            l.q_min + u[0] * (l.q_max - l.q_min),
+            l.p_min + u[1] * (l.p_max - l.p_min),
+        )
+    };
+    let grid = |n: usize| {
+        (0..=n).flat_map(move |i| {
+            (0..=n).map(move |j| {
+                [
+                    -1.0 + 2.0 * i as f64 / n as f64,
+                    -1.0 + 2.0 * j as f64 / n as f64,
+                ]
+            })
+        })
+    };
+    // Skim-v0 as shipped: q_max·√(1 + p_max²) = 4√5 ≈ 8.94 < force_max = 9, so the cap never binds.
+    let skim = env("skim");
+    let l = skim.config().action.clone();
+    assert!(l.q_max * (1.0 + l.p_max * l.p_max).sqrt() < l.force_max);
+    for a in grid(40) {
+        assert_eq!(skim.action_to_qp(a).unwrap(), linear(&skim, a), "{a:?}");
+    }
+    // The cap itself, through an override: it binds exactly where the request exceeds it, lowers
+    // q to force_max/√(1+p²) and keeps p.
+    let capped = env_with("skim", &[("force_max", 5.0.into())]);
+    let mut bound = 0;
+    for a in grid(40) {
+        let (q, p) = capped.action_to_qp(a).unwrap();
+        let (ql, pl) = linear(&capped, a);
+        assert_eq!(p, pl);
+        if ql * (1.0 + pl * pl).sqrt() > 5.0 {
+            assert!((q * (1.0 + p * p).sqrt() - 5.0).abs() < 1e-12, "{a:?}");
+            assert!(q < ql);
+            bound += 1;
+        } else {
+            assert_eq!(q, ql);
+        }
+    }
+    assert!(bound > 100, "the cap bound only {bound} times");
+    // Takeoff-v0 as shipped: q_max = force_max = 4, so full lift is capped for every p > 0 …
+    let mut e = env("takeoff");
+    for j in 1..=20 {
+        let a1 = -1.0 + 0.1 * j as f64;
+        let (q, p) = e.action_to_qp([1.0, a1]).unwrap();
+        assert!(p > 0.0);
+        assert!(
+            (q - 4.0 / (1.0 + p * p).sqrt()).abs() < 1e-12 && q < 4.0,
+            "p = {p}"
+        );
+    }
+    assert_eq!(e.action_to_qp([1.0, -1.0]).unwrap(), (4.0, 0.0));
+    // … and the wingbeat runs with the capped q: the same as asking for that q directly.
+    let (qc, pc) = e.action_to_qp([1.0, 1.0]).unwrap();
+    let direct = e.config().action.to_action(qc, pc);
+    let mut twin = e.clone();
+    e.reset(Some(8), &StartState::default()).unwrap();
+    twin.reset(Some(8), &StartState::default()).unwrap();
+    let (r1, r2) = (e.step([1.0, 1.0]).unwrap(), twin.step(direct).unwrap());
+    assert!((r1.info.q - r2.info.q).abs() < 1e-12 && r1.info.p == r2.info.p);
+    assert!(
+        (r1.info.effort - 4.0 * (1.0 + e.model().params.r) / std::f64::consts::PI).abs() < 1e-12
+    );
+    let h = e.model().h_max;
+    assert!(
+        (r1.info.y - r2.info.y).abs() < 1e-9 * h,
+        "{} vs {}",
+        r1.info.y,
+        r2.info.y
+    );
 }

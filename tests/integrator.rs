@@ -400,8 +400,26 @@ fn energy_run(meniscus: Meniscus, ydot0: f64, beats: usize) {
         y_lo / m.h_max,
         y_hi / m.h_max
     );
-    // Something was dissipated (the drag works) or the claw was already at rest.
-    assert!(lowest <= e0);
+    // Energy balance, not just its sign: with no forcing and ẋ = 0 the only loss is the claws'
+    // water drag, n·½ρ_w C_D,leg πR²·|ẏ|³ (docs/model.md#water-drag), so what the energy fell
+    // by must be the time integral of that power (trapezoid on the dense samples; the captures
+    // on −H remove at most ½m·capture_speed² each). A missing or mis-scaled drag, or an energy
+    // leak elsewhere, breaks this; `lowest <= e0` could not fail.
+    let p = &m.params;
+    let k_drag =
+        p.n_legs as f64 * 0.5 * p.rho_water * p.cd_leg * std::f64::consts::PI * p.r_claw * p.r_claw;
+    let power = |v: f64| k_drag * v.abs().powi(3);
+    let dissipated: f64 = (1..d.t.len())
+        .map(|k| 0.5 * (power(d.ydot[k]) + power(d.ydot[k - 1])) * (d.t[k] - d.t[k - 1]))
+        .sum();
+    let last = d.t.len() - 1;
+    let e_end = energy(d.y[last], d.ydot[last]);
+    let lost = e0 - e_end;
+    eprintln!("    lost {lost:e} J, water-drag work {dissipated:e} J");
+    assert!(
+        (lost - dissipated).abs() <= 0.01 * dissipated + 10.0 * tol,
+        "{meniscus:?}, ydot0 = {ydot0}: energy fell by {lost:e} J, the water drag did {dissipated:e} J"
+    );
 }
 
 #[test]

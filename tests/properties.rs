@@ -1,50 +1,181 @@
-//! Property-based tests (proptest) of the core: arbitrary actions and parameters never give a
-//! non-finite state or an impossible contact state; arbitrary config text never panics.
+//! Property-based tests (proptest) of the core: arbitrary parameters (the whole physical class
+//! around the beetle, both tasks, both readings, wetted or not), starts and actions where the
+//! behaviour is (mostly inside [-1, 1], some out of range) keep the unclipped state finite and
+//! physical (`check_step`, shared with the fuzz targets); arbitrary config text never panics.
+
+#[path = "../fuzz/targets.rs"]
+mod targets;
 
 use proptest::prelude::*;
 use skimmer::env::{Env, StartState};
 use skimmer::TaskConfig;
 
-fn config(n_legs: i64, r: f64, f: f64, sigma: f64, wetted: bool) -> TaskConfig {
+/// One physical parameter set: every key of the class the env is meant for, drawn as a whole
+/// (a factor ~2–4 around the beetle's values), not one value at a time.
+#[derive(Debug, Clone)]
+struct Physics {
+    task: &'static str,
+    n_legs: i64,
+    r: f64,
+    frequency: f64,
+    sigma: f64,
+    mass: f64,
+    r_claw: f64,
+    capillary_length: f64,
+    c_min: f64,
+    rho_air: f64,
+    cd_leg: f64,
+    meniscus: &'static str,
+    wetted: bool,
+    rtol: f64,
+    gravity: f64,
+    rho_water: f64,
+    cd_body: f64,
+    body_a: f64,
+    body_b: f64,
+    wingtip_speed: f64,
+}
+
+fn physics() -> impl Strategy<Value = Physics> {
+    (
+        (
+            prop::sample::select(vec!["takeoff", "skim"]),
+            prop::sample::select(vec![2i64, 4]),
+            0.0f64..=1.0,
+            10.0f64..500.0,
+            0.035f64..0.2,
+            1e-6f64..5e-6,
+            25e-6f64..120e-6,
+        ),
+        (
+            1.5e-3f64..4e-3,
+            0.1f64..0.4,
+            0.0f64..2.4,
+            0.0f64..6.0,
+            prop::sample::select(vec!["literal", "symmetric"]),
+            any::<bool>(),
+            prop::sample::select(vec![1e-8, 1e-6, 1e-4]),
+        ),
+        (
+            5.0f64..20.0,
+            500.0f64..2000.0,
+            0.0f64..3.0,
+            3e-3f64..9e-3,
+            2e-3f64..6e-3,
+            0.0f64..5.0,
+        ),
+    )
+        .prop_map(|(a, b, c)| {
+            let (task, n_legs, r, frequency, sigma, mass, r_claw) = a;
+            let (capillary_length, c_min, rho_air, cd_leg, meniscus, wetted, rtol) = b;
+            let (gravity, rho_water, cd_body, body_a, body_b, wingtip_speed) = c;
+            Physics {
+                task,
+                n_legs,
+                r,
+                frequency,
+                sigma,
+                mass,
+                r_claw,
+                capillary_length,
+                c_min,
+                rho_air,
+                cd_leg,
+                meniscus,
+                wetted,
+                rtol,
+                gravity,
+                rho_water,
+                cd_body,
+                body_a,
+                body_b,
+                wingtip_speed,
+            }
+        })
+}
+
+fn config(p: &Physics) -> TaskConfig {
     let mut t = toml::Table::new();
-    t.insert("n_legs".into(), n_legs.into());
-    t.insert("r".into(), r.into());
-    t.insert("frequency".into(), f.into());
-    t.insert("sigma".into(), sigma.into());
-    t.insert("wetted".into(), wetted.into());
+    t.insert("n_legs".into(), p.n_legs.into());
+    for (k, v) in [
+        ("r", p.r),
+        ("frequency", p.frequency),
+        ("sigma", p.sigma),
+        ("mass", p.mass),
+        ("r_claw", p.r_claw),
+        ("capillary_length", p.capillary_length),
+        ("c_min", p.c_min),
+        ("rho_air", p.rho_air),
+        ("cd_leg", p.cd_leg),
+        ("rtol", p.rtol),
+        ("gravity", p.gravity),
+        ("rho_water", p.rho_water),
+        ("cd_body", p.cd_body),
+        ("body_a", p.body_a),
+        ("body_b", p.body_b),
+        ("wingtip_speed", p.wingtip_speed),
+    ] {
+        t.insert(k.into(), v.into());
+    }
+    t.insert("meniscus".into(), p.meniscus.into());
+    t.insert("wetted".into(), p.wetted.into());
     t.insert("horizon".into(), 500i64.into());
-    TaskConfig::builtin("takeoff", &t).unwrap()
+    // Bounds the work of a wingbeat; an overrun is a (checked) truncation.
+    t.insert("max_steps_per_beat".into(), 20_000i64.into());
+    TaskConfig::builtin(p.task, &t).unwrap()
+}
+
+/// An action component where the behaviour is: mostly the interior of [-1, 1] (the chaotic
+/// belt lives at q ≈ 1–2.8, i.e. a[0] ≈ −0.5…0.4 for q_max = 4), sometimes a corner or the
+/// centre, sometimes out of range (clipped: must act as the nearest corner).
+fn component() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        8 => -1.0f64..=1.0,
+        1 => prop::sample::select(vec![-1.0, 0.0, 1.0]),
+        1 => prop_oneof![-1e6f64..-1.0, 1.0f64..1e6],
+    ]
+}
+
+/// A start near the rest state (the task's own draw), or anywhere from −1.5 H to H with up to
+/// ±2 (2πfH) vertical and [−1, 2] c_min horizontal speed (in units of the env's scales).
+fn start() -> impl Strategy<Value = Option<(f64, f64, f64)>> {
+    prop_oneof![
+        1 => Just(None),
+        2 => (-1.5f64..1.0, -2.0f64..2.0, -1.0f64..2.0).prop_map(Some),
+    ]
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
 
     #[test]
     fn arbitrary_actions_keep_the_state_finite_and_consistent(
-        legs in prop::sample::select(vec![2i64, 4]),
-        r in 0.0f64..=1.0,
-        f in 10.0f64..500.0,
-        sigma in 0.035f64..0.2,
-        wetted in any::<bool>(),
+        phys in physics(),
+        st in start(),
         seed in any::<u64>(),
-        actions in prop::collection::vec((-1e6f64..1e6, -1e6f64..1e6), 1..30),
+        actions in prop::collection::vec((component(), component()), 1..40),
     ) {
-        let cfg = config(legs, r, f, sigma, wetted);
-        let mut env = Env::new(cfg).unwrap();
-        env.reset(Some(seed), &StartState::default()).unwrap();
-        let h = env.model().h_max;
-        for (a0, a1) in actions {
-            let res = env.step([a0, a1]).unwrap();
-            prop_assert!(res.obs.iter().all(|v| v.is_finite()));
-            prop_assert!(res.reward.is_finite());
-            let s = env.state();
-            prop_assert!(s.u.iter().all(|v| v.is_finite()));
-            if s.attached() {
-                prop_assert!(s.u[2] <= h * (1.0 + 1e-9) || wetted);
-            } else {
-                prop_assert!(s.u[2] >= -1e-12);
+        let mut env = Env::new(config(&phys)).unwrap();
+        let m = env.model().clone();
+        let start = st.map_or(StartState::default(), |(y, yd, xd)| StartState {
+            y: Some(y * m.h_max),
+            ydot: Some(yd * m.ydot_scale()),
+            xdot: Some(xd * m.params.c_min),
+            x: None,
+        });
+        env.reset(Some(seed), &start).unwrap();
+        for a in actions {
+            let before = *env.state();
+            let r = env.step([a.0, a.1]).unwrap();
+            // Finite is not enough (the observation clips ±inf to ±100): check_step checks the
+            // unclipped state, the time grid, the contact state and the force bounds.
+            if let Err(why) = targets::check_step(&env, &before, [a.0, a.1], &r) {
+                return Err(TestCaseError::fail(format!("{why}\n  {phys:?}")));
             }
-            if res.terminated || res.truncated {
+            // Clipped actions act as the nearest point of the box.
+            let clipped = [a.0.clamp(-1.0, 1.0), a.1.clamp(-1.0, 1.0)];
+            prop_assert_eq!(env.action_to_qp([a.0, a.1]).unwrap(), env.action_to_qp(clipped).unwrap());
+            if r.terminated || r.truncated {
                 break;
             }
         }

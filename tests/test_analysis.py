@@ -19,14 +19,18 @@ H = skimmer.constants()["H"]
 
 def test_regimes_of_a_few_q() -> None:
     """4 legs, 116 Hz, from rest: rest (period 1) at 0.8, chaos at 1.5, a delayed take-off at
-    4.93 (after ~4.4 wingbeats, early enough not to depend on rtol) and an instant one at 6.5."""
+    4.93 (after ~4.4 wingbeats, early enough not to depend on rtol) and an instant one at 6.5.
+
+    The q values and break times are regression values (pinned from earlier runs of the core);
+    the independent reason for the two take-off times is the oracle (tests/oracle.py), in
+    tests/test_properties.py::test_takeoff_times_of_the_pinned_q_values_agree_with_the_oracle."""
     b = an.bifurcation([0.8, 1.5, 4.93, 6.5], transient=100, record=150)
     names = [an.REGIMES[k] for k in b["regime"]]
     assert names == ["periodic", "chaotic", "takeoff_delayed", "takeoff_instant"]
     assert b["period"][0] == 1 and b["resting"][0]
     assert np.all(b["y"][0] == -1.0)
     assert 4.0 < b["first_break_beats"][2] < 5.0
-    assert b["first_break_beats"][3] == pytest.approx(1.2668, abs=1e-3)  # README: t = 1.267/f
+    assert b["first_break_beats"][3] == pytest.approx(1.2668, abs=1e-3)  # regression value; README: t = 1.267/f
     assert np.all(np.isnan(b["y"][2:])), "strobes after the first break are blanked"
     assert np.all(np.isfinite(b["y"][:2]))
 
@@ -52,7 +56,12 @@ def test_lyapunov_sign_periodic_and_chaotic() -> None:
 
 
 def test_period3_window_is_stable_but_visits_the_saddle_region() -> None:
-    """Suppl. Sec. 4 calls every orbit through −H ≤ y < 0 chaotic; q = 1.013 is period 3 there."""
+    """Suppl. Sec. 4 calls every orbit through −H ≤ y < 0 chaotic; q = 1.013 is period 3 there.
+
+    q = 1.013 and its period are regression values (found by earlier scans of the core); the
+    independent reason: the oracle (tests/oracle.py) started from the core's strobe returns to it
+    after 3 wingbeats and not 1 or 2, in
+    tests/test_properties.py::test_period_3_at_q_1013_is_a_period_3_orbit_of_the_oracle."""
     b = an.bifurcation([1.013], transient=200, record=300)
     assert b["period"][0] == 3
     s = an.saddle_time_fraction(1.013)

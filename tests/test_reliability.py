@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import pickle
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -105,9 +106,109 @@ def test_rust_panic_becomes_runtime_error_and_env_stays_usable() -> None:
 def test_short_soak_has_no_nan_and_no_panic() -> None:
     from skimmer.soak import soak
 
-    s = soak(40_000, n_envs=64, seed=3)
-    assert s["wingbeats"] >= 40_000
+    s = soak(40_000, n_envs=64, seed=3, max_seconds=120)
+    assert s["wingbeats"] >= 40_000 and not s["timed_out"]
     assert s["non_finite"] == 0 and s["panics"] == 0
+    # the unclipped state (infos), not just the clipped observation: finite and physical
+    assert s["unphysical"] == 0, s["first_unphysical"]
+    assert s["ok"] and s["aborted"] is None
+    assert s["episodes"] > 0  # the episode ends (and the same-step resets) were exercised
+
+
+class _Wrapped:
+    """A real vector env whose step is replaced (to feed the soak a failure it must catch)."""
+
+    def __init__(self, real: Any, step: Any) -> None:
+        self._real, self._step = real, step
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._real, name)
+
+    def step(self, a: Any) -> Any:
+        return self._step(self._real, a)
+
+
+def _patched_make_vec(monkeypatch: pytest.MonkeyPatch, step: Any) -> None:
+    real_make_vec = skimmer.make_vec
+    monkeypatch.setattr(skimmer, "make_vec", lambda *a, **k: _Wrapped(real_make_vec(*a, **k), step))
+
+
+def test_soak_fails_fast_on_a_systematic_runtime_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    """It used to re-draw the starts and retry forever; now 3 errors in a row abort it."""
+    import time
+
+    from skimmer.soak import soak
+
+    def broken(real: Any, a: Any) -> Any:
+        raise RuntimeError("internal error: always")
+
+    _patched_make_vec(monkeypatch, broken)
+    t0 = time.perf_counter()
+    s = soak(10**9, n_envs=4, seed=0, max_seconds=60)
+    assert time.perf_counter() - t0 < 10
+    assert s["aborted"] and "3 consecutive" in s["aborted"] and "always" in s["aborted"]
+    assert s["panics"] == 3 and not s["ok"] and s["wingbeats"] == 0
+    with pytest.raises(SystemExit):  # the command exits 1
+        from skimmer import soak as soak_mod
+
+        soak_mod.main(["--wingbeats", "1000", "--n-envs", "4"])
+
+
+def test_soak_stops_at_its_time_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    import time
+
+    from skimmer.soak import soak
+
+    def slow(real: Any, a: Any) -> Any:
+        time.sleep(0.02)
+        return real.step(a)
+
+    _patched_make_vec(monkeypatch, slow)
+    t0 = time.perf_counter()
+    s = soak(10**9, n_envs=4, seed=0, max_seconds=0.3)
+    assert time.perf_counter() - t0 < 5
+    assert s["timed_out"] and 0 < s["wingbeats"] < 10**9
+    assert s["ok"]  # running out of time is not a failure of the env
+
+
+@pytest.mark.parametrize("corrupt", ["inf_y", "nan_xdot", "t_off_grid", "speed_jump", "attached_above_h"])
+def test_soak_catches_what_a_clipped_observation_hides(monkeypatch: pytest.MonkeyPatch, corrupt: str) -> None:
+    """The observation clips ±inf to ±100 and so hides an infinite state: the soak must check the
+    unclipped state of the infos (finite, on the time grid, within the force bounds, a possible
+    contact state)."""
+    from skimmer.soak import soak
+
+    def step(real: Any, a: Any) -> Any:
+        obs, rew, term, trunc, info = real.step(a)
+        info = dict(info)
+        obs = np.array(obs, copy=True)
+        col = {"inf_y": "y", "nan_xdot": "xdot", "t_off_grid": "t", "speed_jump": "ydot", "attached_above_h": "y"}[
+            corrupt
+        ]
+        v = np.array(info[col], dtype=np.float64, copy=True)
+        H = real.constants["H"]
+        if corrupt == "inf_y":
+            v[0], obs[0, 0] = np.inf, 100.0  # what the clipped observation shows
+        elif corrupt == "nan_xdot":
+            v[0] = np.nan
+        elif corrupt == "t_off_grid":
+            v[0] += 0.5 * real.constants["period"]
+        elif corrupt == "speed_jump":
+            v[0] += 100.0 * real.constants["ydot_scale"] * np.sign(v[0] or 1.0)
+            obs[0, 1] = np.clip(v[0] / real.constants["ydot_scale"], -100, 100)
+        else:
+            v[0] = 1.5 * H
+            att = np.array(info["attached"], copy=True)
+            att[0] = True
+            info["attached"] = att
+            obs[0, 0], obs[0, 3] = 1.5, 1.0
+        info[col] = v
+        return obs, rew, term, trunc, info
+
+    _patched_make_vec(monkeypatch, step)
+    s = soak(2_000, n_envs=8, seed=1, max_seconds=60)
+    assert s["non_finite"] == 0  # the observation itself stays finite...
+    assert s["unphysical"] > 0 and not s["ok"], s  # ...but the state is caught
 
 
 DIGEST = """
@@ -128,8 +229,9 @@ def test_seeds_replay_bit_identically_across_processes_and_thread_counts() -> No
     import sys
 
     digests = {
-        subprocess.run([sys.executable, "-c", DIGEST.format(threads=t)], capture_output=True, text=True,
-                       check=True).stdout.strip()
+        subprocess.run(
+            [sys.executable, "-c", DIGEST.format(threads=t)], capture_output=True, text=True, check=True
+        ).stdout.strip()
         for t in (1, 2, 1)
     }
     assert len(digests) == 1

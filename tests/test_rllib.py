@@ -127,7 +127,15 @@ def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tm
     res = ev.evaluate("skimmer/Takeoff-v0", str(out / "final_checkpoint"), episodes=8, n_envs=8)
     sb3_like = ev.evaluate("skimmer/Takeoff-v0", "constant", episodes=8, n_envs=8)
     assert set(sb3_like) <= set(res)
-    assert 0.0 <= res["success_rate"] <= 1.0 and res["episodes"] == 8
+    # Not `0 <= success_rate <= 1` (true of any ratio): the count is the episodes' own flags, and
+    # each flag follows from its episode (a failed take-off runs to the 200-wingbeat horizon
+    # unless the integrator fails; a take-off needs a break).
+    pe = ev.evaluate("skimmer/Takeoff-v0", str(out / "final_checkpoint"), episodes=8, n_envs=8,
+                     per_episode=True)["per_episode"]
+    won = np.asarray(pe["success"], dtype=bool)
+    assert res["episodes"] == 8 and res["successes"] == int(won.sum()) and res["success_rate"] == won.mean()
+    assert np.all(won | (np.asarray(pe["length"]) == 200) | np.asarray(pe["budget_exceeded"], dtype=bool))
+    assert np.all(~won | (np.asarray(pe["last_break_time"]) > 0))
     assert res["policy"].endswith("final_checkpoint")
     assert "|" in ev.table([res, sb3_like])
 

@@ -264,11 +264,15 @@ def test_zero_wingbeats_scalar() -> None:
 
 
 def test_zero_wingbeats_empty_schedule() -> None:
-    try:
-        r = skimmer.simulate(np.array([]), np.array([]), 0)
-    except ValueError:
-        return
-    assert r["t"].shape == (1,) and r["y"][0] == -H
+    # An empty schedule is the schedule of zero wingbeats (length n_wingbeats = 0): it returns the
+    # start state, as the scalar case does (the test used to pass whether it raised or not).
+    r = skimmer.simulate(np.array([]), np.array([]), 0)
+    s = skimmer.simulate(1.0, 1.0, 0)
+    assert r["t"].shape == (1,) and r["y"][0] == -H and r["takeoff_times"] == []
+    for k in ("t", "x", "xdot", "y", "ydot", "attached"):
+        np.testing.assert_array_equal(r[k], s[k])
+    with pytest.raises(ValueError, match="`q`"):  # a non-empty schedule for zero wingbeats
+        skimmer.simulate(np.zeros(2), np.zeros(2), 0)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -95,7 +95,10 @@ def test_episodes_are_seeded_one_by_one_and_batch_size_free() -> None:
 def test_skim_metrics_of_best_skimming_constant() -> None:
     r = evaluate.evaluate(SKIM, controllers.make("constant", SKIM, q=2.5, p=2.0), 20)
     assert r["success_rate"] == 1.0 and r["break_rate"] == 0.0
-    assert r["speed_ms_mean"] == pytest.approx(0.259, abs=0.002)  # README: 0.259 m/s
+    # Regression value (pinned from an earlier run; README: 0.259 m/s), not a correctness claim;
+    # the independent reason for it (the thrust-drag balance, ≈ 0.254 m/s) is
+    # tests/test_properties.py::test_skim_constant_gait_speed_agrees_with_the_force_balance.
+    assert r["speed_ms_mean"] == pytest.approx(0.259, abs=0.002)
     assert r["speed_bl_mean"] == pytest.approx(r["speed_ms_mean"] / 6e-3)
     assert r["distance_mm_mean"] == pytest.approx(1e3 * r["speed_ms_mean"] * 200 / 116.0, rel=1e-6)
     assert "takeoff_ms_median" not in r
@@ -253,7 +256,25 @@ def test_smoke_train_save_reload_evaluate(tmp_path: Path, env_id: str, algo: str
     ev = np.load(tmp_path / "evaluations.npz")
     assert ev["results"].shape[1] == 8 and "successes" in ev
     res = evaluate.evaluate(env_id, str(tmp_path / "best_model.zip"), 20)
-    assert res["episodes"] == 20 and 0.0 <= res["success_rate"] <= 1.0
+    # Not `0 <= success_rate <= 1` (true of any ratio): the count is the episodes' own flags, and
+    # each flag follows from its episode (rewards and length), whatever the smoke model learned.
+    ep = evaluate.evaluate(env_id, str(tmp_path / "best_model.zip"), 20, per_episode=True)["per_episode"]
+    won = np.asarray(ep["success"], dtype=bool)
+    length, ret, effort = (np.asarray(ep[k], dtype=np.float64) for k in ("length", "ret", "effort"))
+    budget = np.asarray(ep["budget_exceeded"], dtype=bool)
+    assert res["episodes"] == 20 and res["successes"] == int(won.sum()) and res["success_rate"] == won.mean()
+    cfg = gym.make(env_id).unwrapped.config
+    if env_id == TAKEOFF:
+        t = cfg["takeoff"]
+        # the return is −beat_cost·length − energy_cost·effort + success_bonus·success
+        np.testing.assert_allclose(ret, -t["beat_cost"] * length - t["energy_cost"] * effort
+                                   + t["success_bonus"] * won, rtol=1e-9, atol=1e-9)
+        assert np.all(won | (length == t["horizon"]) | budget)  # only a take-off ends early
+        assert np.all(~won | (np.asarray(ep["last_break_time"]) > 0))  # a take-off needs a break
+    else:
+        broke = np.asarray(ep["broke"], dtype=bool)
+        # the survival task's success: the horizon reached with no break and no integrator failure
+        assert np.array_equal(won, (length == cfg["skim"]["horizon"]) & ~broke & ~budget)
     assert res["description"].startswith(type(evaluate.ModelPolicy(tmp_path / "best_model.zip", env_id).model).__name__)
     again = evaluate.evaluate(env_id, str(tmp_path / "best_model.zip"), 20)
     assert again["return_mean"] == res["return_mean"]  # deterministic

@@ -208,7 +208,7 @@ impl<T: Task> Env<T> {
             ),
             ("x", x, START_X_LIMIT_M, "1000 m"),
         ] {
-            if !(v.abs() <= limit) {
+            if v.is_nan() || v.abs() > limit {
                 return Err(SimError::Input(format!(
                     "start {name} = {v:?} is outside [-{limit:e}, {limit:e}] (|{name}| <= {unit})"
                 )));
@@ -459,7 +459,7 @@ impl<T: Task> Env<T> {
         if s.factors
             .iter()
             .zip(spreads)
-            .any(|(f, sp)| !((f - 1.0).abs() <= sp))
+            .any(|(f, sp)| f.is_nan() || (f - 1.0).abs() > sp)
         {
             return bad(format!(
                 "domain factors {:?} outside the config's spreads {spreads:?}",
@@ -467,7 +467,9 @@ impl<T: Task> Env<T> {
             ));
         }
         if !(s.prev_q.is_finite() && s.prev_q >= 0.0 && s.prev_q <= self.cfg.action.q_max)
-            || s.prev_obs.iter().any(|v| !(v.abs() <= OBS_LIMIT as f32))
+            || s.prev_obs
+                .iter()
+                .any(|v| v.is_nan() || v.abs() > OBS_LIMIT as f32)
         {
             return bad("the last command or observation is out of range".into());
         }
@@ -498,9 +500,12 @@ impl<T: Task> Env<T> {
         if let Err(why) = contact::consistent(m, s.sim.mode, &s.sim.u, REGION_SLACK) {
             return bad(why);
         }
+        // The wave-drag flag matters (and is kept current) only on the water: airborne it keeps
+        // its value from the break until the re-attachment sets it again.
         let (c, xdot) = (m.params.c_min, s.sim.u[XDOT].abs());
-        if (s.sim.fast && xdot < c * (1.0 - REGION_SLACK))
-            || (!s.sim.fast && xdot > c * (1.0 + REGION_SLACK))
+        if s.sim.attached()
+            && ((s.sim.fast && xdot < c * (1.0 - REGION_SLACK))
+                || (!s.sim.fast && xdot > c * (1.0 + REGION_SLACK)))
         {
             return bad(format!(
                 "|xdot| = {xdot} m/s does not match the wave-drag branch flag"

@@ -229,7 +229,7 @@ pub fn advance<O: Observer>(
 
     while st.t < t_end {
         let t_b = next_phase_point(m, wing, st.t, 0.0).min(t_end);
-        if !(t_b > st.t) {
+        if t_b.is_nan() || t_b <= st.t {
             return Err(SimError::Input(format!(
                 "t = {} s with stroke phase {} rad is beyond the resolution of the stroke \
                  phase (2 pi f t + phi loses its fraction)",

@@ -156,7 +156,11 @@ fn key_tuples(py: Python<'_>) -> PyResult<&[Py<PyTuple>; 3]> {
     static KEYS: PyOnceLock<[Py<PyTuple>; 3]> = PyOnceLock::new();
     KEYS.get_or_try_init(py, || {
         let of = |kind: fn(&Getter) -> bool| -> PyResult<Py<PyTuple>> {
-            let keys: Vec<&str> = FIELDS.iter().filter(|f| kind(&f.get)).map(|f| f.key).collect();
+            let keys: Vec<&str> = FIELDS
+                .iter()
+                .filter(|f| kind(&f.get))
+                .map(|f| f.key)
+                .collect();
             Ok(PyTuple::new(py, keys)?.unbind())
         };
         Ok([
@@ -183,16 +187,25 @@ pub(crate) fn info_columns<'py, I>(
     let mut bools: Vec<bool> = Vec::with_capacity(count(|g| matches!(g, Getter::Bool(_))));
     for f in &FIELDS {
         match f.get {
-            Getter::F64(g) => f64s.extend(items.iter().map(|i| g(&get(i)))),
-            Getter::I64(g) => i64s.extend(items.iter().map(|i| g(&get(i)))),
-            Getter::Bool(g) => bools.extend(items.iter().map(|i| g(&get(i)))),
+            Getter::F64(g) => f64s.extend(items.iter().map(|i| g(get(i)))),
+            Getter::I64(g) => i64s.extend(items.iter().map(|i| g(get(i)))),
+            Getter::Bool(g) => bools.extend(items.iter().map(|i| g(get(i)))),
         }
     }
     let [f_keys, i_keys, b_keys] = key_tuples(py)?;
     let rows = |k: &Py<PyTuple>| [k.bind(py).len(), n];
-    d.set_item(intern!(py, "f64"), f64s.into_pyarray(py).reshape(rows(f_keys))?)?;
-    d.set_item(intern!(py, "i64"), i64s.into_pyarray(py).reshape(rows(i_keys))?)?;
-    d.set_item(intern!(py, "bool"), bools.into_pyarray(py).reshape(rows(b_keys))?)?;
+    d.set_item(
+        intern!(py, "f64"),
+        f64s.into_pyarray(py).reshape(rows(f_keys))?,
+    )?;
+    d.set_item(
+        intern!(py, "i64"),
+        i64s.into_pyarray(py).reshape(rows(i_keys))?,
+    )?;
+    d.set_item(
+        intern!(py, "bool"),
+        bools.into_pyarray(py).reshape(rows(b_keys))?,
+    )?;
     d.set_item(intern!(py, "f64_keys"), f_keys.bind(py))?;
     d.set_item(intern!(py, "i64_keys"), i_keys.bind(py))?;
     d.set_item(intern!(py, "bool_keys"), b_keys.bind(py))?;

@@ -1,0 +1,773 @@
+//! The bodies of skimmer's fuzz targets, shared by cargo-fuzz (`fuzz/fuzz_targets/*.rs`:
+//! nightly, open-ended) and by the fixed-budget pass that `cargo test` runs on stable
+//! (`tests/fuzz_corpus.rs`: the same functions over a deterministic pseudo-random corpus), plus
+//! the per-wingbeat invariants [`check_step`], which `tests/properties.rs` uses as well.
+//!
+//! Each target takes arbitrary bytes, must never panic (every `assert!` here is a finding), and
+//! returns a [`Reach`]: how far its input got (configs accepted, steps taken, states restored),
+//! so that a corpus pass can show it went past the parsers. Only `skimmer`, `toml` and `std`
+//! are used, so the file compiles in both crates (`#[path]`-included, hence the `allow`).
+#![allow(dead_code)]
+
+use skimmer::batch::{AutoReset, BatchEnv};
+use skimmer::env::snapshot::LEN as STATE_LEN;
+use skimmer::env::{observation, Env, EnvSnapshot, Phase, StartState, StepResult, TASKS};
+use skimmer::integrate::SimState;
+use skimmer::model::params::RANGES;
+use skimmer::{AnyTask, Params, TaskConfig};
+
+/// Per-wingbeat work caps the targets impose (through the solver keys), so that one input costs
+/// at most a few milliseconds: the budget overrun they provoke is itself a path under test.
+pub const MAX_STEPS: u64 = 4_000;
+pub const MAX_EVENTS: u64 = 1_000;
+/// Wingbeats one input may step.
+pub const MAX_BEATS: usize = 24;
+
+/// How far inputs got (summed over a corpus).
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct Reach {
+    pub inputs: u64,
+    pub configs_ok: u64,
+    pub configs_err: u64,
+    pub resets_ok: u64,
+    pub resets_err: u64,
+    pub steps_ok: u64,
+    pub steps_err: u64,
+    pub budget: u64,
+    pub breaks: u64,
+    pub states_decoded: u64,
+    pub states_refused: u64,
+    pub states_restored: u64,
+}
+
+impl std::ops::AddAssign for Reach {
+    fn add_assign(&mut self, o: Reach) {
+        self.inputs += o.inputs;
+        self.configs_ok += o.configs_ok;
+        self.configs_err += o.configs_err;
+        self.resets_ok += o.resets_ok;
+        self.resets_err += o.resets_err;
+        self.steps_ok += o.steps_ok;
+        self.steps_err += o.steps_err;
+        self.budget += o.budget;
+        self.breaks += o.breaks;
+        self.states_decoded += o.states_decoded;
+        self.states_refused += o.states_refused;
+        self.states_restored += o.states_restored;
+    }
+}
+
+/// Reads the input as a stream of choices; past its end every read is 0.
+pub struct Bytes<'a> {
+    data: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Bytes<'a> {
+    pub fn new(data: &'a [u8]) -> Self {
+        Bytes { data, at: 0 }
+    }
+    pub fn exhausted(&self) -> bool {
+        self.at >= self.data.len()
+    }
+    pub fn u8(&mut self) -> u8 {
+        let v = self.data.get(self.at).copied().unwrap_or(0);
+        self.at += 1;
+        v
+    }
+    pub fn u16(&mut self) -> u16 {
+        u16::from_le_bytes([self.u8(), self.u8()])
+    }
+    pub fn u64(&mut self) -> u64 {
+        let mut b = [0u8; 8];
+        for slot in &mut b {
+            *slot = self.u8();
+        }
+        u64::from_le_bytes(b)
+    }
+    /// Any f64 bit pattern: NaN, ±inf, subnormals, huge values.
+    pub fn raw_f64(&mut self) -> f64 {
+        f64::from_bits(self.u64())
+    }
+    /// A number in [0, 1].
+    pub fn unit(&mut self) -> f64 {
+        f64::from(self.u16()) / f64::from(u16::MAX)
+    }
+    pub fn bool(&mut self) -> bool {
+        self.u8() & 1 == 1
+    }
+    pub fn rest(&self) -> &'a [u8] {
+        &self.data[self.at.min(self.data.len())..]
+    }
+}
+
+/// A value no config or action may hold, or any bit pattern: NaN, ±inf, ±1e300, raw bits.
+pub fn wild(b: &mut Bytes) -> f64 {
+    let sign = if b.bool() { 1.0 } else { -1.0 };
+    match b.u8() % 4 {
+        0 => f64::NAN,
+        1 => sign * f64::INFINITY,
+        2 => sign * 1e300,
+        _ => b.raw_f64(),
+    }
+}
+
+/// A value for a key whose valid range is [lo, hi] (`dflt` its default): mostly near the
+/// default or anywhere in the range (log-uniformly where lo > 0), sometimes just outside it or
+/// any bit pattern (which the config must refuse, naming the key). `None`: keep the default.
+fn ranged(b: &mut Bytes, lo: f64, hi: f64, dflt: f64) -> Option<f64> {
+    let u = b.unit();
+    Some(match b.u8() % 16 {
+        0 => wild(b),
+        1 => {
+            if b.bool() {
+                hi * (1.0 + u) + u
+            } else if lo > 0.0 {
+                lo * (1.0 - 0.5 * u.max(1e-3))
+            } else {
+                -(1e-300 + u)
+            }
+        }
+        2..=6 => return None,
+        7..=11 => {
+            // Within a factor 4 of the default, kept inside the range.
+            let v = if dflt > 0.0 {
+                dflt * 4f64.powf(2.0 * u - 1.0)
+            } else {
+                u
+            };
+            v.clamp(lo, hi)
+        }
+        _ => {
+            if lo > 0.0 {
+                (lo.ln() + u * (hi.ln() - lo.ln())).exp().clamp(lo, hi)
+            } else {
+                lo + u * (hi - lo)
+            }
+        }
+    })
+}
+
+fn float(v: f64) -> toml::Value {
+    toml::Value::Float(v)
+}
+
+/// Config overrides for every physical parameter (params::RANGES), n_legs, meniscus, wetted,
+/// the solver keys, the action limits and a few task keys, all drawn from `b`.
+pub fn overrides(b: &mut Bytes, task: &str) -> toml::Table {
+    let mut t = toml::Table::new();
+    let defaults = toml::Table::try_from(Params::default()).expect("params serialise");
+    for (key, lo, hi) in RANGES.iter() {
+        let dflt = defaults
+            .get(*key)
+            .and_then(toml::Value::as_float)
+            .unwrap_or(1.0);
+        if let Some(v) = ranged(b, *lo, *hi, dflt) {
+            t.insert(format!("physics.{key}"), float(v));
+        }
+    }
+    match b.u8() % 8 {
+        0 => {}
+        1 => {
+            t.insert(
+                "physics.n_legs".into(),
+                toml::Value::Integer(i64::from(b.u8())),
+            );
+        }
+        k => {
+            let legs = if k.is_multiple_of(2) { 2 } else { 4 };
+            t.insert("physics.n_legs".into(), toml::Value::Integer(legs));
+        }
+    }
+    match b.u8() % 5 {
+        0 => {}
+        1 => {
+            t.insert("physics.meniscus".into(), "sideways".into());
+        }
+        k => {
+            let m = if k.is_multiple_of(2) {
+                "literal"
+            } else {
+                "symmetric"
+            };
+            t.insert("physics.meniscus".into(), m.into());
+        }
+    }
+    if !b.u8().is_multiple_of(3) {
+        t.insert("physics.wetted".into(), toml::Value::Boolean(b.bool()));
+    }
+    // Solver keys: rtol, capture_speed and the two budgets (capped so an input stays cheap).
+    if let Some(v) = ranged(b, 1e-12, 1e-2, 1e-6) {
+        t.insert("solver.rtol".into(), float(v));
+    }
+    if let Some(v) = ranged(b, 0.0, 1.0, 1e-4) {
+        t.insert("solver.capture_speed".into(), float(v));
+    }
+    let steps = match b.u8() % 8 {
+        0 => 0,
+        1 => 1 + u64::from(b.u8() % 8),
+        _ => 1 + b.u64() % MAX_STEPS,
+    };
+    t.insert(
+        "solver.max_steps_per_beat".into(),
+        toml::Value::Integer(steps as i64),
+    );
+    let events = match b.u8() % 8 {
+        0 => 0,
+        1 => 1 + u64::from(b.u8() % 8),
+        _ => 1 + b.u64() % MAX_EVENTS,
+    };
+    t.insert(
+        "solver.max_events_per_beat".into(),
+        toml::Value::Integer(events as i64),
+    );
+    // Action limits.
+    for (key, hi, dflt) in [
+        ("q_max", 100.0, 4.0),
+        ("p_max", 100.0, 1.0),
+        ("force_max", 1000.0, 4.0),
+    ] {
+        if b.u8().is_multiple_of(4) {
+            if let Some(v) = ranged(b, 0.0, hi, dflt) {
+                t.insert(format!("action.{key}"), float(v));
+            }
+        }
+    }
+    // Task keys: short horizons reach the horizon's last wingbeat.
+    t.insert(
+        format!("{task}.horizon"),
+        toml::Value::Integer(i64::from(b.u8() % 40)),
+    );
+    if task == "takeoff" && b.bool() {
+        t.insert(
+            "takeoff.success_beats".into(),
+            toml::Value::Integer(i64::from(b.u8() % 8)),
+        );
+    }
+    t
+}
+
+/// An action: mostly in [-1, 1] (where the behaviour is), some out of range (clipped), some any
+/// bit pattern (NaN / inf: refused).
+pub fn action(b: &mut Bytes) -> [f64; 2] {
+    let one = |b: &mut Bytes| match b.u8() % 16 {
+        0 => wild(b),
+        1 => (1.0 + 1e3 * b.unit()) * if b.bool() { 1.0 } else { -1.0 },
+        2 => [-1.0, 0.0, 1.0][usize::from(b.u8() % 3)],
+        _ => 2.0 * b.unit() - 1.0,
+    };
+    [one(b), one(b)]
+}
+
+/// A start state: each component unset, in a physical range or any bit pattern.
+fn start(b: &mut Bytes, env: &Env<AnyTask>) -> StartState {
+    let m = env.model();
+    let (h, vs, c) = (m.h_max, m.ydot_scale(), m.params.c_min);
+    let pick = |b: &mut Bytes, lo: f64, hi: f64| match b.u8() % 8 {
+        0 => Some(wild(b)),
+        1..=3 => None,
+        _ => Some(lo + (hi - lo) * b.unit()),
+    };
+    StartState {
+        y: pick(b, m.rest_height() - 0.5 * h, 1.2 * h),
+        ydot: pick(b, -3.0 * vs, 3.0 * vs),
+        xdot: pick(b, -c, 3.0 * c),
+        x: pick(b, -1e-3, 1e-3),
+    }
+}
+
+/// The invariants of one wingbeat `r`, stepped from `before` with `action`, that must hold for
+/// any parameters and any start (docs/model.md):
+/// - everything finite, the observation the clipped scaling of the unclipped state, the info
+///   that state;
+/// - t advanced by exactly one period onto the wingbeat grid (or, on an integrator failure,
+///   the whole state kept);
+/// - the contact state possible: attached and unwetted at or below +H, airborne above the
+///   water;
+/// - speeds and displacements within what the non-dissipative forces allow over one period
+///   (the drags only oppose the motion): |ẋ| grows by at most p·q·g·T, |ẏ| by (q + 1)·g·T +
+///   (F/m)·T, with a slack proportional to rtol;
+/// - (q, p) those of the action (clipped, capped) and the effort and wing energy theirs.
+pub fn check_step(
+    env: &Env<AnyTask>,
+    before: &SimState,
+    action: [f64; 2],
+    r: &StepResult,
+) -> Result<(), String> {
+    let m = env.model();
+    let s = env.state();
+    let i = &r.info;
+    let err = |what: String| {
+        Err(format!(
+            "{what}\n  before {before:?}\n  after {s:?}\n  {r:?}"
+        ))
+    };
+    let (h, vs, c) = (m.h_max, m.ydot_scale(), m.params.c_min);
+    let period = m.period();
+    if !(r.obs.iter().all(|v| v.is_finite()) && r.reward.is_finite()) {
+        return err("non-finite observation or reward".into());
+    }
+    if !(s.t.is_finite() && s.u.iter().all(|v| v.is_finite()) && s.h.is_finite()) {
+        return err("non-finite state".into());
+    }
+    for v in [
+        i.wing_work,
+        i.wing_energy,
+        i.effort,
+        i.airborne_time,
+        i.q,
+        i.p,
+    ] {
+        if !v.is_finite() {
+            return err(format!("non-finite info value {v}"));
+        }
+    }
+    let state_of_info = [i.t, i.x, i.xdot, i.y, i.ydot];
+    let state = [s.t, s.u[0], s.u[1], s.u[2], s.u[3]];
+    if state_of_info != state || i.attached != s.attached() {
+        return err("the info is not the state".into());
+    }
+    let want = observation(m, s);
+    if r.obs.map(f32::to_bits) != want.map(f32::to_bits) {
+        return err(format!("observation {:?}, the state gives {want:?}", r.obs));
+    }
+    if let Ok((q, p)) = env.action_to_qp(action) {
+        if (q, p) != (i.q, i.p) {
+            return err(format!(
+                "(q, p) = ({}, {}), the action gives ({q}, {p})",
+                i.q, i.p
+            ));
+        }
+    }
+    let effort = i.q * (1.0 + i.p * i.p).sqrt() * (1.0 + m.params.r) / std::f64::consts::PI;
+    if (i.effort - effort).abs() > 1e-12 * effort.max(1e-300) {
+        return err(format!("effort {} for q = {}, p = {}", i.effort, i.q, i.p));
+    }
+    if i.budget_exceeded {
+        // The wingbeat is discarded: the state as it was (the work counter restarted).
+        let same = s.t == before.t && s.u[..4] == before.u[..4] && s.mode == before.mode;
+        if !same || s.u[4] != 0.0 || !r.truncated || r.terminated {
+            return err("an integrator failure changed the state or did not truncate".into());
+        }
+        return Ok(());
+    }
+    if s.t != i.beat as f64 * period {
+        return err(format!("t = {} s is not beat {} × {period} s", s.t, i.beat));
+    }
+    if (s.t - before.t - period).abs() > 1e-9 * period + 8.0 * f64::EPSILON * s.t.abs() {
+        return err(format!(
+            "t advanced by {} s, not one period {period} s",
+            s.t - before.t
+        ));
+    }
+    let (y, wetted) = (s.u[2], m.params.wetted);
+    if s.attached() && !wetted && y > h * (1.0 + 1e-9) {
+        return err(format!("attached and unwetted at y = {} H", y / h));
+    }
+    if !s.attached() && y < -1e-9 * h {
+        return err(format!("airborne below the water line, y = {} H", y / h));
+    }
+    if (i.breaks > 0 || !s.attached()) && (wetted || i.last_break_time > s.t) {
+        return err("a break of a wetted claw, or one in the future".into());
+    }
+    let g = m.params.gravity;
+    let slack = 1e3 * env.config().solver.rtol + 1e-9;
+    let ax = i.p * i.q * g;
+    let ay = (i.q + 1.0) * g + m.f_max / m.params.mass;
+    let [x0, xd0, y0, yd0, _] = before.u;
+    let [x1, xd1, y1, yd1, _] = s.u;
+    if xd1.abs() > xd0.abs() + ax * period + slack * c {
+        return err(format!(
+            "|ẋ| grew from {xd0} to {xd1} m/s, more than the thrust allows"
+        ));
+    }
+    if yd1.abs() > yd0.abs() + ay * period + slack * vs {
+        return err(format!(
+            "|ẏ| grew from {yd0} to {yd1} m/s, more than the forces allow"
+        ));
+    }
+    if (x1 - x0).abs() > xd0.abs() * period + 0.5 * ax * period * period + slack * 1e-3 {
+        return err(format!("x moved {} m in one wingbeat", x1 - x0));
+    }
+    if (y1 - y0).abs() > yd0.abs() * period + 0.5 * ay * period * period + slack * h {
+        return err(format!("y moved {} H in one wingbeat", (y1 - y0) / h));
+    }
+    Ok(())
+}
+
+fn task_of(b: &mut Bytes) -> &'static str {
+    TASKS[usize::from(b.u8()) % TASKS.len()].name
+}
+
+/// Arbitrary parameters (every physical one, the solver keys, action limits, short horizons),
+/// start states and action sequences: configs are accepted or refused with an error, resets
+/// and steps never panic, every step satisfies [`check_step`], a refused action or reset
+/// changes nothing, and the state bytes of any reached state restore into a fresh env that then
+/// steps bit-identically.
+pub fn step_actions(data: &[u8]) -> Reach {
+    let mut reach = Reach {
+        inputs: 1,
+        ..Default::default()
+    };
+    let mut b = Bytes::new(data);
+    let task = task_of(&mut b);
+    let over = overrides(&mut b, task);
+    let cfg = match TaskConfig::builtin(task, &over) {
+        Ok(cfg) => cfg,
+        Err(e) => {
+            assert!(!e.to_string().is_empty());
+            reach.configs_err += 1;
+            return reach;
+        }
+    };
+    let Ok(mut env) = Env::new(cfg.clone()) else {
+        reach.configs_err += 1;
+        return reach;
+    };
+    reach.configs_ok += 1;
+    let replay_at = usize::from(b.u8()) % MAX_BEATS;
+    let mut resets = 0;
+    let mut running = false;
+    for k in 0..MAX_BEATS {
+        if !running {
+            if resets == 2 || b.exhausted() {
+                break;
+            }
+            resets += 1;
+            let st = start(&mut b, &env);
+            let seed = b.u64();
+            let snap = env.snapshot();
+            match env.reset(Some(seed), &st) {
+                Ok(obs) => {
+                    assert!(obs.iter().all(|v| v.is_finite()));
+                    reach.resets_ok += 1;
+                    running = true;
+                }
+                Err(_) => {
+                    assert_eq!(env.snapshot(), snap, "a refused reset changed the env");
+                    reach.resets_err += 1;
+                    continue;
+                }
+            }
+        }
+        if b.exhausted() {
+            break;
+        }
+        let a = action(&mut b);
+        let before = *env.state();
+        let snap = env.snapshot();
+        if k == replay_at {
+            // The state bytes round-trip: a fresh env restored from them steps identically.
+            let bytes = snap.to_bytes();
+            assert_eq!(bytes.len(), STATE_LEN);
+            let decoded = EnvSnapshot::from_bytes(&bytes).expect("own state bytes decode");
+            assert_eq!(decoded, snap);
+            let mut twin = Env::new(cfg.clone()).expect("the same config");
+            // The env's own bytes always restore (this once caught airborne states refused for
+            // a stale wave-drag flag, which only matters on the water).
+            match twin.restore(&decoded) {
+                Ok(()) => {
+                    let (ra, rb) = (env.clone().step(a), twin.step(a));
+                    assert_eq!(
+                        format!("{ra:?}"),
+                        format!("{rb:?}"),
+                        "replay from bytes differs"
+                    );
+                }
+                Err(e) => panic!("the env's own state is refused: {e}\n  {snap:?}\n  {over:?}"),
+            }
+        }
+        match env.step(a) {
+            Ok(r) => {
+                reach.steps_ok += 1;
+                reach.budget += u64::from(r.info.budget_exceeded);
+                reach.breaks += u64::from(r.info.breaks);
+                if let Err(why) = check_step(&env, &before, a, &r) {
+                    panic!("{why}\n  config {over:?}");
+                }
+                if r.terminated || r.truncated {
+                    assert_eq!(env.phase(), Phase::Ended);
+                    running = false;
+                }
+            }
+            Err(_) => {
+                reach.steps_err += 1;
+                assert_eq!(env.snapshot(), snap, "a refused step changed the env");
+            }
+        }
+    }
+    reach
+}
+
+/// Special values to write into a state field.
+const SPECIALS: [f64; 12] = [
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    0.0,
+    -0.0,
+    1e300,
+    -1e300,
+    5e-324,
+    1.0,
+    -1.0,
+    1e-3,
+    f64::MAX,
+];
+
+/// State bytes that are arbitrary, or a real state's bytes mutated (flipped bits, a field set
+/// to a special value, truncated or extended): decoding and restoring either succeed or fail
+/// with an error that leaves the env as it was, never panic; a restored state steps like any
+/// other ([`check_step`]).
+pub fn state_bytes(data: &[u8]) -> Reach {
+    let mut reach = Reach {
+        inputs: 1,
+        ..Default::default()
+    };
+    let mut b = Bytes::new(data);
+    let task = task_of(&mut b);
+    let mut over = toml::Table::new();
+    over.insert(
+        "horizon".into(),
+        toml::Value::Integer(1 + i64::from(b.u8() % 30)),
+    );
+    over.insert(
+        "max_steps_per_beat".into(),
+        toml::Value::Integer(MAX_STEPS as i64),
+    );
+    over.insert(
+        "max_events_per_beat".into(),
+        toml::Value::Integer(MAX_EVENTS as i64),
+    );
+    let cfg = TaskConfig::builtin(task, &over).expect("a valid config");
+    let mut env = Env::new(cfg).expect("a valid env");
+    // A real state to start from: before any reset, or some wingbeats into an episode.
+    if !b.u8().is_multiple_of(8) {
+        env.reset(Some(b.u64()), &StartState::default())
+            .expect("a default reset");
+        for _ in 0..b.u8() % 12 {
+            let a = [2.0 * b.unit() - 1.0, 2.0 * b.unit() - 1.0];
+            if env.step(a).is_err() {
+                break;
+            }
+        }
+    }
+    let mut bytes = env.snapshot().to_bytes();
+    match b.u8() % 6 {
+        0 => bytes = b.rest().to_vec(),
+        1 | 2 => {
+            for _ in 0..1 + b.u8() % 4 {
+                let at = usize::from(b.u16()) % bytes.len();
+                bytes[at] ^= 1 << (b.u8() % 8);
+            }
+        }
+        3 | 4 => {
+            // One field: an f64 among t, u, h, last break / re-attachment; or a code byte.
+            let f64_fields = [12, 20, 28, 36, 44, 52, 60, 79, 87];
+            if b.bool() {
+                let at = f64_fields[usize::from(b.u8()) % f64_fields.len()];
+                let v = if b.bool() {
+                    SPECIALS[usize::from(b.u8()) % SPECIALS.len()]
+                } else {
+                    let old = f64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+                    old * (1.0 + (2.0 * b.unit() - 1.0) * 1e-3) + (2.0 * b.unit() - 1.0) * 1e-6
+                };
+                bytes[at..at + 8].copy_from_slice(&v.to_le_bytes());
+            } else {
+                // mode, fast, the beat counter's low byte, phase
+                let at = [68, 69, 70, 78][usize::from(b.u8()) % 4];
+                bytes[at] = b.u8();
+            }
+        }
+        _ => {
+            let n = usize::from(b.u16()) % (2 * STATE_LEN + 1);
+            bytes.resize(n, b.u8());
+        }
+    }
+    let before = env.snapshot();
+    let snap = match EnvSnapshot::from_bytes(&bytes) {
+        Ok(s) => s,
+        Err(e) => {
+            assert!(!e.to_string().is_empty());
+            reach.states_refused += 1;
+            return reach;
+        }
+    };
+    reach.states_decoded += 1;
+    if env.restore(&snap).is_err() {
+        assert_eq!(env.snapshot(), before, "a refused state changed the env");
+        reach.states_refused += 1;
+        return reach;
+    }
+    assert_eq!(env.snapshot(), snap);
+    reach.states_restored += 1;
+    for _ in 0..4 {
+        let a = action(&mut b);
+        let st = *env.state();
+        let snap = env.snapshot();
+        match env.step(a) {
+            Ok(r) => {
+                reach.steps_ok += 1;
+                reach.budget += u64::from(r.info.budget_exceeded);
+                if let Err(why) = check_step(&env, &st, a, &r) {
+                    panic!("{why}\n  restored from {bytes:?}");
+                }
+                if r.terminated || r.truncated {
+                    break;
+                }
+            }
+            Err(_) => {
+                reach.steps_err += 1;
+                assert_eq!(env.snapshot(), snap, "a refused step changed the env");
+            }
+        }
+    }
+    reach
+}
+
+/// Batches of 0–8 envs on 1–3 threads (and all cores) in every autoreset mode, with resets
+/// (sometimes with start states, of the right or the wrong count) and steps (sometimes with
+/// the wrong number of action values or a NaN): a refused call changes no env, the records
+/// are finite, and the same calls on one thread give the same records bit for bit.
+pub fn batch_sizes(data: &[u8]) -> Reach {
+    let mut reach = Reach {
+        inputs: 1,
+        ..Default::default()
+    };
+    let mut b = Bytes::new(data);
+    let task = task_of(&mut b);
+    let n = usize::from(b.u8() % 9);
+    let threads = match b.u8() % 4 {
+        0 => None,
+        k => Some(usize::from(k)),
+    };
+    let mode = [
+        AutoReset::NextStep,
+        AutoReset::SameStep,
+        AutoReset::Disabled,
+    ][usize::from(b.u8()) % 3];
+    let mut over = toml::Table::new();
+    over.insert(
+        "horizon".into(),
+        toml::Value::Integer(1 + i64::from(b.u8() % 12)),
+    );
+    over.insert(
+        "max_steps_per_beat".into(),
+        toml::Value::Integer(MAX_STEPS as i64),
+    );
+    let cfg = TaskConfig::builtin(task, &over).expect("a valid config");
+    let (mut batch, mut one) = match (
+        BatchEnv::new(cfg.clone(), n, threads, mode),
+        BatchEnv::new(cfg, n, Some(1), mode),
+    ) {
+        (Ok(a), Ok(b)) => (a, b),
+        (a, b) => {
+            assert!(n == 0 && a.is_err() && b.is_err(), "n = {n}: {:?}", a.err());
+            reach.configs_err += 1;
+            return reach;
+        }
+    };
+    reach.configs_ok += 1;
+    let fp = |x: &BatchEnv<AnyTask>| -> Vec<EnvSnapshot> {
+        x.envs().iter().map(Env::snapshot).collect()
+    };
+    let recs = |x: &BatchEnv<AnyTask>| format!("{:?}", x.records());
+    for k in 0..MAX_BEATS {
+        if b.exhausted() {
+            break;
+        }
+        let before = fp(&batch);
+        let (res_a, res_b) = if k == 0 || b.u8().is_multiple_of(6) {
+            let seed = if b.bool() { Some(b.u64()) } else { None };
+            let len = if b.u8().is_multiple_of(8) {
+                usize::from(b.u8() % 10)
+            } else {
+                n
+            };
+            let starts: Vec<StartState> = (0..len)
+                .map(|_| StartState {
+                    y: b.bool().then(|| -b.unit() * 2.5e-4),
+                    ..Default::default()
+                })
+                .collect();
+            let starts = if b.bool() {
+                Some(starts.as_slice())
+            } else {
+                None
+            };
+            (batch.reset(seed, starts), one.reset(seed, starts))
+        } else {
+            let mut acts = Vec::with_capacity(2 * n + 1);
+            for _ in 0..n {
+                let [a0, a1] = action(&mut b);
+                acts.push(a0);
+                acts.push(a1);
+            }
+            if b.u8().is_multiple_of(16) {
+                if b.bool() || acts.is_empty() {
+                    acts.push(0.0);
+                } else {
+                    acts.pop();
+                }
+            }
+            (batch.step(&acts), one.step(&acts))
+        };
+        assert_eq!(res_a.is_ok(), res_b.is_ok(), "threads change the outcome");
+        match res_a {
+            Ok(()) => {
+                reach.steps_ok += 1;
+                for rec in batch.records() {
+                    assert!(rec.obs.iter().all(|v| v.is_finite()) && rec.reward.is_finite());
+                    reach.budget += u64::from(rec.info.budget_exceeded);
+                }
+                assert_eq!(recs(&batch), recs(&one), "threads change the records");
+            }
+            Err(_) => {
+                reach.steps_err += 1;
+                assert_eq!(fp(&batch), before, "a refused batch call changed an env");
+            }
+        }
+        assert_eq!(fp(&batch), fp(&one), "threads change the states");
+    }
+    reach
+}
+
+/// Arbitrary text as a task file, and as the value of an override: parsing never panics, and a
+/// config that parses writes itself out as a file that parses back to the same config.
+pub fn config_parse(data: &[u8]) -> Reach {
+    let mut reach = Reach {
+        inputs: 1,
+        ..Default::default()
+    };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return reach;
+    };
+    let none = toml::Table::new();
+    match TaskConfig::from_toml_str(text, &none) {
+        Ok(cfg) => {
+            reach.configs_ok += 1;
+            let again = TaskConfig::from_toml_str(&cfg.to_toml_string(), &none);
+            assert_eq!(
+                again.as_ref(),
+                Ok(&cfg),
+                "the written config reads back differently"
+            );
+            assert!(Env::new(cfg).is_ok(), "a valid config makes no env");
+        }
+        Err(e) => {
+            assert!(!e.to_string().is_empty());
+            reach.configs_err += 1;
+        }
+    }
+    // The same text as the value of an override of the built-in task.
+    if let Ok(v) = format!("v = {text}").parse::<toml::Table>() {
+        if let Some(val) = v.get("v") {
+            for key in ["q_max", "rtol", "physics.frequency", "horizon", "wetted"] {
+                let mut t = toml::Table::new();
+                t.insert(key.into(), val.clone());
+                let _ = TaskConfig::builtin("takeoff", &t);
+            }
+        }
+    }
+    reach
+}
