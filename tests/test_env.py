@@ -86,7 +86,7 @@ def test_make_and_spaces(env_id: str) -> None:
     lim = np.float32(_core.OBS_LIMIT)
     np.testing.assert_array_equal(obs_space.low, np.array([-lim, -lim, -lim, 0.0], np.float32))
     np.testing.assert_array_equal(obs_space.high, np.array([lim, lim, lim, 1.0], np.float32))
-    assert env.unwrapped.metadata["render_modes"] == ["rgb_array"]
+    assert env.unwrapped.metadata["render_modes"] == ["human", "rgb_array"]
     env.close()
 
 
@@ -189,7 +189,7 @@ def test_config_path_and_task_mismatch(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="nonexistent"):
         make("skimmer/Takeoff-v0", config_path=str(tmp_path / "nonexistent.toml"))
     with pytest.raises(ValueError, match="render_mode"):
-        skimmer.SkimmerEnv("takeoff", render_mode="human")
+        skimmer.SkimmerEnv("takeoff", render_mode="ansi")  # "human" is a render mode now (tests/test_play.py)
 
 
 def test_batch_config_path_must_match_task() -> None:

@@ -24,7 +24,7 @@ from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
 from numpy.typing import NDArray
 
 from . import _core
-from .render import render_side_view, state_of
+from .render import Window, render_side_view, state_of
 
 __all__ = [
     "SkimmerEnv",
@@ -124,8 +124,9 @@ def state_bytes(state: Any) -> bytes:
         raise TypeError(f"an env state is bytes (from get_state()), got {type(state).__name__}") from None
 
 
-def task_spec(task: str) -> dict[str, str]:
-    """The core's registry entry of ``task``: ``name``, ``id``, ``doc``, ``config`` (its TOML)."""
+def task_spec(task: str) -> dict[str, Any]:
+    """The core's registry entry of the task or level ``task``: ``name``, ``id``, ``task``,
+    ``level``, ``doc``, ``config``."""
     for spec in _core.tasks():
         if spec["name"] == task:
             return dict(spec)
@@ -167,9 +168,13 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
     ``config_path`` loads another file of the same task. An instance's ``__doc__`` is its task's
     description (action and observation spaces, rewards, starting state, episode end), which the
     core holds next to the task's rules.
+
+    ``render_mode``: ``"rgb_array"`` (:meth:`render` returns the side view) or ``"human"`` (a
+    pygame window, the optional extra ``skimmer[human]``, shows the same frames at
+    ``metadata["render_fps"]`` after every reset and step; :meth:`close` closes it).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
 
     def __init__(
         self,
@@ -189,6 +194,7 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         self._fresh_state = bytes(self._core.get_state())  # a never-reset env's state
         self._seeded = False  # False until the core's stream is seeded (first reset or a restore)
         self._last_qp = (0.0, 0.0)
+        self.window: Optional[Window] = Window(f"skimmer: {task}") if render_mode == "human" else None
 
     @property
     def config(self) -> dict[str, Any]:
@@ -222,11 +228,15 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         super().reset(seed=s)
         self._seeded = True
         self._last_qp = (0.0, 0.0)
+        if self.render_mode == "human":
+            self.render()
         return obs, info
 
     def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self._core.step(as_action(action))
         self._last_qp = (info["q"], info["p"])
+        if self.render_mode == "human":
+            self.render()
         return obs, float(reward), bool(terminated), bool(truncated), info
 
     @property
@@ -256,11 +266,25 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         self._last_qp = (0.0, 0.0)
 
     def render(self) -> Optional[NDArray[np.uint8]]:
-        """The side view (``rgb_array`` mode; ``None`` otherwise), its gauges scaled to the env's
-        action limits, as in the videos."""
-        if self.render_mode != "rgb_array":
+        """The side view, its gauges scaled to the env's action limits, as in the videos: returned
+        in ``rgb_array`` mode; in ``human`` mode shown in the window at ``metadata["render_fps"]``
+        (``None`` returned; :meth:`reset` and :meth:`step` call this themselves); ``None`` without
+        a render mode."""
+        if self.render_mode is None:
             return None
-        return render_side_view(state_of(self._core.state(), self.constants, *self._last_qp, self.config["action"]))
+        frame = render_side_view(state_of(self._core.state(), self.constants, *self._last_qp, self.config["action"]))
+        if self.render_mode == "human":
+            if self.window is not None:
+                self.window.show(frame, float(self.metadata["render_fps"]))
+            return None
+        return frame
+
+    def close(self) -> None:
+        """Closes the ``human`` window, if open; the env may still be used (the next frame opens a
+        new window, unless the window was closed by hand)."""
+        if self.window is not None:
+            self.window.close()
+        super().close()
 
 
 def _skimmer_env(env: gym.Env[Any, Any]) -> SkimmerEnv:

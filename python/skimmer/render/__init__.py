@@ -17,12 +17,15 @@ are scaled by ``min(width / 480, height / 320)`` for other frame sizes.
 
 - :mod:`.state`: :class:`RenderState` and :func:`state_of` (from an env's state and constants);
 - :mod:`.draw`: the anti-aliased drawing primitives;
-- :mod:`.scene`: the scene and the frame functions :func:`render_side_view`, :func:`blank_frame`.
+- :mod:`.scene`: the scene and the frame functions :func:`render_side_view`, :func:`blank_frame`;
+- :mod:`.window`: :class:`Window`, the pygame window of ``render_mode="human"`` (optional extra
+  ``skimmer[human]``; pygame is imported when a window first opens).
 """
 
 from __future__ import annotations
 
 from .scene import blank_frame, render_side_view
 from .state import RenderState, state_of
+from .window import Window
 
-__all__ = ["RenderState", "state_of", "render_side_view", "blank_frame"]
+__all__ = ["RenderState", "state_of", "render_side_view", "blank_frame", "Window"]

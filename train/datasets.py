@@ -1,0 +1,383 @@
+"""Offline-RL datasets of ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0`` in Minari's format.
+
+    python -m train.datasets          # both tasks x expert/medium/random, 1000 episodes each, in runs/datasets
+    python -m train.datasets --out /tmp/ds --episodes 50 --tasks takeoff --kinds expert random
+    MINARI_DATASETS_PATH=runs/datasets python -c "import minari; print(minari.load_dataset('skimmer/skim/expert-v0'))"
+
+Needs ``pip install "skimmer[minari]"`` (Minari with its HDF5 backend; not the ``jax`` that
+``minari.DataCollector`` needs: :func:`record_episode` records what it would). **Datasets** (ids in
+Minari's ``namespace/name-vN`` style, ``skimmer/<task>/<kind>-v0``):
+
+- ``expert``: the committed trained policy (``results/<task>_ppo/best_model.zip``, SB3 PPO with its
+  VecNormalize statistics, deterministic; ``--expert-<task> PATH`` takes another model);
+- ``medium``: the task's hand-written ``feedback`` controller (:mod:`skimmer.controllers`:
+  resonance pumping on Takeoff-v0, damped skimming on Skim-v0);
+- ``random``: uniform random actions in [-1, 1]² (``controllers.make("random", seed=S)``).
+
+**Episodes.** Episode k (k = 0 … N−1, ``--episodes N``) of every dataset starts from
+``reset(seed=S + k)``, S = ``DATASET_SEED`` = 5 000 000 (``--seed``; disjoint from the seed ranges
+of ``train/__init__.py``), so the three datasets of a task start from the same states and a
+rerun writes the same data. Each episode's seed is in its Minari metadata
+(``dataset.storage.get_episode_metadata([i])``). Every step's info (the env's 22 keys, same keys
+and types at every step and at the reset) is recorded; actions are float32 in the action space.
+
+**Env.** The dataset stores the env's ``EnvSpec`` (id, entry point and kwargs: the task and any
+``--env-kwargs`` config overrides), so ``dataset.recover_environment()`` is ``gymnasium.make`` of
+the same id and kwargs (``import skimmer`` is not even needed: the entry point imports it);
+replaying an episode's actions from its seed gives back its observations bit for bit.
+``ref_min_score`` / ``ref_max_score`` (for ``minari.get_normalized_score``) are the mean returns
+of the random and expert policies on the 100 held-out evaluation episodes (``EVAL_SEED`` + k).
+
+**Where.** Under ``--out`` if given, else ``$MINARI_DATASETS_PATH`` if set, else ``runs/datasets``
+(never ``~/.minari/datasets``, Minari's own default, nor a tracked file); load with
+``MINARI_DATASETS_PATH=<that folder>``. An existing dataset of the same id is an error unless
+``--force`` (which deletes it first).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import time
+import warnings
+from itertools import islice
+from pathlib import Path
+from typing import Any, Callable, Iterable, Optional, Sequence
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+import skimmer
+from skimmer import controllers
+from skimmer.env import task_spec
+from train import EVAL_SEED, RESULTS, RUNS
+
+__all__ = [
+    "DATASET_SEED",
+    "KINDS",
+    "TASKS",
+    "DEFAULT_ROOT",
+    "dataset_id",
+    "root_path",
+    "datasets_root",
+    "make_policy",
+    "reference_scores",
+    "record_episode",
+    "write_dataset",
+    "collect",
+    "disk_mb",
+    "main",
+]
+
+DATASET_SEED = 5_000_000
+KINDS = ("expert", "medium", "random")
+# the tasks with a committed trained policy (results/<task>_ppo): {"takeoff": "skimmer/Takeoff-v0", "skim": ...}
+TASKS = {t["name"]: t["id"] for t in skimmer.tasks() if t["name"] in ("takeoff", "skim")}
+DEFAULT_ROOT = RUNS / "datasets"
+REF_EPISODES = 100  # episodes behind ref_min_score / ref_max_score
+CHUNK = 100  # episodes held in memory before they are written
+
+Policy = Callable[[NDArray[np.float32]], Any]
+
+
+def _minari() -> Any:
+    try:
+        import minari
+    except ImportError as e:
+        raise SystemExit('train.datasets needs Minari: pip install "skimmer[minari]" (minari[hdf5])') from e
+    return minari
+
+
+def dataset_id(task: str, kind: str, version: int = 0) -> str:
+    """``skimmer/<task>/<kind>-v<version>``, e.g. ``skimmer/takeoff/expert-v0``."""
+    return f"skimmer/{task}/{kind}-v{version}"
+
+
+def root_path(out: "str | Path | None" = None) -> Path:
+    """Where datasets go: ``out``, else ``$MINARI_DATASETS_PATH``, else ``runs/datasets`` (absolute)."""
+    env = os.environ.get("MINARI_DATASETS_PATH")
+    root = Path(out) if out is not None else Path(env) if env else DEFAULT_ROOT
+    return root.expanduser().resolve()
+
+
+def datasets_root(out: "str | Path | None" = None) -> Path:
+    """:func:`root_path`, created, and put in ``os.environ["MINARI_DATASETS_PATH"]`` (where Minari
+    reads it)."""
+    root = root_path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    os.environ["MINARI_DATASETS_PATH"] = str(root)
+    return root
+
+
+def expert_model(task: str) -> Path:
+    """The committed trained policy of ``task``."""
+    return RESULTS / f"{task}_ppo" / "best_model.zip"
+
+
+def make_policy(
+    kind: str,
+    env_id: str,
+    *,
+    seed: int = DATASET_SEED,
+    env_kwargs: Optional[dict[str, Any]] = None,
+    expert: "str | Path | None" = None,
+) -> tuple[Policy, str]:
+    """The batch policy behind a ``kind`` of dataset and its description (Minari's ``algorithm_name``)."""
+    if kind == "expert":
+        from train.evaluate import ModelPolicy
+
+        path = Path(expert) if expert is not None else expert_model(skimmer.task_of(env_id))
+        model = ModelPolicy(path, env_id)
+        try:
+            shown = str(path.resolve().relative_to(RESULTS.parent))
+        except ValueError:
+            shown = str(path)
+        return model, f"expert: {type(model.model).__name__} (stable-baselines3) {shown}, deterministic"
+    if kind == "medium":
+        c = controllers.make("feedback", env_id, env_kwargs=env_kwargs)
+        return c, f"medium: hand-written feedback controller ({type(c).__name__}, skimmer.controllers)"
+    if kind == "random":
+        c = controllers.make("random", env_id, seed=seed)
+        return c, f"random: uniform actions in [-1, 1]^2 (skimmer.controllers.Random, seed {seed})"
+    raise ValueError(f"unknown dataset kind {kind!r}; known: {', '.join(KINDS)}")
+
+
+def reference_scores(
+    env_id: str, expert: Policy, episodes: int = REF_EPISODES, env_kwargs: Optional[dict[str, Any]] = None
+) -> tuple[float, float]:
+    """Mean returns of the random policy and of ``expert`` on the evaluation episodes ``EVAL_SEED + k``."""
+    from skimmer.rollout import rollout
+
+    rand = controllers.make("random", env_id, seed=EVAL_SEED)
+    lo = rollout(env_id, rand, episodes, EVAL_SEED, env_kwargs=env_kwargs, threads=1)
+    hi = rollout(env_id, expert, episodes, EVAL_SEED, env_kwargs=env_kwargs, threads=1)
+    return float(lo.ret.mean()), float(hi.ret.mean())
+
+
+def disk_mb(path: Path) -> float:
+    """Size of the files under ``path`` in MB (10^6 bytes)."""
+    return sum(f.stat().st_size for f in path.rglob("*") if f.is_file()) / 1e6
+
+
+def _namespaces(task: str, env_id: str) -> None:
+    from minari.namespace import create_namespace, list_local_namespaces
+
+    have = list_local_namespaces()
+    if "skimmer" not in have:
+        create_namespace(
+            "skimmer",
+            description="skimmer: the water-lily beetle's interfacial flight "
+            "(gymnasium envs skimmer/Takeoff-v0, skimmer/Skim-v0; python -m train.datasets)",
+        )
+    if f"skimmer/{task}" not in have:
+        doc = task_spec(task)["doc"].strip().splitlines()[0]
+        create_namespace(f"skimmer/{task}", description=doc)
+
+
+def record_episode(env: gym.Env[Any, Any], policy: Policy, seed: int, episode_id: int) -> Any:
+    """One episode of ``policy`` from ``env.reset(seed=seed)`` as a Minari ``EpisodeBuffer``: what
+    ``minari.DataCollector(env, record_infos=True)`` records (observations and infos from the
+    reset on, then every step's action, reward, termination and truncation; actions as float32),
+    without the ``jax`` that the collector needs."""
+    from minari.data_collector import EpisodeBuffer
+
+    obs, info = env.reset(seed=seed)
+    observations: list[NDArray[np.float32]] = [obs]
+    actions: list[NDArray[np.float32]] = []
+    rewards: list[float] = []
+    terms: list[bool] = []
+    truncs: list[bool] = []
+    infos: dict[str, list[Any]] = {k: [v] for k, v in info.items()}
+    while True:
+        action = np.asarray(policy(obs[None, :]), dtype=np.float32).reshape(2)
+        obs, reward, terminated, truncated, info = env.step(action)
+        if info.keys() != infos.keys():  # Minari needs the same keys at every step
+            raise ValueError(f"info keys changed at step {len(actions)}: {sorted(info)} != {sorted(infos)}")
+        observations.append(obs)
+        actions.append(action)
+        rewards.append(float(reward))
+        terms.append(bool(terminated))
+        truncs.append(bool(truncated))
+        for k, v in info.items():
+            infos[k].append(v)
+        if terminated or truncated:
+            break
+    return EpisodeBuffer(
+        id=episode_id,
+        seed=seed,
+        observations=observations,
+        actions=actions,
+        rewards=rewards,
+        terminations=terms,
+        truncations=truncs,
+        infos=infos,
+    )
+
+
+def write_dataset(
+    did: str, buffers: Iterable[Any], env: gym.Env[Any, Any], *, chunk: int = CHUNK, **metadata: Any
+) -> Any:
+    """The Minari dataset ``did`` of ``buffers`` (:func:`record_episode`; a generator is consumed
+    ``chunk`` episodes at a time, so memory stays bounded) recorded on ``env``, written as
+    ``minari.DataCollector.create_dataset`` writes it (the env's spec, also as the evaluation env,
+    and per-episode reward statistics); ``metadata``: ``create_dataset_from_buffers``'s keywords."""
+    minari = _minari()
+    from minari.data_collector.callbacks import EpisodeMetadataCallback
+
+    it = iter(buffers)
+    with warnings.catch_warnings():
+        # no public repository URL or e-mail to give
+        warnings.filterwarnings("ignore", message=r"`(code_permalink|author_email)` is set to None")
+        ds = minari.create_dataset_from_buffers(
+            dataset_id=did, buffer=list(islice(it, chunk)), env=env, eval_env=env.spec, **metadata
+        )
+    while more := list(islice(it, chunk)):
+        ds.update_dataset_from_buffer(more)
+    ds.storage.update_episode_metadata(ds.storage.apply(EpisodeMetadataCallback()))
+    return ds
+
+
+def collect(
+    env_id: str,
+    kind: str,
+    episodes: int,
+    seed: int = DATASET_SEED,
+    *,
+    env_kwargs: Optional[dict[str, Any]] = None,
+    expert: "str | Path | None" = None,
+    ref_scores: Optional[tuple[float, float]] = None,
+    version: int = 0,
+    data_format: str = "hdf5",
+    force: bool = False,
+) -> Any:
+    """Records the dataset ``kind`` of ``env_id`` (see the module doc) under
+    ``$MINARI_DATASETS_PATH`` (:func:`datasets_root` sets it); returns the ``MinariDataset``.
+    ``ref_scores``: (min, max) reference returns, else computed (:func:`reference_scores`)."""
+    _minari()
+    from minari.storage import get_dataset_path
+
+    task = skimmer.task_of(env_id)
+    kw = dict(env_kwargs or {})
+    did = dataset_id(task, kind, version)
+    path = Path(get_dataset_path(did))
+    if path.exists():
+        if not force:
+            raise FileExistsError(f"dataset {did} exists at {path} (--force replaces it)")
+        shutil.rmtree(path)
+    policy, algorithm = make_policy(kind, env_id, seed=seed, env_kwargs=kw, expert=expert)
+    if ref_scores is None:
+        best, _ = make_policy("expert", env_id, env_kwargs=kw, expert=expert)
+        ref_scores = reference_scores(env_id, best, env_kwargs=kw)
+    _namespaces(task, env_id)
+    env = gym.make(env_id, **kw)
+    try:
+        buffers = (record_episode(env, policy, seed + k, k) for k in range(episodes))
+        desc = (
+            f"{env_id}, {algorithm}. {episodes} episodes, episode k reset with seed {seed} + k "
+            f"(in its metadata). Infos: every info key of the env, at every step and at the reset. "
+            f"Written by python -m train.datasets (skimmer {skimmer.__version__})."
+        )
+        ds = write_dataset(
+            did,
+            buffers,
+            env,
+            algorithm_name=algorithm,
+            author="skimmer",
+            description=desc,
+            ref_min_score=ref_scores[0],
+            ref_max_score=ref_scores[1],
+            num_episodes_average_score=REF_EPISODES,
+            data_format=data_format,
+            requirements=[f"skimmer=={skimmer.__version__}"],
+        )
+    finally:
+        env.close()
+    return ds
+
+
+def main(argv: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="datasets root (default: $MINARI_DATASETS_PATH if set, else runs/datasets)",
+    )
+    ap.add_argument("--episodes", type=int, default=1000, help="episodes per dataset")
+    ap.add_argument("--tasks", nargs="+", choices=list(TASKS), default=list(TASKS))
+    ap.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS))
+    ap.add_argument("--seed", type=int, default=DATASET_SEED, help="episode k is reset with seed + k")
+    ap.add_argument("--version", type=int, default=0, help="the -vN of the dataset ids")
+    ap.add_argument("--env-kwargs", type=json.loads, default={}, help="config overrides, JSON, e.g. '{\"n_legs\": 2}'")
+    for task in TASKS:
+        ap.add_argument(
+            f"--expert-{task}",
+            dest=f"expert_{task}",
+            type=Path,
+            default=None,
+            help=f"the expert model of {task} (default {expert_model(task).relative_to(RESULTS.parent)})",
+        )
+    ap.add_argument("--format", default="hdf5", choices=["hdf5", "arrow"], help="Minari storage (arrow needs pyarrow)")
+    ap.add_argument("--force", action="store_true", help="replace existing datasets of the same ids")
+    ap.add_argument("--json", type=Path, default=None, help="write the summary table as JSON")
+    args = ap.parse_args(argv)
+    if args.episodes < 1:
+        ap.error("--episodes must be at least 1")
+    _minari()
+    import torch
+
+    torch.set_num_threads(1)
+    root = datasets_root(args.out)
+    print(f"datasets under {root} (load with MINARI_DATASETS_PATH={root}); episode k seeded {args.seed} + k")
+    rows: list[dict[str, Any]] = []
+    for task in args.tasks:
+        env_id = TASKS[task]
+        expert = getattr(args, f"expert_{task}")
+        best, _ = make_policy("expert", env_id, env_kwargs=args.env_kwargs, expert=expert)
+        refs = reference_scores(env_id, best, env_kwargs=args.env_kwargs)
+        for kind in args.kinds:
+            t0 = time.perf_counter()
+            ds = collect(
+                env_id,
+                kind,
+                args.episodes,
+                args.seed,
+                env_kwargs=args.env_kwargs,
+                expert=expert,
+                ref_scores=refs,
+                version=args.version,
+                data_format=args.format,
+                force=args.force,
+            )
+            wall = time.perf_counter() - t0
+            from minari.storage import get_dataset_path
+
+            returns = [float(np.sum(ep.rewards)) for ep in ds.iterate_episodes()]
+            row = {
+                "dataset_id": ds.id,
+                "episodes": int(ds.total_episodes),
+                "steps": int(ds.total_steps),
+                "mb": round(disk_mb(Path(get_dataset_path(ds.id))), 2),
+                "seconds": round(wall, 1),
+                "return_mean": float(np.mean(returns)),
+                "ref_min_score": refs[0],
+                "ref_max_score": refs[1],
+            }
+            rows.append(row)
+            print(
+                f"{row['dataset_id']:28s} {row['episodes']:6d} episodes {row['steps']:8d} steps "
+                f"{row['mb']:8.2f} MB {row['seconds']:6.1f} s  mean return {row['return_mean']:8.2f} "
+                f"(ref: random {refs[0]:.2f}, expert {refs[1]:.2f})"
+            )
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(rows, indent=2))
+        print(f"wrote {args.json}")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
