@@ -3,7 +3,7 @@
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
-PYDEPS := maturin numpy gymnasium stable-baselines3 matplotlib scipy pytest hypothesis tqdm rich pyyaml moviepy tensorboard
+PYDEPS := maturin numpy gymnasium stable-baselines3 matplotlib scipy pytest hypothesis tqdm rich pyyaml moviepy tensorboard ruff mypy types-PyYAML minari h5py pygame mkdocs
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
@@ -69,14 +69,41 @@ figures: build
 cargo-test:
 	cargo test -q
 
+# tests/test_wheel.py and tests/test_zoo.py run in wheel-test (they need the built wheel and the zoo extra).
 pytest: build
-	$(PY) -m pytest tests
+	$(PY) -m pytest tests --ignore=tests/test_wheel.py --ignore=tests/test_zoo.py
 
 # The RLlib smoke test (one training iteration) and the env / vector-env tests under RLlib's gymnasium.
 pytest-rllib: build $(RLLIB_VENV)/.deps
 	SKIMMER_REQUIRE_RLLIB=1 $(RLLIB_PY) -m pytest tests/test_rllib.py tests/test_vector.py tests/test_env.py
 
-test: build lint cargo-test pytest pytest-rllib
+test: build lint cargo-test pytest pytest-rllib wheel-test
+
+# `pip install skimmer` without a Rust toolchain: `make wheel` builds the abi3 wheel (one for every
+# CPython >= 3.9) and the sdist into dist/ (ignored by git). wheel-test installs that wheel into a
+# clean venv (no cargo/rustc on PATH, no source tree) and checks it there, and trains the configs
+# with rl-zoo3 (the `zoo` extra, installed into .venv): tests/test_wheel.py, tests/test_zoo.py.
+.PHONY: wheel wheel-test
+WHEEL_SOURCES = Cargo.toml Cargo.lock pyproject.toml \
+  $(shell find src envs python -type f -not -name '*.pyc' -not -name '*.so')
+# the requirements of extra $(1) of pyproject.toml, as RLLIB_DEPS reads the rllib extra's
+EXTRA_DEPS = $(subst ['rllib'],['$(1)'],$(RLLIB_DEPS))
+
+dist/.built: $(VENV)/.deps $(WHEEL_SOURCES)
+	rm -f dist/skimmer-*.whl dist/skimmer-*.tar.gz
+	maturin build --release --out dist
+	maturin sdist --out dist
+	touch $@
+
+wheel: dist/.built
+
+$(VENV)/.zoo: $(VENV)/.deps pyproject.toml
+	eval $(PY) -m pip install -q $$($(call EXTRA_DEPS,zoo))
+	touch $@
+
+wheel-test: build wheel $(VENV)/.zoo
+	SKIMMER_WHEEL="$$(ls dist/skimmer-*-abi3-*.whl)" SKIMMER_REQUIRE_WHEEL=1 SKIMMER_REQUIRE_ZOO=1 \
+	  $(PY) -m pytest tests/test_wheel.py tests/test_zoo.py
 
 # PPO with Ray RLlib on both tasks (local Ray on all cores), then the shared evaluation protocol.
 rllib-train: build $(RLLIB_VENV)/.deps
@@ -85,15 +112,27 @@ rllib-train: build $(RLLIB_VENV)/.deps
 	$(RLLIB_PY) -m train.rllib_train --env skimmer/Skim-v0
 	$(RLLIB_PY) -m train.evaluate --env skimmer/Skim-v0 --policy results/skim_rllib_ppo/best_checkpoint --json results/eval_skim_rllib.json
 
+# Benchmarks (scripts, not tests): the core in Rust, one env through Python, the native batch,
+# and the work-precision diagram (runs/bench/work_precision.png; README shows results/bench/).
 bench: build
 	cargo bench --bench core
 	$(PY) benches/python_env.py
 	$(PY) -m skimmer.bench
+	$(PY) benches/work_precision.py --out runs/bench
 
-lint:
+# Lint what ships: Rust (fmt, clippy with and without the binding), Python (ruff format and
+# check, mypy --strict on the package and train/), and the stub _core.pyi against the built
+# module (mypy's stubtest: a signature that drifts from src/python/ fails here), and the docs
+# site (mkdocs --strict: a broken link or a page missing from the nav fails here).
+lint: build
 	cargo fmt --check
 	cargo clippy --all-targets -- -D warnings
 	cargo clippy --all-targets --features python -- -D warnings
+	$(PY) -m ruff format --check python train tests benches
+	$(PY) -m ruff check python train tests benches
+	$(PY) -m mypy --strict python/skimmer train
+	$(PY) -m mypy.stubtest skimmer._core
+	$(PY) -m mkdocs build --strict -q
 
 clean:
 	rm -rf $(VENV) $(RLLIB_VENV) target

@@ -21,7 +21,9 @@ from skimmer.rllib import EnvCreator, WorkerSeeds, is_checkpoint, registered_nam
 
 HAVE_RAY = importlib.util.find_spec("ray") is not None and importlib.util.find_spec("ray.rllib") is not None
 REQUIRE = os.environ.get("SKIMMER_REQUIRE_RLLIB") == "1"
-needs_ray = pytest.mark.skipif(not HAVE_RAY and not REQUIRE, reason="ray[rllib] not installed (pip install skimmer[rllib])")
+needs_ray = pytest.mark.skipif(
+    not HAVE_RAY and not REQUIRE, reason="ray[rllib] not installed (pip install skimmer[rllib])"
+)
 
 
 # --- no Ray runtime ---------------------------------------------------------------------------
@@ -80,6 +82,107 @@ def test_is_checkpoint(tmp_path: Path) -> None:
     assert not is_checkpoint(tmp_path / "missing")
 
 
+class _Scripted:
+    """Per-env scripted rewards and episode ends, for SB3's VecNormalize and RunningReturnStd alike."""
+
+    def __init__(self, n_envs: int, steps: int, seed: int) -> None:
+        rng = np.random.default_rng(seed)
+        self.rewards = rng.normal(0.5, 2.0, size=(steps, n_envs)).astype(np.float32)
+        self.dones = rng.random((steps, n_envs)) < 0.08
+
+    def vecnormalize(self, gamma: float) -> Any:
+        """SB3's VecNormalize(norm_obs=False, norm_reward=True) after stepping the script."""
+        import gymnasium as gym
+        from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+        script = self
+
+        class Env(gym.Env):  # type: ignore[type-arg]
+            observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+            action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+            def __init__(self, i: int) -> None:
+                self.i, self.t = i, 0
+
+            def reset(self, *, seed: Any = None, options: Any = None) -> Any:
+                return np.zeros(1, np.float32), {}
+
+            def step(self, action: Any) -> Any:
+                t, self.t = self.t, self.t + 1
+                return (
+                    np.zeros(1, np.float32),
+                    float(script.rewards[t, self.i]),
+                    bool(script.dones[t, self.i]),
+                    False,
+                    {},
+                )
+
+        n = self.rewards.shape[1]
+        vn = VecNormalize(
+            DummyVecEnv([lambda i=i: Env(i) for i in range(n)]), norm_obs=False, norm_reward=True, gamma=gamma
+        )
+        vn.reset()
+        for _ in range(len(self.rewards)):
+            vn.step(np.zeros((n, 1), np.float32))
+        return vn
+
+    def chunks(self, start: int, stop: int) -> list[tuple[str, bool, bool, Any]]:
+        """Steps start..stop as RLlib episode chunks ``(id, continues, done, rewards)``; ids count
+        the episodes of env i (``i.k``)."""
+        out = []
+        for i in range(self.rewards.shape[1]):
+            k = int(self.dones[:start, i].sum())
+            t0 = start
+            for t in range(start, stop):
+                if self.dones[t, i] or t == stop - 1:
+                    continued = t0 > 0 and not self.dones[t0 - 1, i]
+                    out.append(
+                        (f"{i}.{k}", continued, bool(self.dones[t, i]), self.rewards[t0 : t + 1, i].astype(np.float64))
+                    )
+                    k, t0 = k + int(self.dones[t, i]), t + 1
+        return out
+
+
+def test_running_return_std_is_vecnormalize_reward_scaling() -> None:
+    """Fed two rollouts as episode chunks (episodes going on across them), RunningReturnStd has
+    SB3's VecNormalize statistics after the same steps, and scales rewards as it does."""
+    from skimmer.rllib import RunningReturnStd
+
+    script, gamma = _Scripted(n_envs=5, steps=120, seed=4), 0.97
+    vn = script.vecnormalize(gamma)
+    stats = RunningReturnStd(gamma=gamma)
+    for start, stop in ((0, 64), (64, 120)):
+        disc = stats.discounted(script.chunks(start, stop))
+        stats.update(np.concatenate(disc))
+    np.testing.assert_allclose(
+        [stats.mean, stats.var, stats.count], [vn.ret_rms.mean, vn.ret_rms.var, vn.ret_rms.count], rtol=1e-10
+    )
+    r = np.array([-30.0, -1.0, 0.0, 0.25, 3.0, 40.0])
+    np.testing.assert_allclose(stats.scale(r), vn.normalize_reward(r), rtol=1e-6)  # SB3 returns float32
+    assert stats.scale(np.array([1e6]))[0] == 10.0  # clipped as VecNormalize clips
+    state = stats.get_state()
+    again = RunningReturnStd(gamma=gamma)
+    again.set_state(state)
+    assert again.get_state() == state and again.returns  # the episodes going on are carried
+
+
+def test_rllib_configs_normalise_rewards_like_the_sb3_configs() -> None:
+    """Each RLlib config normalises rewards where its SB3 PPO counterpart's VecNormalize does."""
+    import yaml
+
+    from train.rllib_train import CONFIG_DIR, _normalize_reward_kwargs, load_config
+
+    for path in sorted(CONFIG_DIR.glob("*_rllib_ppo.yml")):
+        env_id = "skimmer/Takeoff-v0" if path.name.startswith("takeoff") else "skimmer/Skim-v0"
+        sb3 = yaml.safe_load((CONFIG_DIR / path.name.replace("_rllib", "")).read_text())[env_id]
+        sb3_norm = "norm_reward=True" in str(sb3.get("normalize", ""))
+        assert (_normalize_reward_kwargs(load_config(path, env_id).get("normalize_reward")) is not None) == sb3_norm
+    assert _normalize_reward_kwargs(True) == {} and _normalize_reward_kwargs(False) is None
+    assert _normalize_reward_kwargs({"clip_reward": 5}) == {"clip_reward": 5.0}
+    with pytest.raises(ValueError, match="normalize_reward"):
+        _normalize_reward_kwargs({"clip": 5})
+
+
 # --- with Ray: one training iteration, evaluation of the checkpoint ---------------------------
 @pytest.fixture(scope="module")
 def ray_local() -> Iterator[Any]:
@@ -92,8 +195,16 @@ def ray_local() -> Iterator[Any]:
     ray.shutdown()
 
 
-SMALL = {"num_envs_per_env_runner": 8, "rollout_fragment_length": "auto", "train_batch_size_per_learner": 256,
-         "minibatch_size": 128, "num_epochs": 2, "n_eval_episodes": 8, "eval_freq": 0, "threads": 2}
+SMALL = {
+    "num_envs_per_env_runner": 8,
+    "rollout_fragment_length": "auto",
+    "train_batch_size_per_learner": 256,
+    "minibatch_size": 128,
+    "num_epochs": 2,
+    "n_eval_episodes": 8,
+    "eval_freq": 0,
+    "threads": 2,
+}
 
 
 def _takeoff_algo(seed: int, **hp_over: Any) -> Any:
@@ -119,9 +230,16 @@ def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tm
     assert meta["ray"].startswith("already") or meta["ray"].startswith("local")
     for name in ("best_checkpoint", "final_checkpoint"):
         assert is_checkpoint(out / name)
+    import csv
+
+    with open(out / "progress.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert float(rows[0]["reward_return_std"]) > 0  # the config normalises rewards (normalize_reward)
     npz = np.load(out / "evaluations.npz")
     assert npz["results"].shape == (1, 8) and npz["successes"].shape == (1, 8)
-    assert json.loads((out / "train_meta.json").read_text())["evaluations"]["last"]["timesteps"] == meta["num_timesteps"]
+    assert (
+        json.loads((out / "train_meta.json").read_text())["evaluations"]["last"]["timesteps"] == meta["num_timesteps"]
+    )
 
     # the same evaluation protocol and metrics as the SB3 models
     res = ev.evaluate("skimmer/Takeoff-v0", str(out / "final_checkpoint"), episodes=8, n_envs=8)
@@ -130,8 +248,9 @@ def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tm
     # Not `0 <= success_rate <= 1` (true of any ratio): the count is the episodes' own flags, and
     # each flag follows from its episode (a failed take-off runs to the 200-wingbeat horizon
     # unless the integrator fails; a take-off needs a break).
-    pe = ev.evaluate("skimmer/Takeoff-v0", str(out / "final_checkpoint"), episodes=8, n_envs=8,
-                     per_episode=True)["per_episode"]
+    pe = ev.evaluate("skimmer/Takeoff-v0", str(out / "final_checkpoint"), episodes=8, n_envs=8, per_episode=True)[
+        "per_episode"
+    ]
     won = np.asarray(pe["success"], dtype=bool)
     assert res["episodes"] == 8 and res["successes"] == int(won.sum()) and res["success_rate"] == won.mean()
     assert np.all(won | (np.asarray(pe["length"]) == 200) | np.asarray(pe["budget_exceeded"], dtype=bool))
@@ -177,9 +296,9 @@ def test_action_bias_init_reaches_the_env_runners(ray_local: Any) -> None:
 @needs_ray
 def test_two_env_runners_get_disjoint_seed_blocks(ray_local: Any) -> None:
     """Each runner's WorkerSeeds knows its index; their first resets are disjoint blocks."""
-    algo = _takeoff_algo(seed=100, num_env_runners=2, num_cpus_per_env_runner=0.5, num_envs_per_env_runner=3,
-                         threads=1)
+    algo = _takeoff_algo(seed=100, num_env_runners=2, num_cpus_per_env_runner=0.5, num_envs_per_env_runner=3, threads=1)
     try:
+
         def first_reset(r: Any) -> Any:
             if getattr(r, "env", None) is None:
                 return None
@@ -196,6 +315,81 @@ def test_two_env_runners_get_disjoint_seed_blocks(ray_local: Any) -> None:
         assert ys == np.asarray(info["y"]).tolist()
         ref.close()
     assert len(set(got[0][1]) | set(got[1][1])) == 6
+
+
+@needs_ray
+def test_normalize_rewards_connector_scales_episode_chunks_as_vecnormalize(ray_local: Any) -> None:
+    """The learner connector piece on RLlib episode chunks (read-only reward arrays, as they come
+    from a remote runner; an episode going on into the next call) gives VecNormalize's statistics."""
+    from ray.rllib.env.single_agent_episode import SingleAgentEpisode
+
+    from skimmer.rllib import NormalizeRewards
+
+    script, gamma = _Scripted(n_envs=3, steps=50, seed=9), 0.99
+    vn = script.vecnormalize(gamma)
+    piece = NormalizeRewards(gamma=gamma)
+    t_of: dict[str, int] = {}
+    for start, stop in ((0, 30), (30, 50)):
+        episodes = []
+        for eid, continued, done, r in script.chunks(start, stop):
+            n = len(r)
+            ep = SingleAgentEpisode(
+                id_=eid,
+                observations=[np.zeros(4, np.float32)] * (n + 1),
+                actions=[np.zeros(2, np.float32)] * n,
+                rewards=list(r),
+                terminated=done,
+                len_lookback_buffer=0,
+                t_started=t_of.get(eid, 0) if continued else 0,
+            )
+            ep = ep.to_numpy()
+            ep.rewards.data.flags.writeable = False
+            t_of[eid] = (t_of.get(eid, 0) if continued else 0) + n
+            episodes.append((ep, r))
+        piece(rl_module=None, batch={}, episodes=[e for e, _ in episodes])
+        for ep, r in episodes:
+            np.testing.assert_allclose(ep.get_rewards(), piece.stats.scale(r), rtol=1e-6)
+    np.testing.assert_allclose([piece.stats.mean, piece.stats.var], [vn.ret_rms.mean, vn.ret_rms.var], rtol=1e-10)
+
+
+@needs_ray
+def test_normalize_reward_puts_the_piece_first_and_keeps_its_state(ray_local: Any, tmp_path: Path) -> None:
+    """normalize_reward: the learner's pipeline starts with NormalizeRewards (before PPO's
+    AddOneTsToEpisodesAndTruncate), training updates its statistics, a checkpoint keeps them."""
+    from ray.rllib.algorithms.algorithm import Algorithm
+
+    algo = _takeoff_algo(seed=5, normalize_reward=True)
+    try:
+        names = [
+            r.get()
+            for r in algo.learner_group.foreach_learner(
+                lambda learner: [type(c).__name__ for c in learner._learner_connector.connectors]
+            )
+        ][0]
+        assert names[:2] == ["NormalizeRewards", "AddOneTsToEpisodesAndTruncate"], names
+        result = algo.train()
+        std = result["learners"]["__all_modules__"]["normalize_rewards_return_std"]
+        state = algo.learner_group.get_state()["learner"]["normalize_rewards"]
+        assert state["count"] >= 256 and std == pytest.approx(np.sqrt(state["var"]))
+        algo.save(str(tmp_path / "ckpt"))
+    finally:
+        algo.stop()
+    again = Algorithm.from_checkpoint(str(tmp_path / "ckpt"))
+    try:
+        assert again.learner_group.get_state()["learner"]["normalize_rewards"] == state
+    finally:
+        again.stop()
+    plain = _takeoff_algo(seed=5, normalize_reward=False)
+    try:
+        names = [
+            r.get()
+            for r in plain.learner_group.foreach_learner(
+                lambda learner: [type(c).__name__ for c in learner._learner_connector.connectors]
+            )
+        ][0]
+        assert "NormalizeRewards" not in names
+    finally:
+        plain.stop()
 
 
 def test_rllib_config_files_parse() -> None:

@@ -36,4 +36,3 @@ SENSITIVITY_SEED = 4_000_000
 
 ENV_IDS = ("skimmer/Takeoff-v0", "skimmer/Skim-v0")
 BODY_LENGTH = 6e-3  # m, G. nymphaeae (the paper: "body length of 6 mm")
-

@@ -20,8 +20,11 @@ the ``PPOConfig.training`` arguments (``lr``, ``gamma``, ``lambda_``, ``clip_par
 the env-runner settings ``num_env_runners``, ``num_envs_per_env_runner``,
 ``rollout_fragment_length``, ``threads`` and the learner ones ``num_learners``,
 ``torch_threads``; plus ``n_timesteps``, ``env_kwargs`` (task config overrides), ``eval_freq``
-(timesteps between evaluations), ``n_eval_episodes`` and ``action_bias_init`` /
-``log_std_init`` (the initial Gaussian mean and log-std, as in the SB3 configs).
+(timesteps between evaluations), ``n_eval_episodes``, ``action_bias_init`` /
+``log_std_init`` (the initial Gaussian mean and log-std, as in the SB3 configs) and
+``normalize_reward`` (true: the learner trains on rewards scaled as the SB3 runs' ``VecNormalize(
+norm_reward=True)`` scales them, :func:`skimmer.rllib.normalize_rewards`; a dict sets ``gamma``,
+``clip_reward``, ``epsilon``; default false).
 
 Evaluation during training: the SB3 runs' protocol (``train.evaluate.rollout``, deterministic
 actions, the same held-out episodes seeded ``train.EVAL_CALLBACK_SEED`` + k every time) on the
@@ -31,7 +34,8 @@ Writes to ``--out`` (default ``results/<task>_rllib_ppo``): ``best_checkpoint/``
 ``final_checkpoint/`` (RLlib algorithm checkpoints; ``python -m train.evaluate --policy
 results/takeoff_rllib_ppo/best_checkpoint`` evaluates one), ``evaluations.npz`` (timesteps,
 results, ep_lengths, successes: the SB3 EvalCallback layout, so ``train.plots`` draws it),
-``progress.csv`` (one row per iteration), ``config.yml`` and ``train_meta.json``.
+``progress.csv`` (one row per iteration; episode returns are the env's, unscaled, and
+``reward_return_std`` is the scale of the rewards the learner saw), ``config.yml`` and ``train_meta.json``.
 """
 
 from __future__ import annotations
@@ -57,13 +61,43 @@ from train import train as sft
 from train.train import _load_avg, _set_override
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-TRAINING_KEYS = ("lr", "gamma", "lambda_", "clip_param", "vf_clip_param", "entropy_coeff", "use_kl_loss",
-                 "kl_coeff", "kl_target", "grad_clip", "num_epochs", "minibatch_size", "train_batch_size_per_learner",
-                 "vf_loss_coeff", "use_gae", "use_critic")
-RUNNER_KEYS = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "threads",
-               "num_cpus_per_env_runner")
-EXTRA_KEYS = ("n_timesteps", "env_kwargs", "eval_freq", "n_eval_episodes", "action_bias_init", "log_std_init",
-              "model", "num_learners", "torch_threads")
+TRAINING_KEYS = (
+    "lr",
+    "gamma",
+    "lambda_",
+    "clip_param",
+    "vf_clip_param",
+    "entropy_coeff",
+    "use_kl_loss",
+    "kl_coeff",
+    "kl_target",
+    "grad_clip",
+    "num_epochs",
+    "minibatch_size",
+    "train_batch_size_per_learner",
+    "vf_loss_coeff",
+    "use_gae",
+    "use_critic",
+)
+RUNNER_KEYS = (
+    "num_env_runners",
+    "num_envs_per_env_runner",
+    "rollout_fragment_length",
+    "threads",
+    "num_cpus_per_env_runner",
+)
+EXTRA_KEYS = (
+    "n_timesteps",
+    "env_kwargs",
+    "eval_freq",
+    "n_eval_episodes",
+    "action_bias_init",
+    "log_std_init",
+    "model",
+    "num_learners",
+    "torch_threads",
+    "normalize_reward",
+)
 
 
 def default_config_path(env_id: str) -> Path:
@@ -88,8 +122,13 @@ def build_config(env_id: str, hp: dict[str, Any], seed: int) -> Any:
     from ray.rllib.algorithms.ppo import PPOConfig
 
     cfg = PPOConfig()  # type: ignore[no-untyped-call, unused-ignore]
-    cfg = srl.configure(cfg, env_id, num_envs_per_env_runner=int(hp.get("num_envs_per_env_runner", 32)),
-                        threads=hp.get("threads"), **dict(hp.get("env_kwargs") or {}))
+    cfg = srl.configure(
+        cfg,
+        env_id,
+        num_envs_per_env_runner=int(hp.get("num_envs_per_env_runner", 32)),
+        threads=hp.get("threads"),
+        **dict(hp.get("env_kwargs") or {}),
+    )
     runner_kw: dict[str, Any] = {"num_env_runners": int(hp.get("num_env_runners", 1))}
     if "rollout_fragment_length" in hp:
         runner_kw["rollout_fragment_length"] = hp["rollout_fragment_length"]
@@ -97,13 +136,30 @@ def build_config(env_id: str, hp: dict[str, Any], seed: int) -> Any:
         runner_kw["num_cpus_per_env_runner"] = hp["num_cpus_per_env_runner"]
     torch_threads = int(hp.get("torch_threads", 1))
     env_vars = {"OMP_NUM_THREADS": str(torch_threads)}  # RLlib's env-runner inference: one small MLP
-    cfg = (cfg.env_runners(**runner_kw)
-           .learners(num_learners=int(hp.get("num_learners", 0)))
-           .training(**{k: (float(hp[k]) if isinstance(hp[k], str) else hp[k]) for k in TRAINING_KEYS if k in hp})
-           .rl_module(model_config=dict(hp.get("model") or {}))
-           .python_environment(extra_python_environs_for_worker=env_vars)
-           .debugging(seed=seed))
+    cfg = (
+        cfg.env_runners(**runner_kw)
+        .learners(num_learners=int(hp.get("num_learners", 0)))
+        .training(**{k: (float(hp[k]) if isinstance(hp[k], str) else hp[k]) for k in TRAINING_KEYS if k in hp})
+        .rl_module(model_config=dict(hp.get("model") or {}))
+        .python_environment(extra_python_environs_for_worker=env_vars)
+        .debugging(seed=seed)
+    )
+    norm = _normalize_reward_kwargs(hp.get("normalize_reward", False))
+    if norm is not None:
+        cfg = srl.normalize_rewards(cfg, **norm)
     return cfg
+
+
+def _normalize_reward_kwargs(v: Any) -> Optional[dict[str, Any]]:
+    """``normalize_reward``: false, true (SB3's VecNormalize defaults) or a dict of
+    ``gamma``, ``clip_reward``, ``epsilon`` (:func:`skimmer.rllib.normalize_rewards`)."""
+    if v is None or v is False:
+        return None
+    if v is True:
+        return {}
+    if isinstance(v, dict) and set(v) <= {"gamma", "clip_reward", "epsilon"}:
+        return {k: float(x) for k, x in v.items()}
+    raise ValueError(f"normalize_reward: true, false or a dict of gamma, clip_reward, epsilon; got {v!r}")
 
 
 def _bias_pi_head(module: Any, mean: Optional[list[float]], log_std: Optional[float]) -> None:
@@ -137,10 +193,10 @@ def set_action_bias(algo: Any, mean: Optional[list[float]], log_std: Optional[fl
     # A blocking push: EnvRunnerGroup.sync_weights is asynchronous and drops the request for a
     # runner that has one in flight, so a runner could start sampling with the unbiased weights.
     # Without a weights sequence number set_state always applies the weights.
-    state = algo.learner_group.get_state(components=[f"{COMPONENT_LEARNER}/{COMPONENT_RL_MODULE}"],
-                                         inference_only=True)[COMPONENT_LEARNER][COMPONENT_RL_MODULE]
-    algo.env_runner_group.foreach_env_runner(lambda r: r.set_state({COMPONENT_RL_MODULE: state}),
-                                             local_env_runner=True)
+    state = algo.learner_group.get_state(
+        components=[f"{COMPONENT_LEARNER}/{COMPONENT_RL_MODULE}"], inference_only=True
+    )[COMPONENT_LEARNER][COMPONENT_RL_MODULE]
+    algo.env_runner_group.foreach_env_runner(lambda r: r.set_state({COMPONENT_RL_MODULE: state}), local_env_runner=True)
 
 
 def current_policy(algo: Any) -> srl.ModulePolicy:
@@ -154,9 +210,12 @@ def _describe_runner(r: Any) -> dict[str, Any]:
     import ray
 
     env = getattr(r, "env", None)
-    return {"worker_index": int(r.worker_index or 0), "node_id": ray.get_runtime_context().get_node_id()[:12],
-            "env": type(env.unwrapped).__name__ if env is not None else None,
-            "num_envs": int(env.num_envs) if env is not None else 0}
+    return {
+        "worker_index": int(r.worker_index or 0),
+        "node_id": ray.get_runtime_context().get_node_id()[:12],
+        "env": type(env.unwrapped).__name__ if env is not None else None,
+        "num_envs": int(env.num_envs) if env is not None else 0,
+    }
 
 
 def _sampled(result: dict[str, Any]) -> int:
@@ -235,14 +294,20 @@ def train(
     def evaluate_now(steps: int) -> None:
         nonlocal best
         policy = current_policy(algo)
-        ep = rollout(env_id, policy, n_eval, EVAL_CALLBACK_SEED, n_envs=n_eval, threads=hp.get("threads"),
-                     env_kwargs=env_kwargs)
+        ep = rollout(
+            env_id, policy, n_eval, EVAL_CALLBACK_SEED, n_envs=n_eval, threads=hp.get("threads"), env_kwargs=env_kwargs
+        )
         ev_ts.append(steps)
         ev_res.append(ep["ret"])
         ev_len.append(ep["length"])
         ev_succ.append(ep["success"])
-        np.savez(out / "evaluations.npz", timesteps=np.array(ev_ts), results=np.array(ev_res),
-                 ep_lengths=np.array(ev_len), successes=np.array(ev_succ))
+        np.savez(
+            out / "evaluations.npz",
+            timesteps=np.array(ev_ts),
+            results=np.array(ev_res),
+            ep_lengths=np.array(ev_len),
+            successes=np.array(ev_succ),
+        )
         mean = float(ep["ret"].mean())
         if verbose:
             print(f"  eval @ {steps}: return {mean:.2f}, success {100 * ep['success'].mean():.1f} %", flush=True)
@@ -257,14 +322,25 @@ def train(
         it += 1
         steps = _sampled(result)
         er = result.get("env_runners", {})
-        rows.append({"iteration": it, "timesteps": steps, "wall_s": round(time.perf_counter() - t_learn, 3),
-                     "episode_return_mean": er.get("episode_return_mean"),
-                     "episode_len_mean": er.get("episode_len_mean"),
-                     "num_episodes": er.get("num_episodes"),
-                     # where the time goes: one vector env.step (all envs of a runner, in Rust),
-                     # one sample() call, and the learner update, all in seconds
-                     "env_step_s": er.get("env_step_timer"), "sample_s": er.get("sample"),
-                     "learner_update_s": result.get("timers", {}).get("learner_update_timer")})
+        rows.append(
+            {
+                "iteration": it,
+                "timesteps": steps,
+                "wall_s": round(time.perf_counter() - t_learn, 3),
+                "episode_return_mean": er.get("episode_return_mean"),
+                "episode_len_mean": er.get("episode_len_mean"),
+                "num_episodes": er.get("num_episodes"),
+                # where the time goes: one vector env.step (all envs of a runner, in Rust),
+                # one sample() call, and the learner update, all in seconds
+                "env_step_s": er.get("env_step_timer"),
+                "sample_s": er.get("sample"),
+                "learner_update_s": result.get("timers", {}).get("learner_update_timer"),
+                # the running std of the discounted return the rewards are divided by (normalize_reward)
+                "reward_return_std": result.get("learners", {})
+                .get("__all_modules__", {})
+                .get("normalize_rewards_return_std"),
+            }
+        )
         if verbose > 1:
             print(rows[-1], flush=True)
         if eval_freq > 0 and steps >= next_eval:
@@ -281,23 +357,43 @@ def train(
 
     evals = sft.evaluation_summary(out / "evaluations.npz")
     meta = {
-        "env_id": env_id, "algo": "rllib_ppo", "seed": seed, "config": str(config), "hyperparameters": hp,
-        "n_timesteps": n_timesteps, "num_timesteps": steps, "iterations": it,
+        "env_id": env_id,
+        "algo": "rllib_ppo",
+        "seed": seed,
+        "config": str(config),
+        "hyperparameters": hp,
+        "n_timesteps": n_timesteps,
+        "num_timesteps": steps,
+        "iterations": it,
         "command": "python -m train.rllib_train " + " ".join(sys.argv[1:]),
-        "ray": ray_desc, "ray_resources": {k: float(v) for k, v in ray.cluster_resources().items()
-                                           if k in ("CPU", "GPU", "memory")},
-        "env_runner_envs": runner_envs, "env_runners": runners,
-        "wall_s": time.perf_counter() - t_start, "learn_s": learn_s, "fps": steps / learn_s if learn_s > 0 else None,
-        "loadavg_start": load_start, "loadavg_end": _load_avg(), "cpu_count": os.cpu_count(),
-        "eval_seed": EVAL_CALLBACK_SEED, "n_eval_episodes": n_eval, "evaluations": evals,
-        "versions": {"python": platform.python_version(), "torch": torch.__version__, "ray": ray.__version__,
-                     "skimmer": skimmer.__version__, "numpy": np.__version__},
+        "ray": ray_desc,
+        "ray_resources": {k: float(v) for k, v in ray.cluster_resources().items() if k in ("CPU", "GPU", "memory")},
+        "env_runner_envs": runner_envs,
+        "env_runners": runners,
+        "wall_s": time.perf_counter() - t_start,
+        "learn_s": learn_s,
+        "fps": steps / learn_s if learn_s > 0 else None,
+        "loadavg_start": load_start,
+        "loadavg_end": _load_avg(),
+        "cpu_count": os.cpu_count(),
+        "eval_seed": EVAL_CALLBACK_SEED,
+        "n_eval_episodes": n_eval,
+        "evaluations": evals,
+        "versions": {
+            "python": platform.python_version(),
+            "torch": torch.__version__,
+            "ray": ray.__version__,
+            "skimmer": skimmer.__version__,
+            "numpy": np.__version__,
+        },
     }
     (out / "train_meta.json").write_text(json.dumps(meta, indent=2, default=str))
     algo.stop()
     if verbose:
-        print(f"trained RLlib PPO on {env_id} for {steps} steps ({it} iterations) in {meta['wall_s']:.0f} s "
-              f"({meta['fps']:.0f} steps/s, Ray {ray_desc}); best eval: {evals['best']}; wrote {out}")
+        print(
+            f"trained RLlib PPO on {env_id} for {steps} steps ({it} iterations) in {meta['wall_s']:.0f} s "
+            f"({meta['fps']:.0f} steps/s, Ray {ray_desc}); best eval: {evals['best']}; wrote {out}"
+        )
     return meta
 
 
@@ -327,9 +423,18 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
         _set_override(overrides, kv)
     if args.num_env_runners is not None:
         overrides["num_env_runners"] = args.num_env_runners
-    return train(args.env, config=args.config, out=args.out, seed=args.seed, timesteps=args.timesteps,
-                 iterations=args.iterations, overrides=overrides, address=args.address, num_cpus=args.num_cpus,
-                 verbose=0 if args.quiet else (2 if args.verbose else 1))
+    return train(
+        args.env,
+        config=args.config,
+        out=args.out,
+        seed=args.seed,
+        timesteps=args.timesteps,
+        iterations=args.iterations,
+        overrides=overrides,
+        address=args.address,
+        num_cpus=args.num_cpus,
+        verbose=0 if args.quiet else (2 if args.verbose else 1),
+    )
 
 
 if __name__ == "__main__":

@@ -1,7 +1,11 @@
-"""Train an SB3 agent on a skimmer task, hyperparameters from an rl-zoo3-style YAML config.
+"""Train an SB3 agent on a skimmer task, hyperparameters from an rl-zoo3 YAML config.
 
     python -m train.train --env skimmer/Takeoff-v0 --algo ppo      # train/configs/takeoff_ppo.yml -> runs/takeoff_ppo
     python -m train.train --env skimmer/Skim-v0 --algo sac --out runs/skim_sac_s1 --seed 1
+
+The same files train with rl-zoo3 (``python -m rl_zoo3.train --algo ppo --env skimmer/Takeoff-v0
+--gym-packages skimmer -conf train/configs/takeoff_ppo.yml``; README: "Training"), and give the
+same policy for the same seed (``tests/test_zoo.py``).
 
 Training envs: the native SB3 VecEnv ``skimmer.make_vec(env_id, n_envs, seed=seed,
 backend="sb3", **env_kwargs)`` (env i seeded ``seed + i``), optionally under ``VecNormalize``.
@@ -9,27 +13,38 @@ Evaluation during training (``EvalCallback``): a separate native VecEnv of ``n_e
 envs, re-seeded with ``train.EVAL_CALLBACK_SEED`` (1 000 000) before every evaluation, so every
 evaluation runs the same held-out episodes (one per env), deterministic actions.
 
-Config (one YAML file per task × algorithm, keyed by the env id as in rl-zoo3): the
-algorithm's constructor arguments (``learning_rate`` may be ``lin_<x>``, a linear decay to 0;
-``policy_kwargs`` a dict or a Python ``dict(...)`` string, with ``nn`` = ``torch.nn``), plus
-``n_timesteps``, ``n_envs``, ``policy``, ``normalize`` (bool, dict or string of VecNormalize
-arguments), ``env_kwargs`` (task config overrides), and the skimmer extras ``eval_freq``
-(timesteps between evaluations), ``n_eval_episodes``, ``checkpoint_freq`` (timesteps),
-``threads`` (native env worker threads), ``torch_threads`` and ``action_bias_init`` (the initial
-mean action before the tanh-free Gaussian / the SAC actor's mean, e.g. ``[1.0, -1.0]`` = start
-near full lift, no thrust: exploration from q ≈ 0–4 never takes off by chance).
+Config (one YAML file per task × algorithm), two sections:
+
+- the env id's (``skimmer/Takeoff-v0:``), rl-zoo3's own hyperparameters, the only section
+  rl-zoo3 reads: the algorithm's constructor arguments (``learning_rate`` may be ``lin_<x>``, a
+  linear decay to 0; ``policy_kwargs`` a dict or a Python ``dict(...)`` string, with ``nn`` =
+  ``torch.nn``), ``n_timesteps``, ``n_envs``, ``policy``, ``normalize`` (bool, dict or string of
+  VecNormalize arguments; its ``gamma`` is the algorithm's, as in rl-zoo3), ``env_kwargs`` (task
+  config overrides) and ``callback`` (rl-zoo3's format: a dotted class name, or a list of them or
+  of ``{name: kwargs}``), e.g. :class:`ActionBiasInit`, the initial mean action (``[1.0, -1.0]``
+  = start near full lift, no thrust: exploration from q ≈ 0–4 never takes off by chance);
+- ``train.train:``, what only this script reads (rl-zoo3 takes them from its command line):
+  ``eval_freq`` (timesteps between evaluations; rl-zoo3 ``--eval-freq``), ``n_eval_episodes``
+  (``--eval-episodes``), ``checkpoint_freq`` (timesteps; ``--save-freq``), ``threads`` (native
+  env worker threads) and ``torch_threads`` (``--num-threads``).
+
+``--hp KEY=VALUE`` overrides a key of either section; ``--hp action_bias_init=[q, p]`` (the key of
+older configs, still read in the env section) sets :class:`ActionBiasInit`'s bias.
 
 Writes to ``--out`` (default ``runs/<task>_<algo>``; ``python -m train.promote runs/<task>_<algo>``
 copies a run into the committed ``results/``): ``best_model.zip`` (+ ``best_model_vecnormalize.pkl``; the final model if
 no evaluation ran), ``final_model.zip``
 (+ ``vecnormalize.pkl``), ``evaluations.npz`` (EvalCallback: timesteps, results, ep_lengths,
-successes), ``checkpoints/``, ``config.yml`` (the resolved hyperparameters) and
-``train_meta.json`` (command, seed, wall time, machine load, versions, last and best evaluation).
+successes), ``checkpoints/``, ``config.yml`` (the resolved hyperparameters, in the two-section
+layout) and ``train_meta.json`` (command, seed, wall time, machine load, versions, last and best
+evaluation).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import importlib
 import json
 import os
 import platform
@@ -39,7 +54,7 @@ from pathlib import Path
 from typing import Any, Callable, Optional
 
 import numpy as np
-import yaml  # type: ignore[import-untyped]
+import yaml
 
 import skimmer
 from train import EVAL_CALLBACK_SEED, RUNS, task_of
@@ -59,12 +74,39 @@ def default_config_path(env_id: str, algo: str) -> Path:
     return CONFIG_DIR / f"{task_of(env_id)}_{algo}.yml"
 
 
+# The section of a config file that only train.train reads (rl-zoo3 reads the env id's section).
+TRAIN_SECTION = "train.train"
+TRAIN_KEYS = ("eval_freq", "n_eval_episodes", "checkpoint_freq", "threads", "torch_threads")
+# train.train's defaults for them (rl-zoo3's are its command-line defaults)
+TRAIN_DEFAULTS: dict[str, Any] = {
+    "eval_freq": 20_000,
+    "n_eval_episodes": 200,
+    "checkpoint_freq": 100_000,
+    "threads": None,
+    "torch_threads": 1,
+}
+
+
 def load_config(path: Path, env_id: str) -> dict[str, Any]:
-    """The hyperparameters for ``env_id`` in an rl-zoo3-style YAML file."""
+    """The hyperparameters for ``env_id`` in an rl-zoo3 YAML file: its section, plus the
+    ``train.train`` section's keys (:data:`TRAIN_KEYS`), in one flat dict."""
     data = yaml.safe_load(Path(path).read_text())
     if env_id not in data:
         raise ValueError(f"{path} has no section {env_id!r} (has: {', '.join(data)})")
-    return dict(data[env_id])
+    hp = dict(data[env_id])
+    extras = dict(data.get(TRAIN_SECTION) or {})
+    unknown = sorted(set(extras) - set(TRAIN_KEYS))
+    if unknown:
+        raise ValueError(
+            f"{path}, section {TRAIN_SECTION!r}: unknown key(s) {unknown} (known: {', '.join(TRAIN_KEYS)})"
+        )
+    hp.update(extras)
+    return hp
+
+
+def split_config(hp: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(rl-zoo3 section, train.train section)`` of a flat config (the inverse of :func:`load_config`)."""
+    return ({k: v for k, v in hp.items() if k not in TRAIN_KEYS}, {k: v for k, v in hp.items() if k in TRAIN_KEYS})
 
 
 def linear_schedule(initial: float) -> Callable[[float], float]:
@@ -98,6 +140,36 @@ def _normalize_kwargs(v: Any) -> Optional[dict[str, Any]]:
     if isinstance(v, str):
         return dict(eval(v, {"__builtins__": {}}, {"dict": dict}))
     return dict(v)
+
+
+def _callback_entries(v: Any) -> list[tuple[str, dict[str, Any]]]:
+    """rl-zoo3's ``callback`` value as ``[(dotted name, kwargs), …]``."""
+    if v is None:
+        return []
+    out: list[tuple[str, dict[str, Any]]] = []
+    for item in v if isinstance(v, list) else [v]:
+        if isinstance(item, str):
+            out.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            name, kw = next(iter(item.items()))
+            out.append((str(name), dict(kw or {})))
+        else:
+            raise ValueError(f"callback entries are 'module.Class' or {{'module.Class': {{kwargs}}}}, got {item!r}")
+    return out
+
+
+def _object_by_name(name: str) -> Any:
+    """``module.attr`` (rl-zoo3's ``get_class_by_name``)."""
+    module, _, attr = name.rpartition(".")
+    if not module:
+        raise ValueError(f"callback {name!r} is not a dotted name (module.Class)")
+    return getattr(importlib.import_module(module), attr)
+
+
+def _with_action_bias(callbacks: Any, bias: Any) -> list[Any]:
+    """The ``callback`` entries with :class:`ActionBiasInit`'s bias set to ``bias`` (added if absent)."""
+    entries = [(n, kw) for n, kw in _callback_entries(callbacks) if n != ACTION_BIAS_INIT]
+    return [{name: kw} for name, kw in [(ACTION_BIAS_INIT, {"bias": list(bias)}), *entries]]
 
 
 def _set_override(hp: dict[str, Any], kv: str) -> None:
@@ -150,8 +222,16 @@ def _vec_wrappers() -> Any:
     return SuccessInfo, SeededEvalCallback, SaveVecNormalizeOnBest
 
 
-def make_env(env_id: str, n_envs: int, seed: int, *, threads: Optional[int], env_kwargs: dict[str, Any],
-             normalize: Optional[dict[str, Any]], training: bool) -> Any:
+def make_env(
+    env_id: str,
+    n_envs: int,
+    seed: int,
+    *,
+    threads: Optional[int],
+    env_kwargs: dict[str, Any],
+    normalize: Optional[dict[str, Any]],
+    training: bool,
+) -> Any:
     """The native SB3 VecEnv (with ``is_success`` infos), under VecNormalize if asked."""
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -187,6 +267,52 @@ def _set_action_bias(model: Any, bias: list[float]) -> None:
         pol.actor_target.load_state_dict(pol.actor.state_dict())
 
 
+ACTION_BIAS_INIT = "train.train.ActionBiasInit"  # its rl-zoo3 callback name
+
+
+@functools.lru_cache(maxsize=None)
+def _action_bias_init_class() -> type:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class ActionBiasInit(BaseCallback):  # type: ignore[misc, unused-ignore]
+        """Starts the policy at the mean action ``bias`` (``[a_q, a_p]`` in [-1, 1]), an rl-zoo3
+        ``callback`` entry: ``- train.train.ActionBiasInit: {bias: [1.0, -1.0]}``.
+
+        PPO / A2C: the Gaussian mean's layer (``action_net``) gets ``bias`` as its bias; SAC / TD3:
+        the actor's ``mu`` gets ``atanh(bias)`` (tanh-squashed); its weights are scaled by 0.01, so the
+        policy starts from (nearly) the same action everywhere. Applied at the start of training,
+        before the first action, to a model whose optimizers have not stepped yet: a loaded model
+        trained further (rl-zoo3 ``--trained-agent``) keeps its weights.
+        """
+
+        def __init__(self, bias: list[float], verbose: int = 0) -> None:
+            super().__init__(verbose)
+            self.bias = [float(b) for b in bias]
+
+        def _on_training_start(self) -> None:
+            import torch
+
+            opts = [getattr(m, "optimizer", None) for m in self.model.policy.modules()]
+            if any(isinstance(o, torch.optim.Optimizer) and o.state for o in opts):  # trained already (loaded)
+                if self.verbose:
+                    print("ActionBiasInit: the model has been trained; bias left as it is")
+                return
+            _set_action_bias(self.model, self.bias)
+
+        def _on_step(self) -> bool:
+            return True
+
+    ActionBiasInit.__qualname__ = "ActionBiasInit"
+    return ActionBiasInit
+
+
+def __getattr__(name: str) -> Any:
+    """``ActionBiasInit`` (an SB3 callback), made on first use: importing this module needs no SB3."""
+    if name == "ActionBiasInit":
+        return _action_bias_init_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def evaluation_summary(path: Path) -> dict[str, Any]:
     """``{"last": …, "best": …}`` (timesteps, mean return and length, success rate) of an
     ``evaluations.npz`` (EvalCallback's layout); ``{}`` if there is none or it is empty."""
@@ -197,8 +323,11 @@ def evaluation_summary(path: Path) -> dict[str, Any]:
     if len(ev["timesteps"]):
         means = ev["results"].mean(axis=1)
         for name, i in (("last", -1), ("best", int(np.argmax(means)))):
-            evals[name] = {"timesteps": int(ev["timesteps"][i]), "mean_return": float(means[i]),
-                           "mean_length": float(ev["ep_lengths"][i].mean())}
+            evals[name] = {
+                "timesteps": int(ev["timesteps"][i]),
+                "mean_return": float(means[i]),
+                "mean_length": float(ev["ep_lengths"][i].mean()),
+            }
             if "successes" in ev:
                 evals[name]["success_rate"] = float(np.mean(ev["successes"][i]))
     return evals
@@ -240,18 +369,23 @@ def train(
     hp.update(overrides or {})
     if timesteps is not None:
         hp["n_timesteps"] = int(timesteps)
+    if "action_bias_init" in hp:  # the key of older configs and of --hp: ActionBiasInit's bias
+        hp["callback"] = _with_action_bias(hp.get("callback"), hp.pop("action_bias_init"))
     resolved = dict(hp)
+    extras = {**TRAIN_DEFAULTS, **{k: hp.pop(k) for k in TRAIN_KEYS if k in hp}}
     n_timesteps = int(float(hp.pop("n_timesteps")))
     n_envs = int(hp.pop("n_envs", 16))
     policy = hp.pop("policy", "MlpPolicy")
     normalize = _normalize_kwargs(hp.pop("normalize", None))
+    if normalize is not None and "gamma" in hp:  # VecNormalize's discount is the algorithm's (as in rl-zoo3)
+        normalize["gamma"] = hp["gamma"]
     env_kwargs = dict(hp.pop("env_kwargs", None) or {})
-    eval_freq = int(float(hp.pop("eval_freq", 20_000)))
-    n_eval = int(hp.pop("n_eval_episodes", 200))
-    ckpt_freq = int(float(hp.pop("checkpoint_freq", 100_000)))
-    threads = hp.pop("threads", None)
-    torch_threads = int(hp.pop("torch_threads", 1))
-    bias = hp.pop("action_bias_init", None)
+    eval_freq = int(float(extras["eval_freq"]))
+    n_eval = int(extras["n_eval_episodes"])
+    ckpt_freq = int(float(extras["checkpoint_freq"]))
+    threads = extras["threads"]
+    torch_threads = int(extras["torch_threads"])
+    config_callbacks = [_object_by_name(name)(**kw) for name, kw in _callback_entries(hp.pop("callback", None))]
     if "policy_kwargs" in hp:
         hp["policy_kwargs"] = _policy_kwargs(hp["policy_kwargs"])
     for k in list(hp):
@@ -263,33 +397,50 @@ def train(
     torch.set_num_threads(torch_threads)
     set_random_seed(seed)
     env = make_env(env_id, n_envs, seed, threads=threads, env_kwargs=env_kwargs, normalize=normalize, training=True)
-    eval_env = make_env(env_id, n_eval, EVAL_CALLBACK_SEED, threads=threads, env_kwargs=env_kwargs,
-                        normalize=normalize, training=False)
+    eval_env = make_env(
+        env_id, n_eval, EVAL_CALLBACK_SEED, threads=threads, env_kwargs=env_kwargs, normalize=normalize, training=False
+    )
     model = algos[algo](policy, env, seed=seed, device=device, verbose=0, tensorboard_log=tensorboard, **hp)
-    if bias is not None:
-        _set_action_bias(model, list(bias))
 
     _, SeededEvalCallback, SaveVecNormalizeOnBest = _vec_wrappers()
     on_best = SaveVecNormalizeOnBest(out / "best_model_vecnormalize.pkl") if normalize is not None else None
     eval_cb = SeededEvalCallback(
-        eval_env, EVAL_CALLBACK_SEED, n_eval_episodes=n_eval, eval_freq=max(eval_freq // n_envs, 1),
-        best_model_save_path=str(out), log_path=str(out), deterministic=True, warn=False, verbose=verbose,
+        eval_env,
+        EVAL_CALLBACK_SEED,
+        n_eval_episodes=n_eval,
+        eval_freq=max(eval_freq // n_envs, 1),
+        best_model_save_path=str(out),
+        log_path=str(out),
+        deterministic=True,
+        warn=False,
+        verbose=verbose,
         callback_on_new_best=on_best,
     )
-    callbacks = [eval_cb]
+    callbacks = [*config_callbacks, eval_cb]  # config ones first, as rl-zoo3 orders them
     if ckpt_freq > 0:
-        callbacks.append(CheckpointCallback(save_freq=max(ckpt_freq // n_envs, 1), save_path=str(out / "checkpoints"),
-                                            name_prefix=f"{algo}", save_vecnormalize=normalize is not None))
+        callbacks.append(
+            CheckpointCallback(
+                save_freq=max(ckpt_freq // n_envs, 1),
+                save_path=str(out / "checkpoints"),
+                name_prefix=f"{algo}",
+                save_vecnormalize=normalize is not None,
+            )
+        )
     if progress:
         import importlib.util
 
         if importlib.util.find_spec("rich") is None or importlib.util.find_spec("tqdm") is None:
             print("progress bar needs tqdm and rich (pip install tqdm rich); training without it", file=sys.stderr)
             progress = False
-    (out / "config.yml").write_text(yaml.safe_dump({env_id: resolved}, sort_keys=False))
+    zoo_hp, train_hp = split_config(resolved)
+    (out / "config.yml").write_text(yaml.safe_dump({env_id: zoo_hp, TRAIN_SECTION: train_hp}, sort_keys=False))
     t_learn = time.perf_counter()
-    model.learn(total_timesteps=n_timesteps, callback=CallbackList(callbacks), progress_bar=progress,
-                tb_log_name=f"{task_of(env_id)}_{algo}_s{seed}")
+    model.learn(
+        total_timesteps=n_timesteps,
+        callback=CallbackList(callbacks),
+        progress_bar=progress,
+        tb_log_name=f"{task_of(env_id)}_{algo}_s{seed}",
+    )
     learn_s = time.perf_counter() - t_learn
     model.save(str(out / "final_model"))
     if normalize is not None:
@@ -302,17 +453,33 @@ def train(
     import stable_baselines3
 
     meta = {
-        "env_id": env_id, "algo": algo, "seed": seed, "config": str(config), "hyperparameters": resolved,
-        "n_timesteps": n_timesteps, "num_timesteps": int(model.num_timesteps),
+        "env_id": env_id,
+        "algo": algo,
+        "seed": seed,
+        "config": str(config),
+        "hyperparameters": resolved,
+        "n_timesteps": n_timesteps,
+        "num_timesteps": int(model.num_timesteps),
         "command": "python -m train.train " + " ".join(sys.argv[1:]),
-        "wall_s": time.perf_counter() - t_start, "learn_s": learn_s,
+        "wall_s": time.perf_counter() - t_start,
+        "learn_s": learn_s,
         "fps": model.num_timesteps / learn_s if learn_s > 0 else None,
-        "loadavg_start": load_start, "loadavg_end": _load_avg(), "cpu_count": os.cpu_count(),
-        "torch_threads": torch_threads, "env_threads": threads, "device": device,
-        "eval_seed": EVAL_CALLBACK_SEED, "n_eval_episodes": n_eval, "evaluations": evals,
-        "versions": {"python": platform.python_version(), "torch": torch.__version__,
-                     "stable_baselines3": stable_baselines3.__version__, "skimmer": skimmer.__version__,
-                     "numpy": np.__version__},
+        "loadavg_start": load_start,
+        "loadavg_end": _load_avg(),
+        "cpu_count": os.cpu_count(),
+        "torch_threads": torch_threads,
+        "env_threads": threads,
+        "device": device,
+        "eval_seed": EVAL_CALLBACK_SEED,
+        "n_eval_episodes": n_eval,
+        "evaluations": evals,
+        "versions": {
+            "python": platform.python_version(),
+            "torch": torch.__version__,
+            "stable_baselines3": stable_baselines3.__version__,
+            "skimmer": skimmer.__version__,
+            "numpy": np.__version__,
+        },
         "files": sorted(p.name for p in out.iterdir() if p.is_file()),
     }
     (out / "train_meta.json").write_text(json.dumps(meta, indent=2))
@@ -320,8 +487,10 @@ def train(
     eval_env.close()
     if verbose:
         best = evals.get("best", {})
-        print(f"trained {algo} on {env_id} for {model.num_timesteps} steps in {meta['wall_s']:.0f} s "
-              f"({meta['fps']:.0f} steps/s); best eval: {best}; wrote {out}")
+        print(
+            f"trained {algo} on {env_id} for {model.num_timesteps} steps in {meta['wall_s']:.0f} s "
+            f"({meta['fps']:.0f} steps/s); best eval: {best}; wrote {out}"
+        )
     return meta
 
 
@@ -342,9 +511,19 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     overrides: dict[str, Any] = {}
     for kv in args.hp:
         _set_override(overrides, kv)
-    return train(args.env, args.algo, config=args.config, out=args.out, seed=args.seed, timesteps=args.timesteps,
-                 tensorboard=args.tensorboard, progress=not args.no_progress, overrides=overrides,
-                 device=args.device, verbose=0 if args.quiet else 1)
+    return train(
+        args.env,
+        args.algo,
+        config=args.config,
+        out=args.out,
+        seed=args.seed,
+        timesteps=args.timesteps,
+        tensorboard=args.tensorboard,
+        progress=not args.no_progress,
+        overrides=overrides,
+        device=args.device,
+        verbose=0 if args.quiet else 1,
+    )
 
 
 if __name__ == "__main__":

@@ -1,5 +1,7 @@
-# PPO on skimmer/Skim-v0 (rl-zoo3 layout: one section per env id).
-# Default run: python -m train.train --env skimmer/Skim-v0 --algo ppo  (-> results/skim_ppo)
+# PPO on skimmer/Skim-v0: an rl-zoo3 hyperparameter file (one section per env id).
+#   python -m train.train --env skimmer/Skim-v0 --algo ppo  # -> runs/skim_ppo
+#   python -m rl_zoo3.train --algo ppo --env skimmer/Skim-v0 --gym-packages skimmer \
+#       -conf train/configs/skim_ppo.yml --seed 0 -f runs/zoo  # -> runs/zoo/ppo/
 skimmer/Skim-v0:
   n_timesteps: !!float 1e6
   policy: MlpPolicy
@@ -16,8 +18,12 @@ skimmer/Skim-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)"
   normalize: "dict(norm_obs=False, norm_reward=True)"
   env_kwargs: {}
-  # skimmer extras (not SB3 arguments)
-  action_bias_init: [0.25, 1.0]   # start at the best constant action, q = 2.5, p = 2
+  callback:                       # start at the best constant action, q = 2.5, p = 2
+    - train.train.ActionBiasInit:
+        bias: [0.25, 1.0]
+# Read by python -m train.train only (rl-zoo3 reads the section above; these are its --eval-freq,
+# --eval-episodes, --save-freq and --num-threads).
+train.train:
   eval_freq: 40000
   n_eval_episodes: 100            # held-out seeds 1000000..1000099
   checkpoint_freq: 200000

@@ -1,7 +1,7 @@
 # RLlib PPO on skimmer/Skim-v0 (same layout as the SB3 configs: one section per env id).
 # Default run: python -m train.rllib_train --env skimmer/Skim-v0  (-> results/skim_rllib_ppo)
 # The PPO settings mirror train/configs/skim_ppo.yml (4096 transitions per update, minibatches of
-# 1024, 10 epochs, start at the best constant action q = 2.5, p = 2).
+# 1024, 10 epochs, rewards normalised as VecNormalize does, start at the best constant action q = 2.5, p = 2).
 skimmer/Skim-v0:
   n_timesteps: !!float 1e6
   num_env_runners: 1
@@ -21,6 +21,7 @@ skimmer/Skim-v0:
   entropy_coeff: 0.0
   grad_clip: 0.5
   vf_clip_param: 1000.0
+  normalize_reward: true            # as skim_ppo.yml's VecNormalize(norm_reward=True)
   model:
     fcnet_hiddens: [64, 64]
     fcnet_activation: tanh

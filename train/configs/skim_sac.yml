@@ -1,5 +1,7 @@
-# SAC on skimmer/Skim-v0 (rl-zoo3 layout: one section per env id).
-# python -m train.train --env skimmer/Skim-v0 --algo sac  (-> results/skim_sac)
+# SAC on skimmer/Skim-v0: an rl-zoo3 hyperparameter file (one section per env id).
+#   python -m train.train --env skimmer/Skim-v0 --algo sac  # -> runs/skim_sac
+#   python -m rl_zoo3.train --algo sac --env skimmer/Skim-v0 --gym-packages skimmer \
+#       -conf train/configs/skim_sac.yml --seed 0 -f runs/zoo  # -> runs/zoo/sac/
 skimmer/Skim-v0:
   n_timesteps: !!float 2e5
   policy: MlpPolicy
@@ -16,8 +18,12 @@ skimmer/Skim-v0:
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
   normalize: "dict(norm_obs=False, norm_reward=True)"
   env_kwargs: {}
-  # skimmer extras (not SB3 arguments)
-  action_bias_init: [0.25, 1.0]   # start at the best constant action, q = 2.5, p = 2
+  callback:                       # start at the best constant action, q = 2.5, p = 2
+    - train.train.ActionBiasInit:
+        bias: [0.25, 1.0]
+# Read by python -m train.train only (rl-zoo3 reads the section above; these are its --eval-freq,
+# --eval-episodes, --save-freq and --num-threads).
+train.train:
   eval_freq: 20000
   n_eval_episodes: 100
   checkpoint_freq: 100000

@@ -1,5 +1,7 @@
-# PPO on skimmer/Takeoff-v0 (rl-zoo3 layout: one section per env id).
-# Default run: python -m train.train --env skimmer/Takeoff-v0 --algo ppo  (-> results/takeoff_ppo)
+# PPO on skimmer/Takeoff-v0: an rl-zoo3 hyperparameter file (one section per env id).
+#   python -m train.train --env skimmer/Takeoff-v0 --algo ppo  # -> runs/takeoff_ppo
+#   python -m rl_zoo3.train --algo ppo --env skimmer/Takeoff-v0 --gym-packages skimmer \
+#       -conf train/configs/takeoff_ppo.yml --seed 0 -f runs/zoo  # -> runs/zoo/ppo/
 skimmer/Takeoff-v0:
   n_timesteps: !!float 3e5
   policy: MlpPolicy
@@ -16,8 +18,12 @@ skimmer/Takeoff-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)"
   normalize: "dict(norm_obs=False, norm_reward=True)"
   env_kwargs: {}
-  # skimmer extras (not SB3 arguments)
-  action_bias_init: [1.0, -1.0]   # start near full lift, no thrust (a random q in [0, 4] never takes off)
+  callback:                       # start near full lift, no thrust (a random q in [0, 4] never takes off)
+    - train.train.ActionBiasInit:
+        bias: [1.0, -1.0]
+# Read by python -m train.train only (rl-zoo3 reads the section above; these are its --eval-freq,
+# --eval-episodes, --save-freq and --num-threads).
+train.train:
   eval_freq: 20000                # timesteps between evaluations
   n_eval_episodes: 200            # held-out seeds 1000000..1000199, the same at every evaluation
   checkpoint_freq: 100000

@@ -1,7 +1,8 @@
 # RLlib PPO on skimmer/Takeoff-v0 (same layout as the SB3 configs: one section per env id).
 # Default run: python -m train.rllib_train --env skimmer/Takeoff-v0  (-> results/takeoff_rllib_ppo)
 # The PPO settings mirror train/configs/takeoff_ppo.yml (2048 transitions per update, 4 minibatches
-# of 512, 10 epochs, two 64-unit tanh layers for pi and vf, start near full lift, no thrust).
+# of 512, 10 epochs, two 64-unit tanh layers for pi and vf, rewards normalised as VecNormalize
+# does, start near full lift, no thrust).
 skimmer/Takeoff-v0:
   n_timesteps: !!float 3e5
   # env runners: each one steps one native batch of num_envs_per_env_runner envs in Rust
@@ -22,7 +23,10 @@ skimmer/Takeoff-v0:
   use_kl_loss: false
   entropy_coeff: 0.0
   grad_clip: 0.5
-  vf_clip_param: 1000.0             # returns reach ~20 (success bonus); SB3 runs use VecNormalize
+  vf_clip_param: 1000.0             # no clipping of the value loss (as SB3's PPO)
+  # rewards scaled as SB3's VecNormalize(norm_obs=False, norm_reward=True) scales them in
+  # takeoff_ppo.yml: divided by the running std of the discounted return, clipped to +-10
+  normalize_reward: true
   model:
     fcnet_hiddens: [64, 64]
     fcnet_activation: tanh

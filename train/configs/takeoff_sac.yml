@@ -1,5 +1,8 @@
-# SAC on skimmer/Takeoff-v0 (optional; PPO is the default for this task).
-# python -m train.train --env skimmer/Takeoff-v0 --algo sac  (-> results/takeoff_sac)
+# SAC on skimmer/Takeoff-v0 (optional; PPO is the default for this task): an rl-zoo3 hyperparameter
+# file (one section per env id).
+#   python -m train.train --env skimmer/Takeoff-v0 --algo sac  # -> runs/takeoff_sac
+#   python -m rl_zoo3.train --algo sac --env skimmer/Takeoff-v0 --gym-packages skimmer \
+#       -conf train/configs/takeoff_sac.yml --seed 0 -f runs/zoo  # -> runs/zoo/sac/
 skimmer/Takeoff-v0:
   n_timesteps: !!float 1e5
   policy: MlpPolicy
@@ -16,8 +19,12 @@ skimmer/Takeoff-v0:
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
   normalize: "dict(norm_obs=False, norm_reward=True)"
   env_kwargs: {}
-  # skimmer extras (not SB3 arguments)
-  action_bias_init: [0.95, -0.95]  # near full lift, no thrust (tanh-squashed: atanh is applied)
+  callback:                       # near full lift, no thrust (tanh-squashed: atanh is applied)
+    - train.train.ActionBiasInit:
+        bias: [0.95, -0.95]
+# Read by python -m train.train only (rl-zoo3 reads the section above; these are its --eval-freq,
+# --eval-episodes, --save-freq and --num-threads).
+train.train:
   eval_freq: 10000
   n_eval_episodes: 200
   checkpoint_freq: 50000
