@@ -51,9 +51,20 @@ def main() -> None:
     ]
     for task, env_id, a in cases:
         rtol = gym.make(env_id).unwrapped.config["solver"]["rtol"]
-        rows.append({"task": task, "rtol": rtol, "api": "_core.Env.step", "wingbeats_per_s": bench_core(task, a, 20000)})
-        rows.append({"task": task, "rtol": rtol, "api": "gymnasium.make(...).step", "wingbeats_per_s": bench_gym(env_id, a, 20000)})
-    print(f"skimmer {skimmer.__version__}, {platform.processor() or platform.machine()}, Python {platform.python_version()}")
+        rows.append(
+            {"task": task, "rtol": rtol, "api": "_core.Env.step", "wingbeats_per_s": bench_core(task, a, 20000)}
+        )
+        rows.append(
+            {
+                "task": task,
+                "rtol": rtol,
+                "api": "gymnasium.make(...).step",
+                "wingbeats_per_s": bench_gym(env_id, a, 20000),
+            }
+        )
+    print(
+        f"skimmer {skimmer.__version__}, {platform.processor() or platform.machine()}, Python {platform.python_version()}"
+    )
     print(f"{'task':8} {'rtol':>6} {'api':28} {'wingbeats/s':>12}")
     for r in rows:
         print(f"{r['task']:8} {r['rtol']:6.0e} {r['api']:28} {r['wingbeats_per_s']:12.0f}")

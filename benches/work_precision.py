@@ -66,8 +66,14 @@ def core_line(q: float, y0: float, ref: dict[str, Any], repeats: int) -> list[di
         n_time = 2000
         dt, r = timed(lambda: skimmer.simulate(q, 1.0, n_time, y0=y0, rtol=rtol), repeats)
         short = {k: np.asarray(v)[: BEATS + 1] for k, v in r.items() if k in ("t", "x", "xdot", "y", "ydot")}
-        rows.append({"rtol": rtol, "error": scaled_error(short, ref), "seconds_per_wingbeat": dt / n_time,
-                     "rhs_per_wingbeat": r["stats"]["rhs_evals"] / n_time})
+        rows.append(
+            {
+                "rtol": rtol,
+                "error": scaled_error(short, ref),
+                "seconds_per_wingbeat": dt / n_time,
+                "rhs_per_wingbeat": r["stats"]["rhs_evals"] / n_time,
+            }
+        )
     return rows
 
 
@@ -75,8 +81,14 @@ def oracle_line(q: float, y0: float, ref: dict[str, Any], rtols: tuple[float, ..
     rows = []
     for rtol in rtols:
         dt, r = timed(lambda: simulate_oracle(q, 1.0, BEATS, y0=y0, rtol=rtol), 1)
-        rows.append({"rtol": rtol, "error": scaled_error(r, ref), "seconds_per_wingbeat": dt / BEATS,
-                     "rhs_per_wingbeat": float("nan")})
+        rows.append(
+            {
+                "rtol": rtol,
+                "error": scaled_error(r, ref),
+                "seconds_per_wingbeat": dt / BEATS,
+                "rhs_per_wingbeat": float("nan"),
+            }
+        )
     return rows
 
 
@@ -95,8 +107,15 @@ def baseline_line(python: str, q: float, y0: float, ref: dict[str, Any]) -> list
         "json.dump(rows, sys.stdout)\n"
     )
     out = json.loads(subprocess.run([python, "-c", code], check=True, capture_output=True, text=True).stdout)
-    return [{"rtol": o["rtol"], "error": scaled_error(o["run"], ref), "seconds_per_wingbeat": o["seconds"] / 2000,
-             "rhs_per_wingbeat": o["rhs"] / 2000} for o in out]
+    return [
+        {
+            "rtol": o["rtol"],
+            "error": scaled_error(o["run"], ref),
+            "seconds_per_wingbeat": o["seconds"] / 2000,
+            "rhs_per_wingbeat": o["rhs"] / 2000,
+        }
+        for o in out
+    ]
 
 
 def plot(data: dict[str, Any], path: Path) -> None:
@@ -119,8 +138,9 @@ def plot(data: dict[str, Any], path: Path) -> None:
         ax.grid(True, which="both", alpha=0.3)
     np.atleast_1d(axs)[0].set_ylabel(f"max scaled error over {BEATS} wingbeats")
     np.atleast_1d(axs)[0].legend(fontsize=7)
-    fig.suptitle("work-precision: error vs cost (labels: rtol); reference: scipy DOP853 oracle at rtol 1e-13",
-                 fontsize=9)
+    fig.suptitle(
+        "work-precision: error vs cost (labels: rtol); reference: scipy DOP853 oracle at rtol 1e-13", fontsize=9
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=130)
 
@@ -146,8 +166,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         data["cases"].append({"q": q, "solvers": solvers})
         for name, rows in solvers.items():
             for r in rows:
-                print(f"q={q:<4} {name:<30} rtol {r['rtol']:.0e}  error {r['error']:.2e}  "
-                      f"{r['seconds_per_wingbeat'] * 1e6:9.2f} µs/wb  rhs/wb {r['rhs_per_wingbeat']:.1f}", flush=True)
+                print(
+                    f"q={q:<4} {name:<30} rtol {r['rtol']:.0e}  error {r['error']:.2e}  "
+                    f"{r['seconds_per_wingbeat'] * 1e6:9.2f} µs/wb  rhs/wb {r['rhs_per_wingbeat']:.1f}",
+                    flush=True,
+                )
     (args.out / "work_precision.json").write_text(json.dumps(data, indent=1))
     plot(data, args.out / "work_precision.png")
     print(f"wrote {args.out / 'work_precision.json'} and work_precision.png")

@@ -57,7 +57,9 @@ def episodes() -> dict[str, Any]:
             rec: dict[str, Any] = {"reset_obs": enc(obs), "reset_info": enc(info), "steps": []}
             for a in _actions(100 + seed, 60):
                 obs, r, term, trunc, info = env.step(a)
-                rec["steps"].append(enc({"obs": obs, "reward": r, "terminated": term, "truncated": trunc, "info": info}))
+                rec["steps"].append(
+                    enc({"obs": obs, "reward": r, "terminated": term, "truncated": trunc, "info": info})
+                )
                 if term or trunc:
                     break
             # the second episode continues the env's own random stream
@@ -73,12 +75,18 @@ def batches() -> dict[str, Any]:
         for threads in (1, 2):
             vec = skimmer.make_vec(env_id, 8, seed=3, threads=threads)
             obs, info = vec.reset()
-            rec: dict[str, Any] = {"reset_obs": enc(obs), "reset_info": enc({k: v for k, v in info.items() if not k.startswith("_")}), "steps": []}
+            rec: dict[str, Any] = {
+                "reset_obs": enc(obs),
+                "reset_info": enc({k: v for k, v in info.items() if not k.startswith("_")}),
+                "steps": [],
+            }
             acts = np.random.default_rng(7).uniform(-1.0, 1.0, size=(40, 8, 2)).astype(np.float32)
             for a in acts:
                 obs, r, term, trunc, info = vec.step(a)
                 keys = {k: v for k, v in info.items() if not k.startswith("_")}
-                rec["steps"].append(enc({"obs": obs, "reward": r, "terminated": term, "truncated": trunc, "info": keys}))
+                rec["steps"].append(
+                    enc({"obs": obs, "reward": r, "terminated": term, "truncated": trunc, "info": keys})
+                )
             out[f"{env_id}/threads{threads}"] = rec
     return out
 
@@ -89,7 +97,9 @@ def open_loop() -> dict[str, Any]:
         "chaotic_q2.5_2legs_dense": skimmer.simulate(2.5, 0.5, 30, legs=2, dense=True, dense_per_beat=8),
         "takeoff_q6.5": skimmer.simulate(6.5, 1.0, 12, rtol=1e-8),
         "symmetric_sigma": skimmer.simulate(1.2, 0.3, 20, meniscus="symmetric", params={"sigma": 0.06}),
-        "schedule": skimmer.simulate(np.linspace(0.5, 3.0, 25), np.linspace(0.0, 2.0, 25), 25, y0=-1e-4, ydot0=0.01, xdot0=0.2),
+        "schedule": skimmer.simulate(
+            np.linspace(0.5, 3.0, 25), np.linspace(0.0, 2.0, 25), 25, y0=-1e-4, ydot0=0.01, xdot0=0.2
+        ),
         "wetted": skimmer.simulate(7.0, 0.0, 10, wetted=True),
     }
     out = {k: enc({kk: vv for kk, vv in v.items()}) for k, v in cases.items()}

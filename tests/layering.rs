@@ -28,8 +28,7 @@ const ORDER: &[&str] = &[
     "analysis.rs",
     // env: the Task trait → tasks → config → env pieces → the env → the registry
     "env/task.rs",
-    "env/takeoff.rs",
-    "env/skim.rs",
+    // (task files: any file of src/env/ implementing TaskDef ranks here without being listed)
     "env/variation.rs",
     "env/config.rs",
     "env/obs.rs",
@@ -154,13 +153,23 @@ fn every_file_uses_only_earlier_layers() {
     let mut files = Vec::new();
     rust_files(&src(), &mut files);
     let listed: BTreeSet<&str> = ORDER.iter().copied().collect();
+    // A task file (one that implements TaskDef) takes its place right after env/task.rs by
+    // itself, so adding a task needs no line here.
+    let is_task = |f: &str| {
+        f.starts_with("env/")
+            && std::fs::read_to_string(src().join(f)).is_ok_and(|t| t.contains("impl TaskDef for"))
+    };
     for f in &files {
         assert!(
-            listed.contains(f.as_str()),
+            listed.contains(f.as_str()) || is_task(f),
             "src/{f} is not in tests/layering.rs ORDER: give it its place in the layering"
         );
     }
-    let rank = |f: &str| ORDER.iter().position(|o| *o == f).unwrap();
+    let task_rank = ORDER.iter().position(|o| *o == "env/task.rs").unwrap();
+    let rank = |f: &str| match ORDER.iter().position(|o| *o == f) {
+        Some(r) => r as f64,
+        None => task_rank as f64 + 0.5,
+    };
     let mut violations = Vec::new();
     for f in &files {
         let text = std::fs::read_to_string(src().join(f)).unwrap();

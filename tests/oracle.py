@@ -64,8 +64,15 @@ def _sech(z: float) -> float:
 class Model:
     """The model's parameters (defaults: G. nymphaeae) and derived constants."""
 
-    def __init__(self, legs: int = 4, r: float = 0.15, f: float = 116.0, meniscus: str = "literal",
-                 wetted: bool = False, **over: float) -> None:
+    def __init__(
+        self,
+        legs: int = 4,
+        r: float = 0.15,
+        f: float = 116.0,
+        meniscus: str = "literal",
+        wetted: bool = False,
+        **over: float,
+    ) -> None:
         if meniscus not in ("literal", "symmetric"):
             raise ValueError(f"meniscus must be 'literal' or 'symmetric', got {meniscus!r}")
         self.m = over.get("mass", 2.2e-6)
@@ -91,8 +98,8 @@ class Model:
         self.H = self.R * math.log(2.0 * self.kinv / self.R)
         self.ydot_scale = 2.0 * math.pi * self.f * self.H
         self.kA = 0.5 * self.rho_a * self.cd_body * math.pi * self.a * self.b  # A_x = kA xd|xd|
-        self.kW = self.legs * 0.5 * self.rho_w * self.cd_leg * math.pi * self.R ** 2  # W = kW v|v|
-        self.kC = self.legs * self.rho_w * self.c ** 2 * self.kinv * 2.0 * self.R  # C = kC sqrt(..)
+        self.kW = self.legs * 0.5 * self.rho_w * self.cd_leg * math.pi * self.R**2  # W = kW v|v|
+        self.kC = self.legs * self.rho_w * self.c**2 * self.kinv * 2.0 * self.R  # C = kC sqrt(..)
         if self.meniscus == "literal":
             self.rest_height = -self.H
         else:  # lower branch of F sech((|y| - H)/R) = m g, -H <= y < 0
@@ -197,8 +204,9 @@ class _Sim:
         lo, hi = self._sides(b)
         return self._acc_side(Ly, b, lo) > 0.0 and self._acc_side(Ly, b, hi) < 0.0
 
-    def _set_signs(self, Ly: float, p: float, flip_x: bool = False, flip_y: bool = False,
-                   at_start: bool = False) -> None:
+    def _set_signs(
+        self, Ly: float, p: float, flip_x: bool = False, flip_y: bool = False, at_start: bool = False
+    ) -> None:
         """Sign branches of the quadratic drags v|v|: flipped when the velocity crossed zero,
         else the velocity's sign; at zero velocity kept (at the start: the acceleration's). A
         wrong guess at zero velocity corrects itself: the claw crosses the switch at once."""
@@ -270,10 +278,12 @@ class _Sim:
         sin, sqrt = math.sin, math.sqrt
         sx, sy = self.sx, self.sy
         if not self.attached:
+
             def rhs(t, s):
                 Ly = Lamp * sin(w * t + phi)
                 xd = s[1]
                 return np.array([xd, (p * Ly - sx * kA * xd * xd) / m, s[3], (Ly - mg) / m])
+
             return rhs
         xb, c, kC = self.xb, M.c, M.kC
         sliding = self.slide is not None
@@ -296,6 +306,7 @@ class _Sim:
             yd = s[3]
             ay = (Ly - mg - sy * kW * yd * yd + S(s[2], yb)) / m
             return np.array([xd, ax, yd, ay])
+
         return rhs
 
     def _events(self) -> list[tuple[int, float, float, str]]:
@@ -391,8 +402,7 @@ class _Sim:
         controlled, unlike the dense output's)."""
         if t1 == t0:
             return y0.copy()
-        sv = DOP853(rhs, t0, y0.copy(), t1, rtol=self.rtol, atol=self.atol,
-                    max_step=self.max_step)
+        sv = DOP853(rhs, t0, y0.copy(), t1, rtol=self.rtol, atol=self.atol, max_step=self.max_step)
         while sv.status == "running":
             sv.step()
             self.n_steps += 1
@@ -400,8 +410,7 @@ class _Sim:
             raise RuntimeError(f"DOP853 failed at t = {sv.t}")
         return sv.y.copy()
 
-    def _refine(self, rhs, ta: float, ya: np.ndarray, tr: float, comp: int,
-                bnd: float) -> tuple[float, np.ndarray]:
+    def _refine(self, rhs, ta: float, ya: np.ndarray, tr: float, comp: int, bnd: float) -> tuple[float, np.ndarray]:
         """Event near tr (a root on the dense output of the step from (ta, ya)): re-integrates
         to tr, then polishes the root with Newton steps along the flow."""
         y = self._integrate(rhs, ta, ya, tr)
@@ -438,8 +447,7 @@ class _Sim:
                     continue
             events = self._events()
             rhs = self._make_rhs(q, p, down)
-            solver = DOP853(rhs, self.t, self.s.copy(), t_bound, rtol=self.rtol,
-                            atol=self.atol, max_step=self.max_step)
+            solver = DOP853(rhs, self.t, self.s.copy(), t_bound, rtol=self.rtol, atol=self.atol, max_step=self.max_step)
             # switches the stretch starts on (g = 0): their first crossing is a return, found
             # after a sample on the valid side (geometric samples near the start)
             on_start = any(e[1] * (self.s[e[0]] - e[2]) == 0.0 for e in events)
@@ -552,11 +560,23 @@ def _sched(name: str, v: Any, n: int) -> np.ndarray:
     return np.broadcast_to(a, (n,)) if a.size == 1 else a
 
 
-def simulate_oracle(q: Any, p: Any, n_wingbeats: int, *, legs: int = 4, r: float = 0.15,
-                    phi: float = math.pi / 2, f: float = 116.0, y0: Optional[float] = None,
-                    ydot0: float = 0.0, xdot0: float = 0.0, meniscus: str = "literal",
-                    rtol: float = 1e-10, wetted: bool = False,
-                    _debug_log: Optional[list] = None) -> dict[str, Any]:
+def simulate_oracle(
+    q: Any,
+    p: Any,
+    n_wingbeats: int,
+    *,
+    legs: int = 4,
+    r: float = 0.15,
+    phi: float = math.pi / 2,
+    f: float = 116.0,
+    y0: Optional[float] = None,
+    ydot0: float = 0.0,
+    xdot0: float = 0.0,
+    meniscus: str = "literal",
+    rtol: float = 1e-10,
+    wetted: bool = False,
+    _debug_log: Optional[list] = None,
+) -> dict[str, Any]:
     """Open-loop run of the model, same conventions and keys as ``skimmer.simulate``."""
     n = int(n_wingbeats)
     qa = _sched("q", q, n)
@@ -566,8 +586,14 @@ def simulate_oracle(q: Any, p: Any, n_wingbeats: int, *, legs: int = 4, r: float
     if _debug_log is not None:
         sim.log = _debug_log
     ystart = M.rest_height if y0 is None else float(y0)
-    sim.init_state(0.0, float(xdot0), ystart, 0.0 if y0 is None else float(ydot0),
-                   float(qa[0]) if n else 0.0, float(pa[0]) if n else 0.0)
+    sim.init_state(
+        0.0,
+        float(xdot0),
+        ystart,
+        0.0 if y0 is None else float(ydot0),
+        float(qa[0]) if n else 0.0,
+        float(pa[0]) if n else 0.0,
+    )
     out = {k: np.zeros(n + 1) for k in ("t", "x", "xdot", "y", "ydot")}
     att = np.zeros(n + 1, dtype=bool)
 
@@ -591,8 +617,7 @@ def simulate_oracle(q: Any, p: Any, n_wingbeats: int, *, legs: int = 4, r: float
 class OracleEnv:
     """One wingbeat per step; stroke phase 0 at every step boundary (φ = 0 at t = 0)."""
 
-    def __init__(self, legs: int = 4, rtol: float = 1e-6, meniscus: str = "literal",
-                 wetted: bool = False) -> None:
+    def __init__(self, legs: int = 4, rtol: float = 1e-6, meniscus: str = "literal", wetted: bool = False) -> None:
         self.M = Model(legs=legs, meniscus=meniscus, wetted=wetted)
         self.rtol = float(rtol)
         self.sim: Optional[_Sim] = None

@@ -14,16 +14,35 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 import skimmer
-from skimmer.controllers import resonance_pumping
 from skimmer import _core
+from skimmer.controllers import resonance_pumping
 
 IDS = ["skimmer/Takeoff-v0", "skimmer/Skim-v0"]
 ROOT = Path(__file__).resolve().parents[1]
 
 INFO_KEYS = {
-    "t", "x", "xdot", "y", "ydot", "attached", "q", "p", "wing_work", "wing_energy", "effort",
-    "breaks", "reattaches", "last_break_time", "last_reattach_time", "airborne_time",
-    "success", "budget_exceeded", "beat", "rhs_evals", "events", "steps",
+    "t",
+    "x",
+    "xdot",
+    "y",
+    "ydot",
+    "attached",
+    "q",
+    "p",
+    "wing_work",
+    "wing_energy",
+    "effort",
+    "breaks",
+    "reattaches",
+    "last_break_time",
+    "last_reattach_time",
+    "airborne_time",
+    "success",
+    "budget_exceeded",
+    "beat",
+    "rhs_evals",
+    "events",
+    "steps",
 }
 STATE_KEYS = {"t", "x", "xdot", "y", "ydot", "attached"}
 
@@ -106,8 +125,8 @@ def test_checkers_pass_without_warnings(env_id: str, render_mode: str | None) ->
 def test_module_attributes() -> None:
     assert isinstance(skimmer.__version__, str) and skimmer.__version__ == _core.__version__
     assert isinstance(_core.OBS_LIMIT, float) and _core.OBS_LIMIT == 100.0
-    assert "task = \"takeoff\"" in _core.builtin_config("takeoff")
-    assert "task = \"skim\"" in _core.builtin_config("skim")
+    assert 'task = "takeoff"' in _core.builtin_config("takeoff")
+    assert 'task = "skim"' in _core.builtin_config("skim")
     with pytest.raises(ValueError, match="nope"):
         _core.builtin_config("nope")
 
@@ -206,9 +225,7 @@ def test_batch_config_path_must_match_task() -> None:
 
 def test_integrator_budget_truncates(tmp_path: Path) -> None:
     """A config file may set the solver budget; running out truncates the episode."""
-    text = (ROOT / "envs" / "skim.toml").read_text().replace(
-        "rtol = 1e-6", "rtol = 1e-6\nmax_steps_per_beat = 3", 1
-    )
+    text = (ROOT / "envs" / "skim.toml").read_text().replace("rtol = 1e-6", "rtol = 1e-6\nmax_steps_per_beat = 3", 1)
     path = tmp_path / "skim_budget.toml"
     path.write_text(text)
     env = make("skimmer/Skim-v0", config_path=str(path))
@@ -228,7 +245,9 @@ def test_solver_keys_shown_in_config_can_be_overridden() -> None:
     )
     solver = env.unwrapped.config["solver"]
     assert (solver["max_steps_per_beat"], solver["capture_speed"], solver["max_events_per_beat"]) == (
-        1000, 2e-4, 100,
+        1000,
+        2e-4,
+        100,
     )
 
 

@@ -32,7 +32,9 @@ def _same(old: Any, new: Any, where: str) -> None:
             _same(v, new[k], f"{where}.{k}")
         return
     if isinstance(old, list):
-        assert isinstance(new, list) and len(new) == len(old), f"{where}: length {len(old)} -> {len(new) if isinstance(new, list) else new!r}"
+        assert isinstance(new, list) and len(new) == len(old), (
+            f"{where}: length {len(old)} -> {len(new) if isinstance(new, list) else new!r}"
+        )
         for i, (a, b) in enumerate(zip(old, new)):
             _same(a, b, f"{where}[{i}]")
         return
@@ -43,5 +45,7 @@ def _same(old: Any, new: Any, where: str) -> None:
 @pytest.mark.parametrize("part", ["episodes", "batches", "simulate"])
 def test_golden(part: str) -> None:
     assert DATA is not None
-    new = json.loads(json.dumps(getattr(golden, {"episodes": "episodes", "batches": "batches", "simulate": "open_loop"}[part])()))
+    new = json.loads(
+        json.dumps(getattr(golden, {"episodes": "episodes", "batches": "batches", "simulate": "open_loop"}[part])())
+    )
     _same(DATA[part], new, part)

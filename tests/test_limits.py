@@ -67,7 +67,13 @@ def _state_with(env: Any, offset: int, fmt: str, value: Any) -> bytes:
 
 # Byte offsets of the state layout (src/env/snapshot.rs): magic 4, fingerprint 8, t 8, u 5x8, h 8,
 # mode 1, fast 1, beat 8, phase 1, last break 8, last re-attachment 8, ...
-T_AT, Y_AT, MODE_AT, BEAT_AT, LAST_BREAK_AT = 12, 12 + 8 + 16, 12 + 8 + 40 + 8, 12 + 8 + 40 + 8 + 2, 12 + 8 + 40 + 8 + 2 + 8 + 1
+T_AT, Y_AT, MODE_AT, BEAT_AT, LAST_BREAK_AT = (
+    12,
+    12 + 8 + 16,
+    12 + 8 + 40 + 8,
+    12 + 8 + 40 + 8 + 2,
+    12 + 8 + 40 + 8 + 2 + 8 + 1,
+)
 
 
 @pytest.mark.parametrize(

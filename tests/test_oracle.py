@@ -24,9 +24,8 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from oracle import Model, OracleEnv, simulate_oracle  # noqa: E402
-
 import skimmer  # noqa: E402
+from oracle import Model, OracleEnv, simulate_oracle  # noqa: E402
 from skimmer import _core  # noqa: E402
 
 DATA = Path(__file__).resolve().parent / "data" / "public_vectors.json"
@@ -40,9 +39,7 @@ SCALES = {"y": H, "ydot": _M.ydot_scale, "xdot": _M.c, "x": 1e-3}
 
 def scaled_errors(a: dict[str, Any], b: dict[str, Any], rows: slice = slice(None)) -> np.ndarray:
     """Per-row largest scaled error over y, ẏ, ẋ, x."""
-    return np.max(
-        [np.abs(np.asarray(a[k])[rows] - np.asarray(b[k])) / s for k, s in SCALES.items()], axis=0
-    )
+    return np.max([np.abs(np.asarray(a[k])[rows] - np.asarray(b[k])) / s for k, s in SCALES.items()], axis=0)
 
 
 # ---- model constants (docs/model.md#check-values) --------------------------------------------------
@@ -121,7 +118,9 @@ def _compare(kw: dict[str, Any], q: Any, p: Any, n: int) -> tuple[dict[str, Any]
             np.testing.assert_allclose(got[key], ref[key], rtol=0, atol=TIME_TOL, err_msg=key)
     np.testing.assert_allclose(got["t"], ref["t"], rtol=0, atol=1e-15)
     err = scaled_errors(got, ref)
-    assert err.max() <= STATE_TOL, f"scaled error {err.max():.3e} first above tol at wingbeat {int(np.argmax(err > STATE_TOL))}"
+    assert err.max() <= STATE_TOL, (
+        f"scaled error {err.max():.3e} first above tol at wingbeat {int(np.argmax(err > STATE_TOL))}"
+    )
     return ref, got
 
 
@@ -131,7 +130,9 @@ def test_simulate_matches_oracle_from_rest(men: str, legs: int, q: float, p: flo
 
 
 @pytest.mark.parametrize("men,legs,q,p,y0,ydot0,xdot0", OFF_REST_CASES)
-def test_simulate_matches_oracle_off_rest(men: str, legs: int, q: float, p: float, y0: float, ydot0: float, xdot0: float) -> None:
+def test_simulate_matches_oracle_off_rest(
+    men: str, legs: int, q: float, p: float, y0: float, ydot0: float, xdot0: float
+) -> None:
     n = 12 if men == "literal" else 15  # literal, 4 legs, q = 1.2 reaches 9e-6 at 15 (chaos)
     _compare(dict(legs=legs, meniscus=men, y0=y0, ydot0=ydot0, xdot0=xdot0), q, p, n)
 

@@ -24,9 +24,7 @@ H = C["H"]
 def scaled_error(res: dict[str, Any], ref: dict[str, Any], rows: slice, c: dict[str, float]) -> float:
     """Largest error in the units y/H, ẏ/(2πfH), ẋ/c_min, x/1 mm."""
     scales = {"y": c["H"], "ydot": c["ydot_scale"], "xdot": c["c_min"], "x": 1e-3}
-    return max(
-        float(np.max(np.abs(np.asarray(res[k])[rows] - np.asarray(ref[k])) / s)) for k, s in scales.items()
-    )
+    return max(float(np.max(np.abs(np.asarray(res[k])[rows] - np.asarray(ref[k])) / s)) for k, s in scales.items())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -62,7 +60,7 @@ def test_signature() -> None:
 
 def test_core_simulate_positional_order() -> None:
     """The binding takes q, p, n, then the caller's settings as dicts; the core fills the rest."""
-    sig = getattr(_core.simulate, "__text_signature__")
+    sig = _core.simulate.__text_signature__
     assert sig == (
         "(q, p, n_wingbeats, args=None, params=None, y0=None, ydot0=0.0, xdot0=0.0, x0=0.0, "
         "dense=False, dense_per_beat=None)"
@@ -87,8 +85,18 @@ def test_defaults_come_from_the_core_toml_files() -> None:
     assert d["physics"] == beetle and d["simulate"] == sim
     implicit = skimmer.simulate(1.5, 1.0, 12, dense=True)
     explicit = skimmer.simulate(
-        1.5, 1.0, 12, legs=beetle["n_legs"], r=beetle["r"], f=beetle["frequency"], meniscus=beetle["meniscus"],
-        wetted=beetle["wetted"], phi=sim["phi"], rtol=sim["rtol"], dense=True, dense_per_beat=sim["dense_per_beat"],
+        1.5,
+        1.0,
+        12,
+        legs=beetle["n_legs"],
+        r=beetle["r"],
+        f=beetle["frequency"],
+        meniscus=beetle["meniscus"],
+        wetted=beetle["wetted"],
+        phi=sim["phi"],
+        rtol=sim["rtol"],
+        dense=True,
+        dense_per_beat=sim["dense_per_beat"],
         params={k: v for k, v in beetle.items() if k not in ("n_legs", "r", "frequency", "meniscus", "wetted")},
     )
     for k in ARRAYS:
@@ -298,9 +306,7 @@ def test_q15_stays_attached_and_is_aperiodic() -> None:
     assert np.ptp(y[100:]) > 0.5  # it keeps moving (no decay to rest)
     tail = 100
     for period in range(1, 101):
-        gap = np.maximum(
-            np.abs(y[tail + period :] - y[tail:-period]), np.abs(yd[tail + period :] - yd[tail:-period])
-        )
+        gap = np.maximum(np.abs(y[tail + period :] - y[tail:-period]), np.abs(yd[tail + period :] - yd[tail:-period]))
         assert gap.max() > 0.05, f"looks periodic with period {period} wingbeats"
 
 
@@ -321,9 +327,7 @@ def _vectors() -> list[dict[str, Any]]:
 def test_public_vectors(vec: dict[str, Any]) -> None:
     n = len(vec["t"])
     c = skimmer.constants(n_legs=vec["legs"], meniscus=vec["meniscus"])
-    r = skimmer.simulate(
-        vec["q"], vec["p"], n, legs=vec["legs"], y0=vec["y0"], meniscus=vec["meniscus"], rtol=1e-10
-    )
+    r = skimmer.simulate(vec["q"], vec["p"], n, legs=vec["legs"], y0=vec["y0"], meniscus=vec["meniscus"], rtol=1e-10)
     rows = slice(1, None)  # the vectors list t = k/f for k = 1..n
     np.testing.assert_allclose(r["t"][rows], vec["t"], rtol=1e-13, atol=0)
     assert scaled_error(r, vec, rows, c) <= 1e-6

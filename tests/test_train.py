@@ -216,14 +216,17 @@ def test_runs_go_to_runs_and_promote_copies_into_results(tmp_path: Path) -> None
     dst = promote.promote(runs / "takeoff_ppo", runs=runs, results=results)
     assert dst == results / "takeoff_ppo" and (dst / "best_model.zip").read_text() == "new"
     assert not (dst / "stale.txt").exists() and not (dst / "checkpoints").exists()
-    assert promote.promote(runs / "eval_takeoff.json", runs=runs, results=results, dry_run=True) == \
-        results / "eval_takeoff.json"
+    assert (
+        promote.promote(runs / "eval_takeoff.json", runs=runs, results=results, dry_run=True)
+        == results / "eval_takeoff.json"
+    )
     assert not (results / "eval_takeoff.json").exists()
 
 
 def test_sensitivity_table_runs() -> None:
-    res = sensitivity.run(TAKEOFF, ["feedback"], episodes=8,
-                          scenarios=[("default", {}, 0.0), ("wetted", {"wetted": True}, 0.0)])
+    res = sensitivity.run(
+        TAKEOFF, ["feedback"], episodes=8, scenarios=[("default", {}, 0.0), ("wetted", {"wetted": True}, 0.0)]
+    )
     assert [r["success_rate"] for r in res] == [1.0, 0.0]  # a wetted claw never takes off
     assert "wetted" in sensitivity.table(res, "takeoff")
 
@@ -235,22 +238,52 @@ def test_reintegration_matches_the_env() -> None:
 
 
 # --- end-to-end smoke training ----------------------------------------------------------------
-SMOKE = ["n_envs=8", "n_steps=64", "batch_size=128", "n_epochs=2", "eval_freq=1024", "n_eval_episodes=8",
-         "checkpoint_freq=1024"]
+SMOKE = [
+    "n_envs=8",
+    "n_steps=64",
+    "batch_size=128",
+    "n_epochs=2",
+    "eval_freq=1024",
+    "n_eval_episodes=8",
+    "checkpoint_freq=1024",
+]
 
 
-@pytest.mark.parametrize("env_id, algo, extra", [
-    (TAKEOFF, "ppo", []),
-    (SKIM, "ppo", []),
-    (SKIM, "sac", ["learning_starts=256", "buffer_size=4096", "batch_size=64", "gradient_steps=1"]),
-])
+@pytest.mark.parametrize(
+    "env_id, algo, extra",
+    [
+        (TAKEOFF, "ppo", []),
+        (SKIM, "ppo", []),
+        (SKIM, "sac", ["learning_starts=256", "buffer_size=4096", "batch_size=64", "gradient_steps=1"]),
+    ],
+)
 def test_smoke_train_save_reload_evaluate(tmp_path: Path, env_id: str, algo: str, extra: list[str]) -> None:
     hp = [h for h in SMOKE if not (algo == "sac" and h.split("=")[0] in ("n_steps", "n_epochs", "batch_size"))] + extra
-    meta = train_mod.main(["--env", env_id, "--algo", algo, "--out", str(tmp_path), "--timesteps", "2048",
-                           "--no-progress", "--quiet", "--hp", *hp])
+    meta = train_mod.main(
+        [
+            "--env",
+            env_id,
+            "--algo",
+            algo,
+            "--out",
+            str(tmp_path),
+            "--timesteps",
+            "2048",
+            "--no-progress",
+            "--quiet",
+            "--hp",
+            *hp,
+        ]
+    )
     assert meta["num_timesteps"] >= 2048 and meta["algo"] == algo
-    for f in ("best_model.zip", "final_model.zip", "evaluations.npz", "train_meta.json", "config.yml",
-              "vecnormalize.pkl"):
+    for f in (
+        "best_model.zip",
+        "final_model.zip",
+        "evaluations.npz",
+        "train_meta.json",
+        "config.yml",
+        "vecnormalize.pkl",
+    ):
         assert (tmp_path / f).exists(), f
     assert any((tmp_path / "checkpoints").glob("*.zip"))
     ev = np.load(tmp_path / "evaluations.npz")
@@ -267,8 +300,9 @@ def test_smoke_train_save_reload_evaluate(tmp_path: Path, env_id: str, algo: str
     if env_id == TAKEOFF:
         t = cfg["takeoff"]
         # the return is −beat_cost·length − energy_cost·effort + success_bonus·success
-        np.testing.assert_allclose(ret, -t["beat_cost"] * length - t["energy_cost"] * effort
-                                   + t["success_bonus"] * won, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(
+            ret, -t["beat_cost"] * length - t["energy_cost"] * effort + t["success_bonus"] * won, rtol=1e-9, atol=1e-9
+        )
         assert np.all(won | (length == t["horizon"]) | budget)  # only a take-off ends early
         assert np.all(~won | (np.asarray(ep["last_break_time"]) > 0))  # a take-off needs a break
     else:

@@ -440,9 +440,9 @@ def sb3(n: int = 3, **kw: Any) -> Any:
 
 def test_sb3_is_a_vec_env_with_the_whole_interface() -> None:
     from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import VecEnv
 
     from skimmer.sb3 import SkimmerVecEnv
-    from stable_baselines3.common.vec_env import VecEnv
 
     n = 3
     v = sb3(n, seed=21)
@@ -654,8 +654,9 @@ def test_sb3_wrappers_evaluate_policy_and_ppo() -> None:
     mean2, _ = cast(tuple[float, float], result)
     assert mean2 == pytest.approx(mean, rel=1e-5)
 
-    model = PPO("MlpPolicy", sb3(n, seed=0, horizon=20), n_steps=32, batch_size=32, n_epochs=1, seed=0,
-                device="cpu", verbose=0)
+    model = PPO(
+        "MlpPolicy", sb3(n, seed=0, horizon=20), n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu", verbose=0
+    )
     model.learn(total_timesteps=64)
     assert model.num_timesteps >= 64
 

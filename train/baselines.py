@@ -45,25 +45,42 @@ def grid_search(env_id: str, episodes: int = 200, seed: int = GRID_SEED, verbose
 
     def score(q: float, p: float) -> float:
         ep = rollout(env_id, controllers.Constant(q, p, am), episodes, seed)
-        row = {"q": round(q, 4), "p": round(p, 4), "return": float(ep.ret.mean()),
-               "success_rate": float(ep.success.mean())}
+        row = {
+            "q": round(q, 4),
+            "p": round(p, 4),
+            "return": float(ep.ret.mean()),
+            "success_rate": float(ep.success.mean()),
+        }
         rows.append(row)
         if verbose:
-            print(f"  q = {q:5.2f}  p = {p:4.2f}  return {row['return']:8.2f}  success {row['success_rate']:6.1%}",
-                  flush=True)
+            print(
+                f"  q = {q:5.2f}  p = {p:4.2f}  return {row['return']:8.2f}  success {row['success_rate']:6.1%}",
+                flush=True,
+            )
         return float(row["return"])
 
     coarse = [(q, p) for q in np.arange(q0, q1 + 1e-9, 0.25) for p in np.linspace(p0, p1, 5)]
     best = max(coarse, key=lambda qp: score(*qp))
-    fine = [(q, best[1]) for q in np.arange(max(q0, best[0] - 0.25), min(q1, best[0] + 0.25) + 1e-9, 0.05)
-            if not any(abs(r["q"] - q) < 1e-9 and abs(r["p"] - best[1]) < 1e-9 for r in rows)]
+    fine = [
+        (q, best[1])
+        for q in np.arange(max(q0, best[0] - 0.25), min(q1, best[0] + 0.25) + 1e-9, 0.05)
+        if not any(abs(r["q"] - q) < 1e-9 and abs(r["p"] - best[1]) < 1e-9 for r in rows)
+    ]
     for qp in fine:
         score(*qp)
     top = max(rows, key=lambda r: float(r["return"]))
-    return {"env_id": env_id, "q": top["q"], "p": top["p"], "return": top["return"],
-            "success_rate": top["success_rate"],
-            "criterion": "mean episode return", "episodes": episodes, "seeds": [seed, seed + episodes - 1],
-            "grid": rows, "wall_s": time.perf_counter() - t0}
+    return {
+        "env_id": env_id,
+        "q": top["q"],
+        "p": top["p"],
+        "return": top["return"],
+        "success_rate": top["success_rate"],
+        "criterion": "mean episode return",
+        "episodes": episodes,
+        "seeds": [seed, seed + episodes - 1],
+        "grid": rows,
+        "wall_s": time.perf_counter() - t0,
+    }
 
 
 def _read(path: Path) -> dict[str, Any]:
@@ -88,14 +105,16 @@ def best_constant(env_id: str, cache: Optional[Path] = None, recompute: bool = F
     return dict(data[env_id])
 
 
-def make(name: str, env_id: str, seed: int = 0, cache: Optional[Path] = None,
-         env_kwargs: Optional[dict[str, Any]] = None) -> controllers.Controller:
+def make(
+    name: str, env_id: str, seed: int = 0, cache: Optional[Path] = None, env_kwargs: Optional[dict[str, Any]] = None
+) -> controllers.Controller:
     """The controller ``name`` for ``env_id`` (``constant``: the best constant action)."""
     if name == "constant":
         b = best_constant(env_id, cache)
         src = cache or (CACHE if env_id in _read(CACHE) else RUN_CACHE)
-        return controllers.make("constant", env_id, env_kwargs=env_kwargs, q=b["q"], p=b["p"],
-                                why=f"best constant by grid search, {src}")
+        return controllers.make(
+            "constant", env_id, env_kwargs=env_kwargs, q=b["q"], p=b["p"], why=f"best constant by grid search, {src}"
+        )
     return controllers.make(name, env_id, seed=seed, env_kwargs=env_kwargs)
 
 
@@ -110,8 +129,10 @@ def main(argv: Optional[list[str]] = None) -> None:
         print(f"{env_id}: grid search over constant (q, p), {args.episodes} episodes each (seeds {GRID_SEED}+)")
         data[env_id] = grid_search(env_id, args.episodes)
         b = data[env_id]
-        print(f"best: q = {b['q']}, p = {b['p']}, return {b['return']:.2f}, success {b['success_rate']:.1%} "
-              f"({b['wall_s']:.0f} s)")
+        print(
+            f"best: q = {b['q']}, p = {b['p']}, return {b['return']:.2f}, success {b['success_rate']:.1%} "
+            f"({b['wall_s']:.0f} s)"
+        )
     args.cache.parent.mkdir(parents=True, exist_ok=True)
     args.cache.write_text(json.dumps(data, indent=1))
     print(f"wrote {args.cache}")

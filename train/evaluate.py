@@ -49,8 +49,18 @@ from skimmer import controllers
 from skimmer.rollout import Episodes, rollout
 from train import BODY_LENGTH, EVAL_SEED, baselines, task_of
 
-__all__ = ["wilson_interval", "mean_ci", "quantile_ci", "rollout", "summarize", "evaluate", "ModelPolicy",
-           "load_policy", "table", "main"]  # rollout: re-exported from skimmer.rollout
+__all__ = [
+    "wilson_interval",
+    "mean_ci",
+    "quantile_ci",
+    "rollout",
+    "summarize",
+    "evaluate",
+    "ModelPolicy",
+    "load_policy",
+    "table",
+    "main",
+]  # rollout: re-exported from skimmer.rollout
 
 BatchPolicy = Callable[[NDArray[np.float32]], NDArray[np.floating[Any]]]
 CONFIDENCE = 0.95
@@ -90,8 +100,15 @@ def quantile_ci(
     est = float(np.quantile(x, q))
     if x.size < 2:
         return est, [est, est]
-    res = stats.bootstrap((x,), lambda s, axis: np.quantile(s, q, axis=axis), n_resamples=n_boot, vectorized=True,
-                          method="percentile", confidence_level=confidence, rng=np.random.default_rng(seed))
+    res = stats.bootstrap(
+        (x,),
+        lambda s, axis: np.quantile(s, q, axis=axis),
+        n_resamples=n_boot,
+        vectorized=True,
+        method="percentile",
+        confidence_level=confidence,
+        rng=np.random.default_rng(seed),
+    )
     return est, [float(res.confidence_interval.low), float(res.confidence_interval.high)]
 
 
@@ -101,8 +118,12 @@ def summarize(env_id: str, ep: Episodes) -> dict[str, Any]:
     n = int(ep.success.size)
     s = int(ep.success.sum())
     f = ep.frequency
-    r: dict[str, Any] = {"episodes": n, "successes": s, "success_rate": s / n if n else float("nan"),
-                         "success_ci95": list(wilson_interval(s, n))}
+    r: dict[str, Any] = {
+        "episodes": n,
+        "successes": s,
+        "success_rate": s / n if n else float("nan"),
+        "success_ci95": list(wilson_interval(s, n)),
+    }
     if task == "takeoff":
         t_to = ep.last_break_time[ep.success]
         for name, vals in (("takeoff_ms", 1e3 * t_to), ("takeoff_beats", t_to * f)):
@@ -114,11 +135,18 @@ def summarize(env_id: str, ep: Episodes) -> dict[str, Any]:
         r["break_ci95"] = list(wilson_interval(int(ep.broke.sum()), n))
         with np.errstate(invalid="ignore", divide="ignore"):
             speed = np.where(ep.t > 0, ep.x / ep.t, 0.0)
-        for name, vals in (("speed_ms", speed), ("speed_bl", speed / BODY_LENGTH),
-                           ("distance_mm", 1e3 * ep.x_before_break)):
+        for name, vals in (
+            ("speed_ms", speed),
+            ("speed_bl", speed / BODY_LENGTH),
+            ("distance_mm", 1e3 * ep.x_before_break),
+        ):
             r[f"{name}_mean"], r[f"{name}_ci95"] = mean_ci(vals)
-    means: list[tuple[str, NDArray[Any]]] = [("return", ep.ret), ("length", ep.length), ("effort", ep.effort),
-                                             ("wing_energy_uj", 1e6 * ep.energy)]
+    means: list[tuple[str, NDArray[Any]]] = [
+        ("return", ep.ret),
+        ("length", ep.length),
+        ("effort", ep.effort),
+        ("wing_energy_uj", 1e6 * ep.energy),
+    ]
     for name, vals in means:
         r[f"{name}_mean"], r[f"{name}_ci95"] = mean_ci(vals)
     r["wing_energy_j_mean"] = float(ep.energy.mean()) if n else None
@@ -142,11 +170,17 @@ def evaluate(
     t0 = time.perf_counter()
     name = policy if isinstance(policy, str) else getattr(policy, "name", repr(policy))
     fn = load_policy(policy, env_id, seed=seed, env_kwargs=env_kwargs) if isinstance(policy, str) else policy
-    ep = rollout(env_id, fn, episodes, seed, n_envs=n_envs, threads=threads, env_kwargs=env_kwargs,
-                 perturb_start=perturb_start)
-    res: dict[str, Any] = {"env_id": env_id, "policy": str(name), "description": getattr(fn, "description", ""),
-                           "seeds": [seed, seed + episodes - 1], "env_kwargs": dict(env_kwargs or {}),
-                           "perturb_start": perturb_start}
+    ep = rollout(
+        env_id, fn, episodes, seed, n_envs=n_envs, threads=threads, env_kwargs=env_kwargs, perturb_start=perturb_start
+    )
+    res: dict[str, Any] = {
+        "env_id": env_id,
+        "policy": str(name),
+        "description": getattr(fn, "description", ""),
+        "seeds": [seed, seed + episodes - 1],
+        "env_kwargs": dict(env_kwargs or {}),
+        "perturb_start": perturb_start,
+    }
     res.update(summarize(env_id, ep))
     res["wall_s"] = time.perf_counter() - t0
     if per_episode:
@@ -195,7 +229,8 @@ class ModelPolicy:
                 self.vecnormalize = str(cand)
                 break
         self.description = f"{type(self.model).__name__} model {path}" + (
-            f" (obs normalized by {self.vecnormalize})" if self.obs_rms is not None else "")
+            f" (obs normalized by {self.vecnormalize})" if self.obs_rms is not None else ""
+        )
 
     def normalize(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         if self.obs_rms is None:
@@ -210,8 +245,9 @@ class ModelPolicy:
         return out
 
 
-def load_policy(policy: str, env_id: str, seed: int = EVAL_SEED,
-                env_kwargs: Optional[dict[str, Any]] = None) -> BatchPolicy:
+def load_policy(
+    policy: str, env_id: str, seed: int = EVAL_SEED, env_kwargs: Optional[dict[str, Any]] = None
+) -> BatchPolicy:
     """A controller by name (for the env ``env_id`` under ``env_kwargs``), or a saved model by path."""
     if policy in controllers.NAMES:  # "constant" is the best constant action (train.baselines)
         made: BatchPolicy = baselines.make(policy, env_id, seed=seed, env_kwargs=env_kwargs)
@@ -242,23 +278,55 @@ def table(results: Sequence[dict[str, Any]]) -> str:
         return ""
     task = task_of(results[0]["env_id"])
     if task == "takeoff":
-        head = ["policy", "success % [95 % CI]", "median T_to ms [CI]", "p90 T_to ms", "median wingbeats",
-                "p90 wingbeats",
-                "effort/episode [CI]", "wing energy µJ [CI]", "return [CI]"]
-        rows = [[r["policy"], _fmt(r["success_rate"], r["success_ci95"], 1, 100),
-                 _fmt(r["takeoff_ms_median"], r["takeoff_ms_median_ci95"]), _fmt(r["takeoff_ms_p90"], None),
-                 _fmt(r["takeoff_beats_median"], None), _fmt(r["takeoff_beats_p90"], None),
-                 _fmt(r["effort_mean"], r["effort_ci95"]), _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1),
-                 _fmt(r["return_mean"], r["return_ci95"], 2)] for r in results]
+        head = [
+            "policy",
+            "success % [95 % CI]",
+            "median T_to ms [CI]",
+            "p90 T_to ms",
+            "median wingbeats",
+            "p90 wingbeats",
+            "effort/episode [CI]",
+            "wing energy µJ [CI]",
+            "return [CI]",
+        ]
+        rows = [
+            [
+                r["policy"],
+                _fmt(r["success_rate"], r["success_ci95"], 1, 100),
+                _fmt(r["takeoff_ms_median"], r["takeoff_ms_median_ci95"]),
+                _fmt(r["takeoff_ms_p90"], None),
+                _fmt(r["takeoff_beats_median"], None),
+                _fmt(r["takeoff_beats_p90"], None),
+                _fmt(r["effort_mean"], r["effort_ci95"]),
+                _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1),
+                _fmt(r["return_mean"], r["return_ci95"], 2),
+            ]
+            for r in results
+        ]
     else:
-        head = ["policy", "no break % [95 % CI]", "speed m/s [CI]", "speed BL/s [CI]", "distance mm [CI]",
-                "effort/episode [CI]", "wing energy µJ [CI]", "return [CI]"]
-        rows = [[r["policy"], _fmt(r["success_rate"], r["success_ci95"], 1, 100),
-                 _fmt(r["speed_ms_mean"], r["speed_ms_ci95"], 4), _fmt(r["speed_bl_mean"], r["speed_bl_ci95"], 2),
-                 _fmt(r["distance_mm_mean"], r["distance_mm_ci95"], 1), _fmt(r["effort_mean"], r["effort_ci95"]),
-                 _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1),
-                 _fmt(r["return_mean"], r["return_ci95"], 2)]
-                for r in results]
+        head = [
+            "policy",
+            "no break % [95 % CI]",
+            "speed m/s [CI]",
+            "speed BL/s [CI]",
+            "distance mm [CI]",
+            "effort/episode [CI]",
+            "wing energy µJ [CI]",
+            "return [CI]",
+        ]
+        rows = [
+            [
+                r["policy"],
+                _fmt(r["success_rate"], r["success_ci95"], 1, 100),
+                _fmt(r["speed_ms_mean"], r["speed_ms_ci95"], 4),
+                _fmt(r["speed_bl_mean"], r["speed_bl_ci95"], 2),
+                _fmt(r["distance_mm_mean"], r["distance_mm_ci95"], 1),
+                _fmt(r["effort_mean"], r["effort_ci95"]),
+                _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1),
+                _fmt(r["return_mean"], r["return_ci95"], 2),
+            ]
+            for r in results
+        ]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines)
@@ -267,24 +335,43 @@ def table(results: Sequence[dict[str, Any]]) -> str:
 def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", default="skimmer/Takeoff-v0")
-    ap.add_argument("--policy", nargs="+", default=["feedback"],
-                    help=f"controller name(s) ({', '.join(controllers.NAMES)}) or model path(s)")
+    ap.add_argument(
+        "--policy",
+        nargs="+",
+        default=["feedback"],
+        help=f"controller name(s) ({', '.join(controllers.NAMES)}) or model path(s)",
+    )
     ap.add_argument("--episodes", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=EVAL_SEED, help="episode k is seeded seed + k")
     ap.add_argument("--n-envs", type=int, default=256, help="batch size (results do not depend on it)")
     ap.add_argument("--threads", type=int, default=None)
-    ap.add_argument("--env-kwargs", type=json.loads, default={}, help='config overrides, JSON, e.g. \'{"n_legs": 2}\'')
-    ap.add_argument("--perturb-start", type=float, default=0.0,
-                    help="perturbed starts: y = -H + H*U(0,s), ydot = 2pifH*U(-s/2,s/2), xdot = c_min*U(0,s)")
+    ap.add_argument("--env-kwargs", type=json.loads, default={}, help="config overrides, JSON, e.g. '{\"n_legs\": 2}'")
+    ap.add_argument(
+        "--perturb-start",
+        type=float,
+        default=0.0,
+        help="perturbed starts: y = -H + H*U(0,s), ydot = 2pifH*U(-s/2,s/2), xdot = c_min*U(0,s)",
+    )
     ap.add_argument("--json", type=Path, default=None, help="write the results (a list if several policies)")
     ap.add_argument("--per-episode", action="store_true", help="add per-episode arrays to the JSON")
     args = ap.parse_args(argv)
     import torch
 
     torch.set_num_threads(1)
-    results = [evaluate(args.env, p, args.episodes, args.seed, n_envs=args.n_envs, threads=args.threads,
-                        env_kwargs=args.env_kwargs, perturb_start=args.perturb_start, per_episode=args.per_episode)
-               for p in args.policy]
+    results = [
+        evaluate(
+            args.env,
+            p,
+            args.episodes,
+            args.seed,
+            n_envs=args.n_envs,
+            threads=args.threads,
+            env_kwargs=args.env_kwargs,
+            perturb_start=args.perturb_start,
+            per_episode=args.per_episode,
+        )
+        for p in args.policy
+    ]
     extra = f", env kwargs {args.env_kwargs}" if args.env_kwargs else ""
     extra += f", perturbed starts (scale {args.perturb_start})" if args.perturb_start else ""
     print(f"{args.env}: {args.episodes} episodes, seeds {args.seed}..{args.seed + args.episodes - 1}{extra}")

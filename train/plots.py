@@ -74,8 +74,10 @@ def _policies(task: str, model: Optional[Path]) -> list[tuple[str, Any]]:
 
 
 def _report(task: str, name: str, ep: Trajectory, tr: dict[str, Any]) -> None:
-    print(f"{task} {name}: {ep.length} wingbeats, re-integration vs env max |dy| = {tr['max_dev_H']:.1e} H"
-          + (" (per wingbeat)" if tr["piecewise"] else ""))
+    print(
+        f"{task} {name}: {ep.length} wingbeats, re-integration vs env max |dy| = {tr['max_dev_H']:.1e} H"
+        + (" (per wingbeat)" if tr["piecewise"] else "")
+    )
 
 
 def _env_line(ep: Trajectory) -> str:
@@ -87,8 +89,14 @@ def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Pat
     plt = _mpl()
     env_id = "skimmer/Takeoff-v0"
     pols = _policies("takeoff", model)
-    fig, axes = plt.subplots(3, len(pols), figsize=(4.6 * len(pols), 6.5), sharey="row",
-                             gridspec_kw={"height_ratios": [3, 1, 1]}, squeeze=False)
+    fig, axes = plt.subplots(
+        3,
+        len(pols),
+        figsize=(4.6 * len(pols), 6.5),
+        sharey="row",
+        gridspec_kw={"height_ratios": [3, 1, 1]},
+        squeeze=False,
+    )
     ep = None
     for j, (name, pol) in enumerate(pols):
         ep = run_episode(env_id, pol, seed)
@@ -124,8 +132,10 @@ def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Pat
     axes[2, 0].set_ylabel("p = T / L")
     axes[1, 0].set_ylim(lim["q_min"] - 0.05 * (lim["q_max"] - lim["q_min"]), lim["q_max"] * 1.05)
     axes[2, 0].set_ylim(lim["p_min"] - 0.05 * (lim["p_max"] - lim["p_min"]), lim["p_max"] * 1.05)
-    fig.suptitle(f"Takeoff-v0, seed {seed} ({_env_line(ep)}; re-integrated with skimmer.simulate; dotted: meniscus "
-                 "breaks)", fontsize=10)
+    fig.suptitle(
+        f"Takeoff-v0, seed {seed} ({_env_line(ep)}; re-integrated with skimmer.simulate; dotted: meniscus breaks)",
+        fontsize=10,
+    )
     fig.tight_layout()
     path = out / "takeoff_trajectory.png"
     fig.savefig(path, dpi=110)
@@ -151,8 +161,9 @@ def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
         tb = 1e3 * np.arange(len(x)) / f
         v_beat = np.diff(x) * f
         mean_v = float(ep.info["x"][-1] / ep.info["t"][-1])
-        label = (f"{name}: mean {mean_v:.3f} m/s ({mean_v / BODY_LENGTH:.0f} BL/s)"
-                 + ("" if bool(ep.info["success"][-1]) else ", breaks"))
+        label = f"{name}: mean {mean_v:.3f} m/s ({mean_v / BODY_LENGTH:.0f} BL/s)" + (
+            "" if bool(ep.info["success"][-1]) else ", breaks"
+        )
         axes[0].plot(t_ms, d["xdot"], color=col, lw=0.4, alpha=0.35)
         axes[0].step(tb, np.r_[v_beat, v_beat[-1]], where="post", color=col, lw=1.4, label=label)
         axes[1].plot(t_ms, d["y"] / H, color=col, lw=0.5)
@@ -166,8 +177,9 @@ def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
     axes[1].set_ylabel("y / H (break above +1)")
     axes[2].set_ylabel("q (solid), p (dashed)")
     axes[2].set_xlabel("t (ms)")
-    fig.suptitle(f"Skim-v0, seed {seed}: speed profile (thin: in-wingbeat ẋ re-integrated with skimmer.simulate)",
-                 fontsize=10)
+    fig.suptitle(
+        f"Skim-v0, seed {seed}: speed profile (thin: in-wingbeat ẋ re-integrated with skimmer.simulate)", fontsize=10
+    )
     fig.tight_layout()
     path = out / "skim_speed_profile.png"
     fig.savefig(path, dpi=110)
@@ -185,15 +197,21 @@ def plot_learning_curves(runs: list[Path], out: Path, baseline_episodes: int = 2
         meta = json.loads((r / "train_meta.json").read_text()) if (r / "train_meta.json").exists() else {}
         env_id = meta.get("env_id", "skimmer/Takeoff-v0" if "takeoff" in r.name else "skimmer/Skim-v0")
         by_task.setdefault(env_id, []).append(r)
-    fig, axes = plt.subplots(2, len(by_task), figsize=(6 * len(by_task), 6.5), sharex="col", squeeze=False,
-                             gridspec_kw={"height_ratios": [2, 1]})
+    fig, axes = plt.subplots(
+        2,
+        len(by_task),
+        figsize=(6 * len(by_task), 6.5),
+        sharex="col",
+        squeeze=False,
+        gridspec_kw={"height_ratios": [2, 1]},
+    )
     for j, (env_id, rs) in enumerate(sorted(by_task.items(), reverse=True)):
         ax, axs = axes[0, j], axes[1, j]
         for r in rs:
             ev = np.load(r / "evaluations.npz")
             ts, res = ev["timesteps"], ev["results"]
             m, s = res.mean(axis=1), res.std(axis=1)
-            line, = ax.plot(ts, m, label=r.name, lw=1.5)
+            (line,) = ax.plot(ts, m, label=r.name, lw=1.5)
             ax.fill_between(ts, m - s, m + s, color=line.get_color(), alpha=0.15)
             if "successes" in ev:
                 axs.plot(ts, 100 * np.mean(ev["successes"], axis=1), color=line.get_color(), lw=1.5)
@@ -220,12 +238,15 @@ def plot_learning_curves(runs: list[Path], out: Path, baseline_episodes: int = 2
 def video_frames(ep: Trajectory, width: int = 480, height: int = 320) -> list[np.ndarray]:
     """The env's side view at the reset and after every wingbeat of a recorded episode."""
     qs, ps = np.r_[0.0, ep.q], np.r_[0.0, ep.p]  # the last applied action (none at the reset)
-    return [render_side_view(state_of(st, ep.constants, qs[k], ps[k], ep.config["action"]), width, height)
-            for k, st in enumerate(ep.states())]
+    return [
+        render_side_view(state_of(st, ep.constants, qs[k], ps[k], ep.config["action"]), width, height)
+        for k, st in enumerate(ep.states())
+    ]
 
 
-def record_video(env_id: str, policy: Callable[[np.ndarray], Any], folder: Path, prefix: str,
-                 seed: int = EVAL_SEED, fps: int = 10) -> list[Path]:
+def record_video(
+    env_id: str, policy: Callable[[np.ndarray], Any], folder: Path, prefix: str, seed: int = EVAL_SEED, fps: int = 10
+) -> list[Path]:
     """``<folder>/<prefix>-episode-0.mp4``: one recorded episode (seeded ``seed``) as a video."""
     from moviepy.video.io.ImageSequenceClip import ImageSequenceClip  # type: ignore[import-untyped]
 
@@ -246,11 +267,20 @@ def newest(name: str, out: Path, file: str = "") -> Path:
 def main(argv: Optional[list[str]] = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", "--results", dest="out", type=Path, default=RUNS, help="output folder (default runs/)")
-    ap.add_argument("--takeoff-model", type=Path, default=None,
-                    help="default: <out>/takeoff_ppo/best_model.zip if it exists, else results/takeoff_ppo/…")
+    ap.add_argument(
+        "--takeoff-model",
+        type=Path,
+        default=None,
+        help="default: <out>/takeoff_ppo/best_model.zip if it exists, else results/takeoff_ppo/…",
+    )
     ap.add_argument("--skim-model", type=Path, default=None, help="default: as --takeoff-model, skim_ppo")
-    ap.add_argument("--runs", type=Path, nargs="*", default=None,
-                    help="run folders with evaluations.npz (default: those of results/, each replaced by <out>/<name>)")
+    ap.add_argument(
+        "--runs",
+        type=Path,
+        nargs="*",
+        default=None,
+        help="run folders with evaluations.npz (default: those of results/, each replaced by <out>/<name>)",
+    )
     ap.add_argument("--seed", type=int, default=EVAL_SEED)
     ap.add_argument("--no-video", action="store_true")
     args = ap.parse_args(argv)
@@ -261,14 +291,18 @@ def main(argv: Optional[list[str]] = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     takeoff = args.takeoff_model or newest("takeoff_ppo", out, "best_model.zip") / "best_model.zip"
     skim = args.skim_model or newest("skim_ppo", out, "best_model.zip") / "best_model.zip"
-    runs = args.runs if args.runs is not None else [
-        newest(p.parent.name, out, "evaluations.npz") for p in sorted(RESULTS.glob("*/evaluations.npz"))]
+    runs = (
+        args.runs
+        if args.runs is not None
+        else [newest(p.parent.name, out, "evaluations.npz") for p in sorted(RESULTS.glob("*/evaluations.npz"))]
+    )
     written = [plot_learning_curves(runs, out), plot_takeoff(takeoff, out, args.seed), plot_skim(skim, out, args.seed)]
     if not args.no_video:
         for env_id, model, fps in (("skimmer/Takeoff-v0", takeoff, 10), ("skimmer/Skim-v0", skim, 30)):
             if model.exists():
-                written += record_video(env_id, ModelPolicy(model, env_id), out / "videos", model.parent.name,
-                                        args.seed, fps)
+                written += record_video(
+                    env_id, ModelPolicy(model, env_id), out / "videos", model.parent.name, args.seed, fps
+                )
     for p in written:
         if p is not None:
             print(f"wrote {p}")

@@ -35,8 +35,9 @@ def target_of(src: Path, runs: Path = RUNS, results: Path = RESULTS) -> Path:
     return results / rel
 
 
-def promote(src: Path, *, runs: Path = RUNS, results: Path = RESULTS, with_checkpoints: bool = False,
-            dry_run: bool = False) -> Path:
+def promote(
+    src: Path, *, runs: Path = RUNS, results: Path = RESULTS, with_checkpoints: bool = False, dry_run: bool = False
+) -> Path:
     """Copies ``src`` (inside ``runs``) to its place in ``results``; returns the target."""
     if not src.exists():
         raise FileNotFoundError(src)

@@ -59,8 +59,13 @@ def _cell(r: dict[str, Any], task: str) -> str:
     return s + f", {r['speed_ms_mean']:.3f} m/s"
 
 
-def run(env_id: str, policies: list[str], episodes: int = 1000, seed: int = SENSITIVITY_SEED,
-        scenarios: Optional[list[tuple[str, dict[str, Any], float]]] = None) -> list[dict[str, Any]]:
+def run(
+    env_id: str,
+    policies: list[str],
+    episodes: int = 1000,
+    seed: int = SENSITIVITY_SEED,
+    scenarios: Optional[list[tuple[str, dict[str, Any], float]]] = None,
+) -> list[dict[str, Any]]:
     scenarios = scenarios if scenarios is not None else SCENARIOS
     models = {p: load_policy(p, env_id, seed=seed) for p in policies if p not in controllers.NAMES}
     out = []

@@ -16,8 +16,23 @@ from .simulate import constants, defaults, lyapunov, simulate, simulate_batch
 
 __version__: str = _core.__version__
 
-__all__ = ["SkimmerEnv", "simulate", "simulate_batch", "lyapunov", "constants", "defaults", "make_vec", "task_of",
-           "tasks", "levels", "env_name", "action_map", "get_state", "set_state", "__version__"]
+__all__ = [
+    "SkimmerEnv",
+    "simulate",
+    "simulate_batch",
+    "lyapunov",
+    "constants",
+    "defaults",
+    "make_vec",
+    "task_of",
+    "tasks",
+    "levels",
+    "env_name",
+    "action_map",
+    "get_state",
+    "set_state",
+    "__version__",
+]
 
 
 def tasks() -> list[dict[str, Any]]:
@@ -93,7 +108,7 @@ def make_vec(
         from .sb3 import SkimmerVecEnv
 
         return SkimmerVecEnv(n_envs, task, seed=seed, threads=threads, **config)
-    raise ValueError(f"backend must be \"gymnasium\" or \"sb3\", got {backend!r}")
+    raise ValueError(f'backend must be "gymnasium" or "sb3", got {backend!r}')
 
 
 def action_map(env_id: str, *, config_path: "str | None" = None, **config: Any) -> "_core.ActionMap":

@@ -15,8 +15,22 @@ import numpy as np
 from numpy.typing import NDArray
 from typing_extensions import Self
 
-__all__ = ["Env", "BatchEnv", "ActionMap", "simulate", "simulate_batch", "lyapunov", "constants", "defaults", "tasks",
-           "builtin_config", "_debug_panic", "drag_forces", "__version__", "OBS_LIMIT"]
+__all__ = [
+    "Env",
+    "BatchEnv",
+    "ActionMap",
+    "simulate",
+    "simulate_batch",
+    "lyapunov",
+    "constants",
+    "defaults",
+    "tasks",
+    "builtin_config",
+    "_debug_panic",
+    "drag_forces",
+    "__version__",
+    "OBS_LIMIT",
+]
 
 __version__: str
 """The crate version (``CARGO_PKG_VERSION``)."""
@@ -80,9 +94,7 @@ class Env:
         the info of the start state. ``seed`` (an unsigned 64-bit integer) reseeds the env's
         stream; ``y``, ``ydot``, ``xdot``, ``x`` (SI units) fix the start state."""
 
-    def step(
-        self, action: _Action
-    ) -> tuple[NDArray[np.float32], float, bool, bool, _Info]:
+    def step(self, action: _Action) -> tuple[NDArray[np.float32], float, bool, bool, _Info]:
         """Advances one wingbeat: ``(obs, reward, terminated, truncated, info)``. Raises
         ``ValueError`` on a malformed or non-finite action (the env is unchanged) and
         ``RuntimeError`` before ``reset`` or after the episode ended."""
@@ -103,7 +115,6 @@ class Env:
     def __reduce__(self) -> tuple[Any, tuple[str, bytes]]: ...
     @staticmethod
     def _restore(config: str, state: bytes) -> Env: ...
-
     @property
     def config(self) -> dict[str, Any]:
         """The whole task config as nested dicts (after overrides)."""

@@ -110,7 +110,14 @@ def accuracy() -> list[dict[str, Any]]:
             abs(r["xdot"][-1] - ref["xdot"][-1]) / c["c_min"],
             abs(r["x"][-1] - ref["x"][-1]) / 1e-3,
         )
-        rows.append({"rtol": rtol, "scaled_error_after_20_beats": err, "rhs_evals_per_beat": r["stats"]["rhs_evals"] / 20, "seconds": dt})
+        rows.append(
+            {
+                "rtol": rtol,
+                "scaled_error_after_20_beats": err,
+                "rhs_evals_per_beat": r["stats"]["rhs_evals"] / 20,
+                "seconds": dt,
+            }
+        )
     return rows
 
 
@@ -128,7 +135,9 @@ def main(argv: list[str] | None = None) -> None:
         shown = "—" if rate is None else f"{rate:,.0f}"
         print(f"{impl:34} {n:>6} {threads if threads else '':>7} {shown:>14}", flush=True)
 
-    print(f"skimmer {skimmer.__version__} · {platform.machine()} · {os.cpu_count()} cores · Python {platform.python_version()}")
+    print(
+        f"skimmer {skimmer.__version__} · {platform.machine()} · {os.cpu_count()} cores · Python {platform.python_version()}"
+    )
     print("Skim-v0, rtol 1e-6, constant q = 2.5, p = 1\n")
     print(f"{'implementation':34} {'N':>6} {'threads':>7} {'wingbeats/s':>14}")
     add("scipy oracle (solve_ivp DOP853)", 1, 1, bench_oracle(min_s))
@@ -136,24 +145,57 @@ def main(argv: list[str] | None = None) -> None:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     for n in [8] if args.quick else [8, 64]:
-        add("gymnasium SyncVectorEnv", n, 1, bench_vec(
-            lambda: gym.vector.SyncVectorEnv([lambda: gym.make("skimmer/Skim-v0") for _ in range(n)]), n, min_s, False))
-        add("SB3 DummyVecEnv", n, 1, bench_vec(
-            lambda: DummyVecEnv([lambda: gym.make("skimmer/Skim-v0") for _ in range(n)]), n, min_s, True))
+        add(
+            "gymnasium SyncVectorEnv",
+            n,
+            1,
+            bench_vec(
+                lambda: gym.vector.SyncVectorEnv([lambda: gym.make("skimmer/Skim-v0") for _ in range(n)]),
+                n,
+                min_s,
+                False,
+            ),
+        )
+        add(
+            "SB3 DummyVecEnv",
+            n,
+            1,
+            bench_vec(lambda: DummyVecEnv([lambda: gym.make("skimmer/Skim-v0") for _ in range(n)]), n, min_s, True),
+        )
     for n in [2, 8]:
-        add("SB3 SubprocVecEnv (forkserver)", n, 2, bench_vec(
-            lambda: SubprocVecEnv([lambda: gym.make("skimmer/Skim-v0") for _ in range(n)], start_method="forkserver"), n, min_s, True))
+        add(
+            "SB3 SubprocVecEnv (forkserver)",
+            n,
+            2,
+            bench_vec(
+                lambda: SubprocVecEnv(
+                    [lambda: gym.make("skimmer/Skim-v0") for _ in range(n)], start_method="forkserver"
+                ),
+                n,
+                min_s,
+                True,
+            ),
+        )
     for threads in (1, 2):
         for n in ns:
-            add("native batch (skimmer.make_vec)", n, threads, bench_vec(
-                lambda: skimmer.make_vec("skimmer/Skim-v0", n, threads=threads), n, min_s, False))
+            add(
+                "native batch (skimmer.make_vec)",
+                n,
+                threads,
+                bench_vec(lambda: skimmer.make_vec("skimmer/Skim-v0", n, threads=threads), n, min_s, False),
+            )
     acc = accuracy()
     print("\naccuracy (q = 0.9, periodic, 20 wingbeats, vs rtol 1e-12; scaled by H, 2πfH, c_min, 1 mm)")
     print(f"{'rtol':>8} {'max scaled error':>18} {'RHS evals/wingbeat':>20}")
     for a in acc:
         print(f"{a['rtol']:8.0e} {a['scaled_error_after_20_beats']:18.2e} {a['rhs_evals_per_beat']:20.1f}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({"machine": {"arch": platform.machine(), "cores": os.cpu_count()}, "throughput": rows, "accuracy": acc}, indent=2))
+    args.json.write_text(
+        json.dumps(
+            {"machine": {"arch": platform.machine(), "cores": os.cpu_count()}, "throughput": rows, "accuracy": acc},
+            indent=2,
+        )
+    )
     print(f"\nwrote {args.json}")
 
 

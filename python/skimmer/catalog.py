@@ -46,8 +46,12 @@ def render() -> str:
             lines += [f"- **{head}**:{rest}".replace("\n", " "), ""]
         levels = [s for s in specs if s["level"] and s["task"] == task["name"]]
         if levels:
-            lines += [f"Levels of {task['id']} (each as above except for what it changes):", "",
-                      "| id | what changes | config keys |", "|---|---|---|"]
+            lines += [
+                f"Levels of {task['id']} (each as above except for what it changes):",
+                "",
+                "| id | what changes | config keys |",
+                "|---|---|---|",
+            ]
             for lv in levels:
                 desc = str(lv["doc"]).split(f"Level {lv['id']}: ", 1)[-1]
                 lines.append(f"| `{lv['id']}` | {desc} | {', '.join(_level_changes(str(lv['config'])))} |")

@@ -46,8 +46,19 @@ from numpy.typing import ArrayLike, NDArray
 
 import skimmer
 
-__all__ = ["ActionMap", "Controller", "Random", "Constant", "ResonancePumping", "DampedSkim", "resonance_pumping",
-           "make", "NAMES", "BEETLE", "SKIM_FEEDBACK"]
+__all__ = [
+    "ActionMap",
+    "Controller",
+    "Random",
+    "Constant",
+    "ResonancePumping",
+    "DampedSkim",
+    "resonance_pumping",
+    "make",
+    "NAMES",
+    "BEETLE",
+    "SKIM_FEEDBACK",
+]
 
 Obs = NDArray[np.float32]
 Action = NDArray[np.float32]
@@ -196,8 +207,15 @@ REGISTRY: dict[str, Factory] = {
 NAMES = tuple(REGISTRY)
 
 
-def make(name: str, env_id: str, *, seed: int = 0, action_map: Optional[ActionMap] = None,
-         env_kwargs: Optional[dict[str, Any]] = None, **params: Any) -> Controller:
+def make(
+    name: str,
+    env_id: str,
+    *,
+    seed: int = 0,
+    action_map: Optional[ActionMap] = None,
+    env_kwargs: Optional[dict[str, Any]] = None,
+    **params: Any,
+) -> Controller:
     """The controller ``name`` for ``env_id``, a batch policy with ``name`` and ``description``.
 
     ``action_map`` defaults to that of ``env_id`` under the config overrides ``env_kwargs`` (the

@@ -91,8 +91,19 @@ class Episodes:
     config: dict[str, Any]
     trajectories: Optional[list[Trajectory]] = field(default=None, repr=False)
 
-    PER_EPISODE = ("ret", "length", "effort", "energy", "t", "x", "x_before_break", "last_break_time", "success",
-                   "broke", "budget_exceeded")
+    PER_EPISODE = (
+        "ret",
+        "length",
+        "effort",
+        "energy",
+        "t",
+        "x",
+        "x_before_break",
+        "last_break_time",
+        "success",
+        "broke",
+        "budget_exceeded",
+    )
 
     def __getitem__(self, key: str) -> Any:
         if key not in {f.name for f in fields(self)}:
@@ -150,8 +161,11 @@ def rollout(
     trajectories: list[Trajectory] = []
     for start in range(0, episodes, n):
         m = min(n, episodes - start)  # envs of this batch that count
-        options = perturbed_starts([seed + start + i for i in range(n)], constants, perturb_start) \
-            if perturb_start > 0 else None
+        options = (
+            perturbed_starts([seed + start + i for i in range(n)], constants, perturb_start)
+            if perturb_start > 0
+            else None
+        )
         obs, info = venv.reset(seed=seed + start, options=options)
         starts = [{k: float(info[k][i]) for k in START_KEYS} for i in range(m)] if record else []
         log: list[tuple[NDArray[Any], NDArray[Any], dict[str, NDArray[Any]]]] = []
@@ -170,8 +184,13 @@ def rollout(
             energy[a] += info["wing_energy"][a]
             steps[a] += 1
             if record:
-                log.append((act, np.asarray(rew, dtype=np.float64).copy(),
-                            {k: np.array(v) for k, v in info.items() if not k.startswith("_")}))
+                log.append(
+                    (
+                        act,
+                        np.asarray(rew, dtype=np.float64).copy(),
+                        {k: np.array(v) for k, v in info.items() if not k.startswith("_")},
+                    )
+                )
             first_break = a & (info["breaks"] > 0) & np.isnan(x_before)
             x_before[first_break] = x_prev[first_break]
             x_prev = np.asarray(info["x"], dtype=np.float64).copy()
@@ -188,17 +207,37 @@ def rollout(
             active &= ~done
         for j in range(m if record else 0):
             L = int(steps[j])
-            trajectories.append(Trajectory(
-                seed=seed + start + j, start=starts[j],
-                info={key: np.array([row[2][key][j] for row in log[:L]]) for key in log[0][2]},
-                actions=np.array([row[0][j] for row in log[:L]]).reshape(L, 2),
-                rewards=np.array([row[1][j] for row in log[:L]]), config=config, constants=constants))
+            trajectories.append(
+                Trajectory(
+                    seed=seed + start + j,
+                    start=starts[j],
+                    info={key: np.array([row[2][key][j] for row in log[:L]]) for key in log[0][2]},
+                    actions=np.array([row[0][j] for row in log[:L]]).reshape(L, 2),
+                    rewards=np.array([row[1][j] for row in log[:L]]),
+                    config=config,
+                    constants=constants,
+                )
+            )
     venv.close()
-    return Episodes(env_id=env_id, seed=seed, ret=out["ret"], length=length, effort=out["effort"],
-                    energy=out["energy"], t=out["t"], x=out["x"], x_before_break=out["x_before_break"],
-                    last_break_time=out["last_break_time"], success=flags["success"], broke=flags["broke"],
-                    budget_exceeded=flags["budget_exceeded"], frequency=float(constants["frequency"]),
-                    constants=constants, config=config, trajectories=trajectories if record else None)
+    return Episodes(
+        env_id=env_id,
+        seed=seed,
+        ret=out["ret"],
+        length=length,
+        effort=out["effort"],
+        energy=out["energy"],
+        t=out["t"],
+        x=out["x"],
+        x_before_break=out["x_before_break"],
+        last_break_time=out["last_break_time"],
+        success=flags["success"],
+        broke=flags["broke"],
+        budget_exceeded=flags["budget_exceeded"],
+        frequency=float(constants["frequency"]),
+        constants=constants,
+        config=config,
+        trajectories=trajectories if record else None,
+    )
 
 
 def reintegrate(traj: Trajectory, dense_per_beat: int = 64) -> dict[str, Any]:
@@ -213,8 +252,15 @@ def reintegrate(traj: Trajectory, dense_per_beat: int = 64) -> dict[str, Any]:
     ``max_dev_H`` is the largest deviation from the env's states at the wingbeat boundaries.
     """
     ph, s = traj.config["physics"], traj.start
-    kw: dict[str, Any] = dict(legs=int(ph["n_legs"]), r=float(ph["r"]), phi=0.0, f=float(ph["frequency"]),
-                              rtol=float(traj.config["solver"]["rtol"]), dense=True, dense_per_beat=dense_per_beat)
+    kw: dict[str, Any] = dict(
+        legs=int(ph["n_legs"]),
+        r=float(ph["r"]),
+        phi=0.0,
+        f=float(ph["frequency"]),
+        rtol=float(traj.config["solver"]["rtol"]),
+        dense=True,
+        dense_per_beat=dense_per_beat,
+    )
     H = traj.constants["H"]
     q, p, n = traj.q, traj.p, traj.length
     y_env = np.asarray(traj.info["y"], dtype=np.float64)
@@ -224,14 +270,23 @@ def reintegrate(traj: Trajectory, dense_per_beat: int = 64) -> dict[str, Any]:
     starts = traj.states()[:-1]
     if tr["max_dev_H"] > 1e-3 and all(bool(st["attached"]) for st in starts):
         f = float(ph["frequency"])
-        parts = [skimmer.simulate(q[k], p[k], 1, y0=st["y"], ydot0=st["ydot"], xdot0=st["xdot"], x0=st["x"], **kw)
-                 for k, st in enumerate(starts)]
+        parts = [
+            skimmer.simulate(q[k], p[k], 1, y0=st["y"], ydot0=st["ydot"], xdot0=st["xdot"], x0=st["x"], **kw)
+            for k, st in enumerate(starts)
+        ]
         last = len(parts) - 1  # drop each wingbeat's end sample (the next one's start) but the last's
-        dense = {key: np.concatenate([pt["dense"][key][: None if k == last else -1] for k, pt in enumerate(parts)])
-                 for key in parts[0]["dense"]}
-        dense["t"] = dense["t"] + np.concatenate([np.full(len(pt["dense"]["t"]) - (k != last), k / f)
-                                                  for k, pt in enumerate(parts)])
+        dense = {
+            key: np.concatenate([pt["dense"][key][: None if k == last else -1] for k, pt in enumerate(parts)])
+            for key in parts[0]["dense"]
+        }
+        dense["t"] = dense["t"] + np.concatenate(
+            [np.full(len(pt["dense"]["t"]) - (k != last), k / f) for k, pt in enumerate(parts)]
+        )
         y_end = np.array([pt["y"][-1] for pt in parts])
-        tr = {"dense": dense, "takeoff_times": [k / f + t for k, pt in enumerate(parts) for t in pt["takeoff_times"]],
-              "max_dev_H": float(np.max(np.abs(y_end - y_env)) / H), "piecewise": True}
+        tr = {
+            "dense": dense,
+            "takeoff_times": [k / f + t for k, pt in enumerate(parts) for t in pt["takeoff_times"]],
+            "max_dev_H": float(np.max(np.abs(y_end - y_env)) / H),
+            "piecewise": True,
+        }
     return tr

@@ -73,14 +73,30 @@ def simulate(
         dense_per_beat = _count("dense_per_beat", dense_per_beat, minimum=1)
     args = _setup_args(legs=legs, r=r, f=f, phi=phi, meniscus=meniscus, rtol=rtol, wetted=wetted)
     return _core.simulate(
-        qa, pa, n, args, params, None if y0 is None else float(y0), float(ydot0), float(xdot0), float(x0),
-        bool(dense), dense_per_beat,
+        qa,
+        pa,
+        n,
+        args,
+        params,
+        None if y0 is None else float(y0),
+        float(ydot0),
+        float(xdot0),
+        float(x0),
+        bool(dense),
+        dense_per_beat,
     )
 
 
 # simulate()'s keyword names -> the config keys of envs/beetle.toml and envs/simulate.toml
-_KEYS = {"legs": "n_legs", "f": "frequency", "r": "r", "phi": "phi", "meniscus": "meniscus", "rtol": "rtol",
-         "wetted": "wetted"}
+_KEYS = {
+    "legs": "n_legs",
+    "f": "frequency",
+    "r": "r",
+    "phi": "phi",
+    "meniscus": "meniscus",
+    "rtol": "rtol",
+    "wetted": "wetted",
+}
 
 
 def _setup_args(**kw: Any) -> dict[str, Any]:
@@ -156,11 +172,22 @@ def simulate_batch(
     def scalar(v: Optional[ArrayLike]) -> Optional[float]:
         return None if v is None or np.ndim(v) > 0 else float(np.asarray(v, dtype=np.float64))
 
-    args = _setup_args(legs=legs, r=scalar(r), f=scalar(f), phi=scalar(phi), meniscus=meniscus, rtol=rtol,
-                       wetted=wetted)
+    args = _setup_args(
+        legs=legs, r=scalar(r), f=scalar(f), phi=scalar(phi), meniscus=meniscus, rtol=rtol, wetted=wetted
+    )
     return _core.simulate_batch(
-        rows("q", qa), rows("p", pa), n, col(y0, math.nan), col(ydot0, 0.0),
-        col(xdot0, 0.0), threads, args, params, per_row(f), per_row(r), per_row(phi),
+        rows("q", qa),
+        rows("p", pa),
+        n,
+        col(y0, math.nan),
+        col(ydot0, 0.0),
+        col(xdot0, 0.0),
+        threads,
+        args,
+        params,
+        per_row(f),
+        per_row(r),
+        per_row(phi),
     )
 
 
@@ -191,6 +218,13 @@ def lyapunov(
     qa = np.ascontiguousarray(np.atleast_1d(np.asarray(q, dtype=np.float64)))
     args = _setup_args(legs=legs, r=r, f=f, phi=phi, meniscus=meniscus, rtol=rtol, wetted=wetted)
     return _core.lyapunov(
-        qa, float(p), _count("transient", transient), _count("beats", beats), float(d0), threads, args, params,
+        qa,
+        float(p),
+        _count("transient", transient),
+        _count("beats", beats),
+        float(d0),
+        threads,
+        args,
+        params,
         None if y0 is None else float(y0),
     )

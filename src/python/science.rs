@@ -26,6 +26,24 @@ fn sim_setup(
     SimSetup::from_overrides(&dict_to_table(params)?, &dict_to_table(args)?).map_err(config_err)
 }
 
+/// `{t, x, xdot, y, ydot, attached}` as fresh numpy arrays (a run's states, or its dense samples).
+fn state_arrays<'py>(
+    py: Python<'py>,
+    t: Vec<f64>,
+    x: Vec<f64>,
+    xdot: Vec<f64>,
+    y: Vec<f64>,
+    ydot: Vec<f64>,
+    attached: Vec<bool>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in [("t", t), ("x", x), ("xdot", xdot), ("y", y), ("ydot", ydot)] {
+        d.set_item(k, v.into_pyarray(py))?;
+    }
+    d.set_item("attached", attached.into_pyarray(py))?;
+    Ok(d)
+}
+
 /// Open-loop simulation; see `skimmer.simulate` for the documented signature.
 #[pyfunction]
 #[pyo3(signature = (q, p, n_wingbeats, args=None, params=None, y0=None, ydot0=0.0, xdot0=0.0, x0=0.0, dense=false, dense_per_beat=None))]
@@ -61,24 +79,12 @@ fn simulate<'py>(
     let res = interruptible(py, |cancel| {
         simulate_until(&setup, &qv, &pv, n_wingbeats, cancel)
     })?;
-    let d = PyDict::new(py);
-    d.set_item("t", res.t.into_pyarray(py))?;
-    d.set_item("x", res.x.into_pyarray(py))?;
-    d.set_item("xdot", res.xdot.into_pyarray(py))?;
-    d.set_item("y", res.y.into_pyarray(py))?;
-    d.set_item("ydot", res.ydot.into_pyarray(py))?;
-    d.set_item("attached", res.attached.into_pyarray(py))?;
+    let d = state_arrays(py, res.t, res.x, res.xdot, res.y, res.ydot, res.attached)?;
     d.set_item("wing_work", res.wing_work.into_pyarray(py))?;
     d.set_item("takeoff_times", PyList::new(py, res.takeoff_times)?)?;
     d.set_item("reattach_times", PyList::new(py, res.reattach_times)?)?;
     if let Some(dn) = res.dense {
-        let dd = PyDict::new(py);
-        dd.set_item("t", dn.t.into_pyarray(py))?;
-        dd.set_item("x", dn.x.into_pyarray(py))?;
-        dd.set_item("xdot", dn.xdot.into_pyarray(py))?;
-        dd.set_item("y", dn.y.into_pyarray(py))?;
-        dd.set_item("ydot", dn.ydot.into_pyarray(py))?;
-        dd.set_item("attached", dn.attached.into_pyarray(py))?;
+        let dd = state_arrays(py, dn.t, dn.x, dn.xdot, dn.y, dn.ydot, dn.attached)?;
         d.set_item("dense", dd)?;
     }
     let s = PyDict::new(py);

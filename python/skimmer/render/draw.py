@@ -10,17 +10,28 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Image", "FloatArray", "Color", "bbox", "blend", "centres", "fill_ellipse", "thick_line", "fill_triangle",
-           "fill_rect", "rect_outline", "dashed_hline", "arrow"]
+__all__ = [
+    "Image",
+    "FloatArray",
+    "Color",
+    "bbox",
+    "blend",
+    "centres",
+    "fill_ellipse",
+    "thick_line",
+    "fill_triangle",
+    "fill_rect",
+    "rect_outline",
+    "dashed_hline",
+    "arrow",
+]
 
 Image = NDArray[np.uint8]
 FloatArray = NDArray[np.float32]
 Color = tuple[float, float, float]
 
 
-def bbox(
-    img: Image, x0: float, x1: float, y0: float, y1: float
-) -> tuple[int, int, int, int] | None:
+def bbox(img: Image, x0: float, x1: float, y0: float, y1: float) -> tuple[int, int, int, int] | None:
     """Integer pixel box ``(r0, r1, c0, c1)`` covering [x0, x1] x [y0, y1], clipped."""
     h, w = img.shape[:2]
     c0 = max(int(math.floor(x0)), 0)
@@ -32,9 +43,7 @@ def bbox(
     return r0, r1, c0, c1
 
 
-def blend(
-    img: Image, box: tuple[int, int, int, int], alpha: FloatArray, color: Color
-) -> None:
+def blend(img: Image, box: tuple[int, int, int, int], alpha: FloatArray, color: Color) -> None:
     r0, r1, c0, c1 = box
     sub = img[r0:r1, c0:c1]
     f = sub.astype(np.float32)
@@ -128,9 +137,7 @@ def fill_triangle(
     blend(img, box, a.astype(np.float32), color)
 
 
-def fill_rect(
-    img: Image, x0: float, y0: float, x1: float, y1: float, color: Color, alpha: float = 1.0
-) -> None:
+def fill_rect(img: Image, x0: float, y0: float, x1: float, y1: float, color: Color, alpha: float = 1.0) -> None:
     """Filled rectangle [x0, x1) x [y0, y1), snapped to whole pixels."""
     h, w = img.shape[:2]
     c0, c1 = max(int(round(x0)), 0), min(int(round(x1)), w)
@@ -140,9 +147,7 @@ def fill_rect(
     blend(img, (r0, r1, c0, c1), np.full((r1 - r0, c1 - c0), alpha, dtype=np.float32), color)
 
 
-def rect_outline(
-    img: Image, x0: float, y0: float, x1: float, y1: float, t: float, color: Color
-) -> None:
+def rect_outline(img: Image, x0: float, y0: float, x1: float, y1: float, t: float, color: Color) -> None:
     fill_rect(img, x0, y0, x1, y0 + t, color)
     fill_rect(img, x0, y1 - t, x1, y1, color)
     fill_rect(img, x0, y0, x0 + t, y1, color)

@@ -236,14 +236,10 @@ def _water_scene(lay: _Layout, surface: FloatArray, x_mod: float) -> Image:
 def _draw_band(img: Image, lay: _Layout) -> None:
     half_band = 0.5 * _BAND_FRAC * lay.height  # = H in pixels
     for row in (lay.water_row - half_band, lay.water_row + half_band):
-        dashed_hline(
-            img, row, 0.0, float(lay.width), 8.0 * lay.k, 6.0 * lay.k, 1.2 * lay.k, _BAND, 0.85
-        )
+        dashed_hline(img, row, 0.0, float(lay.width), 8.0 * lay.k, 6.0 * lay.k, 1.2 * lay.k, _BAND, 0.85)
 
 
-def _draw_beetle(
-    img: Image, lay: _Layout, claw_row: float, attached: bool, stroke_phase: float
-) -> tuple[float, float]:
+def _draw_beetle(img: Image, lay: _Layout, claw_row: float, attached: bool, stroke_phase: float) -> tuple[float, float]:
     """Draw legs, body, head and wing; returns the body centre (col, row)."""
     k = lay.k
     cx = lay.claw_col

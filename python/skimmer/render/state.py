@@ -41,8 +41,13 @@ def default_constants() -> dict[str, float]:
     return {k: float(v) for k, v in dict(_core.constants()).items()}
 
 
-def state_of(state: Mapping[str, Any], constants: Mapping[str, float], q: float = 0.0, p: float = 0.0,
-             action: Optional[Mapping[str, float]] = None) -> RenderState:
+def state_of(
+    state: Mapping[str, Any],
+    constants: Mapping[str, float],
+    q: float = 0.0,
+    p: float = 0.0,
+    action: Optional[Mapping[str, float]] = None,
+) -> RenderState:
     """The :class:`RenderState` of an env state.
 
     ``state``: the SI state (``t, x, y, ydot, attached``: ``env.unwrapped._core.state()``, a
