@@ -51,11 +51,7 @@ Episode end: terminated when the meniscus breaks; truncated after horizon (200) 
     }
 
     fn start(&self) -> StartRanges {
-        StartRanges {
-            y: self.start_y,
-            ydot: self.start_ydot,
-            xdot: self.start_xdot,
-        }
+        StartRanges::of(self.start_y, self.start_ydot, self.start_xdot)
     }
 
     fn horizon(&self) -> u64 {

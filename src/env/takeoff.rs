@@ -65,11 +65,7 @@ exceeds its budget (info[\"budget_exceeded\"]).";
     }
 
     fn start(&self) -> StartRanges {
-        StartRanges {
-            y: self.start_y,
-            ydot: self.start_ydot,
-            xdot: self.start_xdot,
-        }
+        StartRanges::of(self.start_y, self.start_ydot, self.start_xdot)
     }
 
     fn horizon(&self) -> u64 {

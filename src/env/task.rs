@@ -24,6 +24,12 @@ pub struct StartRanges {
     pub xdot: Range,
 }
 
+impl StartRanges {
+    pub fn of(y: Range, ydot: Range, xdot: Range) -> Self {
+        StartRanges { y, ydot, xdot }
+    }
+}
+
 /// What a task needs to know about one wingbeat.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BeatSummary {
