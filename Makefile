@@ -117,7 +117,7 @@ rllib-train: build $(RLLIB_VENV)/.deps
 bench: build
 	cargo bench --bench core
 	$(PY) benches/python_env.py
-	$(PY) -m skimmer.bench
+	$(PY) -m skimmer.bench --json runs/bench/bench.json
 	$(PY) benches/work_precision.py --out runs/bench
 
 # Lint what ships: Rust (fmt, clippy with and without the binding), Python (ruff format and

@@ -38,8 +38,9 @@ ROOT = Path(__file__).resolve().parents[1]
 REQUIRE = os.environ.get("SKIMMER_REQUIRE_WHEEL") == "1"
 # The extras of pyproject.toml; the wheel provides each, and each resolves from it.
 EXTRAS = tuple(tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"])
-# The extras the README tells to install (`pip install "skimmer[rllib]"`, …).
-README_EXTRAS = {e for m in re.findall(r"skimmer\[([\w,-]+)\]", (ROOT / "README.md").read_text()) for e in m.split(",")}
+# The extras the README and the docs pages tell to install (`pip install "skimmer[rllib]"`, …).
+_DOC_TEXT = "\n".join(p.read_text() for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))])
+README_EXTRAS = {e for m in re.findall(r"skimmer\[([\w,-]+)\]", _DOC_TEXT) for e in m.split(",")}
 RUST_TOOLS = ("cargo", "rustc", "rustup", "maturin")
 # What a build from the sdist reads, besides src/ (the Rust core embeds envs/*.toml).
 SDIST_NEEDS = (

@@ -192,7 +192,11 @@ def main(argv: list[str] | None = None) -> None:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(
         json.dumps(
-            {"machine": {"arch": platform.machine(), "cores": os.cpu_count()}, "throughput": rows, "accuracy": acc},
+            {
+                "machine": {"arch": platform.machine(), "cores": os.cpu_count(), "load_average": os.getloadavg()},
+                "throughput": rows,
+                "accuracy": acc,
+            },
             indent=2,
         )
     )
