@@ -3,7 +3,7 @@
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
-PYDEPS := maturin numpy gymnasium stable-baselines3 matplotlib scipy pytest hypothesis tqdm rich pyyaml moviepy tensorboard ruff mypy types-PyYAML minari h5py pygame mkdocs
+PYDEPS := maturin numpy gymnasium stable-baselines3 matplotlib scipy pytest hypothesis tqdm rich pyyaml moviepy tensorboard ruff mypy types-PyYAML minari h5py pygame mkdocs rliable sb3-contrib 'pandas<3'
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 

@@ -1,0 +1,128 @@
+"""The benchmark (train.benchmark): a tiny real slice (training, evaluation, rliable aggregation),
+resumability, the report, and the suites' shape."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+pytest.importorskip("rliable")
+pytest.importorskip("tqdm")
+
+from train import benchmark  # noqa: E402
+from train.bench_report import END, START  # noqa: E402
+
+TINY: dict[str, Any] = {
+    "name": "tiny",
+    "levels": ["skimmer/Takeoff-v0"],
+    "seeds": 2,
+    "budget": {"takeoff": 2048, "skim": 2048},
+    "eval_episodes": 40,
+    "algorithms": {
+        "ppo": {
+            "algo": "ppo",
+            "config": "train/configs/{task}_ppo.yml",
+            "hyperparameters": {"eval_freq": 2048, "n_eval_episodes": 16},
+        }
+    },
+    "references": {
+        "names": ["random", "constant", "feedback", "planner"],
+        "episodes": {"baselines": 40, "planner": {"takeoff": 1}},
+    },
+    "planner": {"takeoff": {"horizon": 4, "samples": 16, "iters": 1, "elites": 4}},
+}
+
+
+def _records(out: Path) -> dict[str, dict[str, Any]]:
+    return {p.name: json.loads(p.read_text()) for p in sorted((out / "runs").glob("*.json"))}
+
+
+def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
+    suite = tmp_path / "tiny.yml"
+    suite.write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "bench"
+    argv = ["--suite", str(suite), "--out", str(out), "--jobs", "1", "--reps", "200"]
+    agg = benchmark.main(argv)
+    assert agg["counts"] == {"done": 6, "skipped": 0, "failed": 0}
+    recs = _records(out)
+    assert sorted(recs) == ["ppo__takeoff__s0.json", "ppo__takeoff__s1.json"]
+    for r in recs.values():
+        assert r["algo"] == "ppo" and r["level"] == "skimmer/Takeoff-v0" and r["kind"] == "train"
+        assert r["training_steps"] >= 2048 and r["wall_s"] > 0 and r["budget_steps"] == 2048
+        assert r["config"]["n_steps"] == 64 and r["versions"]["stable_baselines3"]
+        assert r["metrics"]["episodes"] == 40 and r["metrics"]["seeds"] == [2_000_000, 2_000_039]
+        assert "return_mean" in r["metrics"] and "success_rate" in r["metrics"]
+    refs = sorted(p.name for p in (out / "reference").glob("*.json"))
+    assert refs == [f"{n}__takeoff.json" for n in ("constant", "feedback", "planner", "random")]
+    planner = json.loads((out / "reference" / "planner__takeoff.json").read_text())
+    assert planner["ms_per_decision"] > 0 and planner["planner"]["horizon"] == 4
+    # the aggregate: normalized by random (0) and planner (1), rliable IQM with an interval
+    a = json.loads((out / "aggregate.json").read_text())
+    norm = a["normalization"]["skimmer/Takeoff-v0"]
+    assert norm["random"] < norm["planner"]
+    lvl = a["per_level"]["skimmer/Takeoff-v0"]["ppo"]
+    assert lvl["runs"] == 2 and lvl["ci95"][0] <= lvl["iqm"] <= lvl["ci95"][1]
+    assert set(a["overall"]["ppo"]) >= {"iqm", "median", "mean", "optimality_gap"}
+    assert (out / "aggregate.png").exists() and (out / "performance_profile.png").exists()
+    board = (out / "leaderboard.md").read_text()
+    assert "| Takeoff-v0 |" in board and "planner" in board and "ppo" in board
+    # resumable: a second invocation skips every finished run and rewrites nothing
+    mtimes = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
+    again = benchmark.main(argv)
+    assert again["counts"] == {"done": 0, "skipped": 6, "failed": 0}
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")} == mtimes
+    # a lost record is redone, the others are kept
+    (out / "runs" / "ppo__takeoff__s1.json").unlink()
+    third = benchmark.main(argv + ["--no-plots"])
+    assert third["counts"] == {"done": 1, "skipped": 5, "failed": 0}
+    assert (
+        _records(out)["ppo__takeoff__s1.json"]["metrics"]["return_mean"]
+        == recs["ppo__takeoff__s1.json"]["metrics"]["return_mean"]
+    )  # same seed, same machine: the same run
+    # the report from the JSON alone, into a docs file's leaderboard block
+    docs = tmp_path / "doc.md"
+    docs.write_text(f"# title\n\n{START}\nold\n{END}\n\nafter\n")
+    benchmark.main(["--report", str(out), "--docs", str(docs), "--no-plots", "--reps", "100"])
+    text = docs.read_text()
+    assert "old" not in text and "| Takeoff-v0 |" in text and text.endswith("after\n")
+
+
+def test_suites_shape_and_shared_hyperparameters(tmp_path: Path) -> None:
+    full = benchmark.load_suite(benchmark.DEFAULT_SUITE)
+    jobs = benchmark.plan_jobs(full, tmp_path, 2)
+    train = [j for j in jobs if j["kind"] == "train"]
+    by_algo: dict[str, list[dict[str, Any]]] = {}
+    for j in train:
+        by_algo.setdefault(j["algo_name"], []).append(j)
+    assert sorted(by_algo) == ["ppo", "recurrent_ppo", "sac", "td3"]
+    for algo in ("ppo", "sac", "td3"):  # 10 seeds on the two default levels, 5 on the 14 others
+        assert len(by_algo[algo]) == 2 * 10 + 14 * 5
+    assert {j["env_id"] for j in by_algo["recurrent_ppo"]} == {"skimmer/Takeoff-Partial-v0", "skimmer/Skim-Partial-v0"}
+    # no per-level tuning: every level of a task gets the same hyperparameters
+    for algo, js in by_algo.items():
+        for task in ("Takeoff", "Skim"):
+            hps = [json.dumps(j["hyperparameters"], sort_keys=True) for j in js if f"/{task}" in j["env_id"]]
+            assert len(set(hps)) == 1, (algo, task)
+    assert len([j for j in jobs if j["kind"] == "reference"]) == 16 * 4
+    quick = benchmark.plan_jobs(benchmark.load_suite(benchmark.QUICK_SUITE), tmp_path, 2)
+    assert len([j for j in quick if j["kind"] == "train"]) == 2 * 2 * 2
+    with pytest.raises(ValueError, match="unknown key"):
+        bad = tmp_path / "bad.yml"
+        bad.write_text("algorithms: {ppo: {}}\nseed: 3\n")
+        benchmark.load_suite(bad)
+
+
+def test_ray_tasks(tmp_path: Path) -> None:
+    """Each run a task of a local Ray (only where Ray is installed: .venv-rllib)."""
+    pytest.importorskip("ray")
+    suite = tmp_path / "tiny.yml"
+    tiny = dict(TINY, references={"names": ["random"], "episodes": {"baselines": 20}})
+    suite.write_text(yaml.safe_dump(tiny))
+    out = tmp_path / "bench"
+    res = benchmark.main(["--suite", str(suite), "--out", str(out), "--ray", "local", "--no-report"])
+    assert res["counts"] == {"done": 3, "skipped": 0, "failed": 0}
+    assert sorted(_records(out)) == ["ppo__takeoff__s0.json", "ppo__takeoff__s1.json"]

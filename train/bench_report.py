@@ -1,0 +1,187 @@
+"""The benchmark's leaderboard (markdown) from its JSON records, for ``train.benchmark --report``.
+
+One matrix (levels × policies: IQM of the normalized score with its 95 % stratified-bootstrap
+interval; the reference policies' single evaluations as plain numbers), one detailed table per task
+(success rate, median take-off time or mean speed, return, budget and wall time per run), the
+aggregate over levels and the probabilities of improvement. ``replace_block`` writes it between
+``<!-- leaderboard:start -->`` and ``<!-- leaderboard:end -->`` of a markdown file.
+"""
+
+from __future__ import annotations
+
+import statistics
+from pathlib import Path
+from typing import Any, Optional, Sequence
+
+__all__ = ["leaderboard", "replace_block", "START", "END", "REFERENCES"]
+
+START, END = "<!-- leaderboard:start -->", "<!-- leaderboard:end -->"
+REFERENCES = ("random", "constant", "feedback", "planner")
+
+
+def _f(v: Optional[float], digits: int = 2) -> str:
+    return "—" if v is None or v != v else f"{v:.{digits}f}"
+
+
+def _ci(v: float, ci: Sequence[float], digits: int = 2) -> str:
+    return f"{v:.{digits}f} [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+
+
+def _short(level: str) -> str:
+    return level.split("/", 1)[-1]
+
+
+def _median(xs: Sequence[Optional[float]]) -> Optional[float]:
+    ys = [float(x) for x in xs if x is not None and x == x]
+    return statistics.median(ys) if ys else None
+
+
+def _mean(xs: Sequence[Optional[float]]) -> Optional[float]:
+    ys = [float(x) for x in xs if x is not None and x == x]
+    return statistics.fmean(ys) if ys else None
+
+
+def _task_metric(task: str, metrics: Sequence[dict[str, Any]]) -> str:
+    if task == "takeoff":
+        return _f(_median([m.get("takeoff_ms_median") for m in metrics]), 1)
+    return _f(_mean([m.get("speed_ms_mean") for m in metrics]), 4)
+
+
+def leaderboard(
+    runs: Sequence[dict[str, Any]],
+    refs: Sequence[dict[str, Any]],
+    agg: dict[str, Any],
+    meta: dict[str, Any],
+    command: Optional[str] = None,
+) -> str:
+    """The leaderboard markdown (see the module doc)."""
+    per_level: dict[str, dict[str, Any]] = agg.get("per_level", {})
+    norms: dict[str, dict[str, float]] = agg.get("normalization", {})
+    algos = sorted({r["algo"] for r in runs})
+    levels = sorted(
+        {r["level"] for r in list(runs) + list(refs)},
+        key=lambda lv: (lv not in ("skimmer/Takeoff-v0", "skimmer/Skim-v0"), lv),
+    )
+    ref_by = {(r["level"], r["algo"]): r for r in refs}
+
+    def norm(level: str, ret: float) -> Optional[float]:
+        n = norms.get(level)
+        if not n or n["planner"] == n["random"]:
+            return None
+        return (ret - n["random"]) / (n["planner"] - n["random"])
+
+    lines: list[str] = []
+    inv = list(meta.get("invocations", []))
+    suite = dict(meta.get("suite", {}))
+    if command or inv:
+        lines.append(
+            f"Command: `{command or inv[-1].get('command', '')}`"
+            + (f" (suite `{meta.get('suite_path', '')}`)" if meta.get("suite_path") else "")
+        )
+    if inv:
+        last = inv[-1]
+        m = dict(last.get("machine", {}))
+        total = sum(float(i.get("wall_s", 0.0)) for i in inv)
+        lines.append(
+            f"Machine: {m.get('cpu_count')}-core {m.get('machine')} ({m.get('platform')}); "
+            f"{len(inv)} invocation(s), {total:.0f} s wall in all, {meta.get('jobs')} parallel job(s)."
+        )
+    if suite:
+        budget = ", ".join(f"{k} {float(v):,.0f}" for k, v in dict(suite.get("budget") or {}).items())
+        lines.append(
+            f"Budget (env steps per run, unless an algorithm sets its own): {budget}; evaluation: "
+            f"{suite.get('eval_episodes')} held-out episodes per run (seeds 2 000 000+)."
+        )
+    lines.append("")
+    lines.append(
+        "Normalized score: 0 = the random policy's mean return, 1 = the planner's, per level. Trained: IQM "
+        "over runs [95 % stratified-bootstrap CI] (rliable); references: one evaluation."
+    )
+    lines.append("")
+    cols = algos + [r for r in REFERENCES if any(k[1] == r for k in ref_by)]
+    lines.append("| level | " + " | ".join(cols) + " |")
+    lines.append("|---|" + "|".join("---:" for _ in cols) + "|")
+    for level in levels:
+        cells = []
+        for c in cols:
+            if c in algos:
+                e = per_level.get(level, {}).get(c)
+                cells.append(f"{_ci(e['iqm'], e['ci95'])} (n={e['runs']})" if e else "")
+            else:
+                r = ref_by.get((level, c))
+                cells.append(_f(norm(level, float(r["metrics"]["return_mean"]))) if r else "")
+        lines.append(f"| {_short(level)} | " + " | ".join(cells) + " |")
+    nn = dict(agg.get("not_normalized", {}))
+    if nn:
+        lines.append("")
+        lines.append(
+            "Not normalized (the planner does not beat the random policy; out of every aggregate): "
+            + "; ".join(f"{_short(lv)} ({why})" for lv, why in sorted(nn.items()))
+            + "."
+        )
+    lines.append("")
+    for task, head in (("takeoff", "median T_to ms"), ("skim", "mean speed m/s")):
+        tl = [lv for lv in levels if any(r["level"] == lv and r["task"] == task for r in list(runs) + list(refs))]
+        if not tl:
+            continue
+        lines.append(f"| {task} level | policy | runs | success % | {head} | return | env steps / run | wall s / run |")
+        lines.append("|---|---|---:|---:|---:|---:|---:|---:|")
+        for level in tl:
+            for a in algos:
+                rs = [r for r in runs if r["algo"] == a and r["level"] == level]
+                if not rs:
+                    continue
+                ms = [r["metrics"] for r in rs]
+                lines.append(
+                    f"| {_short(level)} | {a} | {len(rs)} | {_f(100 * (_mean([m['success_rate'] for m in ms]) or 0), 1)} "
+                    f"| {_task_metric(task, ms)} | {_f(_mean([m['return_mean'] for m in ms]))} | "
+                    f"{_f(_mean([r['training_steps'] for r in rs]), 0)} | {_f(_mean([r['wall_s'] for r in rs]), 0)} |"
+                )
+            for c in REFERENCES:
+                r = ref_by.get((level, c))
+                if r is None:
+                    continue
+                m = r["metrics"]
+                cost = (
+                    f"{r['wall_s']:.0f} ({r['ms_per_decision']:.0f} ms/decision)"
+                    if c == "planner"
+                    else _f(r["wall_s"], 0)
+                )
+                lines.append(
+                    f"| {_short(level)} | {c} | {m['episodes']} ep. | {_f(100 * m['success_rate'], 1)} | "
+                    f"{_task_metric(task, [m])} | {_f(m['return_mean'])} | — | {cost} |"
+                )
+        lines.append("")
+    overall = agg.get("overall", {})
+    if overall:
+        lines.append("| algorithm | levels | runs per level | IQM [95 % CI] | median | mean | optimality gap |")
+        lines.append("|---|---:|---:|---:|---:|---:|---:|")
+        for a, s in sorted(overall.items()):
+            lines.append(
+                f"| {a} | {len(s['levels'])} | {s['runs_per_level']} | {_ci(s['iqm']['value'], s['iqm']['ci95'])} "
+                f"| {_ci(s['median']['value'], s['median']['ci95'])} | {_ci(s['mean']['value'], s['mean']['ci95'])} "
+                f"| {_ci(s['optimality_gap']['value'], s['optimality_gap']['ci95'])} |"
+            )
+        lines.append("")
+    poi = agg.get("probability_of_improvement", {})
+    if poi:
+        lines.append("| P(X > Y) on the levels both ran | value [95 % CI] |")
+        lines.append("|---|---:|")
+        for k, v in sorted(poi.items()):
+            lines.append(f"| {k} | {_ci(v['value'], v['ci95'])} |")
+        lines.append("")
+    if agg.get("plots"):
+        lines.append("Plots: " + ", ".join(f"`{p}`" for p in agg["plots"]) + ".")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def replace_block(path: Path, md: str) -> None:
+    """Writes ``md`` between the leaderboard markers of ``path`` (appended, with markers, if absent)."""
+    text = path.read_text() if path.exists() else ""
+    block = f"{START}\n{md}{END}"
+    if START in text and END in text:
+        a, b = text.index(START), text.index(END) + len(END)
+        text = text[:a] + block + text[b:]
+    else:
+        text = text.rstrip() + "\n\n" + block + "\n"
+    path.write_text(text)

@@ -1,0 +1,327 @@
+"""One benchmark run (training + held-out evaluation) and the reference policies, for ``train.benchmark``.
+
+A *training run* trains one algorithm on one level with one seed through :func:`train.train.train`
+(hyperparameters from the suite: the task's config file plus the suite's overrides, the same on
+every level of a task), then evaluates its ``best_model.zip`` with :func:`train.evaluate.evaluate`
+(``episodes`` held-out episodes seeded ``train.EVAL_SEED + k``). A *reference* is a policy that is
+not trained: ``random``, ``constant`` (the nominal task's best constant, ``results/baselines.json``,
+applied to each of its levels), ``feedback`` and ``planner`` (:mod:`skimmer.planner`, on the first
+``episodes`` of the same held-out seeds). Each returns one JSON-ready record.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import json
+import os
+import platform
+import shutil
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+import yaml
+
+import skimmer
+from train import EVAL_SEED, ROOT
+
+__all__ = [
+    "SCHEMA",
+    "NOMINAL",
+    "slug",
+    "run_id",
+    "resolve_hyperparameters",
+    "train_run",
+    "reference_run",
+    "versions",
+    "machine",
+    "register_recurrent",
+]
+
+SCHEMA = "skimmer-benchmark/1"
+NOMINAL = {"takeoff": "skimmer/Takeoff-v0", "skim": "skimmer/Skim-v0"}
+EVAL_KEYS_DROPPED = ("per_episode",)
+
+
+def slug(env_id: str) -> str:
+    """``skimmer/Takeoff-Noisy-v0`` → ``takeoff-noisy``."""
+    name = env_id.split("/", 1)[-1]
+    return name[:-3].lower() if name.endswith("-v0") else name.lower()
+
+
+def run_id(algo: str, env_id: str, seed: int) -> str:
+    return f"{algo}__{slug(env_id)}__s{seed}"
+
+
+def versions() -> dict[str, Optional[str]]:
+    """The versions that matter for a run (None: not installed)."""
+    out: dict[str, Optional[str]] = {
+        "python": platform.python_version(),
+        "skimmer": skimmer.__version__,
+        "numpy": np.__version__,
+    }
+    for mod in ("gymnasium", "torch", "stable_baselines3", "sb3_contrib"):
+        try:
+            out[mod] = str(__import__(mod).__version__)
+        except ImportError:  # pragma: no cover - optional
+            out[mod] = None
+    return out
+
+
+def machine() -> dict[str, Any]:
+    try:
+        load: Optional[list[float]] = [round(x, 2) for x in os.getloadavg()]
+    except OSError:  # pragma: no cover
+        load = None
+    return {
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "loadavg": load,
+    }
+
+
+def register_recurrent() -> None:
+    """Adds sb3-contrib's ``RecurrentPPO`` to :func:`train.train.algo_classes` as ``recurrent_ppo``
+    (in this process; train.train knows PPO, SAC, TD3, A2C)."""
+    import train.train as tt
+
+    if "recurrent_ppo" in tt.algo_classes():
+        return
+    base = tt.algo_classes
+
+    def with_recurrent() -> dict[str, Any]:
+        from sb3_contrib import RecurrentPPO
+
+        return {**base(), "recurrent_ppo": RecurrentPPO}
+
+    tt.algo_classes = with_recurrent
+
+
+@functools.lru_cache(maxsize=None)
+def _noise_class() -> type:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class GaussianActionNoise(BaseCallback):  # type: ignore[misc, unused-ignore]
+        """Gaussian exploration noise of standard deviation ``sigma`` (action units) for TD3 / DDPG,
+        as an rl-zoo3 ``callback`` entry (rl-zoo3's ``noise_type: normal`` is read by its command
+        line, not by the algorithm): ``- train.bench_run.GaussianActionNoise: {sigma: 0.1}``."""
+
+        def __init__(self, sigma: float = 0.1, verbose: int = 0) -> None:
+            super().__init__(verbose)
+            self.sigma = float(sigma)
+
+        def _on_training_start(self) -> None:
+            from stable_baselines3.common.noise import NormalActionNoise, VectorizedActionNoise
+
+            dim = int(np.prod(self.model.action_space.shape or (1,)))
+            noise = NormalActionNoise(np.zeros(dim), self.sigma * np.ones(dim))
+            n = int(self.model.n_envs)
+            self.model.action_noise = VectorizedActionNoise(noise, n) if n > 1 else noise
+
+        def _on_step(self) -> bool:
+            return True
+
+    GaussianActionNoise.__qualname__ = "GaussianActionNoise"
+    return GaussianActionNoise
+
+
+def __getattr__(name: str) -> Any:
+    """``GaussianActionNoise`` (an SB3 callback), made on first use."""
+    if name == "GaussianActionNoise":
+        return _noise_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _merge(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
+    return {**a, **b}
+
+
+def resolve_hyperparameters(entry: dict[str, Any], env_id: str, budget: dict[str, Any]) -> dict[str, Any]:
+    """The flat hyperparameters of an algorithm entry of a suite for ``env_id``: the task's config
+    file (``config``, ``{task}`` replaced; its section is the nominal task's), then the entry's
+    ``hyperparameters`` (keys ``takeoff:`` / ``skim:`` apply to that task only), then the budget
+    (``n_timesteps``: the entry's ``budget``, else the suite's, per task)."""
+    from train.train import load_config
+
+    task = skimmer.task_of(env_id)
+    hp: dict[str, Any] = {}
+    if entry.get("config"):
+        hp = load_config(ROOT / str(entry["config"]).format(task=task), NOMINAL[task])
+    extra = dict(entry.get("hyperparameters") or {})
+    common = {k: v for k, v in extra.items() if k not in NOMINAL}
+    hp = _merge(_merge(hp, common), dict(extra.get(task) or {}))
+    steps = dict(entry.get("budget") or {}).get(task, budget.get(task))
+    if steps is not None:
+        hp["n_timesteps"] = int(float(steps))
+    if "n_timesteps" not in hp:
+        raise ValueError(f"no budget (n_timesteps) for {entry.get('algo')} on {env_id}")
+    return hp
+
+
+def _train_keyword_args(fn: Any, kw: dict[str, Any]) -> dict[str, Any]:
+    """The keyword arguments ``fn`` takes (train.train's API may grow or shrink)."""
+    params = inspect.signature(fn).parameters
+    if any(p.kind == p.VAR_KEYWORD for p in params.values()):
+        return kw
+    return {k: v for k, v in kw.items() if k in params}
+
+
+class _RecurrentPolicy:
+    """A saved RecurrentPPO as a batch policy: the LSTM state is carried from call to call (one
+    batch of episodes that start together: evaluate with ``n_envs = episodes``)."""
+
+    def __init__(self, path: Path, env_id: str) -> None:
+        from train.evaluate import ModelPolicy
+
+        self.inner = ModelPolicy(path, env_id)
+        self.name, self.description = self.inner.name, self.inner.description + " (LSTM state carried)"
+        self.state: Any = None
+        self.start: Optional[np.ndarray] = None
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if self.start is None:
+            self.start = np.ones(len(obs), dtype=bool)
+        act, self.state = self.inner.model.predict(
+            self.inner.normalize(obs), state=self.state, episode_start=self.start, deterministic=True
+        )
+        self.start = np.zeros(len(obs), dtype=bool)
+        return np.asarray(act)
+
+
+def _metrics(res: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in res.items() if k not in EVAL_KEYS_DROPPED}
+
+
+def train_run(spec: dict[str, Any]) -> dict[str, Any]:
+    """Trains and evaluates one run. ``spec``: ``algo_name``, ``algo`` (train.train's name),
+    ``env_id``, ``seed``, ``hyperparameters`` (flat), ``work`` (folder), ``eval_episodes``,
+    ``threads``, ``keep_models``, ``suite``. Returns the run's record."""
+    import torch
+
+    from train import train as tt
+    from train.evaluate import evaluate
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    algo, env_id, seed = str(spec["algo"]), str(spec["env_id"]), int(spec["seed"])
+    if algo == "recurrent_ppo":
+        register_recurrent()
+    work = Path(spec["work"])
+    if work.exists():
+        shutil.rmtree(work)  # an unfinished earlier attempt
+    work.mkdir(parents=True)
+    hp = dict(spec["hyperparameters"])
+    hp.update({"threads": spec.get("threads"), "torch_threads": 1, "checkpoint_freq": 0})
+    split = getattr(tt, "split_config", None)
+    train_keys = tuple(
+        getattr(tt, "TRAIN_KEYS", ("eval_freq", "n_eval_episodes", "checkpoint_freq", "threads", "torch_threads"))
+    )
+    zoo, extra = (
+        split(hp)
+        if split
+        else ({k: v for k, v in hp.items() if k not in train_keys}, {k: v for k, v in hp.items() if k in train_keys})
+    )
+    section = getattr(tt, "TRAIN_SECTION", "train.train")
+    config = work / "config.yml"
+    config.write_text(yaml.safe_dump({env_id: zoo, section: extra}, sort_keys=False))
+    torch.set_num_threads(1)
+    kw = _train_keyword_args(
+        tt.train, {"config": config, "out": work / "model", "seed": seed, "progress": False, "verbose": 0}
+    )
+    meta = tt.train(env_id, algo, **kw)
+    t_train = time.perf_counter() - t0
+    model = work / "model" / "best_model.zip"
+    episodes = int(spec["eval_episodes"])
+    if algo == "recurrent_ppo":
+        res = evaluate(env_id, _RecurrentPolicy(model, env_id), episodes, EVAL_SEED, n_envs=episodes, threads=1)
+    else:
+        res = evaluate(env_id, str(model), episodes, EVAL_SEED, threads=1)
+    t_eval = time.perf_counter() - t0 - t_train
+    if not spec.get("keep_models", True):
+        shutil.rmtree(work / "model", ignore_errors=True)
+    return {
+        "schema": SCHEMA,
+        "kind": "train",
+        "run_id": run_id(str(spec["algo_name"]), env_id, seed),
+        "algo": str(spec["algo_name"]),
+        "sb3_algo": algo,
+        "level": env_id,
+        "task": skimmer.task_of(env_id),
+        "seed": seed,
+        "suite": spec.get("suite"),
+        "config": json.loads(json.dumps(meta.get("hyperparameters", hp), default=str)),
+        "budget_steps": int(float(hp["n_timesteps"])),
+        "training_steps": int(meta.get("num_timesteps", 0)),
+        "wall_s": time.perf_counter() - t0,
+        "cpu_s": time.process_time() - c0,  # this process's CPU time, all its threads (Rust and torch)
+        "train_wall_s": t_train,
+        "eval_wall_s": t_eval,
+        "fps": meta.get("fps"),
+        "evaluations_during_training": meta.get("evaluations"),
+        "eval_protocol": {
+            "episodes": episodes,
+            "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
+            "model": "best_model.zip (EvalCallback on seeds 1000000+)",
+        },
+        "versions": versions(),
+        "machine": machine(),
+        "metrics": _metrics(res),
+    }
+
+
+def reference_run(spec: dict[str, Any]) -> dict[str, Any]:
+    """Evaluates a reference policy (``name``: random, constant, feedback, planner) on ``env_id``.
+    ``spec``: ``name``, ``env_id``, ``episodes``, ``planner`` (Planner keyword arguments), ``suite``."""
+    from train import baselines
+    from train.evaluate import evaluate, summarize
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    name, env_id, episodes = str(spec["name"]), str(spec["env_id"]), int(spec["episodes"])
+    task = skimmer.task_of(env_id)
+    extra: dict[str, Any] = {}
+    if name == "planner":
+        from skimmer.planner import Planner
+
+        pl = Planner(env_id, **dict(spec.get("planner") or {}))
+        ep, recs = pl.episodes(episodes, EVAL_SEED)
+        res = summarize(env_id, ep)
+        res.update({"policy": "planner", "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1]})
+        ms = [r["ms_per_decision"] for r in recs]
+        extra = {
+            "planner": pl.settings(),
+            "ms_per_decision": float(np.mean(ms)),
+            "s_per_episode": float(np.mean([r["wall_s"] for r in recs])),
+            "decisions_per_episode": float(np.mean([r["decisions"] for r in recs])),
+            "fallbacks": int(sum(r["fallbacks"] for r in recs)),
+            "per_episode_return": [r["ret"] for r in recs],
+        }
+        pl.close()
+    elif name == "constant":  # the nominal task's best constant on every level of the task
+        b = baselines.best_constant(NOMINAL[task])
+        from skimmer import controllers
+
+        pol = controllers.Constant(
+            b["q"], b["p"], skimmer.action_map(env_id), "constant", f"best constant of {NOMINAL[task]}"
+        )
+        res = evaluate(env_id, pol, episodes, EVAL_SEED, threads=1)
+        extra = {"q": b["q"], "p": b["p"]}
+    else:
+        res = evaluate(env_id, name, episodes, EVAL_SEED, threads=1)
+    return {
+        "schema": SCHEMA,
+        "kind": "reference",
+        "run_id": f"{name}__{slug(env_id)}",
+        "algo": name,
+        "level": env_id,
+        "task": task,
+        "seed": None,
+        "suite": spec.get("suite"),
+        "wall_s": time.perf_counter() - t0,
+        "cpu_s": time.process_time() - c0,
+        "versions": versions(),
+        "machine": machine(),
+        "metrics": _metrics(res),
+        **extra,
+    }

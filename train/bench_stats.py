@@ -1,0 +1,303 @@
+"""Aggregate statistics of a benchmark with ``rliable`` (Agarwal et al., 2021), for ``train.benchmark``.
+
+Scores are **normalized returns**: on each level, 0 = the random policy's mean return and 1 = the
+planner's (:mod:`skimmer.planner`) mean return, both on the held-out episodes; a run's score is its
+mean return over its evaluation episodes, normalized. A level where the planner does not beat the
+random policy by :data:`MIN_SPAN` is not normalized (``not_normalized`` in the JSON) and stays out of
+every aggregate. With ``rliable``:
+
+- per level and algorithm: IQM (interquartile mean over runs) with a stratified-bootstrap 95 %
+  interval (``rly.get_interval_estimates``; on one level the bootstrap is over its runs);
+- over all levels: IQM, median, mean and optimality gap over the runs × levels matrix (seeds
+  ``0 … n−1`` with n the smallest seed count of the levels, so the matrix is rectangular), each over
+  the levels the algorithm ran;
+- performance profiles (``rly.create_performance_profile``, the fraction of runs above τ);
+- the probability of improvement of each algorithm over each other on the levels both ran
+  (``metrics.probability_of_improvement``).
+
+Plots (PNG) go into the output folder: ``aggregate.png``, ``performance_profile.png``,
+``probability_of_improvement.png``, ``per_level_iqm.png``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["normalizers", "unnormalized", "score_matrix", "aggregate", "unusable", "REPS", "MIN_SPAN"]
+
+REPS = 2000
+SEED = 0  # the bootstrap's random state: a report regenerated from the same JSON is the same
+FloatArray = NDArray[np.float64]
+
+
+def unusable() -> Optional[str]:
+    """Why ``rliable`` cannot be used in this environment (``None``: it can). Its ``arch`` 7 does not
+    import under pandas 3, which .venv-rllib has (Ray brings it)."""
+    try:
+        from rliable import library, metrics  # noqa: F401
+    except Exception as e:  # ImportError, or arch's TypeError under pandas 3
+        return f"{type(e).__name__}: {e}"
+    return None
+
+
+MIN_SPAN = 1.0  # the planner must beat the random policy by this much (return units) to normalize a level
+
+
+def normalizers(references: Sequence[dict[str, Any]]) -> dict[str, tuple[float, float]]:
+    """``{level: (random mean return, planner mean return)}`` from the reference records, for the
+    levels where the planner beats the random policy by at least :data:`MIN_SPAN` (elsewhere a
+    normalized score would divide by about zero: :func:`unnormalized`)."""
+    by: dict[tuple[str, str], float] = {(r["level"], r["algo"]): float(r["metrics"]["return_mean"]) for r in references}
+    out: dict[str, tuple[float, float]] = {}
+    for level, algo in by:
+        if algo == "random" and (level, "planner") in by:
+            lo, hi = by[(level, "random")], by[(level, "planner")]
+            if hi - lo >= MIN_SPAN:
+                out[level] = (lo, hi)
+    return out
+
+
+def unnormalized(references: Sequence[dict[str, Any]]) -> dict[str, str]:
+    """The levels with a random and a planner record that :func:`normalizers` leaves out, and why."""
+    by = {(r["level"], r["algo"]): float(r["metrics"]["return_mean"]) for r in references}
+    norms = normalizers(references)
+    return {
+        level: f"planner {by[(level, 'planner')]:.2f} vs random {by[(level, 'random')]:.2f}"
+        for level, algo in by
+        if algo == "random" and (level, "planner") in by and level not in norms
+    }
+
+
+def normalize(ret: float, norm: tuple[float, float]) -> float:
+    lo, hi = norm
+    return (ret - lo) / (hi - lo) if hi != lo else float("nan")
+
+
+def score_matrix(
+    runs: Sequence[dict[str, Any]],
+    norms: dict[str, tuple[float, float]],
+    algo: str,
+    levels: Sequence[str],
+    n_seeds: Optional[int] = None,
+) -> Optional[FloatArray]:
+    """Normalized scores (runs × levels) of ``algo``; seeds sorted, the first ``n_seeds`` of each
+    level (``None``: every seed, one level only). ``None`` if a level has too few runs."""
+    cols: list[FloatArray] = []
+    for level in levels:
+        recs = sorted((r for r in runs if r["algo"] == algo and r["level"] == level), key=lambda r: int(r["seed"]))
+        if n_seeds is not None:
+            recs = recs[:n_seeds]
+        if not recs or (n_seeds is not None and len(recs) < n_seeds) or level not in norms:
+            return None
+        cols.append(np.array([normalize(float(r["metrics"]["return_mean"]), norms[level]) for r in recs]))
+    return np.stack(cols, axis=1)
+
+
+def _four(x: FloatArray) -> FloatArray:
+    """IQM, median, mean and optimality gap (rliable's aggregates) of a runs × levels matrix."""
+    from rliable import metrics
+
+    return np.array(
+        [
+            metrics.aggregate_iqm(x),
+            metrics.aggregate_median(x),
+            metrics.aggregate_mean(x),
+            metrics.aggregate_optimality_gap(x),
+        ]
+    )
+
+
+def _interval(
+    scores: dict[str, FloatArray], fn: Callable[[FloatArray], FloatArray], reps: int
+) -> tuple[dict[str, FloatArray], dict[str, FloatArray]]:
+    from rliable import library as rly
+
+    np.random.seed(SEED)  # rliable draws from numpy's global stream where it takes no random state
+    with warnings.catch_warnings():  # arch 7 deprecates RandomState (rliable passes one)
+        warnings.simplefilter("ignore", FutureWarning)
+        est, ci = rly.get_interval_estimates(
+            scores, fn, reps=reps, confidence_interval_size=0.95, random_state=np.random.RandomState(SEED)
+        )
+    return dict(est), dict(ci)
+
+
+def _plots(
+    out: Path,
+    overall: dict[str, FloatArray],
+    pairs: dict[str, tuple[FloatArray, FloatArray]],
+    per_level: dict[str, dict[str, Any]],
+    reps: int,
+) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rliable import library as rly
+    from rliable import metrics, plot_utils
+
+    written: list[str] = []
+    algos = sorted(overall)
+    if algos:
+        est, ci = _interval(overall, _four, reps)
+        fig, _ = plot_utils.plot_interval_estimates(
+            est,
+            ci,
+            metric_names=["IQM", "Median", "Mean", "Optimality gap"],
+            algorithms=algos,
+            xlabel="normalized score",
+        )
+        fig.savefig(out / "aggregate.png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append("aggregate.png")
+        tau = np.linspace(-0.5, 1.5, 81)
+        np.random.seed(SEED)  # create_performance_profile takes no random state
+        prof, prof_ci = rly.create_performance_profile(overall, tau, reps=reps)
+        fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        colors = dict(zip(algos, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+        plot_utils.plot_performance_profiles(
+            prof,
+            tau,
+            performance_profile_cis=prof_ci,
+            ax=ax,
+            colors=colors,
+            xlabel=r"normalized score $\tau$",
+            ylabel=r"fraction of runs with score > $\tau$",
+        )
+        from matplotlib.lines import Line2D
+
+        ax.legend([Line2D([0], [0], color=colors[a]) for a in algos], algos, loc="lower left")
+        fig.savefig(out / "performance_profile.png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append("performance_profile.png")
+    if pairs:
+        est, ci = _interval({k: v for k, v in pairs.items()}, metrics.probability_of_improvement, reps)  # type: ignore
+        ax = plot_utils.plot_probability_of_improvement(est, ci, pair_separator=" vs ")
+        fig = ax.get_figure()
+        fig.savefig(out / "probability_of_improvement.png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append("probability_of_improvement.png")
+    if per_level:
+        levels = sorted(per_level)
+        algos_l = sorted({a for v in per_level.values() for a in v})
+        fig, ax = plt.subplots(figsize=(7.0, 0.35 * len(levels) * max(1, len(algos_l)) + 1.0))
+        y = 0.0
+        ticks, labels = [], []
+        for level in levels:
+            for j, a in enumerate(algos_l):
+                if a not in per_level[level]:
+                    continue
+                e = per_level[level][a]
+                ax.errorbar(
+                    [e["iqm"]],
+                    [y],
+                    xerr=[[e["iqm"] - e["ci95"][0]], [e["ci95"][1] - e["iqm"]]],
+                    fmt="o",
+                    color=f"C{j}",
+                    label=a if level == levels[0] else None,
+                )
+                ticks.append(y)
+                labels.append(f"{level.split('/')[-1]} {a}")
+                y += 1
+            y += 0.5
+        ax.axvline(0, color="grey", lw=0.5)
+        ax.axvline(1, color="grey", lw=0.5, ls="--")
+        ax.set_yticks(ticks, labels, fontsize=7)
+        ax.invert_yaxis()
+        ax.set_xlabel("IQM of normalized score (0 = random, 1 = planner), 95 % CI")
+        fig.savefig(out / "per_level_iqm.png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append("per_level_iqm.png")
+    return written
+
+
+def aggregate(
+    runs: Sequence[dict[str, Any]],
+    references: Sequence[dict[str, Any]],
+    out: Optional[Path] = None,
+    reps: int = REPS,
+    plots: bool = True,
+) -> dict[str, Any]:
+    """The aggregate JSON (per-level and overall IQMs, probabilities of improvement), plots into ``out``."""
+    import rliable
+    from rliable import metrics
+
+    norms = normalizers(references)
+    algos = sorted({r["algo"] for r in runs})
+    levels = sorted({r["level"] for r in runs})
+
+    def iqm(x: FloatArray) -> FloatArray:
+        return np.array([metrics.aggregate_iqm(x)])
+
+    per_level: dict[str, dict[str, Any]] = {}
+    for level in levels:
+        if level not in norms:
+            continue
+        scores = {a: m for a in algos if (m := score_matrix(runs, norms, a, [level])) is not None}
+        if not scores:
+            continue
+        est, ci = _interval(scores, iqm, reps)
+        per_level[level] = {
+            a: {
+                "iqm": float(est[a][0]),
+                "ci95": [float(ci[a][0, 0]), float(ci[a][1, 0])],
+                "runs": int(scores[a].shape[0]),
+                "scores": scores[a][:, 0].tolist(),
+            }
+            for a in scores
+        }
+    overall: dict[str, FloatArray] = {}
+    overall_levels: dict[str, list[str]] = {}
+    for a in algos:
+        lv = [lv for lv in levels if lv in per_level and a in per_level[lv]]
+        if not lv:
+            continue
+        n = min(per_level[x][a]["runs"] for x in lv)
+        m = score_matrix(runs, norms, a, lv, n)
+        if m is not None:
+            overall[a], overall_levels[a] = m, lv
+    summary: dict[str, Any] = {}
+    if overall:
+        est, ci = _interval(overall, _four, reps)
+        for a in overall:
+            summary[a] = {
+                name: {"value": float(est[a][i]), "ci95": [float(ci[a][0, i]), float(ci[a][1, i])]}
+                for i, name in enumerate(("iqm", "median", "mean", "optimality_gap"))
+            }
+            summary[a].update({"levels": overall_levels[a], "runs_per_level": int(overall[a].shape[0])})
+    pairs: dict[str, tuple[FloatArray, FloatArray]] = {}
+    for a, b in itertools.permutations(sorted(overall), 2):
+        common = [lv for lv in overall_levels[a] if lv in overall_levels[b]]
+        n = min(min(per_level[x][a]["runs"], per_level[x][b]["runs"]) for x in common) if common else 0
+        if n < 2:
+            continue
+        xa, xb = score_matrix(runs, norms, a, common, n), score_matrix(runs, norms, b, common, n)
+        if xa is not None and xb is not None and a < b:
+            pairs[f"{a} vs {b}"] = (xa, xb)
+    poi: dict[str, Any] = {}
+    if pairs:
+        est, ci = _interval(pairs, metrics.probability_of_improvement, reps)  # type: ignore[arg-type]
+        poi = {k: {"value": float(np.ravel(est[k])[0]), "ci95": [float(v) for v in np.ravel(ci[k])[:2]]} for k in pairs}
+    written: list[str] = []
+    if out is not None and plots:
+        out.mkdir(parents=True, exist_ok=True)
+        written = _plots(out, overall, pairs, per_level, reps)
+    return {
+        "normalization": {lv: {"random": lo, "planner": hi} for lv, (lo, hi) in norms.items()},
+        "not_normalized": unnormalized(references),
+        "per_level": per_level,
+        "overall": summary,
+        "probability_of_improvement": poi,
+        "bootstrap": {
+            "reps": reps,
+            "confidence": 0.95,
+            "method": "stratified bootstrap (rliable)",
+            "rliable": getattr(rliable, "__version__", None),
+        },
+        "plots": written,
+    }

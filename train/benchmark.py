@@ -1,0 +1,333 @@
+"""The benchmark: levels × algorithms × seeds, each run evaluated on held-out episodes, rliable statistics.
+
+    python -m train.benchmark --quick                       # 2 seeds, small budgets, two levels (< 3 min)
+    python -m train.benchmark --suite train/benchmarks/default.yml --out runs/benchmark
+    python -m train.benchmark --report runs/benchmark       # aggregate + leaderboard from the JSON only
+    .venv-rllib/bin/python -m train.benchmark --ray local   # every run a Ray task (Ray lives in .venv-rllib)
+
+A **suite** (YAML, ``train/benchmarks/*.yml``) names the levels, the algorithms (each with its
+hyperparameters: a config file of ``train/configs/`` and overrides, the same on every level of a
+task), the seeds per level, the budget (env steps per run, per task), the evaluation episodes and
+the reference policies (random, the nominal best constant, feedback, the planner). Every training
+run goes through :func:`train.train.train` and :func:`train.evaluate.evaluate` (``bench_run``).
+
+Output (``--out``, default ``runs/benchmark``): ``runs/<algo>__<level>__s<seed>.json`` (one record per
+run: algo, level, seed, config, versions, wall time, training steps, metrics), ``reference/*.json``,
+``work/`` (the models), ``aggregate.json`` and the plots (``bench_stats``), ``leaderboard.md``
+(``bench_report``). A run whose record exists is skipped, so an interrupted benchmark resumes where
+it stopped. Runs execute in parallel processes (``--jobs``, default the core count) or as Ray
+tasks (``--ray ADDRESS`` or ``--ray local``), with a progress bar over runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence
+
+import yaml
+
+import skimmer
+from train import ROOT, RUNS
+from train.bench_run import reference_run, resolve_hyperparameters, run_id, slug, train_run
+
+__all__ = ["load_suite", "plan_jobs", "run_jobs", "report", "main", "DEFAULT_SUITE", "QUICK_SUITE"]
+
+SUITES = Path(__file__).resolve().parent / "benchmarks"
+DEFAULT_SUITE = SUITES / "default.yml"
+QUICK_SUITE = SUITES / "quick.yml"
+Job = dict[str, Any]
+
+
+# --- the suite ----------------------------------------------------------------------------------
+def _levels(sel: Any) -> list[str]:
+    """A level selection: ``all``, ``partial`` / ``noisy`` / … (a word of the ids), or a list of ids."""
+    every = [t["id"] for t in skimmer.tasks()]
+    if sel in (None, "all"):
+        return every
+    if isinstance(sel, str):
+        return [e for e in every if sel.lower() in e.lower()]
+    unknown = [s for s in sel if s not in every]
+    if unknown:
+        raise ValueError(f"unknown level(s) {unknown}; known: {', '.join(every)}")
+    return list(sel)
+
+
+def load_suite(path: Path) -> dict[str, Any]:
+    """A suite YAML, checked (unknown top-level keys refused)."""
+    data = dict(yaml.safe_load(Path(path).read_text()) or {})
+    known = {
+        "name",
+        "description",
+        "levels",
+        "seeds",
+        "seeds_per_level",
+        "budget",
+        "eval_episodes",
+        "algorithms",
+        "references",
+        "planner",
+    }
+    bad = sorted(set(data) - known)
+    if bad:
+        raise ValueError(f"{path}: unknown key(s) {bad} (known: {', '.join(sorted(known))})")
+    if not data.get("algorithms"):
+        raise ValueError(f"{path}: no algorithms")
+    data.setdefault("name", Path(path).stem)
+    return data
+
+
+def plan_jobs(suite: dict[str, Any], out: Path, jobs: int) -> list[Job]:
+    """Every run and reference of ``suite``: training jobs first (longest first), then references."""
+    levels = _levels(suite.get("levels"))
+    seeds = int(suite.get("seeds", 5))
+    per_level = {str(k): int(v) for k, v in dict(suite.get("seeds_per_level") or {}).items()}
+    budget = {k: v for k, v in dict(suite.get("budget") or {}).items()}
+    threads = 1 if jobs > 1 else None
+    out_jobs: list[Job] = []
+    for name, entry in dict(suite["algorithms"]).items():
+        entry = dict(entry or {})
+        lv = [x for x in _levels(entry.get("levels", suite.get("levels"))) if x in levels]
+        for env_id in lv:
+            hp = resolve_hyperparameters(entry, env_id, budget)
+            for seed in range(per_level.get(env_id, seeds)):
+                rid = run_id(name, env_id, seed)
+                out_jobs.append(
+                    {
+                        "kind": "train",
+                        "id": rid,
+                        "record": str(out / "runs" / f"{rid}.json"),
+                        "algo_name": name,
+                        "algo": entry.get("algo", name),
+                        "env_id": env_id,
+                        "seed": seed,
+                        "hyperparameters": hp,
+                        "work": str(out / "work" / rid),
+                        "eval_episodes": int(suite.get("eval_episodes", 1000)),
+                        "threads": threads,
+                        "keep_models": True,
+                        "suite": suite["name"],
+                        "cost": float(hp["n_timesteps"]) * float(entry.get("cost_per_step", 1.0)),
+                    }
+                )
+    out_jobs.sort(key=lambda j: -float(j["cost"]))
+    refs = dict(suite.get("references") or {})
+    ref_eps = dict(refs.get("episodes") or {})
+    base_eps = int(ref_eps.get("baselines", suite.get("eval_episodes", 1000)))
+    planner_eps = dict(ref_eps.get("planner") or {})
+    planner = dict(suite.get("planner") or {})
+    for env_id in levels:
+        task = skimmer.task_of(env_id)
+        for name in list(refs.get("names", ["random", "constant", "feedback", "planner"])):
+            eps = int(planner_eps.get(task, 4)) if name == "planner" else base_eps
+            rid = f"{name}__{slug(env_id)}"
+            kw = {
+                **dict(planner.get("common") or {}),
+                **dict(planner.get(task) or {}),
+                **dict(planner.get(env_id) or {}),
+            }
+            if threads is not None:
+                kw.setdefault("threads", threads)
+            out_jobs.append(
+                {
+                    "kind": "reference",
+                    "id": rid,
+                    "record": str(out / "reference" / f"{rid}.json"),
+                    "name": name,
+                    "env_id": env_id,
+                    "episodes": eps,
+                    "planner": kw,
+                    "suite": suite["name"],
+                    "cost": 0.0,
+                }
+            )
+    return out_jobs
+
+
+# --- running ------------------------------------------------------------------------------------
+def execute(job: Job) -> dict[str, Any]:
+    """Runs one job and writes its record (atomically: a record that exists is complete)."""
+    import torch
+
+    torch.set_num_threads(1)
+    rec = train_run(job) if job["kind"] == "train" else reference_run(job)
+    path = Path(job["record"])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(rec, indent=1, default=str))
+    tmp.replace(path)
+    return rec
+
+
+def _progress(total: int, desc: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="run", file=sys.stderr, dynamic_ncols=True)
+
+
+def run_jobs(
+    jobs_: Sequence[Job],
+    parallel: int,
+    ray_address: Optional[str] = None,
+    on_done: Optional[Callable[[Job, dict[str, Any]], None]] = None,
+) -> dict[str, int]:
+    """Runs the jobs whose record does not exist yet; ``{"done", "skipped", "failed"}``."""
+    todo = [j for j in jobs_ if not Path(j["record"]).exists()]
+    counts = {"done": 0, "skipped": len(jobs_) - len(todo), "failed": 0}
+    if not todo:
+        return counts
+    bar = _progress(len(todo), f"benchmark ({counts['skipped']} done before)")
+
+    def finished(job: Job, rec: Optional[dict[str, Any]], err: Optional[BaseException]) -> None:
+        if err is not None:
+            counts["failed"] += 1
+            bar.write(f"FAILED {job['id']}: {type(err).__name__}: {err}")
+        else:
+            counts["done"] += 1
+            m = (rec or {}).get("metrics", {})
+            bar.set_postfix_str(f"{job['id']}: return {m.get('return_mean', float('nan')):.2f}")
+            if on_done is not None and rec is not None:
+                on_done(job, rec)
+        bar.update(1)
+
+    if ray_address is not None:
+        import ray
+
+        ray.init(
+            address=None if ray_address == "local" else ray_address,
+            ignore_reinit_error=True,
+            runtime_env={"env_vars": {"PYTHONPATH": str(ROOT)}},
+            log_to_driver=False,
+        )
+        remote = ray.remote(num_cpus=1)(execute)
+        refs = {remote.remote(j): j for j in todo}
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            try:
+                finished(refs[ready[0]], ray.get(ready[0]), None)
+            except Exception as e:  # a failed run does not stop the others
+                finished(refs[ready[0]], None, e)
+    elif parallel <= 1:
+        for j in todo:
+            try:
+                finished(j, execute(j), None)
+            except Exception as e:
+                finished(j, None, e)
+    else:
+        with ProcessPoolExecutor(max_workers=parallel, mp_context=get_context("spawn")) as pool:
+            futs: dict[Future[dict[str, Any]], Job] = {pool.submit(execute, j): j for j in todo}
+            for f in as_completed(futs):
+                err = f.exception()
+                finished(futs[f], None if err else f.result(), err)
+    bar.close()
+    return counts
+
+
+# --- report -------------------------------------------------------------------------------------
+def _read(folder: Path) -> list[dict[str, Any]]:
+    return [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))] if folder.exists() else []
+
+
+def report(
+    out: Path, docs: Optional[Path] = None, plots: bool = True, reps: int = 2000, command: Optional[str] = None
+) -> dict[str, Any]:
+    """Aggregates ``out``'s records (rliable), writes ``aggregate.json``, the plots and
+    ``leaderboard.md``; with ``docs``, also replaces the leaderboard block of that markdown file."""
+    from train import bench_report, bench_stats
+
+    runs, refs = _read(out / "runs"), _read(out / "reference")
+    agg = bench_stats.aggregate(runs, refs, out, reps=reps, plots=plots)
+    meta_path = out / "benchmark.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    agg["benchmark"] = meta
+    (out / "aggregate.json").write_text(json.dumps(agg, indent=1))
+    md = bench_report.leaderboard(runs, refs, agg, meta, command=command)
+    (out / "leaderboard.md").write_text(md)
+    if docs is not None:
+        bench_report.replace_block(docs, md)
+    return agg
+
+
+def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--suite", type=Path, default=None, help=f"suite YAML (default {DEFAULT_SUITE.relative_to(ROOT)})")
+    ap.add_argument("--quick", action="store_true", help=f"the quick suite ({QUICK_SUITE.relative_to(ROOT)})")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/benchmark[_quick])")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel processes (default: the cores)")
+    ap.add_argument("--ray", default=None, metavar="ADDRESS", help="run each run as a Ray task ('local': a local Ray)")
+    ap.add_argument("--report", type=Path, default=None, metavar="OUT", help="only aggregate OUT's records")
+    ap.add_argument("--docs", type=Path, default=None, help="also write the leaderboard into this markdown file")
+    ap.add_argument("--only", nargs="*", default=None, help="run only jobs whose id contains one of these")
+    ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--no-report", action="store_true", help="run only; aggregate later with --report OUT")
+    ap.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
+    args = ap.parse_args(argv)
+    cmd = "python -m train.benchmark " + " ".join(sys.argv[1:] if argv is None else argv)
+    if args.report is not None:
+        from train import bench_stats
+
+        why = bench_stats.unusable()
+        if why:
+            raise SystemExit(f"rliable cannot be used here ({why}); run the report with the main venv (.venv)")
+        agg = report(args.report, args.docs, plots=not args.no_plots, reps=args.reps)
+        print(f"wrote {args.report / 'aggregate.json'}, {args.report / 'leaderboard.md'}")
+        return agg
+    suite_path = args.suite or (QUICK_SUITE if args.quick else DEFAULT_SUITE)
+    suite = load_suite(suite_path)
+    out = args.out or (RUNS / ("benchmark_quick" if args.quick else "benchmark"))
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = plan_jobs(suite, out, args.jobs)
+    if args.only:
+        jobs = [j for j in jobs if any(s in j["id"] for s in args.only)]
+    t0 = time.perf_counter()
+    counts = run_jobs(jobs, args.jobs, args.ray)
+    wall = time.perf_counter() - t0
+    meta_path = out / "benchmark.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {"invocations": []}
+    try:
+        shown = str(Path(suite_path).resolve().relative_to(ROOT))
+    except ValueError:  # a suite outside the repository
+        shown = str(suite_path)
+    meta.update({"suite": suite, "suite_path": shown, "out": str(out), "jobs": args.jobs, "ray": args.ray})
+    from train.bench_run import machine, versions
+
+    meta["invocations"].append(
+        {
+            "command": cmd,
+            "wall_s": wall,
+            **counts,
+            "machine": machine(),
+            "versions": versions(),
+            "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
+        }
+    )
+    meta_path.write_text(json.dumps(meta, indent=1, default=str))
+    print(
+        f"{counts['done']} runs done, {counts['skipped']} skipped (finished before), {counts['failed']} failed, "
+        f"{wall:.0f} s"
+    )
+    from train import bench_stats
+
+    why = None if args.no_report else bench_stats.unusable()
+    if args.no_report or why:
+        if why:
+            print(
+                f"rliable cannot be used here ({why}); aggregate with the main venv: "
+                f".venv/bin/python -m train.benchmark --report {out}"
+            )
+        return {"counts": counts}
+    agg = report(out, args.docs, plots=not args.no_plots, reps=args.reps, command=cmd)
+    agg["counts"] = counts
+    print(f"wrote {out / 'aggregate.json'}, {out / 'leaderboard.md'}")
+    return agg
+
+
+if __name__ == "__main__":
+    main()
