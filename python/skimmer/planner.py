@@ -74,19 +74,7 @@ __all__ = ["Planner", "NOMINAL", "PER_EPISODE", "main"]
 
 FloatArray = NDArray[np.float64]
 NOMINAL = {"takeoff": "skimmer/Takeoff-v0", "skim": "skimmer/Skim-v0"}  # the nominal model of each task
-PER_EPISODE = (
-    "ret",
-    "length",
-    "effort",
-    "energy",
-    "t",
-    "x",
-    "x_before_break",
-    "last_break_time",
-    "success",
-    "broke",
-    "budget_exceeded",
-)
+PER_EPISODE = Episodes.PER_EPISODE  # the same per-episode metrics as the one rollout
 # The state bytes' layout (src/env/snapshot.rs, "SKS2"): the ChaCha8 stream word (u64) follows
 # magic, fingerprint, 7 f64, mode/fast, beat, phase, two f64 and the 32-byte seed.
 _STATE_LEN = 199
