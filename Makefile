@@ -77,7 +77,13 @@ pytest: build
 pytest-rllib: build $(RLLIB_VENV)/.deps
 	SKIMMER_REQUIRE_RLLIB=1 $(RLLIB_PY) -m pytest tests/test_rllib.py tests/test_vector.py tests/test_env.py
 
-test: build lint cargo-test pytest pytest-rllib wheel-test
+test: build lint cargo-test pytest pytest-rllib wheel-test bench-quick
+
+# The benchmark's quick suite: PPO and SAC x 2 seeds on Takeoff-v0 and Skim-v0, small budgets,
+# the references, rliable aggregation (27 s on 2 cores at load 1, 67 s at load 5.5).
+.PHONY: bench-quick
+bench-quick: build
+	$(PY) -m train.benchmark --quick --out runs/benchmark_quick
 
 # `pip install skimmer` without a Rust toolchain: `make wheel` builds the abi3 wheel (one for every
 # CPython >= 3.9) and the sdist into dist/ (ignored by git). wheel-test installs that wheel into a
