@@ -23,37 +23,45 @@ pub const MAX_EVENTS: u64 = 1_000;
 /// Wingbeats one input may step.
 pub const MAX_BEATS: usize = 24;
 
-/// How far inputs got (summed over a corpus).
-#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
-pub struct Reach {
-    pub inputs: u64,
-    pub configs_ok: u64,
-    pub configs_err: u64,
-    pub resets_ok: u64,
-    pub resets_err: u64,
-    pub steps_ok: u64,
-    pub steps_err: u64,
-    pub budget: u64,
-    pub breaks: u64,
-    pub states_decoded: u64,
-    pub states_refused: u64,
-    pub states_restored: u64,
+/// Defines [`Reach`] from its counter names, so the struct and its sum list each name once.
+macro_rules! counters {
+    ($($name:ident),* $(,)?) => {
+        /// How far inputs got (summed over a corpus).
+        #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+        pub struct Reach {
+            $(pub $name: u64,)*
+        }
+
+        impl std::ops::AddAssign for Reach {
+            fn add_assign(&mut self, o: Reach) {
+                $(self.$name += o.$name;)*
+            }
+        }
+    };
 }
 
-impl std::ops::AddAssign for Reach {
-    fn add_assign(&mut self, o: Reach) {
-        self.inputs += o.inputs;
-        self.configs_ok += o.configs_ok;
-        self.configs_err += o.configs_err;
-        self.resets_ok += o.resets_ok;
-        self.resets_err += o.resets_err;
-        self.steps_ok += o.steps_ok;
-        self.steps_err += o.steps_err;
-        self.budget += o.budget;
-        self.breaks += o.breaks;
-        self.states_decoded += o.states_decoded;
-        self.states_refused += o.states_refused;
-        self.states_restored += o.states_restored;
+counters!(
+    inputs,
+    configs_ok,
+    configs_err,
+    resets_ok,
+    resets_err,
+    steps_ok,
+    steps_err,
+    budget,
+    breaks,
+    states_decoded,
+    states_refused,
+    states_restored,
+);
+
+impl Reach {
+    /// The reach of one input before it has got anywhere.
+    fn input() -> Self {
+        Reach {
+            inputs: 1,
+            ..Default::default()
+        }
     }
 }
 
@@ -148,6 +156,15 @@ fn ranged(b: &mut Bytes, lo: f64, hi: f64, dflt: f64) -> Option<f64> {
     })
 }
 
+/// A per-wingbeat budget in [0, max]: sometimes 0 (refused) or tiny (soon overrun).
+fn budget(b: &mut Bytes, max: u64) -> u64 {
+    match b.u8() % 8 {
+        0 => 0,
+        1 => 1 + u64::from(b.u8() % 8),
+        _ => 1 + b.u64() % max,
+    }
+}
+
 fn float(v: f64) -> toml::Value {
     toml::Value::Float(v)
 }
@@ -203,24 +220,12 @@ pub fn overrides(b: &mut Bytes, task: &str) -> toml::Table {
     if let Some(v) = ranged(b, 0.0, 1.0, 1e-4) {
         t.insert("solver.capture_speed".into(), float(v));
     }
-    let steps = match b.u8() % 8 {
-        0 => 0,
-        1 => 1 + u64::from(b.u8() % 8),
-        _ => 1 + b.u64() % MAX_STEPS,
-    };
-    t.insert(
-        "solver.max_steps_per_beat".into(),
-        toml::Value::Integer(steps as i64),
-    );
-    let events = match b.u8() % 8 {
-        0 => 0,
-        1 => 1 + u64::from(b.u8() % 8),
-        _ => 1 + b.u64() % MAX_EVENTS,
-    };
-    t.insert(
-        "solver.max_events_per_beat".into(),
-        toml::Value::Integer(events as i64),
-    );
+    for (key, max) in [
+        ("solver.max_steps_per_beat", MAX_STEPS),
+        ("solver.max_events_per_beat", MAX_EVENTS),
+    ] {
+        t.insert(key.into(), toml::Value::Integer(budget(b, max) as i64));
+    }
     // Action limits.
     for (key, hi, dflt) in [
         ("q_max", 100.0, 4.0),
@@ -399,16 +404,51 @@ fn task_of(b: &mut Bytes) -> &'static str {
     TASKS[usize::from(b.u8()) % TASKS.len()].name
 }
 
+/// The built-in `task` with a short `horizon` and the work caps `caps` (solver key, cap).
+fn short_task(task: &str, horizon: i64, caps: &[(&str, u64)]) -> TaskConfig {
+    let mut over = toml::Table::new();
+    over.insert("horizon".into(), toml::Value::Integer(horizon));
+    for &(key, cap) in caps {
+        over.insert(key.into(), toml::Value::Integer(cap as i64));
+    }
+    TaskConfig::builtin(task, &over).expect("a valid config")
+}
+
+/// Steps `env` with `a`, counting the outcome in `reach`: an accepted step must satisfy
+/// [`check_step`] (a failure is reported with `context`), a refused one must change nothing.
+/// Returns the accepted step's result.
+fn checked_step(
+    env: &mut Env<AnyTask>,
+    a: [f64; 2],
+    reach: &mut Reach,
+    context: std::fmt::Arguments,
+) -> Option<StepResult> {
+    let before = *env.state();
+    let snap = env.snapshot();
+    match env.step(a) {
+        Ok(r) => {
+            reach.steps_ok += 1;
+            reach.budget += u64::from(r.info.budget_exceeded);
+            if let Err(why) = check_step(env, &before, a, &r) {
+                panic!("{why}\n  {context}");
+            }
+            Some(r)
+        }
+        Err(_) => {
+            reach.steps_err += 1;
+            assert_eq!(env.snapshot(), snap, "a refused step changed the env");
+            None
+        }
+    }
+}
+
 /// Arbitrary parameters (every physical one, the solver keys, action limits, short horizons),
 /// start states and action sequences: configs are accepted or refused with an error, resets
 /// and steps never panic, every step satisfies [`check_step`], a refused action or reset
 /// changes nothing, and the state bytes of any reached state restore into a fresh env that then
 /// steps bit-identically.
 pub fn step_actions(data: &[u8]) -> Reach {
-    let mut reach = Reach {
-        inputs: 1,
-        ..Default::default()
-    };
+    let mut reach = Reach::input();
     let mut b = Bytes::new(data);
     let task = task_of(&mut b);
     let over = overrides(&mut b, task);
@@ -454,10 +494,9 @@ pub fn step_actions(data: &[u8]) -> Reach {
             break;
         }
         let a = action(&mut b);
-        let before = *env.state();
-        let snap = env.snapshot();
         if k == replay_at {
             // The state bytes round-trip: a fresh env restored from them steps identically.
+            let snap = env.snapshot();
             let bytes = snap.to_bytes();
             assert_eq!(bytes.len(), STATE_LEN);
             let decoded = EnvSnapshot::from_bytes(&bytes).expect("own state bytes decode");
@@ -477,22 +516,11 @@ pub fn step_actions(data: &[u8]) -> Reach {
                 Err(e) => panic!("the env's own state is refused: {e}\n  {snap:?}\n  {over:?}"),
             }
         }
-        match env.step(a) {
-            Ok(r) => {
-                reach.steps_ok += 1;
-                reach.budget += u64::from(r.info.budget_exceeded);
-                reach.breaks += u64::from(r.info.breaks);
-                if let Err(why) = check_step(&env, &before, a, &r) {
-                    panic!("{why}\n  config {over:?}");
-                }
-                if r.terminated || r.truncated {
-                    assert_eq!(env.phase(), Phase::Ended);
-                    running = false;
-                }
-            }
-            Err(_) => {
-                reach.steps_err += 1;
-                assert_eq!(env.snapshot(), snap, "a refused step changed the env");
+        if let Some(r) = checked_step(&mut env, a, &mut reach, format_args!("config {over:?}")) {
+            reach.breaks += u64::from(r.info.breaks);
+            if r.terminated || r.truncated {
+                assert_eq!(env.phase(), Phase::Ended);
+                running = false;
             }
         }
     }
@@ -520,27 +548,15 @@ const SPECIALS: [f64; 12] = [
 /// with an error that leaves the env as it was, never panic; a restored state steps like any
 /// other ([`check_step`]).
 pub fn state_bytes(data: &[u8]) -> Reach {
-    let mut reach = Reach {
-        inputs: 1,
-        ..Default::default()
-    };
+    let mut reach = Reach::input();
     let mut b = Bytes::new(data);
     let task = task_of(&mut b);
-    let mut over = toml::Table::new();
-    over.insert(
-        "horizon".into(),
-        toml::Value::Integer(1 + i64::from(b.u8() % 30)),
-    );
-    over.insert(
-        "max_steps_per_beat".into(),
-        toml::Value::Integer(MAX_STEPS as i64),
-    );
-    over.insert(
-        "max_events_per_beat".into(),
-        toml::Value::Integer(MAX_EVENTS as i64),
-    );
-    let cfg = TaskConfig::builtin(task, &over).expect("a valid config");
-    let mut env = Env::new(cfg).expect("a valid env");
+    let horizon = 1 + i64::from(b.u8() % 30);
+    let caps = [
+        ("max_steps_per_beat", MAX_STEPS),
+        ("max_events_per_beat", MAX_EVENTS),
+    ];
+    let mut env = Env::new(short_task(task, horizon, &caps)).expect("a valid env");
     // A real state to start from: before any reset, or some wingbeats into an episode.
     if !b.u8().is_multiple_of(8) {
         env.reset(Some(b.u64()), &StartState::default())
@@ -603,23 +619,11 @@ pub fn state_bytes(data: &[u8]) -> Reach {
     reach.states_restored += 1;
     for _ in 0..4 {
         let a = action(&mut b);
-        let st = *env.state();
-        let snap = env.snapshot();
-        match env.step(a) {
-            Ok(r) => {
-                reach.steps_ok += 1;
-                reach.budget += u64::from(r.info.budget_exceeded);
-                if let Err(why) = check_step(&env, &st, a, &r) {
-                    panic!("{why}\n  restored from {bytes:?}");
-                }
-                if r.terminated || r.truncated {
-                    break;
-                }
-            }
-            Err(_) => {
-                reach.steps_err += 1;
-                assert_eq!(env.snapshot(), snap, "a refused step changed the env");
-            }
+        let context = format_args!("restored from {bytes:?}");
+        if checked_step(&mut env, a, &mut reach, context)
+            .is_some_and(|r| r.terminated || r.truncated)
+        {
+            break;
         }
     }
     reach
@@ -630,10 +634,7 @@ pub fn state_bytes(data: &[u8]) -> Reach {
 /// the wrong number of action values or a NaN): a refused call changes no env, the records
 /// are finite, and the same calls on one thread give the same records bit for bit.
 pub fn batch_sizes(data: &[u8]) -> Reach {
-    let mut reach = Reach {
-        inputs: 1,
-        ..Default::default()
-    };
+    let mut reach = Reach::input();
     let mut b = Bytes::new(data);
     let task = task_of(&mut b);
     let n = usize::from(b.u8() % 9);
@@ -646,16 +647,8 @@ pub fn batch_sizes(data: &[u8]) -> Reach {
         AutoReset::SameStep,
         AutoReset::Disabled,
     ][usize::from(b.u8()) % 3];
-    let mut over = toml::Table::new();
-    over.insert(
-        "horizon".into(),
-        toml::Value::Integer(1 + i64::from(b.u8() % 12)),
-    );
-    over.insert(
-        "max_steps_per_beat".into(),
-        toml::Value::Integer(MAX_STEPS as i64),
-    );
-    let cfg = TaskConfig::builtin(task, &over).expect("a valid config");
+    let horizon = 1 + i64::from(b.u8() % 12);
+    let cfg = short_task(task, horizon, &[("max_steps_per_beat", MAX_STEPS)]);
     let (mut batch, mut one) = match (
         BatchEnv::new(cfg.clone(), n, threads, mode),
         BatchEnv::new(cfg, n, Some(1), mode),
@@ -735,10 +728,7 @@ pub fn batch_sizes(data: &[u8]) -> Reach {
 /// Arbitrary text as a task file, and as the value of an override: parsing never panics, and a
 /// config that parses writes itself out as a file that parses back to the same config.
 pub fn config_parse(data: &[u8]) -> Reach {
-    let mut reach = Reach {
-        inputs: 1,
-        ..Default::default()
-    };
+    let mut reach = Reach::input();
     let Ok(text) = std::str::from_utf8(data) else {
         return reach;
     };

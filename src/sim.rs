@@ -2,14 +2,13 @@
 //! every meniscus break and re-attachment, and optionally a finely sampled trajectory.
 
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
 
 use crate::error::{ConfigError, SimError};
 use crate::integrate::dopri5::Step;
 use crate::integrate::{advance, Observer, SimState, SolverOptions, Stats};
 use crate::model::contact::{Mode, Transition};
 use crate::model::forces::Model;
-use crate::model::params::Params;
+use crate::model::params::{default_from_toml, Params};
 use crate::model::state::{Wing, WORK, X, XDOT, Y, YDOT};
 use crate::pool::{Cancel, Pool};
 
@@ -41,16 +40,11 @@ pub struct SimDefaults {
     pub dense_per_beat: u32,
 }
 
-const SIMULATE_TOML: &str = include_str!("../envs/simulate.toml");
-
-impl Default for SimDefaults {
-    fn default() -> Self {
-        static DEFAULT: OnceLock<SimDefaults> = OnceLock::new();
-        *DEFAULT.get_or_init(|| {
-            toml::from_str(SIMULATE_TOML).expect("envs/simulate.toml holds every open-loop default")
-        })
-    }
-}
+default_from_toml!(
+    SimDefaults,
+    include_str!("../envs/simulate.toml"),
+    "envs/simulate.toml holds every open-loop default"
+);
 
 /// Keys of [`SimSetup::from_overrides`] that are not physical parameters.
 const SETUP_KEYS: [&str; 2] = ["phi", "rtol"];
@@ -109,9 +103,10 @@ impl SimSetup {
     }
 }
 
-/// A finely sampled trajectory (for plotting).
+/// The state sampled at times `t`: at every wingbeat start ([`SimResult`]) or finely
+/// ([`Dense`], for plotting).
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Dense {
+pub struct Samples {
     pub t: Vec<f64>,
     pub x: Vec<f64>,
     pub xdot: Vec<f64>,
@@ -120,21 +115,51 @@ pub struct Dense {
     pub attached: Vec<bool>,
 }
 
+impl Samples {
+    /// Room for `n` samples, or [`SimError::TooLarge`].
+    fn with_capacity(n: usize) -> Result<Self, SimError> {
+        Ok(Samples {
+            t: with_capacity(n)?,
+            x: with_capacity(n)?,
+            xdot: with_capacity(n)?,
+            y: with_capacity(n)?,
+            ydot: with_capacity(n)?,
+            attached: with_capacity(n)?,
+        })
+    }
+
+    fn push(&mut self, t: f64, u: &[f64], ydot: f64, attached: bool) {
+        self.t.push(t);
+        self.x.push(u[X]);
+        self.xdot.push(u[XDOT]);
+        self.y.push(u[Y]);
+        self.ydot.push(ydot);
+        self.attached.push(attached);
+    }
+}
+
+/// A finely sampled trajectory (for plotting).
+pub type Dense = Samples;
+
 /// The result of [`simulate`]: per-wingbeat states (length n + 1) and event times.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SimResult {
-    pub t: Vec<f64>,
-    pub x: Vec<f64>,
-    pub xdot: Vec<f64>,
-    pub y: Vec<f64>,
-    pub ydot: Vec<f64>,
-    pub attached: Vec<bool>,
+    /// The state at each wingbeat start (also reachable as `res.t`, `res.y`, …: see `Deref`).
+    pub beats: Samples,
     /// Mechanical work done by the wing force on the body up to each wingbeat start (J).
     pub wing_work: Vec<f64>,
     pub takeoff_times: Vec<f64>,
     pub reattach_times: Vec<f64>,
     pub dense: Option<Dense>,
     pub stats: Stats,
+}
+
+/// `res.y[k]` reads the per-wingbeat samples, as when they were `SimResult`'s own fields.
+impl std::ops::Deref for SimResult {
+    type Target = Samples;
+    fn deref(&self) -> &Samples {
+        &self.beats
+    }
 }
 
 struct Recorder<'a> {
@@ -170,16 +195,12 @@ impl Observer for Recorder<'_> {
             }
             let th = ((ts - step.t0) / step.h).clamp(0.0, 1.0);
             let u = step.dense(th);
-            d.t.push(ts);
-            d.x.push(u[X]);
-            d.xdot.push(u[XDOT]);
-            d.y.push(u[Y]);
-            d.ydot.push(if matches!(mode, Mode::Sliding(_)) {
+            let ydot = if matches!(mode, Mode::Sliding(_)) {
                 0.0
             } else {
                 u[YDOT]
-            });
-            d.attached.push(mode.attached());
+            };
+            d.push(ts, &u, ydot, mode.attached());
             self.next += 1;
         }
     }
@@ -296,36 +317,18 @@ pub fn simulate_until(
     let mut st = SimState::new(&m, &first, 0.0, xy, true)?;
 
     let mut res = SimResult {
-        t: with_capacity(n + 1)?,
-        x: with_capacity(n + 1)?,
-        xdot: with_capacity(n + 1)?,
-        y: with_capacity(n + 1)?,
-        ydot: with_capacity(n + 1)?,
-        attached: with_capacity(n + 1)?,
+        beats: Samples::with_capacity(n + 1)?,
         wing_work: with_capacity(n + 1)?,
         ..Default::default()
     };
-    let samples = n * setup.dense_per_beat as usize + 1;
     let mut dense = if setup.dense_per_beat > 0 {
-        Some(Dense {
-            t: with_capacity(samples)?,
-            x: with_capacity(samples)?,
-            xdot: with_capacity(samples)?,
-            y: with_capacity(samples)?,
-            ydot: with_capacity(samples)?,
-            attached: with_capacity(samples)?,
-        })
+        Some(Dense::with_capacity(n * setup.dense_per_beat as usize + 1)?)
     } else {
         None
     };
     let dt = m.period() / setup.dense_per_beat.max(1) as f64;
     let push = |res: &mut SimResult, st: &SimState| {
-        res.t.push(st.t);
-        res.x.push(st.u[X]);
-        res.xdot.push(st.u[XDOT]);
-        res.y.push(st.u[Y]);
-        res.ydot.push(st.u[YDOT]);
-        res.attached.push(st.attached());
+        res.beats.push(st.t, &st.u, st.u[YDOT], st.attached());
         res.wing_work.push(st.u[WORK]);
     };
     push(&mut res, &st);

@@ -26,6 +26,27 @@ fn single(task: &str, horizon: i64) -> Env<AnyTask> {
     Env::new(cfg(task, horizon)).unwrap()
 }
 
+/// The single env that env `i` of a batch reset with `SEED` must equal: reset with `SEED + i`.
+fn twin(task: &str, horizon: i64, i: usize) -> Env<AnyTask> {
+    let mut e = single(task, horizon);
+    e.reset(Some(SEED + i as u64), &StartState::default())
+        .unwrap();
+    e
+}
+
+/// A batch reset with `SEED` and its `n` twins ([`twin`]), to step side by side.
+fn batch_and_twins(
+    task: &str,
+    horizon: i64,
+    n: usize,
+    threads: usize,
+    mode: AutoReset,
+) -> (BatchEnv<AnyTask>, Vec<Env<AnyTask>>) {
+    let mut b = batch(task, horizon, n, threads, mode);
+    b.reset(Some(SEED), None).unwrap();
+    (b, (0..n).map(|i| twin(task, horizon, i)).collect())
+}
+
 /// `steps` rows of `n` random actions (a little outside [-1, 1]², exercising the clip) from a
 /// fixed ChaCha8 stream; row k is the flat (n × 2) action array of step k.
 fn action_stream(n: usize, steps: usize) -> Vec<Vec<f64>> {
@@ -90,6 +111,20 @@ fn run(b: &mut BatchEnv<AnyTask>, seed: u64, actions: &[Vec<f64>]) -> (Vec<Vec<S
     (out, snaps_fp(b))
 }
 
+/// Envs in the batches of [`for_each_case`].
+const N: usize = 7;
+
+/// `check(task, horizon, mode, actions)` for both tasks, with horizons that the action stream
+/// (of `N` envs) crosses several times, in both auto-reset modes.
+fn for_each_case(mut check: impl FnMut(&str, i64, AutoReset, &[Vec<f64>])) {
+    let actions = action_stream(N, STEPS);
+    for (task, horizon) in [("takeoff", 30), ("skim", 40)] {
+        for mode in [AutoReset::NextStep, AutoReset::SameStep] {
+            check(task, horizon, mode, &actions);
+        }
+    }
+}
+
 fn count_ends(trace: &[Vec<String>]) -> usize {
     trace
         .iter()
@@ -100,111 +135,94 @@ fn count_ends(trace: &[Vec<String>]) -> usize {
 
 #[test]
 fn thread_count_does_not_change_a_bit() {
-    let n = 7;
-    let actions = action_stream(n, STEPS);
-    for (task, horizon) in [("takeoff", 30), ("skim", 40)] {
-        for mode in [AutoReset::NextStep, AutoReset::SameStep] {
-            let mut b1 = batch(task, horizon, n, 1, mode);
-            let reference = run(&mut b1, SEED, &actions);
-            assert!(
-                count_ends(&reference.0) >= n,
-                "{task} {mode:?}: the stream should cross episode boundaries"
-            );
-            for threads in [2, 3] {
-                let mut b = batch(task, horizon, n, threads, mode);
-                assert_eq!(b.threads(), threads);
-                let got = run(&mut b, SEED, &actions);
-                assert_eq!(got, reference, "{task} {mode:?}: threads={threads} differs");
-            }
+    for_each_case(|task, horizon, mode, actions| {
+        let mut b1 = batch(task, horizon, N, 1, mode);
+        let reference = run(&mut b1, SEED, actions);
+        assert!(
+            count_ends(&reference.0) >= N,
+            "{task} {mode:?}: the stream should cross episode boundaries"
+        );
+        for threads in [2, 3] {
+            let mut b = batch(task, horizon, N, threads, mode);
+            assert_eq!(b.threads(), threads);
+            let got = run(&mut b, SEED, actions);
+            assert_eq!(got, reference, "{task} {mode:?}: threads={threads} differs");
         }
-    }
+    });
 }
 
 #[test]
 fn env_i_of_a_batch_is_a_single_env_seeded_s_plus_i() {
-    let n = 7;
-    let actions = action_stream(n, STEPS);
-    for (task, horizon) in [("takeoff", 30), ("skim", 40)] {
-        for mode in [AutoReset::NextStep, AutoReset::SameStep] {
-            let mut big = batch(task, horizon, n, 3, mode);
-            let (trace, _) = run(&mut big, SEED, &actions);
-            for i in 0..n {
-                // A batch of one seeded s + i, fed row i.
-                let rows: Vec<Vec<f64>> = actions
-                    .iter()
-                    .map(|a| a[2 * i..2 * i + 2].to_vec())
-                    .collect();
-                let mut one = batch(task, horizon, 1, 1, mode);
-                let (t1, _) = run(&mut one, SEED + i as u64, &rows);
-                let col: Vec<&String> = trace.iter().map(|r| &r[i]).collect();
-                let col1: Vec<&String> = t1.iter().map(|r| &r[0]).collect();
-                assert_eq!(col, col1, "{task} {mode:?}: env {i} of 7 != batch of 1");
-                assert_eq!(
-                    format!("{:?}", big.envs()[i].snapshot()),
-                    format!("{:?}", one.envs()[0].snapshot())
-                );
+    for_each_case(|task, horizon, mode, actions| {
+        let mut big = batch(task, horizon, N, 3, mode);
+        let (trace, _) = run(&mut big, SEED, actions);
+        for i in 0..N {
+            // A batch of one seeded s + i, fed row i.
+            let rows: Vec<Vec<f64>> = actions
+                .iter()
+                .map(|a| a[2 * i..2 * i + 2].to_vec())
+                .collect();
+            let mut one = batch(task, horizon, 1, 1, mode);
+            let (t1, _) = run(&mut one, SEED + i as u64, &rows);
+            let col: Vec<&String> = trace.iter().map(|r| &r[i]).collect();
+            let col1: Vec<&String> = t1.iter().map(|r| &r[0]).collect();
+            assert_eq!(col, col1, "{task} {mode:?}: env {i} of 7 != batch of 1");
+            assert_eq!(
+                format!("{:?}", big.envs()[i].snapshot()),
+                format!("{:?}", one.envs()[0].snapshot())
+            );
 
-                // A bare Env seeded s + i, auto-reset by hand.
-                let mut e = single(task, horizon);
-                let o = e
-                    .reset(Some(SEED + i as u64), &StartState::default())
-                    .unwrap();
-                assert!(
-                    trace[0][i].starts_with(&format!("obs={:?} ", bits(&o))),
-                    "{task} env {i}: reset obs differs"
-                );
-                let mut ended = false;
-                for (k, a) in rows.iter().enumerate() {
-                    let want = &trace[k + 1][i];
-                    if ended && mode == AutoReset::NextStep {
-                        let o = e.reset(None, &StartState::default()).unwrap();
-                        assert!(want.contains("reset=true"), "{task} step {k}: {want}");
-                        assert!(
-                            want.starts_with(&format!("obs={:?} ", bits(&o))),
-                            "{task} env {i} step {k}: NextStep reset obs differs"
-                        );
-                        ended = false;
-                        continue;
-                    }
-                    let r = e.step([a[0], a[1]]).unwrap();
-                    let done = r.terminated || r.truncated;
-                    if mode == AutoReset::SameStep && done {
-                        let o = e.reset(None, &StartState::default()).unwrap();
-                        let rec = Record {
-                            obs: o,
-                            reward: r.reward,
-                            terminated: r.terminated,
-                            truncated: r.truncated,
-                            reset: true,
-                            final_obs: r.obs,
-                            info: e.reset_info(),
-                            final_info: r.info,
-                        };
-                        assert_eq!(want, &fp(&rec), "{task} env {i} step {k} (same-step)");
-                    } else {
-                        assert_eq!(want, &fp_step(&r), "{task} env {i} step {k}");
-                        ended = done;
-                    }
+            // A bare Env seeded s + i, auto-reset by hand.
+            let mut e = single(task, horizon);
+            let o = e
+                .reset(Some(SEED + i as u64), &StartState::default())
+                .unwrap();
+            assert!(
+                trace[0][i].starts_with(&format!("obs={:?} ", bits(&o))),
+                "{task} env {i}: reset obs differs"
+            );
+            let mut ended = false;
+            for (k, a) in rows.iter().enumerate() {
+                let want = &trace[k + 1][i];
+                if ended && mode == AutoReset::NextStep {
+                    let o = e.reset(None, &StartState::default()).unwrap();
+                    assert!(want.contains("reset=true"), "{task} step {k}: {want}");
+                    assert!(
+                        want.starts_with(&format!("obs={:?} ", bits(&o))),
+                        "{task} env {i} step {k}: NextStep reset obs differs"
+                    );
+                    ended = false;
+                    continue;
+                }
+                let r = e.step([a[0], a[1]]).unwrap();
+                let done = r.terminated || r.truncated;
+                if mode == AutoReset::SameStep && done {
+                    let o = e.reset(None, &StartState::default()).unwrap();
+                    let rec = Record {
+                        obs: o,
+                        reward: r.reward,
+                        terminated: r.terminated,
+                        truncated: r.truncated,
+                        reset: true,
+                        final_obs: r.obs,
+                        info: e.reset_info(),
+                        final_info: r.info,
+                    };
+                    assert_eq!(want, &fp(&rec), "{task} env {i} step {k} (same-step)");
+                } else {
+                    assert_eq!(want, &fp_step(&r), "{task} env {i} step {k}");
+                    ended = done;
                 }
             }
         }
-    }
+    });
 }
 
 #[test]
 fn next_step_reset_after_done() {
     let (task, horizon) = ("takeoff", 6);
     let n = 3;
-    let mut b = batch(task, horizon, n, 2, AutoReset::NextStep);
-    b.reset(Some(SEED), None).unwrap();
-    let mut twins: Vec<Env<AnyTask>> = (0..n)
-        .map(|i| {
-            let mut e = single(task, horizon);
-            e.reset(Some(SEED + i as u64), &StartState::default())
-                .unwrap();
-            e
-        })
-        .collect();
+    let (mut b, mut twins) = batch_and_twins(task, horizon, n, 2, AutoReset::NextStep);
     let act = vec![0.3; 2 * n];
     for k in 0..horizon as usize {
         b.step(&act).unwrap();
@@ -255,16 +273,7 @@ fn next_step_reset_after_done() {
 fn same_step_reset_reports_final_obs() {
     let (task, horizon) = ("takeoff", 5);
     let n = 4;
-    let mut b = batch(task, horizon, n, 3, AutoReset::SameStep);
-    b.reset(Some(SEED), None).unwrap();
-    let mut twins: Vec<Env<AnyTask>> = (0..n)
-        .map(|i| {
-            let mut e = single(task, horizon);
-            e.reset(Some(SEED + i as u64), &StartState::default())
-                .unwrap();
-            e
-        })
-        .collect();
+    let (mut b, mut twins) = batch_and_twins(task, horizon, n, 3, AutoReset::SameStep);
     let act = [-0.2, 0.4];
     let flat: Vec<f64> = (0..n).flat_map(|_| act).collect();
     for episode in 0..2 {
@@ -422,9 +431,7 @@ fn reset_seeds_starts_and_bad_sizes() {
     assert!(!b.is_empty());
     b.reset(Some(SEED), None).unwrap();
     for (i, env) in b.envs().iter().enumerate() {
-        let mut e = single("takeoff", 10);
-        e.reset(Some(SEED + i as u64), &StartState::default())
-            .unwrap();
+        let e = twin("takeoff", 10, i);
         assert_eq!(
             format!("{:?}", env.snapshot()),
             format!("{:?}", e.snapshot())

@@ -49,11 +49,24 @@ fn assert_mentions(err: &ConfigError, needles: &[&str]) {
     }
 }
 
+/// The built-in `task` with the overrides `pairs`, which must be accepted.
 #[track_caller]
-fn builtin_err(task: &str, pairs: &[(&str, toml::Value)]) -> ConfigError {
+fn builtin(task: &str, pairs: &[(&str, toml::Value)]) -> TaskConfig {
+    match TaskConfig::builtin(task, &over(pairs)) {
+        Ok(cfg) => cfg,
+        Err(e) => panic!("{task} {pairs:?} was refused: {e}"),
+    }
+}
+
+/// The error of the built-in `task` with the overrides `pairs`, asserting it mentions `needles`.
+#[track_caller]
+fn builtin_err(task: &str, pairs: &[(&str, toml::Value)], needles: &[&str]) -> ConfigError {
     match TaskConfig::builtin(task, &over(pairs)) {
         Ok(cfg) => panic!("{task} {pairs:?} was accepted: {cfg:?}"),
-        Err(e) => e,
+        Err(e) => {
+            assert_mentions(&e, needles);
+            e
+        }
     }
 }
 
@@ -63,24 +76,28 @@ fn builtin_err(task: &str, pairs: &[(&str, toml::Value)]) -> ConfigError {
 #[test]
 fn default_params_are_the_beetle_toml_values() {
     let p = Params::default();
-    assert_eq!(p.mass, 2.2e-6);
-    assert_eq!(p.gravity, 9.81);
-    assert_eq!(p.sigma, 0.072);
-    assert_eq!(p.r_claw, 57e-6);
-    assert_eq!(p.capillary_length, 2.709e-3);
-    assert_eq!(p.c_min, 0.23);
-    assert_eq!(p.rho_water, 1000.0);
-    assert_eq!(p.rho_air, 1.2);
-    assert_eq!(p.cd_body, 1.5);
-    assert_eq!(p.body_a, 6e-3);
-    assert_eq!(p.body_b, 4e-3);
-    assert_eq!(p.cd_leg, 3.0);
-    assert_eq!(p.n_legs, 4);
-    assert_eq!(p.frequency, 116.0);
-    assert_eq!(p.r, 0.15);
-    assert_eq!(p.wingtip_speed, 2.7);
-    assert_eq!(p.meniscus, Meniscus::Literal);
-    assert!(!p.wetted);
+    // A literal with every field (no `..`), so a new parameter must be pinned here too.
+    let paper = Params {
+        mass: 2.2e-6,
+        gravity: 9.81,
+        sigma: 0.072,
+        r_claw: 57e-6,
+        capillary_length: 2.709e-3,
+        c_min: 0.23,
+        rho_water: 1000.0,
+        rho_air: 1.2,
+        cd_body: 1.5,
+        body_a: 6e-3,
+        body_b: 4e-3,
+        cd_leg: 3.0,
+        n_legs: 4,
+        frequency: 116.0,
+        r: 0.15,
+        wingtip_speed: 2.7,
+        meniscus: Meniscus::Literal,
+        wetted: false,
+    };
+    assert_eq!(p, paper);
     p.validate().unwrap();
 
     // And the file itself, parsed independently, gives the same struct.
@@ -238,96 +255,96 @@ fn builtin_configs_parse_and_match_their_files() {
 
 #[test]
 fn bare_and_dotted_overrides() {
-    let cfg = TaskConfig::builtin(
-        "takeoff",
-        &over(&[
-            ("n_legs", 2.into()),
-            ("rtol", 1e-9.into()),
-            ("q_max", 3.0.into()),
-            ("horizon", 50.into()),
-        ]),
-    )
-    .unwrap();
-    assert_eq!(cfg.physics.n_legs, 2);
-    assert_eq!(cfg.solver.rtol, 1e-9);
-    assert_eq!(cfg.action.q_max, 3.0);
-    assert_eq!(takeoff(cfg.clone()).horizon, 50);
-    // Untouched keys keep their values.
-    assert_eq!(cfg.physics.mass, 2.2e-6);
-    assert_eq!(cfg.action.q_min, 0.0);
-
-    let cfg = TaskConfig::builtin(
+    // The same keys, bare and as `section.key`, land in the same place.
+    for (task, [n_legs, rtol, q_max, horizon]) in [
+        ("takeoff", ["n_legs", "rtol", "q_max", "horizon"]),
+        (
+            "skim",
+            [
+                "physics.n_legs",
+                "solver.rtol",
+                "action.q_max",
+                "skim.horizon",
+            ],
+        ),
+    ] {
+        let cfg = builtin(
+            task,
+            &[
+                (n_legs, 2.into()),
+                (rtol, 1e-9.into()),
+                (q_max, 2.5.into()),
+                (horizon, 50.into()),
+            ],
+        );
+        assert_eq!(cfg.physics.n_legs, 2, "{task}");
+        assert_eq!(cfg.solver.rtol, 1e-9, "{task}");
+        assert_eq!(cfg.action.q_max, 2.5, "{task}");
+        assert_eq!(cfg.task.horizon(), 50, "{task}");
+        // Untouched keys keep their values.
+        assert_eq!(cfg.physics.mass, 2.2e-6);
+        assert_eq!(cfg.action.q_min, 0.0);
+    }
+    let cfg = builtin(
         "skim",
-        &over(&[
-            ("physics.n_legs", 2.into()),
-            ("solver.rtol", 1e-7.into()),
-            ("action.q_max", 2.5.into()),
-            ("skim.horizon", 10.into()),
+        &[
             ("physics.meniscus", "symmetric".into()),
             ("wetted", true.into()),
-        ]),
-    )
-    .unwrap();
-    assert_eq!(cfg.physics.n_legs, 2);
-    assert_eq!(cfg.solver.rtol, 1e-7);
-    assert_eq!(cfg.action.q_max, 2.5);
-    assert_eq!(skim(cfg.clone()).horizon, 10);
+        ],
+    );
     assert_eq!(cfg.physics.meniscus, Meniscus::Symmetric);
     assert!(cfg.physics.wetted);
 
     // Bare `horizon` goes to whichever task section the file has.
-    let cfg = TaskConfig::builtin("skim", &over(&[("horizon", 7.into())])).unwrap();
+    let cfg = builtin("skim", &[("horizon", 7.into())]);
     assert_eq!(skim(cfg).horizon, 7);
     // Arrays (start ranges) can be overridden too.
-    let cfg = TaskConfig::builtin(
+    let cfg = builtin(
         "takeoff",
-        &over(&[("start_y", toml::Value::Array(vec![0.1.into(), 0.1.into()]))]),
-    )
-    .unwrap();
+        &[("start_y", toml::Value::Array(vec![0.1.into(), 0.1.into()]))],
+    );
     assert_eq!(takeoff(cfg).start_y, [0.1, 0.1]);
 }
 
 #[test]
 fn unknown_override_keys_are_named() {
     for task in ["takeoff", "skim"] {
-        let e = builtin_err(task, &[("wingspan", 1.into())]);
+        let e = builtin_err(task, &[("wingspan", 1.into())], &["wingspan"]);
         assert!(matches!(e, ConfigError::Unknown { .. }), "{e:?}");
-        assert_mentions(&e, &["wingspan"]);
-        let e = builtin_err(task, &[("physics.wingspan", 1.into())]);
+        let e = builtin_err(
+            task,
+            &[("physics.wingspan", 1.into())],
+            &["physics.wingspan"],
+        );
         assert!(matches!(e, ConfigError::Unknown { .. }), "{e:?}");
-        assert_mentions(&e, &["physics.wingspan"]);
-        let e = builtin_err(task, &[("solver.tolerance", 1e-6.into())]);
-        assert_mentions(&e, &["solver.tolerance"]);
+        builtin_err(
+            task,
+            &[("solver.tolerance", 1e-6.into())],
+            &["solver.tolerance"],
+        );
         // A section that does not exist.
-        let e = builtin_err(task, &[("wings.count", 4.into())]);
-        assert_mentions(&e, &["wings"]);
+        builtin_err(task, &[("wings.count", 4.into())], &["wings"]);
     }
     // The other task's section.
-    let e = builtin_err("takeoff", &[("skim.horizon", 10.into())]);
-    assert_mentions(&e, &["skim"]);
-    let e = builtin_err("skim", &[("success_beats", 10.into())]);
-    assert_mentions(&e, &["success_beats"]);
+    builtin_err("takeoff", &[("skim.horizon", 10.into())], &["skim"]);
+    builtin_err("skim", &[("success_beats", 10.into())], &["success_beats"]);
 }
 
 #[test]
 fn wrong_types_are_rejected_naming_the_key() {
-    let e = builtin_err("takeoff", &[("n_legs", "four".into())]);
+    let e = builtin_err("takeoff", &[("n_legs", "four".into())], &["n_legs"]);
     assert!(matches!(e, ConfigError::Parse(_)), "{e:?}");
-    assert_mentions(&e, &["n_legs"]);
-    let e = builtin_err("takeoff", &[("n_legs", 3.5.into())]);
-    assert_mentions(&e, &["n_legs"]);
-    let e = builtin_err("skim", &[("horizon", 2.5.into())]);
-    assert_mentions(&e, &["horizon"]);
-    let e = builtin_err("skim", &[("horizon", (-1).into())]);
-    assert_mentions(&e, &["horizon"]);
-    let e = builtin_err("takeoff", &[("rtol", "1e-6".into())]);
-    assert_mentions(&e, &["rtol"]);
-    let e = builtin_err("takeoff", &[("meniscus", "curved".into())]);
-    assert_mentions(&e, &["meniscus", "curved"]);
-    let e = builtin_err("takeoff", &[("wetted", 1.into())]);
-    assert_mentions(&e, &["wetted"]);
-    let e = builtin_err("takeoff", &[("start_y", 0.1.into())]);
-    assert_mentions(&e, &["start_y"]);
+    builtin_err("takeoff", &[("n_legs", 3.5.into())], &["n_legs"]);
+    builtin_err("skim", &[("horizon", 2.5.into())], &["horizon"]);
+    builtin_err("skim", &[("horizon", (-1).into())], &["horizon"]);
+    builtin_err("takeoff", &[("rtol", "1e-6".into())], &["rtol"]);
+    builtin_err(
+        "takeoff",
+        &[("meniscus", "curved".into())],
+        &["meniscus", "curved"],
+    );
+    builtin_err("takeoff", &[("wetted", 1.into())], &["wetted"]);
+    builtin_err("takeoff", &[("start_y", 0.1.into())], &["start_y"]);
 }
 
 #[test]
@@ -347,33 +364,29 @@ fn unphysical_override_values_are_rejected() {
         ("skim", ("p_min", (-1.0).into()), "-1"),
     ];
     for (task, (k, v), shown) in cases {
-        let e = builtin_err(task, &[(k, v)]);
+        let e = builtin_err(task, &[(k, v)], &[k, shown]);
         assert!(matches!(e, ConfigError::Invalid { .. }), "{k}: {e:?}");
-        assert_mentions(&e, &[k, shown]);
     }
     // A start range with a > b.
-    let e = builtin_err(
+    builtin_err(
         "takeoff",
         &[("start_y", toml::Value::Array(vec![0.5.into(), 0.1.into()]))],
+        &["start_y", "0.5", "0.1"],
     );
-    assert_mentions(&e, &["start_y", "0.5", "0.1"]);
 }
 
 #[test]
 fn q_max_below_q_min_is_rejected() {
-    let e = builtin_err("takeoff", &[("q_min", 5.0.into())]);
+    let e = builtin_err("takeoff", &[("q_min", 5.0.into())], &["q_max", "q_min"]);
     assert!(matches!(e, ConfigError::Invalid { .. }), "{e:?}");
-    assert_mentions(&e, &["q_max", "q_min"]);
-    let e = builtin_err("skim", &[("q_min", 2.0.into()), ("q_max", 1.0.into())]);
-    assert_mentions(&e, &["q_max", "1", "q_min"]);
-    let e = builtin_err("skim", &[("p_min", 3.0.into())]);
-    assert_mentions(&e, &["p_max", "p_min"]);
-    // Equal bounds are fine.
-    TaskConfig::builtin(
+    builtin_err(
         "skim",
-        &over(&[("q_min", 1.0.into()), ("q_max", 1.0.into())]),
-    )
-    .unwrap();
+        &[("q_min", 2.0.into()), ("q_max", 1.0.into())],
+        &["q_max", "1", "q_min"],
+    );
+    builtin_err("skim", &[("p_min", 3.0.into())], &["p_max", "p_min"]);
+    // Equal bounds are fine.
+    builtin("skim", &[("q_min", 1.0.into()), ("q_max", 1.0.into())]);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -481,15 +494,16 @@ fn missing_file_is_an_io_error_naming_the_path() {
 // (this failed with `Unknown` before commit 0d33024 filled [solver] from the defaults).
 #[test]
 fn solver_keys_with_defaults_can_be_overridden() {
-    let cfg = TaskConfig::builtin("takeoff", &over(&[("capture_speed", 2e-4.into())]))
-        .expect("bare capture_speed");
+    let cfg = builtin("takeoff", &[("capture_speed", 2e-4.into())]);
     assert_eq!(cfg.solver.capture_speed, 2e-4);
-    let cfg = TaskConfig::builtin("skim", &over(&[("solver.max_events_per_beat", 100.into())]))
-        .expect("solver.max_events_per_beat");
+    let cfg = builtin("skim", &[("solver.max_events_per_beat", 100.into())]);
     assert_eq!(cfg.solver.max_events_per_beat, 100);
-    let e = builtin_err("takeoff", &[("max_steps_per_beat", 0.into())]);
+    let e = builtin_err(
+        "takeoff",
+        &[("max_steps_per_beat", 0.into())],
+        &["max_steps_per_beat", "0"],
+    );
     assert!(matches!(e, ConfigError::Invalid { .. }), "{e:?}");
-    assert_mentions(&e, &["max_steps_per_beat", "0"]);
 }
 
 #[test]

@@ -52,6 +52,18 @@ fn episode(e: &mut Env<AnyTask>, n: usize) -> Vec<String> {
     out
 }
 
+/// Starts an episode (seed 0) attached at `y` H above the water line, rising at `ydot` 2πfH;
+/// the rest of the start is drawn as usual.
+fn reset_rising(e: &mut Env<AnyTask>, y: f64, ydot: f64) {
+    let (h, vs) = (e.model().h_max, e.model().ydot_scale());
+    let start = StartState {
+        y: Some(y * h),
+        ydot: Some(ydot * vs),
+        ..Default::default()
+    };
+    e.reset(Some(0), &start).unwrap();
+}
+
 fn obs_bits(o: &[f32; OBS_DIM]) -> [u32; OBS_DIM] {
     o.map(f32::to_bits)
 }
@@ -456,18 +468,8 @@ fn snapshot_restore_replays_bit_for_bit() {
 #[test]
 fn budget_exceeded_step_reports_no_events_of_the_discarded_trajectory() {
     let mut e = env_with("skim", &[("max_steps_per_beat", 10.into())]);
-    let h = e.model().h_max;
-    let vs = e.model().ydot_scale();
     // Rising fast from 0.5 H under full lift: the meniscus breaks early in the first wingbeat.
-    e.reset(
-        Some(0),
-        &StartState {
-            y: Some(0.5 * h),
-            ydot: Some(0.5 * vs),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    reset_rising(&mut e, 0.5, 0.5);
     let r = e.step([1.0, -1.0]).unwrap();
     assert!(
         r.info.budget_exceeded,
@@ -734,16 +736,8 @@ fn re_landing_inside_an_episode_resets_the_airborne_time() {
     let mut e = env("takeoff");
     let task = takeoff_section(&e);
     let m = e.model().clone();
-    let (h, vs, tp) = (m.h_max, m.ydot_scale(), m.period());
-    e.reset(
-        Some(0),
-        &StartState {
-            y: Some(0.9 * h),
-            ydot: Some(0.5 * vs),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let tp = m.period();
+    reset_rising(&mut e, 0.9, 0.5);
     // Full lift: the meniscus breaks in the first wingbeat.
     let r = e.step([1.0, -1.0]).unwrap();
     assert_eq!((r.info.breaks, r.info.reattaches), (1, 0));

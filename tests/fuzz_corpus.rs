@@ -109,6 +109,12 @@ fn run(name: &str, target: fn(&[u8]) -> Reach, inputs: &[Vec<u8>]) -> Reach {
     total
 }
 
+/// Asserts that a corpus reached at least `min` of `what` (a count of [`Reach`]).
+#[track_caller]
+fn at_least(count: u64, min: u64, what: &str) {
+    assert!(count >= min, "only {count} {what}");
+}
+
 /// Task files that are the built-in ones with a few `key = value` lines given another value
 /// (numbers at and past the ranges' ends, other types), dropped, or doubled: mostly valid
 /// TOML, so the checks past the parser are what they exercise.
@@ -187,12 +193,8 @@ fn config_parse_corpus() {
     let mut inputs = corpus(0xC0_FF_EE, 3000, 200, &seeds);
     inputs.extend(config_variants(0xF11E, 3000));
     let r = run("config_parse", targets::config_parse, &inputs);
-    assert!(r.configs_ok >= 100, "only {} configs parsed", r.configs_ok);
-    assert!(
-        r.configs_err >= 1000,
-        "only {} configs refused",
-        r.configs_err
-    );
+    at_least(r.configs_ok, 100, "configs parsed");
+    at_least(r.configs_err, 1000, "configs refused");
 }
 
 #[test]
@@ -205,16 +207,8 @@ fn step_actions_corpus() {
     let seeds = vec![quiet, Rng(8).bytes(300)];
     let inputs = corpus(0x5EED, 10_000, 400, &seeds);
     let r = run("step_actions", targets::step_actions, &inputs);
-    assert!(
-        r.configs_ok >= 300,
-        "only {} configs accepted",
-        r.configs_ok
-    );
-    assert!(
-        r.configs_err >= 300,
-        "only {} configs refused",
-        r.configs_err
-    );
+    at_least(r.configs_ok, 300, "configs accepted");
+    at_least(r.configs_err, 300, "configs refused");
     assert!(r.resets_ok >= 300 && r.resets_err >= 20, "{r:?}");
     assert!(r.steps_ok >= 2000 && r.steps_err >= 20, "{r:?}");
     assert!(r.budget >= 10 && r.breaks >= 10, "{r:?}");
@@ -224,16 +218,8 @@ fn step_actions_corpus() {
 fn state_bytes_corpus() {
     let inputs = corpus(0x57A7E, 10_000, 300, &[]);
     let r = run("state_bytes", targets::state_bytes, &inputs);
-    assert!(
-        r.states_restored >= 300,
-        "only {} states restored",
-        r.states_restored
-    );
-    assert!(
-        r.states_refused >= 300,
-        "only {} states refused",
-        r.states_refused
-    );
+    at_least(r.states_restored, 300, "states restored");
+    at_least(r.states_refused, 300, "states refused");
     assert!(r.steps_ok >= 300, "{r:?}");
 }
 

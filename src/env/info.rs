@@ -78,49 +78,51 @@ pub struct Field {
     pub get: Getter,
 }
 
-const fn f(key: &'static str, g: fn(&StepInfo) -> f64) -> Field {
-    Field {
-        key,
-        get: Getter::F64(g),
-    }
-}
-const fn i(key: &'static str, g: fn(&StepInfo) -> i64) -> Field {
-    Field {
-        key,
-        get: Getter::I64(g),
-    }
-}
-const fn b(key: &'static str, g: fn(&StepInfo) -> bool) -> Field {
-    Field {
-        key,
-        get: Getter::Bool(g),
-    }
+/// A [`Field`] keyed by the name of the `StepInfo` field it reads (`field!(F64 x)`; counters
+/// widen to i64), or a key with its own getter (`field!(I64 "steps" => |s| …)`), so that no
+/// key can drift from its field.
+macro_rules! field {
+    (F64 $name:ident) => {
+        field!(F64 stringify!($name) => |s| s.$name)
+    };
+    (Bool $name:ident) => {
+        field!(Bool stringify!($name) => |s| s.$name)
+    };
+    (I64 $name:ident) => {
+        field!(I64 stringify!($name) => |s| s.$name as i64)
+    };
+    ($kind:ident $key:expr => $get:expr) => {
+        Field {
+            key: $key,
+            get: Getter::$kind($get),
+        }
+    };
 }
 
 /// Every info key, in order. `last_break_time` / `last_reattach_time` are [`NO_EVENT_YET`]
 /// (−1) before the first event; `steps` counts step attempts (accepted + rejected), `rhs_evals` and `events`
 /// the integrator's work in the wingbeat.
 pub const FIELDS: [Field; 22] = [
-    f("t", |s| s.t),
-    f("x", |s| s.x),
-    f("xdot", |s| s.xdot),
-    f("y", |s| s.y),
-    f("ydot", |s| s.ydot),
-    b("attached", |s| s.attached),
-    f("q", |s| s.q),
-    f("p", |s| s.p),
-    f("wing_work", |s| s.wing_work),
-    f("wing_energy", |s| s.wing_energy),
-    f("effort", |s| s.effort),
-    i("breaks", |s| s.breaks as i64),
-    i("reattaches", |s| s.reattaches as i64),
-    f("last_break_time", |s| s.last_break_time),
-    f("last_reattach_time", |s| s.last_reattach_time),
-    f("airborne_time", |s| s.airborne_time),
-    b("success", |s| s.success),
-    b("budget_exceeded", |s| s.budget_exceeded),
-    i("beat", |s| s.beat as i64),
-    i("rhs_evals", |s| s.stats.rhs_evals as i64),
-    i("events", |s| s.stats.events as i64),
-    i("steps", |s| (s.stats.steps + s.stats.rejected) as i64),
+    field!(F64 t),
+    field!(F64 x),
+    field!(F64 xdot),
+    field!(F64 y),
+    field!(F64 ydot),
+    field!(Bool attached),
+    field!(F64 q),
+    field!(F64 p),
+    field!(F64 wing_work),
+    field!(F64 wing_energy),
+    field!(F64 effort),
+    field!(I64 breaks),
+    field!(I64 reattaches),
+    field!(F64 last_break_time),
+    field!(F64 last_reattach_time),
+    field!(F64 airborne_time),
+    field!(Bool success),
+    field!(Bool budget_exceeded),
+    field!(I64 beat),
+    field!(I64 "rhs_evals" => |s| s.stats.rhs_evals as i64),
+    field!(I64 "events" => |s| s.stats.events as i64),
+    field!(I64 "steps" => |s| (s.stats.steps + s.stats.rejected) as i64),
 ];

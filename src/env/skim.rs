@@ -1,24 +1,14 @@
 //! `skimmer/Skim-v0`: go far along the water without breaking the meniscus.
 
-use serde::{Deserialize, Serialize};
-
-use crate::env::task::{
-    check_horizon, check_non_negative, check_start, BeatSummary, Outcome, Range, StartRanges,
-    TaskDef,
-};
+use crate::env::task::{check_non_negative, task_section, BeatSummary, Outcome, TaskDef};
 use crate::error::ConfigError;
-use crate::model::forces::Model;
 
-/// `[skim]`: go far along the water without breaking the meniscus.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Skim {
-    pub horizon: u64,
-    pub break_penalty: f64,
-    pub energy_cost: f64,
-    pub start_y: Range,
-    pub start_ydot: Range,
-    pub start_xdot: Range,
+task_section! {
+    /// `[skim]`: go far along the water without breaking the meniscus.
+    pub struct Skim {
+        pub break_penalty: f64,
+        pub energy_cost: f64,
+    }
 }
 
 impl TaskDef for Skim {
@@ -43,19 +33,9 @@ ydot = xdot = 0; reset options as Takeoff-v0.
 Episode end: terminated when the meniscus breaks; truncated after horizon (200) wingbeats
 (info[\"success\"] is then true) or on an integrator budget overrun.";
 
-    fn validate(&self, model: &Model) -> Result<(), ConfigError> {
-        check_horizon(self.horizon)?;
+    fn validate_keys(&self) -> Result<(), ConfigError> {
         check_non_negative("break_penalty", self.break_penalty)?;
-        check_non_negative("energy_cost", self.energy_cost)?;
-        check_start(model, &TaskDef::start(self))
-    }
-
-    fn start(&self) -> StartRanges {
-        StartRanges::of(self.start_y, self.start_ydot, self.start_xdot)
-    }
-
-    fn horizon(&self) -> u64 {
-        self.horizon
+        check_non_negative("energy_cost", self.energy_cost)
     }
 
     fn outcome(&self, b: &BeatSummary) -> Outcome {

@@ -1,28 +1,17 @@
 //! `skimmer/Takeoff-v0`: leave the water and stay airborne, quickly and cheaply.
 
-use serde::{Deserialize, Serialize};
-
-use crate::env::task::{
-    check_horizon, check_non_negative, check_start, BeatSummary, Outcome, Range, StartRanges,
-    TaskDef,
-};
+use crate::env::task::{check_non_negative, task_section, BeatSummary, Outcome, TaskDef};
 use crate::error::ConfigError;
-use crate::model::forces::Model;
 
-/// `[takeoff]`: leave the water and stay airborne.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Takeoff {
-    /// Wingbeats before truncation.
-    pub horizon: u64,
-    /// Airborne wingbeats after the last meniscus break that make a take-off.
-    pub success_beats: u64,
-    pub success_bonus: f64,
-    pub beat_cost: f64,
-    pub energy_cost: f64,
-    pub start_y: Range,
-    pub start_ydot: Range,
-    pub start_xdot: Range,
+task_section! {
+    /// `[takeoff]`: leave the water and stay airborne.
+    pub struct Takeoff {
+        /// Airborne wingbeats after the last meniscus break that make a take-off.
+        pub success_beats: u64,
+        pub success_bonus: f64,
+        pub beat_cost: f64,
+        pub energy_cost: f64,
+    }
 }
 
 impl TaskDef for Takeoff {
@@ -53,23 +42,13 @@ Episode end: terminated on success = airborne for success_beats (20) wingbeats a
 meniscus break with no re-landing; truncated after horizon (200) wingbeats or if the integrator
 exceeds its budget (info[\"budget_exceeded\"]).";
 
-    fn validate(&self, model: &Model) -> Result<(), ConfigError> {
-        check_horizon(self.horizon)?;
+    fn validate_keys(&self) -> Result<(), ConfigError> {
         if self.success_beats == 0 {
             return Err(ConfigError::invalid("success_beats", 0, "must be > 0"));
         }
         check_non_negative("success_bonus", self.success_bonus)?;
         check_non_negative("beat_cost", self.beat_cost)?;
-        check_non_negative("energy_cost", self.energy_cost)?;
-        check_start(model, &TaskDef::start(self))
-    }
-
-    fn start(&self) -> StartRanges {
-        StartRanges::of(self.start_y, self.start_ydot, self.start_xdot)
-    }
-
-    fn horizon(&self) -> u64 {
-        self.horizon
+        check_non_negative("energy_cost", self.energy_cost)
     }
 
     fn outcome(&self, b: &BeatSummary) -> Outcome {

@@ -71,9 +71,52 @@ pub trait Task: Clone + Debug + PartialEq + Send + Sync + 'static {
     fn survival_is_success(&self) -> bool;
 }
 
-/// One task's definition: a serde struct for its section plus its constants and rules.
+/// The keys every task section has (declared by `task_section!`): horizon and start ranges.
+pub trait Section {
+    /// Wingbeats before truncation.
+    fn horizon(&self) -> u64;
+    fn start(&self) -> StartRanges;
+}
+
+/// Declares a task's section struct (`pub struct Name { own keys }`, serde-checked) with the
+/// keys every task has around its own: `horizon` first, the start ranges `start_y`,
+/// `start_ydot`, `start_xdot` last (the order of the written TOML), and their [`Section`].
+macro_rules! task_section {
+    (
+        $(#[$attr:meta])*
+        pub struct $name:ident {
+            $($(#[$key_attr:meta])* pub $key:ident: $ty:ty,)*
+        }
+    ) => {
+        $(#[$attr])*
+        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// Wingbeats before truncation.
+            pub horizon: u64,
+            $($(#[$key_attr])* pub $key: $ty,)*
+            /// Start offsets, drawn uniformly (see [`StartRanges`](crate::env::task::StartRanges)).
+            pub start_y: $crate::env::task::Range,
+            pub start_ydot: $crate::env::task::Range,
+            pub start_xdot: $crate::env::task::Range,
+        }
+
+        impl $crate::env::task::Section for $name {
+            fn horizon(&self) -> u64 {
+                self.horizon
+            }
+            fn start(&self) -> $crate::env::task::StartRanges {
+                $crate::env::task::StartRanges::of(self.start_y, self.start_ydot, self.start_xdot)
+            }
+        }
+    };
+}
+pub(crate) use task_section;
+
+/// One task's definition: a serde struct for its section (declared with `task_section!`)
+/// plus its constants and rules.
 pub trait TaskDef:
-    Clone + Debug + PartialEq + Send + Sync + Serialize + DeserializeOwned + 'static
+    Section + Clone + Debug + PartialEq + Send + Sync + Serialize + DeserializeOwned + 'static
 {
     /// The section name and `task = "…"` value, e.g. `"takeoff"`.
     const NAME: &'static str;
@@ -86,9 +129,9 @@ pub trait TaskDef:
     /// Reaching the horizon without an ending is a success (a survival task).
     const SURVIVAL_IS_SUCCESS: bool = false;
 
-    fn validate(&self, model: &Model) -> Result<(), ConfigError>;
-    fn start(&self) -> StartRanges;
-    fn horizon(&self) -> u64;
+    /// Checks the task's own keys (counts, reward weights); [`Task::validate`] checks the
+    /// horizon before them and the start ranges, against the physics, after them.
+    fn validate_keys(&self) -> Result<(), ConfigError>;
     fn outcome(&self, beat: &BeatSummary) -> Outcome;
 }
 
@@ -112,13 +155,15 @@ impl<D: TaskDef> Task for D {
         toml::Value::try_from(self).expect("a task section always serialises")
     }
     fn validate(&self, model: &Model) -> Result<(), ConfigError> {
-        TaskDef::validate(self, model)
+        check_horizon(Section::horizon(self))?;
+        self.validate_keys()?;
+        check_start(model, &Section::start(self))
     }
     fn start(&self) -> StartRanges {
-        TaskDef::start(self)
+        Section::start(self)
     }
     fn horizon(&self) -> u64 {
-        TaskDef::horizon(self)
+        Section::horizon(self)
     }
     fn outcome(&self, beat: &BeatSummary) -> Outcome {
         TaskDef::outcome(self, beat)

@@ -4,7 +4,6 @@
 //! time, so that file is the single source of the paper's values.
 
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
 
 use crate::error::ConfigError;
 
@@ -60,19 +59,30 @@ pub struct Params {
     pub wetted: bool,
 }
 
-const BEETLE_TOML: &str = include_str!("../../envs/beetle.toml");
-
-impl Default for Params {
-    /// The paper's values, from `envs/beetle.toml`.
-    fn default() -> Self {
-        static DEFAULT: OnceLock<Params> = OnceLock::new();
-        DEFAULT
-            .get_or_init(|| {
-                toml::from_str(BEETLE_TOML).expect("envs/beetle.toml holds every parameter")
-            })
-            .clone()
-    }
+/// `impl Default` for a struct whose defaults are an embedded TOML file (`$text`), parsed on
+/// first use; the file is part of the build, so a parse failure is a bug (`$what` says what the
+/// file must hold).
+macro_rules! default_from_toml {
+    ($(#[$doc:meta])* $ty:ty, $text:expr, $what:literal) => {
+        impl Default for $ty {
+            $(#[$doc])*
+            fn default() -> Self {
+                static DEFAULT: std::sync::OnceLock<$ty> = std::sync::OnceLock::new();
+                DEFAULT
+                    .get_or_init(|| toml::from_str($text).expect($what))
+                    .clone()
+            }
+        }
+    };
 }
+pub(crate) use default_from_toml;
+
+default_from_toml!(
+    /// The paper's values, from `envs/beetle.toml`.
+    Params,
+    include_str!("../../envs/beetle.toml"),
+    "envs/beetle.toml holds every parameter"
+);
 
 /// The accepted range of every numeric parameter (SI units), wide around the beetle's values
 /// but finite, so that no accepted parameter set can overflow a force, a reward or a time

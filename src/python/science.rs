@@ -1,7 +1,9 @@
 //! The open-loop science API: `simulate`, `simulate_batch`, `lyapunov`, drag terms, model
 //! constants, the defaults and the task registry.
 
-use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    Element, IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -12,7 +14,8 @@ use super::errors::{config_err, interruptible};
 use crate::env::{env_specs, task_info, LEVELS};
 use crate::model::forces::{air_drag, capillary_wave_drag, water_drag};
 use crate::sim::{
-    simulate_batch as core_simulate_batch, simulate_until, Row, SimDefaults, SimSetup,
+    simulate_batch as core_simulate_batch, simulate_until, Row, Samples, SimDefaults, SimResult,
+    SimSetup,
 };
 use crate::{Model, Params};
 
@@ -27,21 +30,30 @@ fn sim_setup(
 }
 
 /// `{t, x, xdot, y, ydot, attached}` as fresh numpy arrays (a run's states, or its dense samples).
-fn state_arrays<'py>(
-    py: Python<'py>,
-    t: Vec<f64>,
-    x: Vec<f64>,
-    xdot: Vec<f64>,
-    y: Vec<f64>,
-    ydot: Vec<f64>,
-    attached: Vec<bool>,
-) -> PyResult<Bound<'py, PyDict>> {
+fn state_arrays(py: Python<'_>, s: Samples) -> PyResult<Bound<'_, PyDict>> {
+    let Samples {
+        t,
+        x,
+        xdot,
+        y,
+        ydot,
+        attached,
+    } = s;
     let d = PyDict::new(py);
     for (k, v) in [("t", t), ("x", x), ("xdot", xdot), ("y", y), ("ydot", ydot)] {
         d.set_item(k, v.into_pyarray(py))?;
     }
     d.set_item("attached", attached.into_pyarray(py))?;
     Ok(d)
+}
+
+/// `f` of every row, as a numpy array.
+fn column<'py, R, T: Element>(
+    py: Python<'py>,
+    rows: &[R],
+    f: impl Fn(&R) -> T,
+) -> Bound<'py, PyArray1<T>> {
+    rows.iter().map(f).collect::<Vec<T>>().into_pyarray(py)
 }
 
 /// Open-loop simulation; see `skimmer.simulate` for the documented signature.
@@ -79,13 +91,12 @@ fn simulate<'py>(
     let res = interruptible(py, |cancel| {
         simulate_until(&setup, &qv, &pv, n_wingbeats, cancel)
     })?;
-    let d = state_arrays(py, res.t, res.x, res.xdot, res.y, res.ydot, res.attached)?;
+    let d = state_arrays(py, res.beats)?;
     d.set_item("wing_work", res.wing_work.into_pyarray(py))?;
     d.set_item("takeoff_times", PyList::new(py, res.takeoff_times)?)?;
     d.set_item("reattach_times", PyList::new(py, res.reattach_times)?)?;
     if let Some(dn) = res.dense {
-        let dd = state_arrays(py, dn.t, dn.x, dn.xdot, dn.y, dn.ydot, dn.attached)?;
-        d.set_item("dense", dd)?;
+        d.set_item("dense", state_arrays(py, dn)?)?;
     }
     let s = PyDict::new(py);
     s.set_item("steps", res.stats.steps)?;
@@ -221,19 +232,18 @@ fn simulate_batch<'py>(
     let results = interruptible(py, |cancel| {
         core_simulate_batch(&setup, &rows, n_wingbeats, threads, cancel)
     })?;
-    let mut out: Vec<crate::sim::SimResult> = Vec::with_capacity(b);
+    let mut out: Vec<SimResult> = Vec::with_capacity(b);
     for (i, res) in results.into_iter().enumerate() {
         out.push(res.map_err(|e| PyValueError::new_err(format!("row {i}: {e}")))?);
     }
     let m = n_wingbeats + 1;
-    let stack =
-        |f: &dyn Fn(&crate::sim::SimResult) -> &Vec<f64>| -> PyResult<Bound<'py, PyArray2<f64>>> {
-            let mut v = Vec::with_capacity(b * m);
-            for r in &out {
-                v.extend_from_slice(f(r));
-            }
-            v.into_pyarray(py).reshape([b, m])
-        };
+    let stack = |f: &dyn Fn(&SimResult) -> &Vec<f64>| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut v = Vec::with_capacity(b * m);
+        for r in &out {
+            v.extend_from_slice(f(r));
+        }
+        v.into_pyarray(py).reshape([b, m])
+    };
     let d = PyDict::new(py);
     d.set_item("t", stack(&|r| &r.t)?)?;
     d.set_item("x", stack(&|r| &r.x)?)?;
@@ -280,26 +290,8 @@ fn lyapunov<'py>(
     })?;
     let d = PyDict::new(py);
     d.set_item("q", qs.into_pyarray(py))?;
-    d.set_item(
-        "exponent",
-        res.iter()
-            .map(|l| l.exponent)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
-    d.set_item(
-        "beats",
-        res.iter()
-            .map(|l| l.beats as i64)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
-    d.set_item(
-        "broke",
-        res.iter()
-            .map(|l| l.broke)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
+    d.set_item("exponent", column(py, &res, |l| l.exponent))?;
+    d.set_item("beats", column(py, &res, |l| l.beats as i64))?;
+    d.set_item("broke", column(py, &res, |l| l.broke))?;
     Ok(d)
 }
