@@ -6,9 +6,11 @@ Policies: constant maximal lift (Takeoff-v0), constant q = 2.5, p = 2 (Skim-v0).
 
 from __future__ import annotations
 
+import functools
 import json
 import platform
 import time
+from typing import Any, Callable
 
 import gymnasium as gym
 import numpy as np
@@ -17,30 +19,30 @@ import skimmer
 from skimmer import _core
 
 
-def bench_core(task: str, action: np.ndarray, beats: int) -> float:
-    env = _core.Env(task)
-    env.reset(0)
+def wingbeats_per_s(
+    step: Callable[[np.ndarray], Any], reset: Callable[[], Any], action: np.ndarray, beats: int
+) -> float:
+    """``beats`` calls of ``step(action)`` (``reset()`` at each episode end) per second of wall time."""
     n = 0
     t0 = time.perf_counter()
     while n < beats:
-        _, _, term, trunc, _ = env.step(action)
+        _, _, term, trunc, _ = step(action)
         n += 1
         if term or trunc:
-            env.reset(None)
+            reset()
     return n / (time.perf_counter() - t0)
+
+
+def bench_core(task: str, action: np.ndarray, beats: int) -> float:
+    env = _core.Env(task)
+    env.reset(0)
+    return wingbeats_per_s(env.step, functools.partial(env.reset, None), action, beats)
 
 
 def bench_gym(env_id: str, action: np.ndarray, beats: int) -> float:
     env = gym.make(env_id)
     env.reset(seed=0)
-    n = 0
-    t0 = time.perf_counter()
-    while n < beats:
-        _, _, term, trunc, _ = env.step(action)
-        n += 1
-        if term or trunc:
-            env.reset()
-    return n / (time.perf_counter() - t0)
+    return wingbeats_per_s(env.step, env.reset, action, beats)
 
 
 def main() -> None:

@@ -352,6 +352,16 @@ def test_normalize_rewards_connector_scales_episode_chunks_as_vecnormalize(ray_l
     np.testing.assert_allclose([piece.stats.mean, piece.stats.var], [vn.ret_rms.mean, vn.ret_rms.var], rtol=1e-10)
 
 
+def _learner_connectors(algo: Any) -> list[str]:
+    """The class names of the (first) learner's connector pipeline, in order."""
+    return [
+        r.get()
+        for r in algo.learner_group.foreach_learner(
+            lambda learner: [type(c).__name__ for c in learner._learner_connector.connectors]
+        )
+    ][0]
+
+
 @needs_ray
 def test_normalize_reward_puts_the_piece_first_and_keeps_its_state(ray_local: Any, tmp_path: Path) -> None:
     """normalize_reward: the learner's pipeline starts with NormalizeRewards (before PPO's
@@ -360,12 +370,7 @@ def test_normalize_reward_puts_the_piece_first_and_keeps_its_state(ray_local: An
 
     algo = _takeoff_algo(seed=5, normalize_reward=True)
     try:
-        names = [
-            r.get()
-            for r in algo.learner_group.foreach_learner(
-                lambda learner: [type(c).__name__ for c in learner._learner_connector.connectors]
-            )
-        ][0]
+        names = _learner_connectors(algo)
         assert names[:2] == ["NormalizeRewards", "AddOneTsToEpisodesAndTruncate"], names
         result = algo.train()
         std = result["learners"]["__all_modules__"]["normalize_rewards_return_std"]
@@ -381,13 +386,7 @@ def test_normalize_reward_puts_the_piece_first_and_keeps_its_state(ray_local: An
         again.stop()
     plain = _takeoff_algo(seed=5, normalize_reward=False)
     try:
-        names = [
-            r.get()
-            for r in plain.learner_group.foreach_learner(
-                lambda learner: [type(c).__name__ for c in learner._learner_connector.connectors]
-            )
-        ][0]
-        assert "NormalizeRewards" not in names
+        assert "NormalizeRewards" not in _learner_connectors(plain)
     finally:
         plain.stop()
 

@@ -109,6 +109,14 @@ RUNS = [
 ]
 
 
+def _run_zoo(script: str, algo: str, env_id: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``python -m rl_zoo3.<script>`` of ``algo`` on ``env_id`` on the CPU, which must succeed."""
+    cmd = [sys.executable, "-m", f"rl_zoo3.{script}", "--algo", algo, "--env", env_id, "--gym-packages", "skimmer"]
+    p = subprocess.run([*cmd, "--device", "cpu", *args], cwd=cwd, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    return p
+
+
 @needs_zoo
 @pytest.mark.parametrize("env_id, algo, steps, small", RUNS, ids=[f"{r[1]}-{r[0].split('/')[1]}" for r in RUNS])
 def test_rl_zoo3_trains_what_train_train_trains_and_loads_for_evaluation(
@@ -117,16 +125,10 @@ def test_rl_zoo3_trains_what_train_train_trains_and_loads_for_evaluation(
     _zoo()
     config = train_mod.default_config_path(env_id, algo)
     logs = tmp_path / "logs"
-    zoo_cmd = [
-        sys.executable,
-        "-m",
-        "rl_zoo3.train",
-        "--algo",
+    _run_zoo(
+        "train",
         algo,
-        "--env",
         env_id,
-        "--gym-packages",
-        "skimmer",
         "-conf",
         str(config.relative_to(ROOT)),
         "-n",
@@ -141,15 +143,12 @@ def test_rl_zoo3_trains_what_train_train_trains_and_loads_for_evaluation(
         "4",
         "-f",
         str(logs),
-        "--device",
-        "cpu",
         "--verbose",
         "0",
         "--hyperparams",
         *[f"{k}:{v}" for k, v in small.items()],
-    ]
-    p = subprocess.run(zoo_cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+        cwd=ROOT,
+    )
     run = logs / algo / f"{env_id.replace('/', '-')}_1"
     name = env_id.replace("/", "-")
     for f in (f"{name}.zip", "best_model.zip", "evaluations.npz", f"{name}/config.yml", f"{name}/vecnormalize.pkl"):
@@ -204,16 +203,10 @@ def test_rl_zoo3_trains_what_train_train_trains_and_loads_for_evaluation(
     assert evaluate.evaluate(env_id, str(run / "best_model.zip"), 4)["episodes"] == 4
 
     # rl-zoo3's own evaluation, from another folder (it needs no train/ package)
-    enjoy = [
-        sys.executable,
-        "-m",
-        "rl_zoo3.enjoy",
-        "--algo",
+    p = _run_zoo(
+        "enjoy",
         algo,
-        "--env",
         env_id,
-        "--gym-packages",
-        "skimmer",
         "-f",
         str(logs),
         "--exp-id",
@@ -222,11 +215,8 @@ def test_rl_zoo3_trains_what_train_train_trains_and_loads_for_evaluation(
         "400",
         "--no-render",
         "--deterministic",
-        "--device",
-        "cpu",
-    ]
-    p = subprocess.run(enjoy, cwd=tmp_path, capture_output=True, text=True, timeout=600)
-    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+        cwd=tmp_path,
+    )
     assert "Mean reward" in p.stdout or "Episode Reward" in p.stdout, p.stdout[-2000:]
 
 

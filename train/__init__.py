@@ -21,7 +21,9 @@ sensitivity            ``SENSITIVITY_SEED`` = 4 000 000 + k
 =====================  ===========================================================
 """
 
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any, Callable
 
 from skimmer import task_of as task_of  # re-exported: the train modules import it from here
 
@@ -36,3 +38,26 @@ SENSITIVITY_SEED = 4_000_000
 
 ENV_IDS = ("skimmer/Takeoff-v0", "skimmer/Skim-v0")
 BODY_LENGTH = 6e-3  # m, G. nymphaeae (the paper: "body length of 6 mm")
+
+
+def lazy_attributes(module: str, **makers: Callable[[], Any]) -> Callable[[str], Any]:
+    """A module ``__getattr__`` that makes the attributes named in ``makers`` on first use: the SB3
+    callbacks that configs name (``train.train.ActionBiasInit``), in modules that import without SB3."""
+
+    def module_getattr(name: str) -> Any:
+        if name in makers:
+            return makers[name]()
+        raise AttributeError(f"module {module!r} has no attribute {name!r}")
+
+    return module_getattr
+
+
+def markdown_table(head: Sequence[str], rows: Iterable[Sequence[Any]], right_from: int = 1) -> list[str]:
+    """A markdown table's lines: the header, the alignment (the columns from ``right_from`` on
+    right-aligned), a line per row (cells as ``str``)."""
+    align = ["---"] * right_from + ["---:"] * (len(head) - right_from)
+    return [_row(head), "|" + "|".join(align) + "|", *(_row(r) for r in rows)]
+
+
+def _row(cells: Sequence[Any]) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"

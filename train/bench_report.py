@@ -13,6 +13,8 @@ import statistics
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
+from train import markdown_table
+
 __all__ = ["leaderboard", "replace_block", "START", "END", "REFERENCES"]
 
 START, END = "<!-- leaderboard:start -->", "<!-- leaderboard:end -->"
@@ -99,10 +101,9 @@ def leaderboard(
     )
     lines.append("")
     cols = algos + [r for r in REFERENCES if any(k[1] == r for k in ref_by)]
-    lines.append("| level | " + " | ".join(cols) + " |")
-    lines.append("|---|" + "|".join("---:" for _ in cols) + "|")
+    matrix = []
     for level in levels:
-        cells = []
+        cells = [_short(level)]
         for c in cols:
             if c in algos:
                 e = per_level.get(level, {}).get(c)
@@ -110,7 +111,8 @@ def leaderboard(
             else:
                 r = ref_by.get((level, c))
                 cells.append(_f(norm(level, float(r["metrics"]["return_mean"]))) if r else "")
-        lines.append(f"| {_short(level)} | " + " | ".join(cells) + " |")
+        matrix.append(cells)
+    lines += markdown_table(["level", *cols], matrix)
     nn = dict(agg.get("not_normalized", {}))
     if nn:
         lines.append("")
@@ -124,18 +126,24 @@ def leaderboard(
         tl = [lv for lv in levels if any(r["level"] == lv and r["task"] == task for r in list(runs) + list(refs))]
         if not tl:
             continue
-        lines.append(f"| {task} level | policy | runs | success % | {head} | return | env steps / run | wall s / run |")
-        lines.append("|---|---|---:|---:|---:|---:|---:|---:|")
+        rows: list[list[Any]] = []
         for level in tl:
             for a in algos:
                 rs = [r for r in runs if r["algo"] == a and r["level"] == level]
                 if not rs:
                     continue
                 ms = [r["metrics"] for r in rs]
-                lines.append(
-                    f"| {_short(level)} | {a} | {len(rs)} | {_f(100 * (_mean([m['success_rate'] for m in ms]) or 0), 1)} "
-                    f"| {_task_metric(task, ms)} | {_f(_mean([m['return_mean'] for m in ms]))} | "
-                    f"{_f(_mean([r['training_steps'] for r in rs]), 0)} | {_f(_mean([r['wall_s'] for r in rs]), 0)} |"
+                rows.append(
+                    [
+                        _short(level),
+                        a,
+                        len(rs),
+                        _f(100 * (_mean([m["success_rate"] for m in ms]) or 0), 1),
+                        _task_metric(task, ms),
+                        _f(_mean([m["return_mean"] for m in ms])),
+                        _f(_mean([r["training_steps"] for r in rs]), 0),
+                        _f(_mean([r["wall_s"] for r in rs]), 0),
+                    ]
                 )
             for c in REFERENCES:
                 r = ref_by.get((level, c))
@@ -147,29 +155,33 @@ def leaderboard(
                     if c == "planner"
                     else _f(r["wall_s"], 0)
                 )
-                lines.append(
-                    f"| {_short(level)} | {c} | {m['episodes']} ep. | {_f(100 * m['success_rate'], 1)} | "
-                    f"{_task_metric(task, [m])} | {_f(m['return_mean'])} | — | {cost} |"
+                rows.append(
+                    [
+                        _short(level),
+                        c,
+                        f"{m['episodes']} ep.",
+                        _f(100 * m["success_rate"], 1),
+                        _task_metric(task, [m]),
+                        _f(m["return_mean"]),
+                        "—",
+                        cost,
+                    ]
                 )
-        lines.append("")
+        cols = [f"{task} level", "policy", "runs", "success %", head, "return", "env steps / run", "wall s / run"]
+        lines += markdown_table(cols, rows, right_from=2) + [""]
     overall = agg.get("overall", {})
     if overall:
-        lines.append("| algorithm | levels | runs per level | IQM [95 % CI] | median | mean | optimality gap |")
-        lines.append("|---|---:|---:|---:|---:|---:|---:|")
-        for a, s in sorted(overall.items()):
-            lines.append(
-                f"| {a} | {len(s['levels'])} | {s['runs_per_level']} | {_ci(s['iqm']['value'], s['iqm']['ci95'])} "
-                f"| {_ci(s['median']['value'], s['median']['ci95'])} | {_ci(s['mean']['value'], s['mean']['ci95'])} "
-                f"| {_ci(s['optimality_gap']['value'], s['optimality_gap']['ci95'])} |"
-            )
-        lines.append("")
+        cols = ["algorithm", "levels", "runs per level", "IQM [95 % CI]", "median", "mean", "optimality gap"]
+        stats = ("iqm", "median", "mean", "optimality_gap")
+        rows = [
+            [a, len(s["levels"]), s["runs_per_level"], *(_ci(s[k]["value"], s[k]["ci95"]) for k in stats)]
+            for a, s in sorted(overall.items())
+        ]
+        lines += markdown_table(cols, rows) + [""]
     poi = agg.get("probability_of_improvement", {})
     if poi:
-        lines.append("| P(X > Y) on the levels both ran | value [95 % CI] |")
-        lines.append("|---|---:|")
-        for k, v in sorted(poi.items()):
-            lines.append(f"| {k} | {_ci(v['value'], v['ci95'])} |")
-        lines.append("")
+        rows = [[k, _ci(v["value"], v["ci95"])] for k, v in sorted(poi.items())]
+        lines += markdown_table(["P(X > Y) on the levels both ran", "value [95 % CI]"], rows) + [""]
     if agg.get("plots"):
         lines.append("Plots: " + ", ".join(f"`{p}`" for p in agg["plots"]) + ".")
     return "\n".join(lines).rstrip() + "\n"

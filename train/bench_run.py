@@ -25,7 +25,7 @@ import numpy as np
 import yaml
 
 import skimmer
-from train import EVAL_SEED, ROOT
+from train import EVAL_SEED, ROOT, lazy_attributes
 
 __all__ = [
     "SCHEMA",
@@ -128,11 +128,7 @@ def _noise_class() -> type:
     return GaussianActionNoise
 
 
-def __getattr__(name: str) -> Any:
-    """``GaussianActionNoise`` (an SB3 callback), made on first use."""
-    if name == "GaussianActionNoise":
-        return _noise_class()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, GaussianActionNoise=_noise_class)
 
 
 def _merge(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:

@@ -46,8 +46,9 @@ from numpy.typing import NDArray
 from scipy import stats  # type: ignore[import-untyped]
 
 from skimmer import controllers
+from skimmer.cli import add_env_kwargs, call
 from skimmer.rollout import Episodes, rollout
-from train import BODY_LENGTH, EVAL_SEED, baselines, task_of
+from train import BODY_LENGTH, EVAL_SEED, baselines, markdown_table, task_of
 
 __all__ = [
     "wilson_interval",
@@ -272,64 +273,41 @@ def _fmt(v: Optional[float], ci: Optional[Sequence[float]], digits: int = 1, sca
     return f"{v * scale:.{digits}f} [{ci[0] * scale:.{digits}f}, {ci[1] * scale:.{digits}f}]"
 
 
+# The table's columns after the policy: (header, value key, CI key or None, digits, scale).
+_TAIL = [
+    ("effort/episode [CI]", "effort_mean", "effort_ci95", 1, 1.0),
+    ("wing energy µJ [CI]", "wing_energy_uj_mean", "wing_energy_uj_ci95", 1, 1.0),
+    ("return [CI]", "return_mean", "return_ci95", 2, 1.0),
+]
+_TAKEOFF_COLUMNS = [
+    ("success % [95 % CI]", "success_rate", "success_ci95", 1, 100.0),
+    ("median T_to ms [CI]", "takeoff_ms_median", "takeoff_ms_median_ci95", 1, 1.0),
+    ("p90 T_to ms", "takeoff_ms_p90", None, 1, 1.0),
+    ("median wingbeats", "takeoff_beats_median", None, 1, 1.0),
+    ("p90 wingbeats", "takeoff_beats_p90", None, 1, 1.0),
+    *_TAIL,
+]
+_SKIM_COLUMNS = [
+    ("no break % [95 % CI]", "success_rate", "success_ci95", 1, 100.0),
+    ("speed m/s [CI]", "speed_ms_mean", "speed_ms_ci95", 4, 1.0),
+    ("speed BL/s [CI]", "speed_bl_mean", "speed_bl_ci95", 2, 1.0),
+    ("distance mm [CI]", "distance_mm_mean", "distance_mm_ci95", 1, 1.0),
+    *_TAIL,
+]
+
+
 def table(results: Sequence[dict[str, Any]]) -> str:
     """A markdown table of evaluation results (one row per result, same task)."""
     if not results:
         return ""
-    task = task_of(results[0]["env_id"])
-    if task == "takeoff":
-        head = [
-            "policy",
-            "success % [95 % CI]",
-            "median T_to ms [CI]",
-            "p90 T_to ms",
-            "median wingbeats",
-            "p90 wingbeats",
-            "effort/episode [CI]",
-            "wing energy µJ [CI]",
-            "return [CI]",
-        ]
-        rows = [
-            [
-                r["policy"],
-                _fmt(r["success_rate"], r["success_ci95"], 1, 100),
-                _fmt(r["takeoff_ms_median"], r["takeoff_ms_median_ci95"]),
-                _fmt(r["takeoff_ms_p90"], None),
-                _fmt(r["takeoff_beats_median"], None),
-                _fmt(r["takeoff_beats_p90"], None),
-                _fmt(r["effort_mean"], r["effort_ci95"]),
-                _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1),
-                _fmt(r["return_mean"], r["return_ci95"], 2),
-            ]
-            for r in results
-        ]
-    else:
-        head = [
-            "policy",
-            "no break % [95 % CI]",
-            "speed m/s [CI]",
-            "speed BL/s [CI]",
-            "distance mm [CI]",
-            "effort/episode [CI]",
-            "wing energy µJ [CI]",
-            "return [CI]",
-        ]
-        rows = [
-            [
-                r["policy"],
-                _fmt(r["success_rate"], r["success_ci95"], 1, 100),
-                _fmt(r["speed_ms_mean"], r["speed_ms_ci95"], 4),
-                _fmt(r["speed_bl_mean"], r["speed_bl_ci95"], 2),
-                _fmt(r["distance_mm_mean"], r["distance_mm_ci95"], 1),
-                _fmt(r["effort_mean"], r["effort_ci95"]),
-                _fmt(r["wing_energy_uj_mean"], r["wing_energy_uj_ci95"], 1),
-                _fmt(r["return_mean"], r["return_ci95"], 2),
-            ]
-            for r in results
-        ]
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines)
+    columns = _TAKEOFF_COLUMNS if task_of(results[0]["env_id"]) == "takeoff" else _SKIM_COLUMNS
+    head = ["policy"] + [c[0] for c in columns]
+    rows = [
+        [r["policy"]]
+        + [_fmt(r[key], None if ci is None else r[ci], digits, scale) for _, key, ci, digits, scale in columns]
+        for r in results
+    ]
+    return "\n".join(markdown_table(head, rows))
 
 
 def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
@@ -345,7 +323,7 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap.add_argument("--seed", type=int, default=EVAL_SEED, help="episode k is seeded seed + k")
     ap.add_argument("--n-envs", type=int, default=256, help="batch size (results do not depend on it)")
     ap.add_argument("--threads", type=int, default=None)
-    ap.add_argument("--env-kwargs", type=json.loads, default={}, help="config overrides, JSON, e.g. '{\"n_legs\": 2}'")
+    add_env_kwargs(ap)
     ap.add_argument(
         "--perturb-start",
         type=float,
@@ -358,20 +336,7 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     import torch
 
     torch.set_num_threads(1)
-    results = [
-        evaluate(
-            args.env,
-            p,
-            args.episodes,
-            args.seed,
-            n_envs=args.n_envs,
-            threads=args.threads,
-            env_kwargs=args.env_kwargs,
-            perturb_start=args.perturb_start,
-            per_episode=args.per_episode,
-        )
-        for p in args.policy
-    ]
+    results = [call(evaluate, args, env_id=args.env, policy=p) for p in args.policy]
     extra = f", env kwargs {args.env_kwargs}" if args.env_kwargs else ""
     extra += f", perturbed starts (scale {args.perturb_start})" if args.perturb_start else ""
     print(f"{args.env}: {args.episodes} episodes, seeds {args.seed}..{args.seed + args.episodes - 1}{extra}")

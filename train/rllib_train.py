@@ -44,7 +44,6 @@ import argparse
 import csv
 import json
 import os
-import platform
 import shutil
 import sys
 import time
@@ -54,11 +53,11 @@ from typing import Any, Optional
 import numpy as np
 import yaml
 
-import skimmer
 import skimmer.rllib as srl
+from skimmer.cli import call
 from train import EVAL_CALLBACK_SEED, task_of
 from train import train as sft
-from train.train import _load_avg, _set_override
+from train.train import _load_avg
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 TRAINING_KEYS = (
@@ -370,22 +369,11 @@ def train(
         "ray_resources": {k: float(v) for k, v in ray.cluster_resources().items() if k in ("CPU", "GPU", "memory")},
         "env_runner_envs": runner_envs,
         "env_runners": runners,
-        "wall_s": time.perf_counter() - t_start,
-        "learn_s": learn_s,
-        "fps": steps / learn_s if learn_s > 0 else None,
-        "loadavg_start": load_start,
-        "loadavg_end": _load_avg(),
-        "cpu_count": os.cpu_count(),
+        **sft.run_times(t_start, learn_s, steps, load_start),
         "eval_seed": EVAL_CALLBACK_SEED,
         "n_eval_episodes": n_eval,
         "evaluations": evals,
-        "versions": {
-            "python": platform.python_version(),
-            "torch": torch.__version__,
-            "ray": ray.__version__,
-            "skimmer": skimmer.__version__,
-            "numpy": np.__version__,
-        },
+        "versions": sft.versions(ray=ray.__version__),
     }
     (out / "train_meta.json").write_text(json.dumps(meta, indent=2, default=str))
     algo.stop()
@@ -406,34 +394,20 @@ def _save(algo: Any, path: Path) -> None:
 def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", default="skimmer/Takeoff-v0")
-    ap.add_argument("--config", type=Path, default=None, help="YAML (default train/configs/<task>_rllib_ppo.yml)")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default results/<task>_rllib_ppo)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
+    sft.add_run_arguments(ap, "train/configs/<task>_rllib_ppo.yml", "results/<task>_rllib_ppo")
     ap.add_argument("--iterations", type=int, default=None, help="stop after this many training iterations")
     ap.add_argument("--num-env-runners", type=int, default=None, help="override num_env_runners")
     ap.add_argument("--address", default=None, help="Ray cluster address ('auto', 'HOST:6379'); default: local")
     ap.add_argument("--num-cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
-    ap.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override config keys (YAML values)")
+    sft.add_hp(ap)
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--verbose", action="store_true", help="print every iteration")
     args = ap.parse_args(argv)
-    overrides: dict[str, Any] = {}
-    for kv in args.hp:
-        _set_override(overrides, kv)
+    overrides = sft.hp_overrides(args.hp)
     if args.num_env_runners is not None:
         overrides["num_env_runners"] = args.num_env_runners
-    return train(
-        args.env,
-        config=args.config,
-        out=args.out,
-        seed=args.seed,
-        timesteps=args.timesteps,
-        iterations=args.iterations,
-        overrides=overrides,
-        address=args.address,
-        num_cpus=args.num_cpus,
-        verbose=0 if args.quiet else (2 if args.verbose else 1),
+    return call(
+        train, args, env_id=args.env, overrides=overrides, verbose=0 if args.quiet else (2 if args.verbose else 1)
     )
 
 

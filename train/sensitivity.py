@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from skimmer import controllers
-from train import RUNS, SENSITIVITY_SEED, task_of
+from train import RUNS, SENSITIVITY_SEED, markdown_table, task_of
 from train.evaluate import evaluate, load_policy
 
 SCENARIOS: list[tuple[str, dict[str, Any], float]] = [
@@ -82,11 +82,11 @@ def table(results: list[dict[str, Any]], task: str) -> str:
     policies = list(dict.fromkeys(r["policy"] for r in results))
     scen = list(dict.fromkeys(r["scenario"] for r in results))
     what = "success % [95 % CI], median T_to" if task == "takeoff" else "no break % [95 % CI], mean speed"
-    lines = [f"| scenario ({what}) | " + " | ".join(policies) + " |", "|---|" + "---:|" * len(policies)]
-    for s in scen:
-        cells = [_cell(next(r for r in results if r["scenario"] == s and r["policy"] == p), task) for p in policies]
-        lines.append(f"| {s} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    rows = [
+        [s] + [_cell(next(r for r in results if r["scenario"] == s and r["policy"] == p), task) for p in policies]
+        for s in scen
+    ]
+    return "\n".join(markdown_table([f"scenario ({what})", *policies], rows))
 
 
 def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:

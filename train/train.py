@@ -57,7 +57,8 @@ import numpy as np
 import yaml
 
 import skimmer
-from train import EVAL_CALLBACK_SEED, RUNS, task_of
+from skimmer.cli import call
+from train import EVAL_CALLBACK_SEED, RUNS, lazy_attributes, task_of
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
@@ -172,11 +173,29 @@ def _with_action_bias(callbacks: Any, bias: Any) -> list[Any]:
     return [{name: kw} for name, kw in [(ACTION_BIAS_INIT, {"bias": list(bias)}), *entries]]
 
 
-def _set_override(hp: dict[str, Any], kv: str) -> None:
-    if "=" not in kv:
-        raise ValueError(f"--hp expects KEY=VALUE, got {kv!r}")
-    k, v = kv.split("=", 1)
-    hp[k] = yaml.safe_load(v)
+# --- the flags train.train and train.rllib_train share -----------------------------------------
+def add_run_arguments(ap: argparse.ArgumentParser, config: str, out: str) -> None:
+    """``--config``, ``--out``, ``--seed`` and ``--timesteps`` (``config``, ``out``: their defaults, for the help)."""
+    ap.add_argument("--config", type=Path, default=None, help=f"YAML (default {config})")
+    ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {out})")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
+
+
+def add_hp(ap: argparse.ArgumentParser) -> None:
+    """``--hp KEY=VALUE …``: config overrides (read with :func:`hp_overrides`)."""
+    ap.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override config keys (YAML values)")
+
+
+def hp_overrides(items: list[str]) -> dict[str, Any]:
+    """``--hp``'s ``KEY=VALUE`` items as a dict of YAML values."""
+    hp: dict[str, Any] = {}
+    for kv in items:
+        if "=" not in kv:
+            raise ValueError(f"--hp expects KEY=VALUE, got {kv!r}")
+        k, v = kv.split("=", 1)
+        hp[k] = yaml.safe_load(v)
+    return hp
 
 
 # --- env wrappers and callbacks ---------------------------------------------------------------
@@ -306,11 +325,7 @@ def _action_bias_init_class() -> type:
     return ActionBiasInit
 
 
-def __getattr__(name: str) -> Any:
-    """``ActionBiasInit`` (an SB3 callback), made on first use: importing this module needs no SB3."""
-    if name == "ActionBiasInit":
-        return _action_bias_init_class()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, ActionBiasInit=_action_bias_init_class)  # importing this module needs no SB3
 
 
 def evaluation_summary(path: Path) -> dict[str, Any]:
@@ -338,6 +353,32 @@ def _load_avg() -> Optional[list[float]]:
         return [round(x, 2) for x in os.getloadavg()]
     except OSError:  # pragma: no cover
         return None
+
+
+def run_times(t_start: float, learn_s: float, steps: int, load_start: Optional[list[float]]) -> dict[str, Any]:
+    """A training run's times, steps per second and machine load, for its ``train_meta.json``
+    (``t_start``: its ``time.perf_counter()`` at the start)."""
+    return {
+        "wall_s": time.perf_counter() - t_start,
+        "learn_s": learn_s,
+        "fps": steps / learn_s if learn_s > 0 else None,
+        "loadavg_start": load_start,
+        "loadavg_end": _load_avg(),
+        "cpu_count": os.cpu_count(),
+    }
+
+
+def versions(**libraries: str) -> dict[str, str]:
+    """The versions of Python, torch, ``libraries`` (the RL library's), skimmer and numpy."""
+    import torch
+
+    return {
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        **libraries,
+        "skimmer": skimmer.__version__,
+        "numpy": np.__version__,
+    }
 
 
 # --- training ---------------------------------------------------------------------------------
@@ -461,25 +502,14 @@ def train(
         "n_timesteps": n_timesteps,
         "num_timesteps": int(model.num_timesteps),
         "command": "python -m train.train " + " ".join(sys.argv[1:]),
-        "wall_s": time.perf_counter() - t_start,
-        "learn_s": learn_s,
-        "fps": model.num_timesteps / learn_s if learn_s > 0 else None,
-        "loadavg_start": load_start,
-        "loadavg_end": _load_avg(),
-        "cpu_count": os.cpu_count(),
+        **run_times(t_start, learn_s, model.num_timesteps, load_start),
         "torch_threads": torch_threads,
         "env_threads": threads,
         "device": device,
         "eval_seed": EVAL_CALLBACK_SEED,
         "n_eval_episodes": n_eval,
         "evaluations": evals,
-        "versions": {
-            "python": platform.python_version(),
-            "torch": torch.__version__,
-            "stable_baselines3": stable_baselines3.__version__,
-            "skimmer": skimmer.__version__,
-            "numpy": np.__version__,
-        },
+        "versions": versions(stable_baselines3=stable_baselines3.__version__),
         "files": sorted(p.name for p in out.iterdir() if p.is_file()),
     }
     (out / "train_meta.json").write_text(json.dumps(meta, indent=2))
@@ -498,30 +528,19 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", default="skimmer/Takeoff-v0")
     ap.add_argument("--algo", default="ppo", choices=["ppo", "sac", "td3", "a2c"])
-    ap.add_argument("--config", type=Path, default=None, help="YAML (default train/configs/<task>_<algo>.yml)")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/<task>_<algo>)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
+    add_run_arguments(ap, "train/configs/<task>_<algo>.yml", "runs/<task>_<algo>")
     ap.add_argument("--tensorboard", default=None, help="tensorboard log folder")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    ap.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override config keys (YAML values)")
+    add_hp(ap)
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
-    overrides: dict[str, Any] = {}
-    for kv in args.hp:
-        _set_override(overrides, kv)
-    return train(
-        args.env,
-        args.algo,
-        config=args.config,
-        out=args.out,
-        seed=args.seed,
-        timesteps=args.timesteps,
-        tensorboard=args.tensorboard,
+    return call(
+        train,
+        args,
+        env_id=args.env,
         progress=not args.no_progress,
-        overrides=overrides,
-        device=args.device,
+        overrides=hp_overrides(args.hp),
         verbose=0 if args.quiet else 1,
     )
 

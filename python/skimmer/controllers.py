@@ -42,9 +42,12 @@ from __future__ import annotations
 from typing import Any, Callable, Optional, Protocol, Union
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 import skimmer
+
+from .env import ActType as Action
+from .env import ObsType as Obs
 
 __all__ = [
     "ActionMap",
@@ -59,9 +62,6 @@ __all__ = [
     "BEETLE",
     "SKIM_FEEDBACK",
 ]
-
-Obs = NDArray[np.float32]
-Action = NDArray[np.float32]
 
 # The beetle's nominal (q, p) per task and the damped-skimming levels (see the module doc).
 BEETLE = {"takeoff": (3.39, 0.0), "skim": (2.5, 2.0)}

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Mapping
-from typing import Any, Optional, SupportsFloat, Union
+from typing import Any, Callable, Optional, SupportsFloat, TypeVar, Union
 
 import gymnasium as gym
 import numpy as np
@@ -38,10 +38,12 @@ __all__ = [
     "start_options",
     "plain_config",
     "state_bytes",
+    "reset_core",
 ]
 
 ObsType = NDArray[np.float32]
 ActType = NDArray[np.float32]
+T = TypeVar("T")
 StateBytes = Union[bytes, bytearray, memoryview]
 """An env state: ``bytes`` or any bytes-like object (``bytearray``, ``memoryview``, a uint8 array)."""
 
@@ -65,6 +67,27 @@ def check_seed(seed: Any, n: int = 1, what: str = "seed") -> Optional[int]:
         span = "" if n == 1 else f" (and {what} + {n - 1} for the last of {n} envs)"
         raise ValueError(f"{what} must be in [0, 2**64){span}, got {s}")
     return s
+
+
+def reset_core(env: Any, seed: Optional[int], draw_below: int, reset: Callable[[Optional[int]], T]) -> T:
+    """``reset(core_seed)`` for :class:`SkimmerEnv` and the vector env: the core is seeded ``seed``,
+    or before its first seeding a seed drawn from ``env.np_random`` (below ``draw_below``), or else
+    continues its random stream (``None``). If ``reset`` raises, the draw is undone."""
+    rng, rng_seed = env._np_random, env._np_random_seed
+    rng_state = None if rng is None else rng.bit_generator.state
+    if seed is not None:
+        core_seed: Optional[int] = seed
+    elif not env._seeded:
+        core_seed = int(env.np_random.integers(0, draw_below))
+    else:
+        core_seed = None  # continue the core's random stream
+    try:
+        return reset(core_seed)
+    except BaseException:
+        env._np_random, env._np_random_seed = rng, rng_seed  # undo the draw
+        if rng is not None and rng_state is not None:
+            rng.bit_generator.state = rng_state
+        raise
 
 
 def start_value(key: str, v: Any) -> float:
@@ -210,21 +233,7 @@ class SkimmerEnv(gym.Env[ObsType, ActType]):
         (SI, finite numbers); the others are drawn as usual. On an error nothing changes."""
         s = check_seed(seed)
         start = {k: start_value(k, v) for k, v in start_options(options).items()}
-        rng, rng_seed = self._np_random, self._np_random_seed
-        rng_state = None if rng is None else rng.bit_generator.state
-        if s is not None:
-            core_seed: Optional[int] = s
-        elif not self._seeded:
-            core_seed = int(self.np_random.integers(0, 2**63 - 1))
-        else:
-            core_seed = None  # continue this env's random stream
-        try:
-            obs, info = self._core.reset(core_seed, **start)
-        except BaseException:
-            self._np_random, self._np_random_seed = rng, rng_seed  # undo the draw
-            if rng is not None and rng_state is not None:
-                rng.bit_generator.state = rng_state
-            raise
+        obs, info = reset_core(self, s, 2**63 - 1, lambda core_seed: self._core.reset(core_seed, **start))
         super().reset(seed=s)
         self._seeded = True
         self._last_qp = (0.0, 0.0)

@@ -68,6 +68,7 @@ from numpy.typing import NDArray
 
 import skimmer
 
+from .cli import call
 from .rollout import Episodes
 
 __all__ = ["Planner", "NOMINAL", "PER_EPISODE", "main"]
@@ -368,24 +369,7 @@ class Planner:
         ``train.evaluate.summarize`` reads), and the per-episode records."""
         recs = [self.episode(seed + k) for k in range(n)]
         arr = {k: np.array([r[k] for r in recs]) for k in PER_EPISODE}
-        ep = Episodes(
-            env_id=self.env_id,
-            seed=seed,
-            ret=arr["ret"].astype(np.float64),
-            length=arr["length"].astype(np.int64),
-            effort=arr["effort"].astype(np.float64),
-            energy=arr["energy"].astype(np.float64),
-            t=arr["t"].astype(np.float64),
-            x=arr["x"].astype(np.float64),
-            x_before_break=arr["x_before_break"].astype(np.float64),
-            last_break_time=arr["last_break_time"].astype(np.float64),
-            success=arr["success"].astype(bool),
-            broke=arr["broke"].astype(bool),
-            budget_exceeded=arr["budget_exceeded"].astype(bool),
-            frequency=float(self.constants["frequency"]),
-            constants=self.constants,
-            config=self.config,
-        )
+        ep = Episodes.of(self.env_id, seed, arr, self.constants, self.config)
         return ep, recs
 
     def settings(self) -> dict[str, Any]:
@@ -447,20 +431,7 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap.add_argument("--planner-seed", type=int, default=0)
     ap.add_argument("--json", default=None, help="write the per-episode records")
     args = ap.parse_args(argv)
-    pl = Planner(
-        args.env,
-        horizon=args.horizon,
-        samples=args.samples,
-        iters=args.iters,
-        elites=args.elites,
-        seed=args.planner_seed,
-        threads=args.threads,
-        value=args.value,
-        noise_samples=args.noise_samples,
-        risk=args.risk,
-        init_std=args.init_std,
-        const_frac=args.const_frac,
-    )
+    pl = call(Planner, args, env_id=args.env, seed=args.planner_seed)  # --seed seeds the episodes
     recs = []
     for k in range(args.episodes):
         r = pl.episode(args.seed + k)

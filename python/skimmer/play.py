@@ -24,7 +24,6 @@ Episode k is reset with ``seed + k`` (``--seed``, default 0), ``--episodes`` of 
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Iterable, Mapping
 from typing import Any, Callable, Optional
 
@@ -35,6 +34,7 @@ from numpy.typing import NDArray
 import skimmer
 
 from . import controllers
+from .cli import add_env_kwargs, call
 from .env import SkimmerEnv
 from .render.window import import_pygame
 
@@ -186,21 +186,13 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
         help=f"frames (wingbeats) per second (default {SkimmerEnv.metadata['render_fps']})",
     )
     ap.add_argument("--max-steps", type=int, default=None, help="stop after this many wingbeats in all")
-    ap.add_argument("--env-kwargs", type=json.loads, default={}, help="config overrides, JSON, e.g. '{\"n_legs\": 2}'")
+    add_env_kwargs(ap)
     args = ap.parse_args(argv)
     if args.episodes < 1:
         ap.error("--episodes must be at least 1")
     if args.fps is not None and not args.fps > 0:
         ap.error("--fps must be positive")
-    return play(
-        args.env,
-        args.policy,
-        episodes=args.episodes,
-        seed=args.seed,
-        fps=args.fps,
-        max_steps=args.max_steps,
-        env_kwargs=args.env_kwargs,
-    )
+    return call(play, args, env_id=args.env)
 
 
 if __name__ == "__main__":

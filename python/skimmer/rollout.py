@@ -25,11 +25,12 @@ wingbeat's info, the policy's actions and the rewards), for plots, videos and
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 import skimmer
 
@@ -104,6 +105,32 @@ class Episodes:
         "broke",
         "budget_exceeded",
     )
+
+    @classmethod
+    def of(
+        cls,
+        env_id: str,
+        seed: int,
+        arrays: Mapping[str, ArrayLike],
+        constants: dict[str, float],
+        config: dict[str, Any],
+        trajectories: Optional[list[Trajectory]] = None,
+    ) -> Episodes:
+        """Episodes from the per-episode arrays by name (``PER_EPISODE``, cast to the fields'
+        dtypes); the frequency is the constants'. For :func:`rollout` and the planner."""
+        dtypes = {"length": np.int64, "success": np.bool_, "broke": np.bool_, "budget_exceeded": np.bool_}
+        per: dict[str, NDArray[Any]] = {
+            k: np.asarray(arrays[k], dtype=dtypes.get(k, np.float64)) for k in cls.PER_EPISODE
+        }
+        return cls(
+            env_id=env_id,
+            seed=seed,
+            **per,
+            frequency=float(constants["frequency"]),
+            constants=constants,
+            config=config,
+            trajectories=trajectories,
+        )
 
     def __getitem__(self, key: str) -> Any:
         if key not in {f.name for f in fields(self)}:
@@ -219,24 +246,8 @@ def rollout(
                 )
             )
     venv.close()
-    return Episodes(
-        env_id=env_id,
-        seed=seed,
-        ret=out["ret"],
-        length=length,
-        effort=out["effort"],
-        energy=out["energy"],
-        t=out["t"],
-        x=out["x"],
-        x_before_break=out["x_before_break"],
-        last_break_time=out["last_break_time"],
-        success=flags["success"],
-        broke=flags["broke"],
-        budget_exceeded=flags["budget_exceeded"],
-        frequency=float(constants["frequency"]),
-        constants=constants,
-        config=config,
-        trajectories=trajectories if record else None,
+    return Episodes.of(
+        env_id, seed, {**out, **flags, "length": length}, constants, config, trajectories if record else None
     )
 
 

@@ -17,7 +17,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from . import _core
-from .env import StateBytes, check_seed, plain_config, single_spaces, start_options, state_bytes
+from .env import StateBytes, check_seed, plain_config, reset_core, single_spaces, start_options, state_bytes
 
 __all__ = ["SkimmerVectorEnv", "single_spaces", "start_columns", "as_actions", "unpack_info", "with_masks"]
 
@@ -158,21 +158,7 @@ class SkimmerVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any])
         cols = start_columns(options, self.num_envs)
         if s is None:
             s = self._pending_seed
-        rng, rng_seed = self._np_random, self._np_random_seed
-        rng_state = None if rng is None else rng.bit_generator.state
-        if s is not None:
-            core_seed: Optional[int] = s
-        elif not self._seeded:
-            core_seed = int(self.np_random.integers(0, 2**62))
-        else:
-            core_seed = None
-        try:
-            obs, info = self._batch.reset(core_seed, **cols)
-        except BaseException:
-            self._np_random, self._np_random_seed = rng, rng_seed  # undo the draw
-            if rng is not None and rng_state is not None:
-                rng.bit_generator.state = rng_state
-            raise
+        obs, info = reset_core(self, s, 2**62, lambda core_seed: self._batch.reset(core_seed, **cols))
         if s is not None:
             self._np_random, self._np_random_seed = seeding.np_random(s)
         self._pending_seed = None

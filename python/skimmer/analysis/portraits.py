@@ -143,19 +143,24 @@ def orbit_start(ss: StartScan, period: int = 4) -> Optional[float]:
     return float(ss["y0"][pick[0]]) if pick else None
 
 
-class Sensitivity(TypedDict):
+class _Pair(TypedDict):
+    """Two runs at ``q`` from starts ``start_a``, ``start_b`` (``delta``·H apart in y)."""
+
     q: float
     legs: int
     delta: float
     t: FloatArray
     y_a: FloatArray
     y_b: FloatArray
-    separation: FloatArray
-    growth_rate: float
     first_break_a: float
     first_break_b: float
     start_a: tuple[float, float]
     start_b: tuple[float, float]
+
+
+class Sensitivity(_Pair):
+    separation: FloatArray
+    growth_rate: float
 
 
 def _pair(
@@ -219,19 +224,9 @@ def sensitivity(
     )
 
 
-class TakeoffPair(TypedDict):
-    q: float
-    legs: int
-    delta: float
+class TakeoffPair(_Pair):
     found: bool
-    t: FloatArray
-    y_a: FloatArray
-    y_b: FloatArray
-    first_break_a: float
-    first_break_b: float
     relanded_a: bool
-    start_a: tuple[float, float]
-    start_b: tuple[float, float]
     beats: int
 
 
@@ -251,7 +246,7 @@ def takeoff_pair(
     q = 3.8: mean lift q(1−r)/π just above the weight, so a take-off is for good). Searched
     deterministically over starts ``y0 = −H + (k + 1)·H/100`` (k < ``candidates``), ẏ = 0."""
     h, _, period = scales(legs)
-    nl = n_legs(legs)
+    found = False
     for k in range(candidates):
         a = (-h + (k + 1) * h / 100.0, 0.0)
         b = (a[0] + delta * h, 0.0)
@@ -263,36 +258,24 @@ def takeoff_pair(
             if early_b:
                 a, b = b, a
             ra, rb = _pair(q, legs, a, b, show_beats, dense_per_beat, rtol)
-            return TakeoffPair(
-                q=float(q),
-                legs=nl,
-                delta=float(delta),
-                found=True,
-                t=ra["dense"]["t"],
-                y_a=ra["dense"]["y"] / h,
-                y_b=rb["dense"]["y"] / h,
-                first_break_a=first(ra["takeoff_times"]),
-                first_break_b=first(rb["takeoff_times"]),
-                relanded_a=len(ra["reattach_times"]) > 0,
-                start_a=a,
-                start_b=b,
-                beats=beats,
-            )
-    empty = np.zeros(0)
-    nan2 = (math.nan, math.nan)
+            found = True
+            break
+    if not found:  # NaN starts and empty runs (no break, no landing)
+        a = b = (math.nan, math.nan)
+        ra = rb = {"dense": {"t": np.zeros(0), "y": np.zeros(0)}, "takeoff_times": [], "reattach_times": []}
     return TakeoffPair(
         q=float(q),
-        legs=nl,
+        legs=n_legs(legs),
         delta=float(delta),
-        found=False,
-        t=empty,
-        y_a=empty,
-        y_b=empty,
-        first_break_a=math.nan,
-        first_break_b=math.nan,
-        relanded_a=False,
-        start_a=nan2,
-        start_b=nan2,
+        found=found,
+        t=ra["dense"]["t"],
+        y_a=ra["dense"]["y"] / h,
+        y_b=rb["dense"]["y"] / h,
+        first_break_a=first(ra["takeoff_times"]),
+        first_break_b=first(rb["takeoff_times"]),
+        relanded_a=len(ra["reattach_times"]) > 0,
+        start_a=a,
+        start_b=b,
         beats=beats,
     )
 

@@ -80,6 +80,17 @@ def fill_ellipse(
     blend(img, box, a.astype(np.float32), color)
 
 
+def _half_width(width: float) -> float:
+    """Half a stroke's width (px); strokes thinner than 0.5 px are drawn 0.5 px wide."""
+    return max(width, 0.5) * 0.5
+
+
+def _stroke(d: FloatArray, width: float) -> FloatArray:
+    """Anti-aliased coverage at distance ``d`` (px) from the centre line of a stroke ``width`` px wide."""
+    a: FloatArray = np.clip(_half_width(width) + 0.5 - d, 0.0, 1.0)
+    return a
+
+
 def thick_line(
     img: Image,
     x0: float,
@@ -91,8 +102,7 @@ def thick_line(
     alpha: float = 1.0,
 ) -> None:
     """Anti-aliased thick segment with round caps (distance-to-segment mask)."""
-    half = max(width, 0.5) * 0.5
-    pad = half + 1.0
+    pad = _half_width(width) + 1.0
     box = bbox(img, min(x0, x1) - pad, max(x0, x1) + pad, min(y0, y1) - pad, max(y0, y1) + pad)
     if box is None:
         return
@@ -105,7 +115,7 @@ def thick_line(
     else:
         tt = np.zeros((1, 1), dtype=np.float32)
     d = np.hypot(px - tt * vx, py - tt * vy)
-    a = np.clip(half + 0.5 - d, 0.0, 1.0) * alpha
+    a = _stroke(d, width) * alpha
     blend(img, box, a.astype(np.float32), color)
 
 
@@ -166,14 +176,14 @@ def dashed_hline(
     alpha: float = 1.0,
 ) -> None:
     """Horizontal dashed line centred on ``row`` (pixel units), vertically anti-aliased."""
-    half = max(thickness, 0.5) * 0.5
+    half = _half_width(thickness)
     box = bbox(img, x0, x1 - 1, row - half - 1, row + half + 1)
     if box is None:
         return
     ys, xs = centres(box)
     period = max(dash + gap, 1.0)
     on = (np.mod(xs - x0, period) < dash).astype(np.float32)
-    a_rows = np.clip(half + 0.5 - np.abs(ys - row), 0.0, 1.0)
+    a_rows = _stroke(np.abs(ys - row), thickness)
     blend(img, box, (a_rows * on * alpha).astype(np.float32), color)
 
 
