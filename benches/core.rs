@@ -4,6 +4,9 @@
 //!    integrator's work per wingbeat.
 //! 2. One `Env` stepped in Rust at its task's default tolerance, under random and constant actions.
 //! 3. The native batch in Rust alone, N = 256, 1 and 2 threads.
+//!
+//! `cargo bench --bench core -- batch` prints only the batch rows, for N = 32, 256 and 1024 (the
+//! Rust side of `benches/batch_overhead.py`).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -94,15 +97,14 @@ fn env_rows() {
 
 /// 3. The native batch in Rust alone (no Python), random actions, N = 256: the ceiling of the
 ///    Python-visible rate (`python -m skimmer.bench`).
-fn batch_rows() {
+fn batch_rows(sizes: &[usize]) {
     use skimmer::batch::{AutoReset, BatchEnv};
     println!(
         "\n{:>8} {:>6} {:>8} {:>14}",
         "task", "N", "threads", "env-steps/s"
     );
     for task in ["takeoff", "skim"] {
-        for threads in [1, 2] {
-            let n = 256;
+        for (&n, threads) in sizes.iter().flat_map(|n| [(n, 1), (n, 2)]) {
             let cfg = TaskConfig::builtin(task, &toml::Table::new()).unwrap();
             let mut b = BatchEnv::new(cfg, n, Some(threads), AutoReset::NextStep).unwrap();
             b.reset(Some(0), None).unwrap();
@@ -124,7 +126,11 @@ fn batch_rows() {
 }
 
 fn main() {
+    if std::env::args().any(|a| a == "batch") {
+        batch_rows(&[32, 256, 1024]);
+        return;
+    }
     open_loop();
     env_rows();
-    batch_rows();
+    batch_rows(&[256]);
 }

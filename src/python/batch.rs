@@ -33,6 +33,10 @@ fn infos<'py>(py: Python<'py>, recs: &[Record]) -> PyResult<Bound<'py, PyDict>> 
 #[pyclass(name = "BatchEnv", module = "skimmer._core")]
 pub struct PyBatchEnv {
     inner: BatchEnv<AnyTask>,
+    /// The actions of the step being taken, copied out of the caller's array before the GIL is
+    /// released (another Python thread could write that array meanwhile); reused, so a step
+    /// allocates nothing for it.
+    actions: Vec<f64>,
 }
 
 fn autoreset_mode(name: &str) -> PyResult<AutoReset> {
@@ -92,6 +96,7 @@ impl PyBatchEnv {
         let cfg = load_config(task, overrides, config_path)?;
         let mode = autoreset_mode(autoreset)?;
         Ok(PyBatchEnv {
+            actions: Vec::new(),
             inner: BatchEnv::new(cfg, n_envs, threads, mode).map_err(config_err)?,
         })
     }
@@ -164,9 +169,13 @@ impl PyBatchEnv {
                 arr.shape()
             )));
         }
-        let flat: Vec<f64> = arr.as_array().iter().copied().collect();
-        let inner = &mut self.inner;
-        guard(|| py.detach(|| inner.step(&flat)).map_err(sim_err))?;
+        self.actions.clear();
+        match arr.as_slice() {
+            Ok(contiguous) => self.actions.extend_from_slice(contiguous),
+            Err(_) => self.actions.extend(arr.as_array().iter().copied()),
+        }
+        let (inner, flat) = (&mut self.inner, &self.actions);
+        guard(|| py.detach(|| inner.step(flat)).map_err(sim_err))?;
         let recs = self.inner.records();
         let same_step = self.inner.autoreset() == AutoReset::SameStep;
         let final_obs = if same_step {
@@ -250,6 +259,7 @@ impl PyBatchEnv {
         let cfg = TaskConfig::from_toml_str(config, &toml::Table::new()).map_err(config_err)?;
         let mode = autoreset_mode(autoreset)?;
         let mut b = PyBatchEnv {
+            actions: Vec::new(),
             inner: BatchEnv::new(cfg, n_envs, Some(threads), mode).map_err(config_err)?,
         };
         b.set_state(states)?;
