@@ -99,21 +99,40 @@ def test_suites_shape_and_shared_hyperparameters(tmp_path: Path) -> None:
     for j in train:
         by_algo.setdefault(j["algo_name"], []).append(j)
     assert sorted(by_algo) == ["ppo", "recurrent_ppo", "sac", "td3"]
-    for algo in ("ppo", "sac", "td3"):  # 10 seeds on the two default levels, 5 on the 14 others
-        assert len(by_algo[algo]) == 2 * 10 + 14 * 5
+    for algo in ("ppo", "sac", "td3"):  # 10 seeds on the two default levels, 5 on the 13 others
+        assert len(by_algo[algo]) == 2 * 10 + 13 * 5
     assert {j["env_id"] for j in by_algo["recurrent_ppo"]} == {"skimmer/Takeoff-Partial-v0", "skimmer/Skim-Partial-v0"}
     # no per-level tuning: every level of a task gets the same hyperparameters
     for algo, js in by_algo.items():
         for task in ("Takeoff", "Skim"):
             hps = [json.dumps(j["hyperparameters"], sort_keys=True) for j in js if f"/{task}" in j["env_id"]]
             assert len(set(hps)) == 1, (algo, task)
-    assert len([j for j in jobs if j["kind"] == "reference"]) == 16 * 4
+    assert len([j for j in jobs if j["kind"] == "reference"]) == 15 * 4
     quick = benchmark.plan_jobs(benchmark.load_suite(benchmark.QUICK_SUITE), tmp_path, 2)
     assert len([j for j in quick if j["kind"] == "train"]) == 2 * 2 * 2
     with pytest.raises(ValueError, match="unknown key"):
         bad = tmp_path / "bad.yml"
         bad.write_text("algorithms: {ppo: {}}\nseed: 3\n")
         benchmark.load_suite(bad)
+
+
+def test_seed_offset_and_reproduction_check(tmp_path: Path) -> None:
+    quick = benchmark.load_suite(benchmark.QUICK_SUITE)
+    seeds = sorted(
+        {j["seed"] for j in benchmark.plan_jobs(quick, tmp_path, 2, seed_offset=100) if j["kind"] == "train"}
+    )
+    assert seeds == [100, 101]  # other seeds, the same cells
+    old = {"per_level": {"L": {"ppo": {"iqm": 0.9, "ci95": [0.8, 1.0], "runs": 10}}}}
+    new = {
+        "per_level": {
+            "L": {"ppo": {"iqm": 0.85, "ci95": [0.8, 0.9], "runs": 10}, "sac": {"iqm": 0.1, "ci95": [0, 1], "runs": 2}},
+            "M": {"ppo": {"iqm": 0.5, "ci95": [0.4, 0.6], "runs": 2}},
+        }
+    }
+    rows = benchmark.check_reproduction(new, old)
+    assert [(r["level"], r["algo"], r["inside"]) for r in rows] == [("L", "ppo", True)]
+    new["per_level"]["L"]["ppo"]["iqm"] = 0.7
+    assert not benchmark.check_reproduction(new, old)[0]["inside"]
 
 
 def test_ray_tasks(tmp_path: Path) -> None:

@@ -83,8 +83,9 @@ def load_suite(path: Path) -> dict[str, Any]:
     return data
 
 
-def plan_jobs(suite: dict[str, Any], out: Path, jobs: int) -> list[Job]:
-    """Every run and reference of ``suite``: training jobs first (longest first), then references."""
+def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0) -> list[Job]:
+    """Every run and reference of ``suite``: training jobs first (longest first), then references.
+    ``seed_offset`` shifts every training seed (a re-run with other seeds: seeds K … K + n − 1)."""
     levels = _levels(suite.get("levels"))
     seeds = int(suite.get("seeds", 5))
     per_level = {str(k): int(v) for k, v in dict(suite.get("seeds_per_level") or {}).items()}
@@ -96,7 +97,7 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int) -> list[Job]:
         lv = [x for x in _levels(entry.get("levels", suite.get("levels"))) if x in levels]
         for env_id in lv:
             hp = resolve_hyperparameters(entry, env_id, budget)
-            for seed in range(per_level.get(env_id, seeds)):
+            for seed in range(seed_offset, seed_offset + per_level.get(env_id, seeds)):
                 rid = run_id(name, env_id, seed)
                 out_jobs.append(
                     {
@@ -255,6 +256,32 @@ def report(
     return agg
 
 
+def check_reproduction(new: dict[str, Any], old: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each (level, algorithm) cell of the aggregate ``new`` that ``old`` also has: is the new IQM
+    inside the old cell's 95 % interval?"""
+    rows = []
+    for level, cells in sorted(dict(new.get("per_level") or {}).items()):
+        for algo, cell in sorted(cells.items()):
+            was = dict(old.get("per_level") or {}).get(level, {}).get(algo)
+            if was is None:
+                continue
+            lo, hi = was["ci95"]
+            rows.append(
+                {
+                    "level": level,
+                    "algo": algo,
+                    "iqm": cell["iqm"],
+                    "ci95": cell["ci95"],
+                    "runs": cell["runs"],
+                    "committed_iqm": was["iqm"],
+                    "committed_ci95": was["ci95"],
+                    "committed_runs": was["runs"],
+                    "inside": bool(lo <= cell["iqm"] <= hi),
+                }
+            )
+    return rows
+
+
 def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--suite", type=Path, default=None, help=f"suite YAML (default {DEFAULT_SUITE.relative_to(ROOT)})")
@@ -268,6 +295,14 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--no-report", action="store_true", help="run only; aggregate later with --report OUT")
     ap.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
+    ap.add_argument("--seed-offset", type=int, default=0, help="train with seeds K, K+1, … (a re-run with new seeds)")
+    ap.add_argument(
+        "--check-against",
+        type=Path,
+        default=None,
+        metavar="RESULTS",
+        help="after the report, check each cell's IQM against RESULTS/aggregate.json's interval",
+    )
     args = ap.parse_args(argv)
     cmd = "python -m train.benchmark " + " ".join(sys.argv[1:] if argv is None else argv)
     if args.report is not None:
@@ -283,7 +318,7 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     suite = load_suite(suite_path)
     out = args.out or (RUNS / ("benchmark_quick" if args.quick else "benchmark"))
     out.mkdir(parents=True, exist_ok=True)
-    jobs = plan_jobs(suite, out, args.jobs)
+    jobs = plan_jobs(suite, out, args.jobs, args.seed_offset)
     if args.only:
         jobs = [j for j in jobs if any(s in j["id"] for s in args.only)]
     t0 = time.perf_counter()
@@ -326,6 +361,16 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     agg = report(out, args.docs, plots=not args.no_plots, reps=args.reps, command=cmd)
     agg["counts"] = counts
     print(f"wrote {out / 'aggregate.json'}, {out / 'leaderboard.md'}")
+    if args.check_against is not None:
+        rows = check_reproduction(agg, json.loads((args.check_against / "aggregate.json").read_text()))
+        (out / "reproduction.json").write_text(json.dumps(rows, indent=1))
+        for r in rows:
+            lo, hi = r["committed_ci95"]
+            print(
+                f"{r['level']} {r['algo']}: IQM {r['iqm']:.3f} (n={r['runs']}) against {r['committed_iqm']:.3f} "
+                f"[{lo:.3f}, {hi:.3f}] (n={r['committed_runs']}): {'inside' if r['inside'] else 'OUTSIDE'}"
+            )
+        agg["reproduction"] = rows
     return agg
 
 

@@ -151,11 +151,6 @@ pub const LEVELS: &[LevelInfo] = &[
         "skimmer/Takeoff-Sluggish-v0",
         "takeoff_sluggish.toml"
     ),
-    level!(
-        "takeoff-ripples",
-        "skimmer/Takeoff-Ripples-v0",
-        "takeoff_ripples.toml"
-    ),
     level!("skim-random", "skimmer/Skim-Random-v0", "skim_random.toml"),
     level!("skim-noisy", "skimmer/Skim-Noisy-v0", "skim_noisy.toml"),
     level!(
