@@ -6,7 +6,7 @@
 # what the task configs already set: the initial mean action (ActionBiasInit: near full lift on
 # Takeoff, the best constant on Skim), PPO's rollout length and the budget.
 name: default
-description: all 16 levels; PPO, SAC, TD3 everywhere, RecurrentPPO on the partial-observation levels
+description: all 15 env ids (2 tasks, 13 levels); PPO, SAC, TD3 everywhere, RecurrentPPO on the partial-observation levels
 levels: all
 seeds: 5
 seeds_per_level:
