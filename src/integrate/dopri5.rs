@@ -3,42 +3,50 @@
 
 use crate::model::state::{State, N};
 
-const C2: f64 = 1.0 / 5.0;
-const C3: f64 = 3.0 / 10.0;
-const C4: f64 = 4.0 / 5.0;
-const C5: f64 = 8.0 / 9.0;
-const A21: f64 = 1.0 / 5.0;
-const A31: f64 = 3.0 / 40.0;
-const A32: f64 = 9.0 / 40.0;
-const A41: f64 = 44.0 / 45.0;
-const A42: f64 = -56.0 / 15.0;
-const A43: f64 = 32.0 / 9.0;
-const A51: f64 = 19372.0 / 6561.0;
-const A52: f64 = -25360.0 / 2187.0;
-const A53: f64 = 64448.0 / 6561.0;
-const A54: f64 = -212.0 / 729.0;
-const A61: f64 = 9017.0 / 3168.0;
-const A62: f64 = -355.0 / 33.0;
-const A63: f64 = 46732.0 / 5247.0;
-const A64: f64 = 49.0 / 176.0;
-const A65: f64 = -5103.0 / 18656.0;
-const A71: f64 = 35.0 / 384.0;
-const A73: f64 = 500.0 / 1113.0;
-const A74: f64 = 125.0 / 192.0;
-const A75: f64 = -2187.0 / 6784.0;
-const A76: f64 = 11.0 / 84.0;
-const E1: f64 = 71.0 / 57600.0;
-const E3: f64 = -71.0 / 16695.0;
-const E4: f64 = 71.0 / 1920.0;
-const E5: f64 = -17253.0 / 339200.0;
-const E6: f64 = 22.0 / 525.0;
-const E7: f64 = -1.0 / 40.0;
-const D1: f64 = -12715105075.0 / 11282082432.0;
-const D3: f64 = 87487479700.0 / 32700410799.0;
-const D4: f64 = -10690763975.0 / 1880347072.0;
-const D5: f64 = 701980252875.0 / 199316789632.0;
-const D6: f64 = -1453857185.0 / 822651844.0;
-const D7: f64 = 69997945.0 / 29380423.0;
+// The Butcher tableau: the nodes c₂…c₅ (c₆ = c₇ = 1) and the rows a₂…a₆ of the stages.
+const C: [f64; 4] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0];
+const A2: [f64; 1] = [1.0 / 5.0];
+const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
+const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
+const A5: [f64; 4] = [
+    19372.0 / 6561.0,
+    -25360.0 / 2187.0,
+    64448.0 / 6561.0,
+    -212.0 / 729.0,
+];
+const A6: [f64; 5] = [
+    9017.0 / 3168.0,
+    -355.0 / 33.0,
+    46732.0 / 5247.0,
+    49.0 / 176.0,
+    -5103.0 / 18656.0,
+];
+/// The 5th-order weights of k1, k3, k4, k5, k6 (that of k2 is 0).
+const B: [f64; 5] = [
+    35.0 / 384.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+];
+/// The error estimate's weights (5th minus 4th order) of k1, k3, k4, k5, k6, k7.
+const E: [f64; 6] = [
+    71.0 / 57600.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+/// The continuous extension's weights of k1, k3, k4, k5, k6, k7.
+const D: [f64; 6] = [
+    -12715105075.0 / 11282082432.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
+];
 
 /// The stages of one step, kept for the error estimate and the dense output.
 #[derive(Debug, Clone, Copy)]
@@ -78,18 +86,12 @@ pub fn step<F: FnMut(f64, &State) -> State>(
     k1: &State,
     h: f64,
 ) -> Step {
-    let k2 = f(t0 + C2 * h, &comb(u0, h, [A21], [k1]));
-    let k3 = f(t0 + C3 * h, &comb(u0, h, [A31, A32], [k1, &k2]));
-    let k4 = f(t0 + C4 * h, &comb(u0, h, [A41, A42, A43], [k1, &k2, &k3]));
-    let k5 = f(
-        t0 + C5 * h,
-        &comb(u0, h, [A51, A52, A53, A54], [k1, &k2, &k3, &k4]),
-    );
-    let k6 = f(
-        t0 + h,
-        &comb(u0, h, [A61, A62, A63, A64, A65], [k1, &k2, &k3, &k4, &k5]),
-    );
-    let u1 = comb(u0, h, [A71, A73, A74, A75, A76], [k1, &k3, &k4, &k5, &k6]);
+    let k2 = f(t0 + C[0] * h, &comb(u0, h, A2, [k1]));
+    let k3 = f(t0 + C[1] * h, &comb(u0, h, A3, [k1, &k2]));
+    let k4 = f(t0 + C[2] * h, &comb(u0, h, A4, [k1, &k2, &k3]));
+    let k5 = f(t0 + C[3] * h, &comb(u0, h, A5, [k1, &k2, &k3, &k4]));
+    let k6 = f(t0 + h, &comb(u0, h, A6, [k1, &k2, &k3, &k4, &k5]));
+    let u1 = comb(u0, h, B, [k1, &k3, &k4, &k5, &k6]);
     let k7 = f(t0 + h, &u1);
     Step {
         t0,
@@ -106,18 +108,23 @@ pub fn step<F: FnMut(f64, &State) -> State>(
 }
 
 impl Step {
+    /// Σ w_j k_j[i] over k1, k3, k4, k5, k6, k7 (in that order).
+    #[inline]
+    fn weighted(&self, w: &[f64; 6], i: usize) -> f64 {
+        w[0] * self.k1[i]
+            + w[1] * self.k3[i]
+            + w[2] * self.k4[i]
+            + w[3] * self.k5[i]
+            + w[4] * self.k6[i]
+            + w[5] * self.k7[i]
+    }
+
     /// The embedded error estimate, component by component.
     #[inline]
     pub fn error(&self) -> State {
         let mut e = [0.0; N];
         for (i, ei) in e.iter_mut().enumerate() {
-            *ei = self.h
-                * (E1 * self.k1[i]
-                    + E3 * self.k3[i]
-                    + E4 * self.k4[i]
-                    + E5 * self.k5[i]
-                    + E6 * self.k6[i]
-                    + E7 * self.k7[i]);
+            *ei = self.h * self.weighted(&E, i);
         }
         e
     }
@@ -126,19 +133,8 @@ impl Step {
     #[inline]
     pub fn dense(&self, theta: f64) -> State {
         let mut out = [0.0; N];
-        let th1 = 1.0 - theta;
         for (i, o) in out.iter_mut().enumerate() {
-            let r2 = self.u1[i] - self.u0[i];
-            let r3 = self.h * self.k1[i] - r2;
-            let r4 = r2 - self.h * self.k7[i] - r3;
-            let r5 = self.h
-                * (D1 * self.k1[i]
-                    + D3 * self.k3[i]
-                    + D4 * self.k4[i]
-                    + D5 * self.k5[i]
-                    + D6 * self.k6[i]
-                    + D7 * self.k7[i]);
-            *o = self.u0[i] + theta * (r2 + th1 * (r3 + theta * (r4 + th1 * r5)));
+            *o = self.dense_component(i, theta);
         }
         out
     }
@@ -150,13 +146,7 @@ impl Step {
         let r2 = self.u1[i] - self.u0[i];
         let r3 = self.h * self.k1[i] - r2;
         let r4 = r2 - self.h * self.k7[i] - r3;
-        let r5 = self.h
-            * (D1 * self.k1[i]
-                + D3 * self.k3[i]
-                + D4 * self.k4[i]
-                + D5 * self.k5[i]
-                + D6 * self.k6[i]
-                + D7 * self.k7[i]);
+        let r5 = self.h * self.weighted(&D, i);
         self.u0[i] + theta * (r2 + th1 * (r3 + theta * (r4 + th1 * r5)))
     }
 }
