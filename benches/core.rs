@@ -95,7 +95,7 @@ fn env_rows() {
     }
 }
 
-/// 3. The native batch in Rust alone (no Python), random actions, N = 256: the ceiling of the
+/// 3. The native batch in Rust alone (no Python), random actions, N = `sizes`: the ceiling of the
 ///    Python-visible rate (`python -m skimmer.bench`).
 fn batch_rows(sizes: &[usize]) {
     use skimmer::batch::{AutoReset, BatchEnv};

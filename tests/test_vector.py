@@ -358,6 +358,20 @@ def test_actions_lists_ints_and_strided_arrays_are_accepted() -> None:
     assert_bits(ints[0].step(np.ones((n, 2), np.int64))[0], ints[1].step(np.ones((n, 2), np.float32))[0])
 
 
+def test_core_batch_reads_actions_in_row_order_whatever_the_memory_order() -> None:
+    # The binding's own input path (the vector envs make their actions C-contiguous first): a
+    # Fortran-ordered (n, 2) array is contiguous too, but column-major.
+    n = 5
+    a = np.ascontiguousarray(random_actions(n, 3)[0], dtype=np.float64)
+    b = [skimmer._core.BatchEnv("takeoff", n, None, None, 1) for _ in range(3)]
+    for e in b:
+        e.reset(0)
+    outs = [b[0].step(a), b[1].step(np.asfortranarray(a)), b[2].step(np.ascontiguousarray(a.T).T)]
+    for o in outs[1:]:
+        for j in range(4):
+            assert_bits(outs[0][j], o[j])
+
+
 @pytest.mark.parametrize("make", ["gymnasium.make_vec", "skimmer.make_vec", "sb3"])
 def test_unknown_config_kwarg_names_it(make: str) -> None:
     with pytest.raises(ValueError, match="not_a_key"):

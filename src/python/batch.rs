@@ -170,9 +170,10 @@ impl PyBatchEnv {
             )));
         }
         self.actions.clear();
+        // as_slice() also accepts a Fortran-ordered array, whose memory order is not row-major.
         match arr.as_slice() {
-            Ok(contiguous) => self.actions.extend_from_slice(contiguous),
-            Err(_) => self.actions.extend(arr.as_array().iter().copied()),
+            Ok(rows) if arr.is_c_contiguous() => self.actions.extend_from_slice(rows),
+            _ => self.actions.extend(arr.as_array().iter().copied()),
         }
         let (inner, flat) = (&mut self.inner, &self.actions);
         guard(|| py.detach(|| inner.step(flat)).map_err(sim_err))?;
