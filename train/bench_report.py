@@ -75,11 +75,13 @@ def leaderboard(
     lines: list[str] = []
     inv = list(meta.get("invocations", []))
     suite = dict(meta.get("suite", {}))
-    if command or inv:
-        lines.append(
-            f"Command: `{command or inv[-1].get('command', '')}`"
-            + (f" (suite `{meta.get('suite_path', '')}`)" if meta.get("suite_path") else "")
-        )
+    if meta.get("suite_path"):
+        # The command that runs (or resumes) the whole suite: the invocations may each have done
+        # a part of it (--only, --no-report).
+        out = meta.get("out", "runs/benchmark")
+        lines.append(f"Command: `python -m train.benchmark --suite {meta['suite_path']} --out {out}`")
+    elif command or inv:
+        lines.append(f"Command: `{command or inv[-1].get('command', '')}`")
     if inv:
         last = inv[-1]
         m = dict(last.get("machine", {}))
