@@ -144,7 +144,7 @@ pub type Dense = Samples;
 /// The result of [`simulate`]: per-wingbeat states (length n + 1) and event times.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SimResult {
-    /// The state at each wingbeat start (also reachable as `res.t`, `res.y`, …: see `Deref`).
+    /// The state at each wingbeat start.
     pub beats: Samples,
     /// Mechanical work done by the wing force on the body up to each wingbeat start (J).
     pub wing_work: Vec<f64>,
@@ -152,14 +152,6 @@ pub struct SimResult {
     pub reattach_times: Vec<f64>,
     pub dense: Option<Dense>,
     pub stats: Stats,
-}
-
-/// `res.y[k]` reads the per-wingbeat samples, as when they were `SimResult`'s own fields.
-impl std::ops::Deref for SimResult {
-    type Target = Samples;
-    fn deref(&self) -> &Samples {
-        &self.beats
-    }
 }
 
 struct Recorder<'a> {

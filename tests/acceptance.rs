@@ -13,9 +13,9 @@ fn q_0_8_rests_on_minus_h_period_one() {
     let m = Model::new(Params::default());
     // Lift never beats weight: the claw stays on the switch y = -H, exactly.
     for k in 0..=200 {
-        assert_eq!(res.y[k], -m.h_max);
-        assert_eq!(res.ydot[k], 0.0);
-        assert!(res.attached[k]);
+        assert_eq!(res.beats.y[k], -m.h_max);
+        assert_eq!(res.beats.ydot[k], 0.0);
+        assert!(res.beats.attached[k]);
     }
     assert!(res.takeoff_times.is_empty());
 }
@@ -24,10 +24,10 @@ fn q_0_8_rests_on_minus_h_period_one() {
 fn q_1_5_stays_aperiodic_and_attached_for_300_beats() {
     let res = run(1.5, 300);
     let m = Model::new(Params::default());
-    assert!(res.attached.iter().all(|&a| a));
+    assert!(res.beats.attached.iter().all(|&a| a));
     assert!(res.takeoff_times.is_empty());
     // Aperiodic: after transients the stroboscopic y never repeats with any period up to 20.
-    let tail: Vec<f64> = res.y[100..].to_vec();
+    let tail: Vec<f64> = res.beats.y[100..].to_vec();
     for period in 1..=20 {
         let mut max_gap: f64 = 0.0;
         for k in period..tail.len() {
@@ -63,5 +63,5 @@ fn q_6_5_breaks_in_the_second_downstroke() {
         "first break at t f = {}",
         t0 * f
     );
-    assert!(res.attached[1] && !res.attached[2]);
+    assert!(res.beats.attached[1] && !res.beats.attached[2]);
 }

@@ -46,7 +46,10 @@ fn huge_phases_and_times_are_refused_not_looped() {
         assert!(e.to_string().contains("phi"), "{e}");
     }
     setup.phi = MAX_PHI; // the largest accepted phase still integrates
-    assert_eq!(simulate(&setup, &[1.0], &[0.0], 3).unwrap().t.len(), 4);
+    assert_eq!(
+        simulate(&setup, &[1.0], &[0.0], 3).unwrap().beats.t.len(),
+        4
+    );
     // A restored time far off the wingbeat grid (1e17 s) is refused before any step.
     let e = running_env("takeoff");
     let mut s = e.snapshot();

@@ -392,7 +392,7 @@ fn energy_run(meniscus: Meniscus, ydot0: f64, beats: usize) {
     }
     // The per-wingbeat states agree with the same energy.
     for k in 0..=beats {
-        assert!(energy(res.y[k], res.ydot[k]) <= e0 + tol);
+        assert!(energy(res.beats.y[k], res.beats.ydot[k]) <= e0 + tol);
     }
     eprintln!(
         "{meniscus:?}, ydot0 = {ydot0}: E0 = {e0:e} J, E_end = {lowest:e} J, largest rise \
@@ -444,16 +444,16 @@ fn rest_on_minus_h_is_exact_for_500_beats() {
         let setup = SimSetup::new(Params::default());
         let res = simulate(&setup, &[q], &[p], 500).unwrap();
         for k in 0..=500 {
-            assert_eq!(res.y[k], -m.h_max, "q = {q}: y at beat {k}");
-            assert_eq!(res.ydot[k], 0.0, "q = {q}: ydot at beat {k}");
-            assert!(res.attached[k]);
+            assert_eq!(res.beats.y[k], -m.h_max, "q = {q}: y at beat {k}");
+            assert_eq!(res.beats.ydot[k], 0.0, "q = {q}: ydot at beat {k}");
+            assert!(res.beats.attached[k]);
         }
         assert!(res.takeoff_times.is_empty() && res.reattach_times.is_empty());
         if p > 0.0 {
             // Thrust still drives the body forward while the claw rests.
-            assert!(res.x[500] > 0.0);
+            assert!(res.beats.x[500] > 0.0);
         } else {
-            assert_eq!(res.x[500], 0.0);
+            assert_eq!(res.beats.x[500], 0.0);
         }
     }
 }
@@ -491,9 +491,12 @@ fn slow_landing_on_minus_h_is_captured_and_stays() {
         setup.dense_per_beat = 16;
         let res = simulate(&setup, &[q], &[0.0], 50).unwrap();
         for k in 1..=50 {
-            assert_eq!(res.y[k], -m.h_max, "q = {q}: not captured at beat {k}");
-            assert_eq!(res.ydot[k], 0.0);
-            assert!(res.attached[k]);
+            assert_eq!(
+                res.beats.y[k], -m.h_max,
+                "q = {q}: not captured at beat {k}"
+            );
+            assert_eq!(res.beats.ydot[k], 0.0);
+            assert!(res.beats.attached[k]);
         }
         // Once on −H, the dense samples never leave it.
         let d = res.dense.unwrap();
@@ -514,18 +517,18 @@ fn fast_landing_on_minus_h_chatters_with_decaying_bounces() {
     let mut setup = SimSetup::new(Params::default());
     setup.y0 = Some(-0.9 * h);
     let res = simulate(&setup, &[0.0], &[0.0], 50).unwrap();
-    assert!(res.attached.iter().all(|&a| a));
+    assert!(res.beats.attached.iter().all(|&a| a));
     // Confined near −H: never above the start, never deep below.
-    for &y in &res.y {
+    for &y in &res.beats.y {
         assert!(y <= -0.9 * h + 1e-12 && y > -1.1 * h, "y/H = {}", y / h);
     }
     // Still bouncing after 50 wingbeats (documents the chatter of docs/model.md#sliding).
-    assert!(res.ydot[40..].iter().any(|&v| v != 0.0));
+    assert!(res.beats.ydot[40..].iter().any(|&v| v != 0.0));
     eprintln!(
         "from -0.9H: {} events in 50 wingbeats, final y/H = {}, ydot = {} m/s",
         res.stats.events,
-        res.y[50] / h,
-        res.ydot[50]
+        res.beats.y[50] / h,
+        res.beats.ydot[50]
     );
 }
 
@@ -674,10 +677,10 @@ fn next_phase_point_gives_reversals_half_a_period_apart() {
 fn energy_minus_work(setup: &SimSetup, q: f64, p: f64, beats: usize) -> (Vec<f64>, Model) {
     let m = Model::new(setup.params.clone());
     let res = simulate(setup, &[q], &[p], beats).unwrap();
-    assert!(res.attached.iter().all(|&a| a), "left the water");
+    assert!(res.beats.attached.iter().all(|&a| a), "left the water");
     let out = (0..=beats)
         .map(|k| {
-            let (v, u, y) = (res.ydot[k], res.xdot[k], res.y[k]);
+            let (v, u, y) = (res.beats.ydot[k], res.beats.xdot[k], res.beats.y[k]);
             0.5 * m.params.mass * (u * u + v * v) + m.weight * y
                 - potential(&m, y)
                 - res.wing_work[k]
@@ -753,8 +756,8 @@ fn states_converge_with_rtol_across_the_wave_drag_onset() {
         "{} events",
         reference.stats.events
     );
-    let vmax = reference.xdot.iter().cloned().fold(0.0, f64::max);
-    let vmin = reference.xdot[5..]
+    let vmax = reference.beats.xdot.iter().cloned().fold(0.0, f64::max);
+    let vmin = reference.beats.xdot[5..]
         .iter()
         .cloned()
         .fold(f64::INFINITY, f64::min);
@@ -769,9 +772,9 @@ fn states_converge_with_rtol_across_the_wave_drag_onset() {
             assert_eq!(r.stats.events, reference.stats.events, "rtol {rtol}");
             (0..=30)
                 .map(|k| {
-                    ((r.x[k] - reference.x[k]).abs() / 1e-3)
-                        .max((r.xdot[k] - reference.xdot[k]).abs() / m.params.c_min)
-                        .max((r.y[k] - reference.y[k]).abs() / m.h_max)
+                    ((r.beats.x[k] - reference.beats.x[k]).abs() / 1e-3)
+                        .max((r.beats.xdot[k] - reference.beats.xdot[k]).abs() / m.params.c_min)
+                        .max((r.beats.y[k] - reference.beats.y[k]).abs() / m.h_max)
                 })
                 .fold(0.0, f64::max)
         })
@@ -816,10 +819,14 @@ fn simulate_rejects_bad_inputs() {
     ));
     // A per-beat schedule of the right length is fine; zero wingbeats give the start alone.
     assert_eq!(
-        simulate(&s, &[1.0, 2.0, 0.5], &[0.0], 3).unwrap().t.len(),
+        simulate(&s, &[1.0, 2.0, 0.5], &[0.0], 3)
+            .unwrap()
+            .beats
+            .t
+            .len(),
         4
     );
-    assert_eq!(simulate(&s, &[1.0], &[0.0], 0).unwrap().y.len(), 1);
+    assert_eq!(simulate(&s, &[1.0], &[0.0], 0).unwrap().beats.y.len(), 1);
 }
 
 #[test]

@@ -49,10 +49,10 @@ fn max_deviation(rtol: f64) -> f64 {
         for (key, scale) in scales {
             let want = floats(&case[key]);
             let got = match key {
-                "x" => &res.x,
-                "xdot" => &res.xdot,
-                "y" => &res.y,
-                _ => &res.ydot,
+                "x" => &res.beats.x,
+                "xdot" => &res.beats.xdot,
+                "y" => &res.beats.y,
+                _ => &res.beats.ydot,
             };
             for k in 0..n {
                 let d = (got[k + 1] - want[k]).abs() / scale;
@@ -65,12 +65,12 @@ fn max_deviation(rtol: f64) -> f64 {
             .iter()
             .map(|b| b.as_bool().unwrap())
             .collect();
-        assert_eq!(&res.attached[1..], &attached[..]);
+        assert_eq!(&res.beats.attached[1..], &attached[..]);
         assert_eq!(
             res.takeoff_times.len(),
             case["takeoff_times"].as_array().unwrap().len()
         );
-        for (got, want) in res.t[1..].iter().zip(&t) {
+        for (got, want) in res.beats.t[1..].iter().zip(&t) {
             assert!((got - want).abs() < 1e-15);
         }
     }

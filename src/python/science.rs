@@ -245,14 +245,14 @@ fn simulate_batch<'py>(
         v.into_pyarray(py).reshape([b, m])
     };
     let d = PyDict::new(py);
-    d.set_item("t", stack(&|r| &r.t)?)?;
-    d.set_item("x", stack(&|r| &r.x)?)?;
-    d.set_item("xdot", stack(&|r| &r.xdot)?)?;
-    d.set_item("y", stack(&|r| &r.y)?)?;
-    d.set_item("ydot", stack(&|r| &r.ydot)?)?;
+    d.set_item("t", stack(&|r| &r.beats.t)?)?;
+    d.set_item("x", stack(&|r| &r.beats.x)?)?;
+    d.set_item("xdot", stack(&|r| &r.beats.xdot)?)?;
+    d.set_item("y", stack(&|r| &r.beats.y)?)?;
+    d.set_item("ydot", stack(&|r| &r.beats.ydot)?)?;
     let mut att = Vec::with_capacity(b * m);
     for r in &out {
-        att.extend_from_slice(&r.attached);
+        att.extend_from_slice(&r.beats.attached);
     }
     d.set_item("attached", att.into_pyarray(py).reshape([b, m])?)?;
     let tt = PyList::empty(py);
