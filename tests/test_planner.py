@@ -8,8 +8,13 @@ import pytest
 
 import skimmer
 from skimmer import controllers
-from skimmer.planner import _STATE_LEN, _STREAM_AT, Planner, _with_stream
+from skimmer.planner import Planner, _with_stream
 from skimmer.rollout import rollout
+
+# The state bytes' layout (src/env/snapshot.rs, "SKS2"): the ChaCha8 stream word (u64) follows
+# magic, fingerprint, 7 f64, mode/fast, beat, phase, two f64 and the 32-byte seed.
+_STATE_LEN = 199
+_STREAM_AT = 4 + 8 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32
 
 SEED = 2_000_000  # train.EVAL_SEED: the held-out episodes
 

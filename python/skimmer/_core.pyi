@@ -27,6 +27,7 @@ __all__ = [
     "tasks",
     "builtin_config",
     "_debug_panic",
+    "state_with_stream",
     "drag_forces",
     "__version__",
     "OBS_LIMIT",
@@ -161,6 +162,10 @@ def drag_forces(xdot: NDArray[np.float64], params: Optional[_Overrides] = None) 
 
 def _debug_panic(msg: str) -> None:
     """Panics inside the Rust guard on purpose: raises ``RuntimeError`` (tests only)."""
+
+def state_with_stream(state: bytes, stream: int) -> bytes:
+    """``state`` (bytes of ``get_state``) on the random stream ``stream``: the seed and position
+    kept, an independent future of the noise. Raises ``ValueError`` on bytes that are not a state."""
 
 def builtin_config(task: str) -> str:
     """The built-in task file ``envs/<task>.toml`` as text (``ValueError`` for another task)."""

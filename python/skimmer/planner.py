@@ -67,6 +67,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import skimmer
+from skimmer import _core
 
 from .cli import call
 from .rollout import Episodes
@@ -76,18 +77,16 @@ __all__ = ["Planner", "NOMINAL", "PER_EPISODE", "main"]
 FloatArray = NDArray[np.float64]
 NOMINAL = {"takeoff": "skimmer/Takeoff-v0", "skim": "skimmer/Skim-v0"}  # the nominal model of each task
 PER_EPISODE = Episodes.PER_EPISODE  # the same per-episode metrics as the one rollout
-# The state bytes' layout (src/env/snapshot.rs, "SKS2"): the ChaCha8 stream word (u64) follows
-# magic, fingerprint, 7 f64, mode/fast, beat, phase, two f64 and the 32-byte seed.
-_STATE_LEN = 199
-_STREAM_AT = 4 + 8 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32
 _CORNERS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0], [0.0, 0.0]])
 
 
 def _with_stream(state: bytes, stream: int) -> bytes:
-    """``state`` with its random stream's ``stream`` word replaced (an independent stream)."""
-    if len(state) != _STATE_LEN or state[:4] != b"SKS2":  # an unknown layout: keep the state as it is
+    """``state`` on its random stream ``stream`` (an independent stream; the core rewrites it);
+    bytes that are not a state are kept as they are."""
+    try:
+        return bytes(_core.state_with_stream(state, int(stream % 2**64)))
+    except ValueError:
         return state
-    return state[:_STREAM_AT] + int(stream % 2**64).to_bytes(8, "little") + state[_STREAM_AT + 8 :]
 
 
 class Planner:

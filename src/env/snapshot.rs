@@ -71,6 +71,15 @@ fn mode_of(c: u8) -> Option<Mode> {
 }
 
 impl EnvSnapshot {
+    /// The same state on the random stream `stream` (seed and position kept): an independent
+    /// future of the noise, e.g. for a planner's candidates.
+    pub fn with_stream(mut self, stream: u64) -> Self {
+        let pos = self.rng.get_word_pos();
+        self.rng.set_stream(stream);
+        self.rng.set_word_pos(pos);
+        self
+    }
+
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut b = Vec::with_capacity(LEN);
         b.extend_from_slice(MAGIC);

@@ -249,3 +249,15 @@ impl PyActionMap {
         super::convert::to_python(py, &self.limits)
     }
 }
+
+/// `state` (bytes of `get_state`) on the random stream `stream`: the seed and position kept, an
+/// independent future of the noise. Raises `ValueError` on bytes that are not a state.
+#[pyfunction]
+pub(crate) fn state_with_stream<'py>(
+    py: Python<'py>,
+    state: &[u8],
+    stream: u64,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let snap = EnvSnapshot::from_bytes(state).map_err(sim_err)?;
+    Ok(PyBytes::new(py, &snap.with_stream(stream).to_bytes()))
+}

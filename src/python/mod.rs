@@ -16,6 +16,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<batch::PyBatchEnv>()?;
     science::register(m)?;
     m.add_function(wrap_pyfunction!(errors::_debug_panic, m)?)?;
+    m.add_function(wrap_pyfunction!(env::state_with_stream, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OBS_LIMIT", crate::env::OBS_LIMIT)?;
     Ok(())
