@@ -116,6 +116,27 @@ def test_suites_shape_and_shared_hyperparameters(tmp_path: Path) -> None:
         benchmark.load_suite(bad)
 
 
+def test_a_record_from_other_settings_is_rerun(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Resuming skips a run only when its record answers the suite as it is now: a changed budget,
+    hyperparameter or reference episode count re-runs it (and says why)."""
+    jobs = benchmark.plan_jobs(dict(TINY), tmp_path, 1)
+    train = next(j for j in jobs if j["kind"] == "train")
+    ref = next(j for j in jobs if j["kind"] == "reference")
+    assert not benchmark.is_current(train)  # no record yet
+    config = {**json.loads(json.dumps(train["hyperparameters"])), "threads": 1, "checkpoint_freq": 0}
+    Path(train["record"]).parent.mkdir(parents=True)
+    Path(train["record"]).write_text(json.dumps({"config": config}))
+    assert benchmark.is_current(train)  # what a run sets for itself (threads, checkpoints) is not compared
+    Path(train["record"]).write_text(json.dumps({"config": {**config, "n_timesteps": 4096}}))
+    assert benchmark.stale_reason(train, {"config": {**config, "n_timesteps": 4096}}) == (
+        "hyperparameters changed: n_timesteps"
+    )
+    assert not benchmark.is_current(train)
+    assert "re-running ppo__takeoff__s0: hyperparameters changed: n_timesteps" in capsys.readouterr().err
+    assert benchmark.stale_reason(ref, {"metrics": {"episodes": ref["episodes"]}}) is None
+    assert benchmark.stale_reason(ref, {"metrics": {"episodes": 3}}) == f"episodes changed: 3 -> {ref['episodes']}"
+
+
 def test_seed_offset_and_reproduction_check(tmp_path: Path) -> None:
     quick = benchmark.load_suite(benchmark.QUICK_SUITE)
     seeds = sorted(

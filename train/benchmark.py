@@ -14,8 +14,9 @@ run goes through :func:`train.train.train` and :func:`train.evaluate.evaluate` (
 Output (``--out``, default ``runs/benchmark``): ``runs/<algo>__<level>__s<seed>.json`` (one record per
 run: algo, level, seed, config, versions, wall time, training steps, metrics), ``reference/*.json``,
 ``work/`` (the models), ``aggregate.json`` and the plots (``bench_stats``), ``leaderboard.md``
-(``bench_report``). A run whose record exists is skipped, so an interrupted benchmark resumes where
-it stopped. Runs execute in parallel processes (``--jobs``, default the core count) or as Ray
+(``bench_report``). A run whose record exists, and was made with the suite's current
+hyperparameters, budget and episode counts, is skipped, so an interrupted benchmark resumes where
+it stopped; a record from other settings is re-run (the reason is printed). Runs execute in parallel processes (``--jobs``, default the core count) or as Ray
 tasks (``--ray ADDRESS`` or ``--ray local``), with a progress bar over runs.
 """
 
@@ -166,6 +167,34 @@ def execute(job: Job) -> dict[str, Any]:
     return rec
 
 
+# What a run sets for itself (bench_run.train_run), not the suite: not compared.
+_RUN_SET = ("threads", "torch_threads", "checkpoint_freq")
+
+
+def stale_reason(job: Job, rec: dict[str, Any]) -> Optional[str]:
+    """Why an existing record no longer answers ``job`` (the suite's hyperparameters, budget or
+    reference episodes changed since it ran), or None when it does."""
+    if job["kind"] == "train":
+        want = json.loads(json.dumps(job["hyperparameters"], default=str))
+        have = dict(rec.get("config") or {})
+        diff = sorted(k for k in set(want) | set(have) if k not in _RUN_SET and want.get(k) != have.get(k))
+        return f"hyperparameters changed: {', '.join(diff)}" if diff else None
+    eps = int((rec.get("metrics") or {}).get("episodes", job["episodes"]))
+    return f"episodes changed: {eps} -> {job['episodes']}" if eps != int(job["episodes"]) else None
+
+
+def is_current(job: Job) -> bool:
+    """A job is done when its record exists and still answers it; a stale record is re-run (and
+    replaced), with the reason printed."""
+    path = Path(job["record"])
+    if not path.exists():
+        return False
+    why = stale_reason(job, json.loads(path.read_text()))
+    if why is not None:
+        print(f"re-running {job['id']}: {why}", file=sys.stderr)
+    return why is None
+
+
 def _progress(total: int, desc: str) -> Any:
     from tqdm import tqdm
 
@@ -179,7 +208,7 @@ def run_jobs(
     on_done: Optional[Callable[[Job, dict[str, Any]], None]] = None,
 ) -> dict[str, int]:
     """Runs the jobs whose record does not exist yet; ``{"done", "skipped", "failed"}``."""
-    todo = [j for j in jobs_ if not Path(j["record"]).exists()]
+    todo = [j for j in jobs_ if not is_current(j)]
     counts = {"done": 0, "skipped": len(jobs_) - len(todo), "failed": 0}
     if not todo:
         return counts

@@ -61,6 +61,9 @@ algorithms:
     algo: recurrent_ppo
     levels: [skimmer/Takeoff-Partial-v0, skimmer/Skim-Partial-v0]
     config: train/configs/{task}_ppo.yml
+    # The Takeoff budget on Skim-Partial too: at PPO's 1 M steps an LSTM run costs ~1 200 s of CPU
+    # (7x a PPO step), a quarter of the suite; at 300 000 the suite fits its 3 hours.
+    budget: {takeoff: 300000, skim: 300000}
     cost_per_step: 3.0
     hyperparameters:
       policy: MlpLstmPolicy
