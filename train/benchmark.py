@@ -179,8 +179,9 @@ def stale_reason(job: Job, rec: dict[str, Any]) -> Optional[str]:
         have = dict(rec.get("config") or {})
         diff = sorted(k for k in set(want) | set(have) if k not in _RUN_SET and want.get(k) != have.get(k))
         return f"hyperparameters changed: {', '.join(diff)}" if diff else None
-    eps = int((rec.get("metrics") or {}).get("episodes", job["episodes"]))
-    return f"episodes changed: {eps} -> {job['episodes']}" if eps != int(job["episodes"]) else None
+    want_eps = int(str(job["episodes"]))
+    eps = int((rec.get("metrics") or {}).get("episodes", want_eps))
+    return f"episodes changed: {eps} -> {want_eps}" if eps != want_eps else None
 
 
 def is_current(job: Job) -> bool:
