@@ -70,6 +70,7 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
     assert (out / "aggregate.png").exists() and (out / "performance_profile.png").exists()
     board = (out / "leaderboard.md").read_text()
     assert "| Takeoff-v0 |" in board and "planner" in board and "ppo" in board
+    assert "Cost: 6 records; their wall times add up to" in board and "on a quiet machine" in board
     # resumable: a second invocation skips every finished run and rewrites nothing
     mtimes = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
     again = benchmark.main(argv)

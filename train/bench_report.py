@@ -49,6 +49,21 @@ def _task_metric(task: str, metrics: Sequence[dict[str, Any]]) -> str:
     return _f(_mean([m.get("speed_ms_mean") for m in metrics]), 4)
 
 
+def cost_line(records: Sequence[dict[str, Any]], jobs: int) -> str:
+    """What the records cost, from their own times: the wall times as run (at the machine's load
+    then) and the CPU times (a run's process, all threads; its wall time where a record has none),
+    each divided by the parallel jobs: the suite's duration as run, and on a quiet machine."""
+    wall = sum(float(r.get("wall_s") or 0.0) for r in records)
+    cpu = sum(float(r.get("cpu_s") or r.get("wall_s") or 0.0) for r in records)
+    missing = sum(1 for r in records if not r.get("cpu_s"))
+    note = f" ({missing} records without a CPU time count their wall time)" if missing else ""
+    return (
+        f"Cost: {len(records)} records; their wall times add up to {wall:,.0f} s, their CPU times to "
+        f"{cpu:,.0f} s{note}: with {jobs} parallel job(s), {wall / jobs / 3600:.2f} h as run, "
+        f"≈ {cpu / jobs / 3600:.2f} h on a quiet machine."
+    )
+
+
 def leaderboard(
     runs: Sequence[dict[str, Any]],
     refs: Sequence[dict[str, Any]],
@@ -90,6 +105,8 @@ def leaderboard(
             f"Machine: {m.get('cpu_count')}-core {m.get('machine')} ({m.get('platform')}); "
             f"{len(inv)} invocation(s), {total:.0f} s wall in all, {meta.get('jobs')} parallel job(s)."
         )
+    if runs:
+        lines.append(cost_line(list(runs) + list(refs), int(meta.get("jobs") or 1)))
     if suite:
         budget = ", ".join(f"{k} {float(v):,.0f}" for k, v in dict(suite.get("budget") or {}).items())
         lines.append(
