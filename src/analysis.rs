@@ -10,7 +10,6 @@
 //! error is far below the exponents' spread across q.
 
 use nalgebra::Vector2;
-use rayon::prelude::*;
 
 use crate::error::SimError;
 use crate::integrate::{advance, Quiet, SimState};
@@ -161,10 +160,10 @@ pub fn lyapunov_batch(
     // Two trajectories per q, no output arrays: only the work is bounded.
     check_work(2 * qs.len(), transient + beats)?;
     let mut pool = Pool::new(threads).map_err(SimError::Input)?;
-    let pool = pool.get().map_err(SimError::Input)?;
-    pool.install(|| {
-        qs.par_iter()
-            .map(|&q| largest_lyapunov(setup, q, p, transient, beats, d0, cancel))
-            .collect()
+    pool.map(qs, &|&q| {
+        largest_lyapunov(setup, q, p, transient, beats, d0, cancel)
     })
+    .map_err(SimError::Input)?
+    .into_iter()
+    .collect()
 }

@@ -3,8 +3,6 @@
 //! Every env owns its random stream (env i is seeded `seed + i`), and envs never interact, so
 //! results are bit-identical for any thread count and any partition of the batch.
 
-use rayon::prelude::*;
-
 use crate::env::config::TaskConfig;
 use crate::env::environment::{Env, StartState};
 use crate::env::info::StepInfo;
@@ -13,6 +11,7 @@ use crate::env::snapshot::{EnvSnapshot, Phase};
 use crate::env::task::Task;
 use crate::error::{ConfigError, SimError};
 use crate::pool::{available_threads, Pool, MAX_THREADS};
+use std::sync::Mutex;
 
 /// What happens to an env whose episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,6 +65,9 @@ pub struct Record {
 
 /// The most envs one batch may hold (each is a few hundred bytes; more would be a typo).
 pub const MAX_ENVS: usize = 1 << 20;
+
+/// Chunks per thread in a batch step (see `BatchEnv::chunk`).
+const CHUNKS_PER_THREAD: usize = 4;
 
 /// A batch of envs.
 pub struct BatchEnv<T: Task> {
@@ -172,50 +174,45 @@ impl<T: Task> BatchEnv<T> {
         Ok(())
     }
 
-    /// A chunk size that gives each worker several pieces (the envs' costs differ: chaos).
+    /// A chunk size that gives each thread several pieces (the envs' costs differ: chaos), the
+    /// threads claiming them in turn, so the last one finishes at most a chunk after the others.
     fn chunk(&self) -> usize {
-        self.envs.len().div_ceil(self.threads() * 4).max(1)
+        self.envs
+            .len()
+            .div_ceil(self.threads() * CHUNKS_PER_THREAD)
+            .max(1)
     }
 
     /// Runs `f` on every (env, record) pair of the staged copies, in parallel chunks (or inline
-    /// on one worker), then swaps the copies in if every call succeeded.
+    /// on one thread), then swaps the copies in if every call succeeded.
     fn transact(
         &mut self,
         f: impl Fn(usize, &mut Env<T>, &mut Record) -> Result<(), SimError> + Sync,
     ) -> Result<(), SimError> {
-        let n = self.envs.len();
         let chunk = self.chunk();
-        // Each worker copies its own envs into the staging buffer, then steps the copies.
-        let run = |c: usize,
-                   staged: &mut [Env<T>],
-                   recs: &mut [Record],
-                   live: &[Env<T>]|
-         -> Result<(), SimError> {
-            staged.clone_from_slice(live);
+        let live = &self.envs;
+        // The error of the lowest chunk (the one a sequential loop would meet first), so which
+        // thread failed first does not decide what the caller sees.
+        let first: Mutex<Option<(usize, SimError)>> = Mutex::new(None);
+        // Each thread copies its chunk's envs into the staging buffer, then steps the copies.
+        let run = |c: usize, staged: &mut [Env<T>], recs: &mut [Record]| {
+            let lo = c * chunk;
+            staged.clone_from_slice(&live[lo..lo + staged.len()]);
             for (j, (env, rec)) in staged.iter_mut().zip(recs.iter_mut()).enumerate() {
-                f(c * chunk + j, env, rec)?;
+                if let Err(e) = f(lo + j, env, rec) {
+                    let mut g = first.lock().unwrap_or_else(|p| p.into_inner());
+                    if g.as_ref().is_none_or(|(k, _)| c < *k) {
+                        *g = Some((c, e));
+                    }
+                    return;
+                }
             }
-            Ok(())
         };
-        if self.threads() == 1 || n == 1 {
-            // Handing work to a pool thread costs a wake-up (~10 µs); on one worker, or for one
-            // env, stepping on the caller's thread gives the same results sooner.
-            run(0, &mut self.staged, &mut self.staged_records, &self.envs)?;
-        } else {
-            let (staged, recs, live) = (&mut self.staged, &mut self.staged_records, &self.envs);
-            let pool = self.pool.get().map_err(SimError::Input)?;
-            let results: Vec<Result<(), SimError>> = pool.install(|| {
-                staged
-                    .par_chunks_mut(chunk)
-                    .zip(recs.par_chunks_mut(chunk))
-                    .zip(live.par_chunks(chunk))
-                    .enumerate()
-                    .map(|(c, ((s, r), l))| run(c, s, r, l))
-                    .collect()
-            });
-            for r in results {
-                r?;
-            }
+        self.pool
+            .for_chunks(&mut self.staged, &mut self.staged_records, chunk, &run)
+            .map_err(SimError::Input)?;
+        if let Some((_, e)) = first.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            return Err(e);
         }
         std::mem::swap(&mut self.envs, &mut self.staged);
         std::mem::swap(&mut self.records, &mut self.staged_records);

@@ -375,29 +375,24 @@ pub fn simulate_batch(
     threads: Option<usize>,
     cancel: &Cancel,
 ) -> Result<Vec<Result<SimResult, SimError>>, SimError> {
-    use rayon::prelude::*;
     base.validate()?;
     check_size(rows.len(), n, base.dense_per_beat)?;
     let mut pool = Pool::new(threads).map_err(SimError::Input)?;
-    let pool = pool.get().map_err(SimError::Input)?;
-    Ok(pool.install(|| {
-        rows.par_iter()
-            .map(|row| {
-                let mut setup = base.clone();
-                setup.y0 = row.y0;
-                setup.ydot0 = row.ydot0;
-                setup.xdot0 = row.xdot0;
-                if let Some(f) = row.frequency {
-                    setup.params.frequency = f;
-                }
-                if let Some(r) = row.r {
-                    setup.params.r = r;
-                }
-                if let Some(phi) = row.phi {
-                    setup.phi = phi;
-                }
-                simulate_until(&setup, &row.q, &row.p, n, cancel)
-            })
-            .collect()
-    }))
+    pool.map(rows, &|row| {
+        let mut setup = base.clone();
+        setup.y0 = row.y0;
+        setup.ydot0 = row.ydot0;
+        setup.xdot0 = row.xdot0;
+        if let Some(f) = row.frequency {
+            setup.params.frequency = f;
+        }
+        if let Some(r) = row.r {
+            setup.params.r = r;
+        }
+        if let Some(phi) = row.phi {
+            setup.phi = phi;
+        }
+        simulate_until(&setup, &row.q, &row.p, n, cancel)
+    })
+    .map_err(SimError::Input)
 }

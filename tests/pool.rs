@@ -1,0 +1,83 @@
+//! The worker pool (src/pool.rs): every item once at any thread count, disjoint chunks, panics
+//! carried to the caller, parked workers woken.
+
+use skimmer::pool::{Pool, SPIN};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Duration;
+
+#[test]
+fn every_item_once_at_any_thread_count() {
+    for threads in [1, 2, 3, 8] {
+        let mut pool = Pool::new(Some(threads)).unwrap();
+        for n in [0, 1, 2, 7, 1000] {
+            let hits: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+            for _ in 0..3 {
+                pool.for_each(n, &|i| {
+                    hits[i].fetch_add(1, Ordering::Relaxed);
+                })
+                .unwrap();
+            }
+            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 3));
+        }
+        let sq = pool
+            .map(&(0..100u64).collect::<Vec<_>>(), &|x| x * x)
+            .unwrap();
+        assert_eq!(sq, (0..100u64).map(|x| x * x).collect::<Vec<_>>());
+    }
+}
+
+#[test]
+fn chunks_are_disjoint_and_cover() {
+    let mut pool = Pool::new(Some(2)).unwrap();
+    let mut a = vec![0usize; 103];
+    let mut b = vec![0usize; 103];
+    pool.for_chunks(&mut a, &mut b, 10, &|c, ca, cb| {
+        for (j, (x, y)) in ca.iter_mut().zip(cb.iter_mut()).enumerate() {
+            *x += c * 10 + j;
+            *y += 1;
+        }
+    })
+    .unwrap();
+    assert_eq!(a, (0..103).collect::<Vec<_>>());
+    assert!(b.iter().all(|&y| y == 1));
+}
+
+#[test]
+fn a_panicking_item_reaches_the_caller_and_the_pool_stays_usable() {
+    let mut pool = Pool::new(Some(2)).unwrap();
+    let done = AtomicUsize::new(0);
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        pool.for_each(64, &|i| {
+            if i == 5 {
+                panic!("item 5");
+            }
+            done.fetch_add(1, Ordering::Relaxed);
+        })
+    }));
+    let msg = r.unwrap_err();
+    assert_eq!(msg.downcast_ref::<&str>(), Some(&"item 5"));
+    assert_eq!(done.load(Ordering::Relaxed), 63); // the others all ran
+    let again = AtomicUsize::new(0);
+    pool.for_each(64, &|_| {
+        again.fetch_add(1, Ordering::Relaxed);
+    })
+    .unwrap();
+    assert_eq!(again.load(Ordering::Relaxed), 64);
+}
+
+#[test]
+fn parked_workers_wake_for_the_next_job() {
+    let mut pool = Pool::new(Some(2)).unwrap();
+    for _ in 0..3 {
+        std::thread::sleep(SPIN * 5); // long enough for the worker to park
+        let seen = Mutex::new(std::collections::HashSet::new());
+        pool.for_each(200, &|_| {
+            std::thread::sleep(Duration::from_micros(50));
+            seen.lock().unwrap().insert(std::thread::current().id());
+        })
+        .unwrap();
+        assert_eq!(seen.lock().unwrap().len(), 2, "both threads took items");
+    }
+}
