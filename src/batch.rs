@@ -67,7 +67,7 @@ pub struct Record {
 pub const MAX_ENVS: usize = 1 << 20;
 
 /// Chunks per thread in a batch step (see `BatchEnv::chunk`).
-const CHUNKS_PER_THREAD: usize = 4;
+const CHUNKS_PER_THREAD: usize = 16;
 
 /// A batch of envs.
 pub struct BatchEnv<T: Task> {
