@@ -151,6 +151,8 @@ def _plots(
             metric_names=["IQM", "Median", "Mean", "Optimality gap"],
             algorithms=algos,
             xlabel="normalized score",
+            row_height=0.6,  # rliable's 0.37 puts the x label on the tick labels at 4 algorithms
+            xlabel_y_coordinate=-0.3,
         )
         fig.savefig(out / "aggregate.png", dpi=110, bbox_inches="tight")
         plt.close(fig)
