@@ -182,11 +182,16 @@ impl Workers {
         // The calling thread is the pool's first thread: start the others.
         for i in 1..threads {
             let sh = Arc::clone(&w.shared);
-            let h = std::thread::Builder::new()
+            match std::thread::Builder::new()
                 .name(format!("skimmer-{i}"))
                 .spawn(move || sh.worker())
-                .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
-            w.handles.push(h);
+            {
+                Ok(h) => w.handles.push(h),
+                Err(e) => {
+                    w.stop(); // the ones already started would otherwise wait forever
+                    return Err(format!("cannot start {threads} threads: {e}"));
+                }
+            }
         }
         Ok(w)
     }
@@ -194,9 +199,8 @@ impl Workers {
     fn stop(&mut self) {
         self.shared.shutdown.store(true, Ordering::Release);
         self.shared.epoch.fetch_add(1, Ordering::SeqCst);
-        let _g = relock(self.shared.lock.lock());
+        drop(relock(self.shared.lock.lock())); // a worker between its epoch check and its wait
         self.shared.wake.notify_all();
-        drop(_g);
         for h in self.handles.drain(..) {
             let _ = h.join();
         }
@@ -208,7 +212,6 @@ impl Workers {
 pub struct Pool {
     workers: Workers,
     pid: u32,
-    threads: usize,
 }
 
 impl Pool {
@@ -223,19 +226,19 @@ impl Pool {
         Ok(Pool {
             workers: Workers::start(threads)?,
             pid: std::process::id(),
-            threads,
         })
     }
 
+    /// The threads, the caller's included: the started workers and the caller.
     pub fn threads(&self) -> usize {
-        self.threads
+        self.workers.handles.len() + 1
     }
 
     /// The workers, started afresh first if this is a forked child of the process that built them.
     fn shared(&mut self) -> Result<&Shared, String> {
         let pid = std::process::id();
         if pid != self.pid {
-            let fresh = Workers::start(self.threads)?;
+            let fresh = Workers::start(self.threads())?;
             // The parent's workers do not exist here: joining them would wait forever, so leak them.
             std::mem::forget(std::mem::replace(&mut self.workers, fresh));
             self.pid = pid;
@@ -246,7 +249,7 @@ impl Pool {
     /// Calls `f(i)` once for every `i` in `0..n`, on the pool's threads (the caller's included),
     /// and returns when all have returned. A panic in `f` is re-raised here, after every item ran.
     pub fn for_each(&mut self, n: usize, f: &(dyn Fn(usize) + Sync)) -> Result<(), String> {
-        if self.threads == 1 || n <= 1 {
+        if self.workers.handles.is_empty() || n <= 1 {
             // Handing work to another thread costs a wake-up; alone, the caller is as fast.
             (0..n).for_each(f);
             return Ok(());

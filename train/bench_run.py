@@ -191,6 +191,12 @@ def _metrics(res: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in res.items() if k not in EVAL_KEYS_DROPPED}
 
 
+def run_settings(spec: dict[str, Any]) -> dict[str, Any]:
+    """What a benchmark run sets for itself over the suite's hyperparameters: its threads, torch
+    on 1 thread, no checkpoints (resuming compares records without these keys)."""
+    return {"threads": spec.get("threads"), "torch_threads": 1, "checkpoint_freq": 0}
+
+
 def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     """Trains and evaluates one run. ``spec``: ``algo_name``, ``algo`` (train.train's name),
     ``env_id``, ``seed``, ``hyperparameters`` (flat), ``work`` (folder), ``eval_episodes``,
@@ -208,8 +214,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     if work.exists():
         shutil.rmtree(work)  # an unfinished earlier attempt
     work.mkdir(parents=True)
-    hp = dict(spec["hyperparameters"])
-    hp.update({"threads": spec.get("threads"), "torch_threads": 1, "checkpoint_freq": 0})
+    hp = {**dict(spec["hyperparameters"]), **run_settings(spec)}
     split = getattr(tt, "split_config", None)
     train_keys = tuple(
         getattr(tt, "TRAIN_KEYS", ("eval_freq", "n_eval_episodes", "checkpoint_freq", "threads", "torch_threads"))

@@ -36,7 +36,7 @@ import yaml
 
 import skimmer
 from train import ROOT, RUNS
-from train.bench_run import reference_run, resolve_hyperparameters, run_id, slug, train_run
+from train.bench_run import reference_run, resolve_hyperparameters, run_id, run_settings, slug, train_run
 
 __all__ = ["load_suite", "plan_jobs", "run_jobs", "report", "main", "DEFAULT_SUITE", "QUICK_SUITE"]
 
@@ -167,17 +167,14 @@ def execute(job: Job) -> dict[str, Any]:
     return rec
 
 
-# What a run sets for itself (bench_run.train_run), not the suite: not compared.
-_RUN_SET = ("threads", "torch_threads", "checkpoint_freq")
-
-
 def stale_reason(job: Job, rec: dict[str, Any]) -> Optional[str]:
     """Why an existing record no longer answers ``job`` (the suite's hyperparameters, budget or
     reference episodes changed since it ran), or None when it does."""
     if job["kind"] == "train":
         want = json.loads(json.dumps(job["hyperparameters"], default=str))
         have = dict(rec.get("config") or {})
-        diff = sorted(k for k in set(want) | set(have) if k not in _RUN_SET and want.get(k) != have.get(k))
+        own = run_settings(job)  # set by the run itself, not by the suite: not compared
+        diff = sorted(k for k in set(want) | set(have) if k not in own and want.get(k) != have.get(k))
         return f"hyperparameters changed: {', '.join(diff)}" if diff else None
     want_eps = int(str(job["episodes"]))
     eps = int((rec.get("metrics") or {}).get("episodes", want_eps))
