@@ -6,7 +6,8 @@
 //! 3. The native batch in Rust alone, N = 256, 1 and 2 threads.
 //!
 //! `cargo bench --bench core -- batch` prints only the batch rows, for N = 32, 256 and 1024 (the
-//! Rust side of `benches/batch_overhead.py`).
+//! Rust side of `benches/batch_overhead.py`); `cargo bench --bench core -- one Q RTOL N` one
+//! open-loop run (what `benches/instructions.sh` counts).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -125,7 +126,40 @@ fn batch_rows(sizes: &[usize]) {
     }
 }
 
+/// `cargo bench --bench core -- one Q RTOL N`: one open-loop run and its row (the unit that
+/// `benches/instructions.sh` counts under callgrind).
+fn one(args: &[String]) {
+    let num = |i: usize, d: f64| args.get(i).map_or(d, |s| s.parse().expect("a number"));
+    let (q, rtol, n) = (num(0, 1.5), num(1, 1e-6), num(2, 2000.0) as usize);
+    let mut setup = SimSetup::new(Params::default());
+    setup.solver = SolverOptions::with_rtol(rtol);
+    setup.y0 = Some(-0.5 * skimmer::Model::new(Params::default()).h_max);
+    let t0 = Instant::now();
+    let res = simulate(&setup, &[q], &[1.0], n).unwrap();
+    let dt = t0.elapsed().as_secs_f64();
+    let s = res.stats;
+    let per = |v: u64| v as f64 / n as f64;
+    // A digest of every wingbeat's state: equal digests mean bit-identical trajectories.
+    let b = &res.beats;
+    let mut digest: u64 = 0;
+    for v in b.x.iter().chain(&b.xdot).chain(&b.y).chain(&b.ydot) {
+        digest = digest.rotate_left(7) ^ v.to_bits();
+    }
+    println!(
+        "q {q} rtol {rtol:e} wingbeats {n} wingbeats/s {:.0} rhs/wb {:.1} rejected/wb {:.2} \
+         digest {digest:016x}",
+        n as f64 / dt,
+        per(s.rhs_evals),
+        per(s.rejected)
+    );
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(i) = args.iter().position(|a| a == "one") {
+        one(&args[i + 1..]);
+        return;
+    }
     if std::env::args().any(|a| a == "batch") {
         batch_rows(&[32, 256, 1024]);
         return;

@@ -68,8 +68,8 @@ pub struct Step {
 fn comb<const K: usize>(u: &State, h: f64, a: [f64; K], ks: [&State; K]) -> State {
     let mut out = *u;
     for i in 0..N {
-        let mut s = 0.0;
-        for j in 0..K {
+        let mut s = a[0] * ks[0][i];
+        for j in 1..K {
             s += a[j] * ks[j][i];
         }
         out[i] += h * s;
@@ -139,14 +139,47 @@ impl Step {
         out
     }
 
-    /// One component of the continuous extension (cheaper inside root finding).
+    /// One component of the continuous extension.
     #[inline]
     pub fn dense_component(&self, i: usize, theta: f64) -> f64 {
-        let th1 = 1.0 - theta;
+        self.dense_poly(i).at(theta)
+    }
+
+    /// The continuous extension of component `i` as a polynomial in θ, computed once for the
+    /// many evaluations of a root search.
+    #[inline]
+    pub fn dense_poly(&self, i: usize) -> DensePoly {
         let r2 = self.u1[i] - self.u0[i];
         let r3 = self.h * self.k1[i] - r2;
         let r4 = r2 - self.h * self.k7[i] - r3;
         let r5 = self.h * self.weighted(&D, i);
-        self.u0[i] + theta * (r2 + th1 * (r3 + theta * (r4 + th1 * r5)))
+        DensePoly {
+            r: [self.u0[i], r2, r3, r4, r5],
+        }
+    }
+}
+
+/// One component of a step's continuous extension:
+/// u(θ) = r₀ + θ(r₁ + (1 − θ)(r₂ + θ(r₃ + (1 − θ) r₄))).
+#[derive(Debug, Clone, Copy)]
+pub struct DensePoly {
+    r: [f64; 5],
+}
+
+impl DensePoly {
+    #[inline]
+    pub fn at(&self, theta: f64) -> f64 {
+        let [r0, r1, r2, r3, r4] = self.r;
+        let th1 = 1.0 - theta;
+        r0 + theta * (r1 + th1 * (r2 + theta * (r3 + th1 * r4)))
+    }
+
+    /// A bound B with |u(θ) − r₀| ≤ B on θ ∈ [0, 1], from the largest values of θ, θ(1 − θ),
+    /// θ²(1 − θ) and θ²(1 − θ)² there (1, 1/4, 4/27, 1/16), widened to cover rounding.
+    #[inline]
+    pub fn reach(&self) -> f64 {
+        let [_, r1, r2, r3, r4] = self.r;
+        let b = r1.abs() + 0.25 * r2.abs() + (4.0 / 27.0) * r3.abs() + 0.0625 * r4.abs();
+        b * (1.0 + 1e-9) + 4.0 * f64::EPSILON * self.r[0].abs()
     }
 }

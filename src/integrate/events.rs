@@ -93,20 +93,26 @@ pub fn find_event(
     // Height switches (and re-attachment / break).
     if let Some((lo, hi)) = y_bounds(m, mode) {
         let y1 = step.u1[Y];
+        let py = step.dense_poly(Y);
+        let (y0, reach) = (step.u0[Y], py.reach());
+        // Most steps stay well inside the region: the interpolant's bound proves that no
+        // crossing, single or double, can hide in the step, and the root searches are skipped.
+        let inside = lo - y1 <= 0.0 && y1 - hi <= 0.0 && y0 - reach > lo && y0 + reach < hi;
         // An extremum of y inside the step can hide a double crossing: check it.
         let mut ext: Option<(f64, f64)> = None;
         let (v0, v1) = (step.u0[YDOT], step.u1[YDOT]);
-        if v0 * v1 < 0.0 {
-            let gv = |th: f64| -(step.dense_component(YDOT, th) * v0.signum());
+        if !inside && v0 * v1 < 0.0 {
+            let pv = step.dense_poly(YDOT);
+            let gv = |th: f64| -(pv.at(th) * v0.signum());
             let th_e = bracket_root(gv, 0.0, -v0.abs(), 1.0, v1.abs(), tol);
-            ext = Some((th_e, step.dense_component(Y, th_e)));
+            ext = Some((th_e, py.at(th_e)));
         }
         for (ev, g1, gsign) in [(Event::YLow, lo - y1, -1.0), (Event::YHigh, y1 - hi, 1.0)] {
             let level = if ev == Event::YLow { lo } else { hi };
-            if !level.is_finite() {
+            if inside || !level.is_finite() {
                 continue;
             }
-            let g = |th: f64| gsign * (step.dense_component(Y, th) - level);
+            let g = |th: f64| gsign * (py.at(th) - level);
             let mut right = None;
             if let Some((th_e, y_e)) = ext {
                 if gsign * (y_e - level) > 0.0 {
@@ -117,7 +123,7 @@ pub fn find_event(
                 right = Some((1.0, g1));
             }
             if let Some((b, gb)) = right {
-                let g0 = gsign * (step.u0[Y] - level);
+                let g0 = gsign * (y0 - level);
                 let th = bracket_root(g, 0.0, g0.min(0.0), b, gb, tol);
                 consider(th, ev);
             }
@@ -155,7 +161,8 @@ pub fn find_event(
             let s = v0.signum();
             let g1 = c - s * v1;
             if g1 > 0.0 {
-                let g = |th: f64| c - s * step.dense_component(XDOT, th);
+                let px = step.dense_poly(XDOT);
+                let g = |th: f64| c - s * px.at(th);
                 consider(
                     bracket_root(g, 0.0, (c - s * v0).min(0.0), 1.0, g1, tol),
                     Event::XToSlow,
@@ -165,7 +172,8 @@ pub fn find_event(
             for s in [1.0, -1.0] {
                 let g1 = s * v1 - c;
                 if g1 > 0.0 {
-                    let g = |th: f64| s * step.dense_component(XDOT, th) - c;
+                    let px = step.dense_poly(XDOT);
+                    let g = |th: f64| s * px.at(th) - c;
                     consider(
                         bracket_root(g, 0.0, (s * v0 - c).min(0.0), 1.0, g1, tol),
                         Event::XToFast,

@@ -17,7 +17,7 @@ use crate::error::{ConfigError, SimError};
 use crate::model::contact::{self, Level, Mode, Transition};
 use crate::model::forces::{Branch, Model};
 use crate::model::params::check_in;
-use crate::model::rhs::rhs;
+use crate::model::rhs::rhs_given_lift;
 use crate::model::state::{State, Wing, XDOT, Y, YDOT};
 use dopri5::Step;
 use events::{find_event, Event};
@@ -186,6 +186,38 @@ fn stroke_is_down(m: &Model, wing: &Wing, t: f64, t_b: f64) -> bool {
     (m.omega * 0.5 * (t + t_b) + wing.phi).sin() >= 0.0
 }
 
+/// L_y(t) over one stretch (fixed wing and half-stroke), remembering the last time asked: a
+/// step's last two stages share a time (k6 and k7), and so do an event step's end and the
+/// restart after it, so a sine is saved at each. The value is the same either way.
+struct LiftMemo<'a> {
+    m: &'a Model,
+    wing: &'a Wing,
+    down: bool,
+    t: f64,
+    ly: f64,
+}
+
+impl<'a> LiftMemo<'a> {
+    fn new(m: &'a Model, wing: &'a Wing, down: bool) -> Self {
+        LiftMemo {
+            m,
+            wing,
+            down,
+            t: f64::NAN,
+            ly: 0.0,
+        }
+    }
+
+    #[inline]
+    fn at(&mut self, t: f64) -> f64 {
+        if t != self.t {
+            self.t = t;
+            self.ly = self.wing.lift_y(self.m, t, self.down);
+        }
+        self.ly
+    }
+}
+
 /// RMS of the error relative to `atol_i + rtol·max(|u0_i|, |u1_i|)` over x, ẋ, y, ẏ.
 #[inline]
 fn error_norm(step: &Step, atol: &[f64; 4], rtol: f64) -> f64 {
@@ -238,7 +270,8 @@ pub fn advance<O: Observer>(
         }
         let down = stroke_is_down(m, wing, st.t, t_b);
         st.mode = contact::recheck_sliding(m, wing, st.mode, st.t, down);
-        let mut k1 = rhs(m, wing, st.mode, st.fast, down, st.t, &st.u);
+        let mut lift = LiftMemo::new(m, wing, down);
+        let mut k1 = rhs_given_lift(m, wing, st.mode, st.fast, lift.at(st.t), &st.u);
         stats.rhs_evals += 1;
         let mut rejected_last = false;
         let mut last_reject: Option<(f64, f64, f64)> = None;
@@ -262,7 +295,8 @@ pub fn advance<O: Observer>(
             if hh < h_min && !clipped {
                 return Err(SimError::StepUnderflow { t: st.t, h: hh });
             }
-            let mut f = |t: f64, u: &State| rhs(m, wing, st.mode, st.fast, down, t, u);
+            let mut f =
+                |t: f64, u: &State| rhs_given_lift(m, wing, st.mode, st.fast, lift.at(t), u);
             let step = dopri5::step(&mut f, st.t, &st.u, &k1, hh);
             stats.rhs_evals += 6;
             let err = error_norm(&step, &atol, rtol);
@@ -339,7 +373,7 @@ pub fn advance<O: Observer>(
                             what: "too many events in one wingbeat (Zeno chatter)",
                         });
                     }
-                    k1 = rhs(m, wing, st.mode, st.fast, down, st.t, &st.u);
+                    k1 = rhs_given_lift(m, wing, st.mode, st.fast, lift.at(st.t), &st.u);
                     stats.rhs_evals += 1;
                 }
                 None => {

@@ -11,10 +11,17 @@ use crate::model::state::{State, Wing, XDOT, Y, YDOT};
 /// half-stroke `down` fixed for the stretch being integrated.
 #[inline]
 pub fn rhs(m: &Model, wing: &Wing, mode: Mode, fast: bool, down: bool, t: f64, u: &State) -> State {
+    rhs_given_lift(m, wing, mode, fast, wing.lift_y(m, t, down), u)
+}
+
+/// [`rhs`] with the wing's lift `ly` = L_y(t) already evaluated: the lift depends on t alone,
+/// and a DOPRI5 step evaluates two stages at the same time (k6 and k7), so the integrator
+/// computes it once per distinct time.
+#[inline(always)]
+pub fn rhs_given_lift(m: &Model, wing: &Wing, mode: Mode, fast: bool, ly: f64, u: &State) -> State {
     let mass = m.params.mass;
     let xdot = u[XDOT];
     let ydot = u[YDOT];
-    let ly = wing.lift_y(m, t, down);
     let tx = wing_thrust(wing.p, ly);
     let mut fx = tx - air_drag(m, xdot);
     let (vy, ay) = match mode {
