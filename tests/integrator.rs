@@ -102,6 +102,68 @@ fn dopri5_global_order_is_five() {
 }
 
 #[test]
+fn dense_reach_bounds_the_interpolant() {
+    // The event search skips a step whose interpolant provably stays inside its region, so
+    // `reach` must bound |u(θ) − u(0)| on all of [0, 1]: checked on a fine grid, over the test
+    // problems and many step sizes, and on steps of the model itself (the chaotic belt).
+    let mut checked = 0;
+    let mut check = |s: &dopri5::Step| {
+        for i in 0..5 {
+            let poly = s.dense_poly(i);
+            let reach = poly.reach();
+            for j in 0..=1000 {
+                let th = j as f64 / 1000.0;
+                let d = (poly.at(th) - s.u0[i]).abs();
+                assert!(
+                    d <= reach,
+                    "component {i}: |u({th}) - u0| = {d:e} > reach {reach:e}"
+                );
+                assert_eq!(poly.at(th), s.dense_component(i, th));
+            }
+            checked += 1;
+        }
+    };
+    for p in problems() {
+        let mut f = p.f;
+        for h in [1.0, 0.5, 0.2, 0.05, 0.01] {
+            for t0 in [0.0, 0.3, 1.7] {
+                let u0 = (p.exact)(t0);
+                let k1 = f(t0, &u0);
+                check(&dopri5::step(&mut f, t0, &u0, &k1, h));
+            }
+        }
+    }
+    struct Steps<'a, F: FnMut(&dopri5::Step)>(&'a mut F);
+    impl<F: FnMut(&dopri5::Step)> skimmer::integrate::Observer for Steps<'_, F> {
+        fn wants_steps(&self) -> bool {
+            true
+        }
+        fn on_step(&mut self, step: &dopri5::Step, _mode: Mode) {
+            (self.0)(step)
+        }
+    }
+    let m = Model::new(Params::default());
+    let wing = Wing {
+        lift: 1.5 * m.weight,
+        p: 1.0,
+        r: m.params.r,
+        phi: 0.0,
+    };
+    let mut st = SimState::new(&m, &wing, 0.0, [0.0, 0.0, -0.5 * m.h_max, 0.0], true).unwrap();
+    let opts = SolverOptions::with_rtol(1e-6);
+    advance(
+        &m,
+        &opts,
+        &wing,
+        &mut st,
+        20.0 * m.period(),
+        &mut Steps(&mut check),
+    )
+    .unwrap();
+    assert!(checked > 1000, "{checked}");
+}
+
+#[test]
 fn dopri5_dense_output_is_fourth_order() {
     // Local error of the continuous extension at θ = 0.5 from an exact start: a 4th-order dense
     // output has local error O(h⁵), so halving h divides it by ≈ 2⁵ (exponent 5 = order + 1).
