@@ -139,7 +139,8 @@ fn one(args: &[String]) {
     let dt = t0.elapsed().as_secs_f64();
     let s = res.stats;
     let per = |v: u64| v as f64 / n as f64;
-    // A digest of every wingbeat's state: equal digests mean bit-identical trajectories.
+    // A digest of every wingbeat's start state: two builds whose digests differ integrate
+    // different trajectories; equal digests make identical ones all but certain.
     let b = &res.beats;
     let mut digest: u64 = 0;
     for v in b.x.iter().chain(&b.xdot).chain(&b.y).chain(&b.ydot) {
