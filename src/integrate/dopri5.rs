@@ -3,18 +3,19 @@
 
 use crate::model::state::{State, N};
 
-// The Butcher tableau: the nodes c₂…c₅ (c₆ = c₇ = 1) and the rows a₂…a₆ of the stages.
-const C: [f64; 4] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0];
-const A2: [f64; 1] = [1.0 / 5.0];
-const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
-const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
-const A5: [f64; 4] = [
+// The Butcher tableau: the nodes c₂…c₅ (c₆ = c₇ = 1) and the rows a₂…a₆ of the stages
+// (public for `cargo bench --bench core -- lanes`, which steps several states in lockstep).
+pub const C: [f64; 4] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0];
+pub const A2: [f64; 1] = [1.0 / 5.0];
+pub const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
+pub const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
+pub const A5: [f64; 4] = [
     19372.0 / 6561.0,
     -25360.0 / 2187.0,
     64448.0 / 6561.0,
     -212.0 / 729.0,
 ];
-const A6: [f64; 5] = [
+pub const A6: [f64; 5] = [
     9017.0 / 3168.0,
     -355.0 / 33.0,
     46732.0 / 5247.0,
@@ -22,7 +23,7 @@ const A6: [f64; 5] = [
     -5103.0 / 18656.0,
 ];
 /// The 5th-order weights of k1, k3, k4, k5, k6 (that of k2 is 0).
-const B: [f64; 5] = [
+pub const B: [f64; 5] = [
     35.0 / 384.0,
     500.0 / 1113.0,
     125.0 / 192.0,
