@@ -7,8 +7,7 @@
 //!
 //! `cargo bench --bench core -- batch` prints only the batch rows, for N = 32, 256 and 1024 (the
 //! Rust side of `benches/batch_overhead.py`); `cargo bench --bench core -- one Q RTOL N` one
-//! open-loop run (what `benches/instructions.sh` counts); `cargo bench --bench core -- lanes`
-//! whether stepping several states in lockstep makes a step cheaper (the latency question).
+//! open-loop run (what `benches/core_ab.py --instructions` counts).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -128,7 +127,7 @@ fn batch_rows(sizes: &[usize]) {
 }
 
 /// `cargo bench --bench core -- one Q RTOL N`: one open-loop run and its row (the unit that
-/// `benches/instructions.sh` counts under callgrind).
+/// `benches/core_ab.py --instructions` counts under callgrind).
 fn one(args: &[String]) {
     let num = |i: usize, d: f64| args.get(i).map_or(d, |s| s.parse().expect("a number"));
     let (q, rtol, n) = (num(0, 1.5), num(1, 1e-6), num(2, 2000.0) as usize);
@@ -156,103 +155,8 @@ fn one(args: &[String]) {
     );
 }
 
-/// `cargo bench --bench core -- lanes`: the same fixed-step DOPRI5 work on 1, 2 and 4
-/// independent states stepped in lockstep, stage by stage, on one core. Each stage of one state
-/// waits for the previous stage; states in lockstep give the core independent chains to overlap.
-/// If a lane-step gets cheaper with more lanes, a wingbeat is bound by that chain's latency,
-/// and stepping several envs together is the way to a faster batch (docs/physics.md).
-fn lanes() {
-    println!(
-        "{:>6} {:>18} {:>12}",
-        "lanes", "ns per lane-step", "vs 1 lane"
-    );
-    let m = skimmer::Model::new(Params::default());
-    let mut one = 0.0;
-    let mut best = [f64::INFINITY; 3];
-    for _ in 0..5 {
-        best[0] = best[0].min(lockstep::<1>(&m));
-        best[1] = best[1].min(lockstep::<2>(&m));
-        best[2] = best[2].min(lockstep::<4>(&m));
-    }
-    for (ns, lanes) in best.iter().zip([1, 2, 4]) {
-        if lanes == 1 {
-            one = *ns;
-        }
-        println!("{lanes:>6} {ns:>18.1} {:>11.2}x", one / ns);
-    }
-}
-
-/// Nanoseconds per lane-step of `L` states (x, ẋ, y, ẏ, W) stepped together: attached on the
-/// lower meniscus branch, wave drag on, the stroke phase shifted per lane (no shared sines).
-fn lockstep<const L: usize>(m: &skimmer::Model) -> f64 {
-    use skimmer::integrate::dopri5::{A2, A3, A4, A5, A6, B, C};
-    use skimmer::model::contact::Mode;
-    use skimmer::model::forces::Branch;
-    use skimmer::model::rhs::rhs_given_lift;
-    use skimmer::model::state::{State, Wing};
-    let wings: [Wing; L] = std::array::from_fn(|l| Wing {
-        lift: 1.5 * m.weight,
-        p: 1.0,
-        r: m.params.r,
-        phi: 0.1 * l as f64,
-    });
-    let mode = Mode::Free(Branch::Lower);
-    let f = |t: f64, u: &[State; L]| -> [State; L] {
-        std::array::from_fn(|l| {
-            let ly = wings[l].lift_y(m, t, true);
-            rhs_given_lift(m, &wings[l], mode, true, ly, &u[l])
-        })
-    };
-    let comb = |u: &[State; L], h: f64, a: &[f64], ks: &[&[State; L]]| -> [State; L] {
-        std::array::from_fn(|l| {
-            std::array::from_fn(|i| {
-                let mut s = a[0] * ks[0][l][i];
-                for j in 1..a.len() {
-                    s += a[j] * ks[j][l][i];
-                }
-                u[l][i] + h * s
-            })
-        })
-    };
-    let h = m.period() / 20.0;
-    let steps = 200_000 / L;
-    let mut u: [State; L] = std::array::from_fn(|l| {
-        [
-            0.0,
-            1.05 * m.params.c_min,
-            (-0.5 - 0.01 * l as f64) * m.h_max,
-            0.0,
-            0.0,
-        ]
-    });
-    let t0 = Instant::now();
-    let mut t = 0.0;
-    let mut k1 = f(t, &u);
-    for _ in 0..steps {
-        let k2 = f(t + C[0] * h, &comb(&u, h, &A2, &[&k1]));
-        let k3 = f(t + C[1] * h, &comb(&u, h, &A3, &[&k1, &k2]));
-        let k4 = f(t + C[2] * h, &comb(&u, h, &A4, &[&k1, &k2, &k3]));
-        let k5 = f(t + C[3] * h, &comb(&u, h, &A5, &[&k1, &k2, &k3, &k4]));
-        let k6 = f(t + h, &comb(&u, h, &A6, &[&k1, &k2, &k3, &k4, &k5]));
-        u = comb(&u, h, &B, &[&k1, &k3, &k4, &k5, &k6]);
-        t += h;
-        k1 = f(t, &u);
-    }
-    let ns = t0.elapsed().as_secs_f64() * 1e9 / (steps * L) as f64;
-    assert!(
-        u.iter().flatten().all(|v| v.is_finite()),
-        "a lane left the finite range"
-    );
-    std::hint::black_box(u);
-    ns
-}
-
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.iter().any(|a| a == "lanes") {
-        lanes();
-        return;
-    }
     if let Some(i) = args.iter().position(|a| a == "one") {
         one(&args[i + 1..]);
         return;

@@ -1,21 +1,20 @@
 //! Dormand–Prince 5(4) (Hairer & Wanner's DOPRI5): one step, its error estimate and its
 //! 4th-order continuous extension (dense output).
 
-use crate::model::state::{State, N};
+use crate::model::state::N;
 
-// The Butcher tableau: the nodes c₂…c₅ (c₆ = c₇ = 1) and the rows a₂…a₆ of the stages
-// (public for `cargo bench --bench core -- lanes`, which steps several states in lockstep).
-pub const C: [f64; 4] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0];
-pub const A2: [f64; 1] = [1.0 / 5.0];
-pub const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
-pub const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
-pub const A5: [f64; 4] = [
+// The Butcher tableau: the nodes c₂…c₅ (c₆ = c₇ = 1) and the rows a₂…a₆ of the stages.
+const C: [f64; 4] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0];
+const A2: [f64; 1] = [1.0 / 5.0];
+const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
+const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
+const A5: [f64; 4] = [
     19372.0 / 6561.0,
     -25360.0 / 2187.0,
     64448.0 / 6561.0,
     -212.0 / 729.0,
 ];
-pub const A6: [f64; 5] = [
+const A6: [f64; 5] = [
     9017.0 / 3168.0,
     -355.0 / 33.0,
     46732.0 / 5247.0,
@@ -23,7 +22,7 @@ pub const A6: [f64; 5] = [
     -5103.0 / 18656.0,
 ];
 /// The 5th-order weights of k1, k3, k4, k5, k6 (that of k2 is 0).
-pub const B: [f64; 5] = [
+const B: [f64; 5] = [
     35.0 / 384.0,
     500.0 / 1113.0,
     125.0 / 192.0,
@@ -49,26 +48,32 @@ const D: [f64; 6] = [
     69997945.0 / 29380423.0,
 ];
 
-/// The stages of one step, kept for the error estimate and the dense output.
+/// The stages of one step, kept for the error estimate and the dense output. `M` components:
+/// the model's state (the default), or several states side by side (the lockstep bench).
 #[derive(Debug, Clone, Copy)]
-pub struct Step {
+pub struct Step<const M: usize = N> {
     pub t0: f64,
     pub h: f64,
-    pub u0: State,
-    pub u1: State,
-    pub k1: State,
-    pub k3: State,
-    pub k4: State,
-    pub k5: State,
-    pub k6: State,
+    pub u0: [f64; M],
+    pub u1: [f64; M],
+    pub k1: [f64; M],
+    pub k3: [f64; M],
+    pub k4: [f64; M],
+    pub k5: [f64; M],
+    pub k6: [f64; M],
     /// f(t0 + h, u1): the next step's first stage (FSAL).
-    pub k7: State,
+    pub k7: [f64; M],
 }
 
 #[inline]
-fn comb<const K: usize>(u: &State, h: f64, a: [f64; K], ks: [&State; K]) -> State {
+fn comb<const M: usize, const K: usize>(
+    u: &[f64; M],
+    h: f64,
+    a: [f64; K],
+    ks: [&[f64; M]; K],
+) -> [f64; M] {
     let mut out = *u;
-    for i in 0..N {
+    for i in 0..M {
         let mut s = a[0] * ks[0][i];
         for j in 1..K {
             s += a[j] * ks[j][i];
@@ -80,13 +85,13 @@ fn comb<const K: usize>(u: &State, h: f64, a: [f64; K], ks: [&State; K]) -> Stat
 
 /// One DOPRI5 step from (t0, u0) with first stage `k1 = f(t0, u0)`.
 #[inline]
-pub fn step<F: FnMut(f64, &State) -> State>(
+pub fn step<const M: usize, F: FnMut(f64, &[f64; M]) -> [f64; M]>(
     f: &mut F,
     t0: f64,
-    u0: &State,
-    k1: &State,
+    u0: &[f64; M],
+    k1: &[f64; M],
     h: f64,
-) -> Step {
+) -> Step<M> {
     let k2 = f(t0 + C[0] * h, &comb(u0, h, A2, [k1]));
     let k3 = f(t0 + C[1] * h, &comb(u0, h, A3, [k1, &k2]));
     let k4 = f(t0 + C[2] * h, &comb(u0, h, A4, [k1, &k2, &k3]));
@@ -108,7 +113,7 @@ pub fn step<F: FnMut(f64, &State) -> State>(
     }
 }
 
-impl Step {
+impl<const M: usize> Step<M> {
     /// Σ w_j k_j[i] over k1, k3, k4, k5, k6, k7 (in that order).
     #[inline]
     fn weighted(&self, w: &[f64; 6], i: usize) -> f64 {
@@ -122,8 +127,8 @@ impl Step {
 
     /// The embedded error estimate, component by component.
     #[inline]
-    pub fn error(&self) -> State {
-        let mut e = [0.0; N];
+    pub fn error(&self) -> [f64; M] {
+        let mut e = [0.0; M];
         for (i, ei) in e.iter_mut().enumerate() {
             *ei = self.h * self.weighted(&E, i);
         }
@@ -132,8 +137,8 @@ impl Step {
 
     /// The continuous extension at θ ∈ [0, 1] (t = t0 + θh), 4th order.
     #[inline]
-    pub fn dense(&self, theta: f64) -> State {
-        let mut out = [0.0; N];
+    pub fn dense(&self, theta: f64) -> [f64; M] {
+        let mut out = [0.0; M];
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.dense_component(i, theta);
         }
