@@ -78,8 +78,8 @@ uv-pin: $(UV)
 # Runs write into runs/ (ignored by git); results/ holds the committed reference results, which
 # change only through `python -m train.promote runs/<what>` (README: "Promoting a run").
 demo: build
-	$(PY) -m train.train --env skimmer/Takeoff-v0 --algo ppo --no-progress --out runs/takeoff_ppo
-	$(PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy runs/takeoff_ppo/best_model.zip feedback constant beetle random --json runs/eval_takeoff.json
+	$(PY) -m train.train --env skimmer/Takeoff-v1 --algo ppo --no-progress --out runs/takeoff_ppo
+	$(PY) -m train.evaluate --env skimmer/Takeoff-v1 --policy runs/takeoff_ppo/best_model.zip feedback constant beetle random --json runs/eval_takeoff.json
 	$(PY) -m train.plots --out runs
 
 # The hand-written controllers alone (no learning): table + trajectory plot in runs/demo/.
@@ -87,14 +87,14 @@ baseline-demo: build
 	$(PY) -m skimmer.demo --out runs/demo
 
 train: build
-	$(PY) -m train.train --env skimmer/Takeoff-v0 --algo ppo --out runs/takeoff_ppo
-	$(PY) -m train.train --env skimmer/Skim-v0 --algo ppo --out runs/skim_ppo
+	$(PY) -m train.train --env skimmer/Takeoff-v1 --algo ppo --out runs/takeoff_ppo
+	$(PY) -m train.train --env skimmer/Skim-v1 --algo ppo --out runs/skim_ppo
 
 # The models of MODELS (default: the committed results/; `make evaluate MODELS=runs` after `make train`).
 MODELS ?= results
 evaluate: build
-	$(PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy $(MODELS)/takeoff_ppo/best_model.zip feedback constant beetle random --json runs/eval_takeoff.json
-	$(PY) -m train.evaluate --env skimmer/Skim-v0 --policy $(MODELS)/skim_ppo/best_model.zip $(wildcard $(MODELS)/skim_sac/best_model.zip) feedback constant beetle random --json runs/eval_skim.json
+	$(PY) -m train.evaluate --env skimmer/Takeoff-v1 --policy $(MODELS)/takeoff_ppo/best_model.zip feedback constant beetle random --json runs/eval_takeoff.json
+	$(PY) -m train.evaluate --env skimmer/Skim-v1 --policy $(MODELS)/skim_ppo/best_model.zip $(wildcard $(MODELS)/skim_sac/best_model.zip) feedback constant beetle random --json runs/eval_skim.json
 
 figures: build
 	$(PY) -m train.plots --out runs
@@ -113,7 +113,7 @@ pytest-rllib: build $(RLLIB_VENV)/.built
 
 test: lock-check build lint cargo-test pytest pytest-rllib wheel-test bench-quick
 
-# The benchmark's quick suite: PPO and SAC x 2 seeds on Takeoff-v0 and Skim-v0, small budgets,
+# The benchmark's quick suite: PPO and SAC x 2 seeds on Takeoff-v1 and Skim-v1, small budgets,
 # the references, rliable aggregation (27 s on 2 cores at load 1, 67 s at load 5.5).
 .PHONY: bench-quick
 bench-quick: build
@@ -144,10 +144,10 @@ wheel-test: build $(UV) wheel
 
 # PPO with Ray RLlib on both tasks (local Ray on all cores), then the shared evaluation protocol.
 rllib-train: build $(RLLIB_VENV)/.built
-	$(RLLIB_PY) -m train.rllib_train --env skimmer/Takeoff-v0
-	$(RLLIB_PY) -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_rllib_ppo/best_checkpoint --json results/eval_takeoff_rllib.json
-	$(RLLIB_PY) -m train.rllib_train --env skimmer/Skim-v0
-	$(RLLIB_PY) -m train.evaluate --env skimmer/Skim-v0 --policy results/skim_rllib_ppo/best_checkpoint --json results/eval_skim_rllib.json
+	$(RLLIB_PY) -m train.rllib_train --env skimmer/Takeoff-v1
+	$(RLLIB_PY) -m train.evaluate --env skimmer/Takeoff-v1 --policy results/takeoff_rllib_ppo/best_checkpoint --json results/eval_takeoff_rllib.json
+	$(RLLIB_PY) -m train.rllib_train --env skimmer/Skim-v1
+	$(RLLIB_PY) -m train.evaluate --env skimmer/Skim-v1 --policy results/skim_rllib_ppo/best_checkpoint --json results/eval_skim_rllib.json
 
 # Benchmarks (scripts, not tests): the core in Rust, one env through Python, the native batch,
 # and the work-precision diagram (runs/bench/work_precision.png; README shows results/bench/).

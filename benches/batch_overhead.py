@@ -2,7 +2,7 @@
 
 Run: ``.venv/bin/python benches/batch_overhead.py [--rounds R] [--json OUT]``.
 
-For Takeoff-v0 and Skim-v0 (random actions in [-1, 1], autoreset on), N ∈ {32, 256, 1024}, 1 and
+For Takeoff-v1 and Skim-v1 (random actions in [-1, 1], autoreset on), N ∈ {32, 256, 1024}, 1 and
 2 threads, env-steps/s of
 
 - ``rust``: the batch stepped in Rust alone (``cargo bench --bench core -- batch``),

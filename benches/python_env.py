@@ -1,7 +1,7 @@
 """Wingbeats per second of one env through Python, at the task's default tolerance.
 
 Run: `make bench` (or `.venv/bin/python benches/python_env.py`). A script, not a test.
-Policies: constant maximal lift (Takeoff-v0), constant q = 2.5, p = 2 (Skim-v0).
+Policies: constant maximal lift (Takeoff-v1), constant q = 2.5, p = 2 (Skim-v1).
 """
 
 from __future__ import annotations
@@ -48,8 +48,8 @@ def bench_gym(env_id: str, action: np.ndarray, beats: int) -> float:
 def main() -> None:
     rows = []
     cases = [
-        ("takeoff", "skimmer/Takeoff-v0", np.array([1.0, -1.0], dtype=np.float32)),
-        ("skim", "skimmer/Skim-v0", np.array([2.5 / 2.0 - 1.0, 1.0], dtype=np.float32)),
+        ("takeoff", "skimmer/Takeoff-v1", np.array([1.0, -1.0], dtype=np.float32)),
+        ("skim", "skimmer/Skim-v1", np.array([2.5 / 2.0 - 1.0, 1.0], dtype=np.float32)),
     ]
     for task, env_id, a in cases:
         rtol = gym.make(env_id).unwrapped.config["solver"]["rtol"]

@@ -2,7 +2,7 @@
 workers cost a trainer whose policy, not the env, takes most of a step.
 
 Run: ``.venv/bin/python benches/sb3_ppo_fps.py`` (alternate it with another build's to compare).
-Takeoff-v0, 32 envs on 2 threads, torch on its default threads, PPO with 128-step rollouts and 4
+Takeoff-v1, 32 envs on 2 threads, torch on its default threads, PPO with 128-step rollouts and 4
 epochs: a warm-up of 4096 steps, then 32 768 timed steps.
 """
 
@@ -17,7 +17,7 @@ import skimmer
 
 
 def main() -> None:
-    vec = skimmer.make_vec("skimmer/Takeoff-v0", 32, seed=0, backend="sb3", threads=2)
+    vec = skimmer.make_vec("skimmer/Takeoff-v1", 32, seed=0, backend="sb3", threads=2)
     model = PPO("MlpPolicy", vec, n_steps=128, batch_size=1024, n_epochs=4, seed=0, verbose=0, device="cpu")
     model.learn(4096)
     steps = 32 * 128 * 8

@@ -14,8 +14,9 @@ is modest, so the error still reflects the integrator. Solvers:
 
 - ``skimmer`` — the Rust core (the envs' and ``simulate``'s integrator);
 - ``scipy DOP853 (oracle)`` — the oracle itself at the same rtols, for scale;
-- ``skimmer (session-start build)`` — only when ``--baseline-python`` names a Python whose
-  ``skimmer`` is another build (e.g. a venv with the wheel of an older commit).
+- ``skimmer (session-start build)`` (``--baseline-label``) — only when ``--baseline-python``
+  names a Python whose ``skimmer`` is another build (e.g. a venv with the wheel of an older
+  commit, such as the last v0 build for the v0-against-v1 diagram).
 
 Cost: wall time per wingbeat (best of several repeats, one core) and right-hand-side
 evaluations per wingbeat.
@@ -150,6 +151,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench")
     ap.add_argument("--quick", action="store_true", help="one case, fewer oracle points")
     ap.add_argument("--baseline-python", help="a Python whose skimmer is another build, for a second core line")
+    ap.add_argument("--label", default="skimmer", help="this build's line")
+    ap.add_argument("--baseline-label", default="skimmer (session-start build)", help="the other build's line")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     c = skimmer.constants()
@@ -159,9 +162,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     data: dict[str, Any] = {"beats": BEATS, "y0": y0, "p": 1.0, "reference": "oracle DOP853 rtol 1e-13", "cases": []}
     for q in qs:
         ref = simulate_oracle(q, 1.0, BEATS, y0=y0, rtol=1e-13)
-        solvers = {"skimmer": core_line(q, y0, ref, 2 if args.quick else 5)}
+        solvers = {args.label: core_line(q, y0, ref, 2 if args.quick else 5)}
         if args.baseline_python:
-            solvers["skimmer (session-start build)"] = baseline_line(args.baseline_python, q, y0, ref)
+            solvers[args.baseline_label] = baseline_line(args.baseline_python, q, y0, ref)
         solvers["scipy DOP853 (oracle)"] = oracle_line(q, y0, ref, oracle_rtols)
         data["cases"].append({"q": q, "solvers": solvers})
         for name, rows in solvers.items():

@@ -95,8 +95,8 @@ pub fn largest_lyapunov(
     let place = |a: &SimState, dir: Vector2<f64>| -> Result<SimState, SimError> {
         let y = a.u[Y] + dir[0] * m.h_max;
         let ydot = a.u[YDOT] + dir[1] * m.ydot_scale();
-        let mut b = SimState::new(&m, &wing, a.t, [a.u[0], a.u[XDOT], y, ydot], true)?;
-        b.h = a.h;
+        let b =
+            SimState::new(&m, &wing, a.t, [a.u[0], a.u[XDOT], y, ydot], true)?.with_control_of(a);
         Ok(b)
     };
     let mut dir = Vector2::new(1.0, 1.0).normalize() * d0;

@@ -174,11 +174,10 @@ impl Observer for Recorder<'_> {
     fn wants_steps(&self) -> bool {
         self.dense.is_some()
     }
-    fn on_step(&mut self, step: &Step, mode: Mode) {
+    fn on_step(&mut self, step: &Step, t1: f64, mode: Mode) {
         let Some(d) = self.dense.as_deref_mut() else {
             return;
         };
-        let t1 = step.t0 + step.h;
         loop {
             let ts = self.next as f64 * self.dt;
             // Within half a sample of the step end counts as inside (the last sample is t_end).

@@ -632,12 +632,16 @@ fn skim_reward_is_distance_in_c_min_over_f_minus_effort_and_break_penalty() {
     let task = skim_section(&e);
     let m = e.model().clone();
     let unit = m.params.c_min / m.params.frequency;
-    for seed in 0..3u64 {
+    // Whether full lift without thrust breaks the meniscus within the horizon is a chaotic
+    // outcome, not a guarantee (v0: 2 of seeds 0-11 never broke; v1: 4): the penalty's path
+    // must be exercised by some seed, not by each.
+    let mut seeds_broken = 0;
+    for seed in 0..6u64 {
         e.reset(Some(seed), &StartState::default()).unwrap();
         let mut x = e.state().u[0];
         let mut broke = false;
         for k in 0..200 {
-            // Varied gaits, then full lift without thrust, which breaks the meniscus.
+            // Varied gaits, then full lift without thrust, which usually breaks the meniscus.
             let a = if k < 20 { action_at(k) } else { [1.0, -1.0] };
             let r = e.step(a).unwrap();
             let effort = effort_by_quadrature(r.info.q, r.info.p, m.params.r);
@@ -657,8 +661,12 @@ fn skim_reward_is_distance_in_c_min_over_f_minus_effort_and_break_penalty() {
                 break;
             }
         }
-        assert!(broke, "seed {seed}: full lift never broke the meniscus");
+        seeds_broken += broke as u32;
     }
+    assert!(
+        seeds_broken >= 3,
+        "full lift broke the meniscus on {seeds_broken} of 6 seeds"
+    );
 }
 
 #[test]
@@ -959,7 +967,7 @@ fn force_cap_inside_the_shipped_tasks() {
             })
         })
     };
-    // Skim-v0 as shipped: q_max·√(1 + p_max²) = 4√5 ≈ 8.94 < force_max = 9, so the cap never binds.
+    // Skim-v1 as shipped: q_max·√(1 + p_max²) = 4√5 ≈ 8.94 < force_max = 9, so the cap never binds.
     let skim = env("skim");
     let l = skim.config().action.clone();
     assert!(l.q_max * (1.0 + l.p_max * l.p_max).sqrt() < l.force_max);
@@ -983,7 +991,7 @@ fn force_cap_inside_the_shipped_tasks() {
         }
     }
     assert!(bound > 100, "the cap bound only {bound} times");
-    // Takeoff-v0 as shipped: q_max = force_max = 4, so full lift is capped for every p > 0 …
+    // Takeoff-v1 as shipped: q_max = force_max = 4, so full lift is capped for every p > 0 …
     let mut e = env("takeoff");
     for j in 1..=20 {
         let a1 = -1.0 + 0.1 * j as f64;

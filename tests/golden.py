@@ -21,7 +21,7 @@ import numpy as np
 import skimmer
 
 PATH = Path(__file__).parent / "data" / "golden.json"
-IDS = ("skimmer/Takeoff-v0", "skimmer/Skim-v0")
+IDS = ("skimmer/Takeoff-v1", "skimmer/Skim-v1")
 
 
 def enc(v: Any) -> Any:

@@ -138,7 +138,7 @@ fn dense_reach_bounds_the_interpolant() {
         fn wants_steps(&self) -> bool {
             true
         }
-        fn on_step(&mut self, step: &dopri5::Step, _mode: Mode) {
+        fn on_step(&mut self, step: &dopri5::Step, _t1: f64, _mode: Mode) {
             (self.0)(step)
         }
     }
@@ -844,6 +844,94 @@ fn states_converge_with_rtol_across_the_wave_drag_onset() {
     eprintln!("scaled deviations from rtol 1e-13 at rtol 1e-6, 1e-8, 1e-10: {devs:?}");
     assert!(devs[0] > devs[1] && devs[1] > devs[2], "{devs:?}");
     assert!(devs[2] < 1e-6, "{devs:?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The v1 step sequence: the first step after the wave drag's onset, one step size per half-stroke.
+
+#[test]
+fn sqrt_onset_error_is_the_tableaus() {
+    // f = K√t from t = 0: every stage's value is K√(c_j h), so the embedded error estimate is
+    // exactly K h^{3/2} Σ E_j √c_j, whatever the step.
+    let k = 3.7;
+    for h in [1e-6, 1e-3, 0.5] {
+        let mut f = |t: f64, _u: &[f64; 1]| [k * t.max(0.0).sqrt()];
+        let step = dopri5::step(&mut f, 0.0, &[0.0], &[0.0], h);
+        let per = step.error()[0].abs() / (k * h.powf(1.5));
+        assert!(
+            (per / skimmer::integrate::SQRT_ONSET_ERROR - 1.0).abs() < 1e-9,
+            "h {h}: {per:e}"
+        );
+    }
+}
+
+/// Work counters of `beats` wingbeats of open-loop flight at (q, p) and rtol 1e-6.
+fn belt_work(q: f64, p: f64, beats: usize) -> skimmer::integrate::Stats {
+    simulate(&with_rtol(1e-6), &[q], &[p], beats).unwrap().stats
+}
+
+#[test]
+fn few_steps_are_rejected_in_the_belt() {
+    // Counts, not times. At q = 1.5 the per-half-stroke step memory and the onset sizing each
+    // save more than 1.5 rejections a wingbeat: without either, over 2 are rejected.
+    for (q, p, most) in [(1.5, 1.0, 0.8), (2.5, 1.0, 3.0), (0.8, 1.0, 0.05)] {
+        let s = belt_work(q, p, 2000);
+        let per = s.rejected as f64 / 2000.0;
+        eprintln!(
+            "q {q}: {per} rejected and {} evaluations a wingbeat",
+            s.rhs_evals as f64 / 2000.0
+        );
+        assert!(per < most, "q {q}: {per} rejected a wingbeat");
+    }
+}
+
+#[test]
+fn each_half_stroke_remembers_its_first_step() {
+    let m = Model::new(Params::default());
+    let wing = Wing {
+        lift: 1.5 * m.weight,
+        p: 1.0,
+        r: m.params.r,
+        phi: 0.0,
+    };
+    let opts = SolverOptions::with_rtol(1e-6);
+    let mut st = SimState::new(&m, &wing, 0.0, [0.0, 0.0, -0.5 * m.h_max, 0.0], true).unwrap();
+    assert_eq!(st.h_stretch, [0.0; 2]);
+    let mut last = [0.0; 2];
+    for k in 1..=20 {
+        advance(&m, &opts, &wing, &mut st, k as f64 * m.period(), &mut Quiet).unwrap();
+        for (i, h) in st.h_stretch.iter().enumerate() {
+            assert!(
+                *h > 0.0 && *h < 0.5 * m.period(),
+                "beat {k}: {:?}",
+                st.h_stretch
+            );
+            if last[i] > 0.0 {
+                assert!(
+                    *h <= 1.2 * last[i] * (1.0 + 1e-12),
+                    "beat {k}: {last:?} -> {:?}",
+                    st.h_stretch
+                );
+            }
+        }
+        last = st.h_stretch;
+    }
+    // The two half-strokes differ: one memory for both would be the carried step again.
+    assert_ne!(st.h_stretch[0], st.h_stretch[1]);
+    // A copy with the memory continues exactly as the original; one without it does not.
+    let (mut a, mut b) = (st, st);
+    b.h_stretch = [0.0; 2];
+    let t = 21.0 * m.period();
+    advance(&m, &opts, &wing, &mut a, t, &mut Quiet).unwrap();
+    advance(&m, &opts, &wing, &mut b, t, &mut Quiet).unwrap();
+    let mut c = SimState::new(&m, &wing, st.t, [st.u[0], st.u[1], st.u[2], st.u[3]], true)
+        .unwrap()
+        .with_control_of(&st);
+    c.u = st.u;
+    c.mode = st.mode;
+    advance(&m, &opts, &wing, &mut c, t, &mut Quiet).unwrap();
+    assert_eq!(a, c);
+    assert_ne!(a.u, b.u);
 }
 
 // ---------------------------------------------------------------------------------------------

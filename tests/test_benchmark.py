@@ -21,7 +21,7 @@ from train.bench_report import END, START  # noqa: E402
 
 TINY: dict[str, Any] = {
     "name": "tiny",
-    "levels": ["skimmer/Takeoff-v0"],
+    "levels": ["skimmer/Takeoff-v1"],
     "seeds": 2,
     "budget": {"takeoff": 2048, "skim": 2048},
     "eval_episodes": 40,
@@ -54,7 +54,7 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
     recs = _records(out)
     assert sorted(recs) == ["ppo__takeoff__s0.json", "ppo__takeoff__s1.json"]
     for r in recs.values():
-        assert r["algo"] == "ppo" and r["level"] == "skimmer/Takeoff-v0" and r["kind"] == "train"
+        assert r["algo"] == "ppo" and r["level"] == "skimmer/Takeoff-v1" and r["kind"] == "train"
         assert r["training_steps"] >= 2048 and r["wall_s"] > 0 and r["budget_steps"] == 2048
         assert r["config"]["n_steps"] == 64 and r["versions"]["stable_baselines3"]
         assert r["metrics"]["episodes"] == 40 and r["metrics"]["seeds"] == [2_000_000, 2_000_039]
@@ -65,14 +65,14 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
     assert planner["ms_per_decision"] > 0 and planner["planner"]["horizon"] == 4
     # the aggregate: normalized by random (0) and planner (1), rliable IQM with an interval
     a = json.loads((out / "aggregate.json").read_text())
-    norm = a["normalization"]["skimmer/Takeoff-v0"]
+    norm = a["normalization"]["skimmer/Takeoff-v1"]
     assert norm["random"] < norm["planner"]
-    lvl = a["per_level"]["skimmer/Takeoff-v0"]["ppo"]
+    lvl = a["per_level"]["skimmer/Takeoff-v1"]["ppo"]
     assert lvl["runs"] == 2 and lvl["ci95"][0] <= lvl["iqm"] <= lvl["ci95"][1]
     assert set(a["overall"]["ppo"]) >= {"iqm", "median", "mean", "optimality_gap"}
     assert (out / "aggregate.png").exists() and (out / "performance_profile.png").exists()
     board = (out / "leaderboard.md").read_text()
-    assert "| Takeoff-v0 |" in board and "planner" in board and "ppo" in board
+    assert "| Takeoff-v1 |" in board and "planner" in board and "ppo" in board
     assert "Cost: 6 records; their wall times add up to" in board and "on a quiet machine" in board
     # resumable: a second invocation skips every finished run and rewrites nothing
     mtimes = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
@@ -92,7 +92,7 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
     docs.write_text(f"# title\n\n{START}\nold\n{END}\n\nafter\n")
     benchmark.main(["--report", str(out), "--docs", str(docs), "--no-plots", "--reps", "100"])
     text = docs.read_text()
-    assert "old" not in text and "| Takeoff-v0 |" in text and text.endswith("after\n")
+    assert "old" not in text and "| Takeoff-v1 |" in text and text.endswith("after\n")
 
 
 def test_suites_shape_and_shared_hyperparameters(tmp_path: Path) -> None:
@@ -105,7 +105,7 @@ def test_suites_shape_and_shared_hyperparameters(tmp_path: Path) -> None:
     assert sorted(by_algo) == ["ppo", "recurrent_ppo", "sac", "td3"]
     for algo in ("ppo", "sac", "td3"):  # 10 seeds on the two default levels, 5 on the 13 others
         assert len(by_algo[algo]) == 2 * 10 + 13 * 5
-    assert {j["env_id"] for j in by_algo["recurrent_ppo"]} == {"skimmer/Takeoff-Partial-v0", "skimmer/Skim-Partial-v0"}
+    assert {j["env_id"] for j in by_algo["recurrent_ppo"]} == {"skimmer/Takeoff-Partial-v1", "skimmer/Skim-Partial-v1"}
     # no per-level tuning: every level of a task gets the same hyperparameters
     for algo, js in by_algo.items():
         for task in ("Takeoff", "Skim"):
@@ -242,13 +242,13 @@ def test_a_report_skips_damaged_records_and_refuses_without_any(
 ) -> None:
     out = tmp_path / "bench"
     agg = benchmark.main(fake_runs)
-    assert agg["per_level"]["skimmer/Takeoff-v0"]["ppo"]["runs"] == 2
+    assert agg["per_level"]["skimmer/Takeoff-v1"]["ppo"]["runs"] == 2
     for name, data in DAMAGED.items():
         (out / "runs" / f"ppo__takeoff__{name.replace(' ', '_')}.json").write_bytes(data)
     (out / "reference" / "feedback__skim.json").write_text('{"algo": "feedback"}')  # parses, but no metrics
     capsys.readouterr()
     agg = benchmark.main(["--report", str(out), "--no-plots", "--reps", "50"])
-    assert agg["per_level"]["skimmer/Takeoff-v0"]["ppo"]["runs"] == 2
+    assert agg["per_level"]["skimmer/Takeoff-v1"]["ppo"]["runs"] == 2
     err = capsys.readouterr().err
     assert (
         err.count("skipping damaged record") == len(DAMAGED) + 1
@@ -356,7 +356,7 @@ def test_a_suite_with_a_failed_run_exits_non_zero(fake_runs: list[str], tmp_path
     assert "FAILED ppo__takeoff__s1: RuntimeError: injected failure" in r.stdout + r.stderr
     assert "train.benchmark: 1 of 6 runs failed" in r.stderr
     agg = json.loads((tmp_path / "bench" / "aggregate.json").read_text())  # the others are reported
-    assert agg["per_level"]["skimmer/Takeoff-v0"]["ppo"]["runs"] == 1
+    assert agg["per_level"]["skimmer/Takeoff-v1"]["ppo"]["runs"] == 1
 
 
 def test_a_failed_run_fails_in_process_too_with_and_without_a_report(
@@ -387,7 +387,7 @@ def test_an_empty_aggregate_fails_and_leaves_the_docs(
     )
     docs = tmp_path / "doc.md"
     docs.write_text(f"# title\n\n{START}\nthe committed leaderboard\n{END}\n")
-    with pytest.raises(SystemExit, match=r"the aggregate of .* is empty: .*Takeoff-v0: planner 3.00 vs random 3.00"):
+    with pytest.raises(SystemExit, match=r"the aggregate of .* is empty: .*Takeoff-v1: planner 3.00 vs random 3.00"):
         benchmark.main(fake_runs + ["--docs", str(docs)])
     assert "the committed leaderboard" in docs.read_text()
     with pytest.raises(SystemExit, match="is empty"):

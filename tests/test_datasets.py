@@ -42,7 +42,7 @@ def replay(env: Any, episode: Any, seed: int) -> None:
     assert term or trunc
 
 
-@pytest.mark.parametrize(("env_id", "kind"), [("skimmer/Takeoff-v0", "expert"), ("skimmer/Skim-v0", "random")])
+@pytest.mark.parametrize(("env_id", "kind"), [("skimmer/Takeoff-v1", "expert"), ("skimmer/Skim-v1", "random")])
 def test_round_trip(root: Path, env_id: str, kind: str) -> None:
     pytest.importorskip("stable_baselines3")
     task = skimmer.task_of(env_id)
@@ -96,7 +96,7 @@ def test_round_trip(root: Path, env_id: str, kind: str) -> None:
 
 def test_config_overrides_travel_with_the_dataset(root: Path) -> None:
     ds = datasets.collect(
-        "skimmer/Takeoff-v0", "medium", 2, env_kwargs={"horizon": 7, "n_legs": 2}, ref_scores=(0.0, 1.0)
+        "skimmer/Takeoff-v1", "medium", 2, env_kwargs={"horizon": 7, "n_legs": 2}, ref_scores=(0.0, 1.0)
     )
     env = minari.load_dataset(ds.id).recover_environment()
     assert env.spec is not None and env.spec.kwargs == {"task": "takeoff", "horizon": 7, "n_legs": 2}
@@ -107,17 +107,17 @@ def test_config_overrides_travel_with_the_dataset(root: Path) -> None:
 
 
 def test_deterministic_and_refuses_to_overwrite(root: Path) -> None:
-    first = datasets.collect("skimmer/Skim-v0", "random", 5, ref_scores=(0.0, 1.0))
+    first = datasets.collect("skimmer/Skim-v1", "random", 5, ref_scores=(0.0, 1.0))
     a = [ep.actions.tobytes() + ep.observations.tobytes() for ep in first.iterate_episodes()]
     with pytest.raises(FileExistsError, match="--force"):
-        datasets.collect("skimmer/Skim-v0", "random", 5, ref_scores=(0.0, 1.0))
-    again = datasets.collect("skimmer/Skim-v0", "random", 5, ref_scores=(0.0, 1.0), force=True)
+        datasets.collect("skimmer/Skim-v1", "random", 5, ref_scores=(0.0, 1.0))
+    again = datasets.collect("skimmer/Skim-v1", "random", 5, ref_scores=(0.0, 1.0), force=True)
     assert [ep.actions.tobytes() + ep.observations.tobytes() for ep in again.iterate_episodes()] == a
     # written a few episodes at a time: the same dataset (episodes, seeds, per-episode statistics)
     from skimmer import controllers
 
-    env = gymnasium.make("skimmer/Skim-v0")
-    pol = controllers.make("random", "skimmer/Skim-v0", seed=datasets.DATASET_SEED)
+    env = gymnasium.make("skimmer/Skim-v1")
+    pol = controllers.make("random", "skimmer/Skim-v1", seed=datasets.DATASET_SEED)
     seeds = [datasets.DATASET_SEED + k for k in range(5)]
     chunked = datasets.write_dataset(
         "skimmer/test/chunked-v0",
@@ -141,7 +141,7 @@ def test_same_data_as_minari_data_collector(root: Path) -> None:
     pytest.importorskip("jax")
     from skimmer import controllers
 
-    env_id = "skimmer/Skim-v0"
+    env_id = "skimmer/Skim-v1"
     pol = controllers.make("random", env_id, seed=1)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # e.g. "Observation is not in observation space", info shape checks
@@ -229,9 +229,9 @@ def _hidden(root: Path) -> list[Path]:
 def test_force_replaces_a_dataset_only_once_the_new_one_is_whole(root: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """--force used to delete the old dataset first: a bad expert model, or a crash while
     recording, left none. Now the old one stays until the new one is written in full."""
-    old = _data(datasets.collect("skimmer/Skim-v0", "random", 3, ref_scores=(0.0, 1.0)))
+    old = _data(datasets.collect("skimmer/Skim-v1", "random", 3, ref_scores=(0.0, 1.0)))
     with pytest.raises(ValueError, match="cannot load"):  # the reference scores need the (bad) expert
-        datasets.collect("skimmer/Skim-v0", "random", 3, force=True, expert=root / "missing.zip")
+        datasets.collect("skimmer/Skim-v1", "random", 3, force=True, expert=root / "missing.zip")
     assert _data(minari.load_dataset("skimmer/skim/random-v0")) == old and not _hidden(root)
     # a crash (here Ctrl-C) at the second episode of the new dataset
     record = datasets.record_episode
@@ -243,11 +243,11 @@ def test_force_replaces_a_dataset_only_once_the_new_one_is_whole(root: Path, mon
 
     monkeypatch.setattr(datasets, "record_episode", crash)
     with pytest.raises(KeyboardInterrupt):
-        datasets.collect("skimmer/Skim-v0", "random", 3, seed=7, force=True, ref_scores=(0.0, 1.0))
+        datasets.collect("skimmer/Skim-v1", "random", 3, seed=7, force=True, ref_scores=(0.0, 1.0))
     assert _data(minari.load_dataset("skimmer/skim/random-v0")) == old and not _hidden(root)
     assert os.environ["MINARI_DATASETS_PATH"] == str(root)  # the staging root is not left in place
     monkeypatch.setattr(datasets, "record_episode", record)
-    new = datasets.collect("skimmer/Skim-v0", "random", 2, seed=7, force=True, ref_scores=(0.0, 1.0))
+    new = datasets.collect("skimmer/Skim-v1", "random", 2, seed=7, force=True, ref_scores=(0.0, 1.0))
     assert new.total_episodes == 2 and _data(minari.load_dataset(new.id)) == _data(new) != old
     assert not _hidden(root) and minari.list_local_datasets().keys() == {"skimmer/skim/random-v0"}
 
@@ -257,7 +257,7 @@ def test_bad_arguments_are_refused_before_anything_is_written(root: Path, tmp_pa
     before = sorted(root.rglob("*"))
     for kw in ({"version": -1}, {"version": 1.5}, {"episodes": 0}, {"kind": "expertish"}):
         args: dict[str, Any] = {
-            "env_id": "skimmer/Skim-v0",
+            "env_id": "skimmer/Skim-v1",
             "kind": "random",
             "episodes": 2,
             "ref_scores": (0.0, 1.0),
@@ -274,7 +274,7 @@ def test_bad_arguments_are_refused_before_anything_is_written(root: Path, tmp_pa
 
 
 def test_recording_an_episode_that_never_ends_raises() -> None:
-    env = NeverDone(gymnasium.make("skimmer/Takeoff-v0", horizon=5))
-    pol = skimmer.controllers.make("random", "skimmer/Takeoff-v0", seed=0)
-    with pytest.raises(RuntimeError, match=r"skimmer/Takeoff-v0: an episode ran 22 steps .* cap of 21"):
+    env = NeverDone(gymnasium.make("skimmer/Takeoff-v1", horizon=5))
+    pol = skimmer.controllers.make("random", "skimmer/Takeoff-v1", seed=0)
+    with pytest.raises(RuntimeError, match=r"skimmer/Takeoff-v1: an episode ran 22 steps .* cap of 21"):
         datasets.record_episode(env, pol, 0, 0)

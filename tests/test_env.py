@@ -1,4 +1,4 @@
-"""gymnasium API of ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0`` (python/skimmer/env.py)."""
+"""gymnasium API of ``skimmer/Takeoff-v1`` and ``skimmer/Skim-v1`` (python/skimmer/env.py)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import skimmer
 from skimmer import _core
 from skimmer.controllers import resonance_pumping
 
-IDS = ["skimmer/Takeoff-v0", "skimmer/Skim-v0"]
+IDS = ["skimmer/Takeoff-v1", "skimmer/Skim-v1"]
 ROOT = Path(__file__).resolve().parents[1]
 
 INFO_KEYS = {
@@ -58,7 +58,7 @@ def act(a0: float, a1: float) -> NDArray[np.float32]:
 takeoff_rule = resonance_pumping  # full lift while rising or airborne, none on the way down
 
 
-SKIM_ACTION = act(2.5 / 4 * 2 - 1, 1.0)  # q = 2.5, p = 2 on Skim-v0
+SKIM_ACTION = act(2.5 / 4 * 2 - 1, 1.0)  # q = 2.5, p = 2 on Skim-v1
 
 
 def same_step(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
@@ -136,7 +136,7 @@ def test_module_attributes() -> None:
 
 
 def test_kwargs_overrides_reach_config() -> None:
-    env = make("skimmer/Takeoff-v0", n_legs=2, q_max=5.0, rtol=1e-8, **{"takeoff.horizon": 50})
+    env = make("skimmer/Takeoff-v1", n_legs=2, q_max=5.0, rtol=1e-8, **{"takeoff.horizon": 50})
     cfg = env.unwrapped.config
     assert cfg["task"] == "takeoff"
     assert cfg["physics"]["n_legs"] == 2
@@ -163,7 +163,7 @@ def test_kwargs_overrides_reach_config() -> None:
 
 
 def test_kwargs_overrides_skim_and_numpy_values() -> None:
-    env = make("skimmer/Skim-v0", **{"skim.horizon": 7, "physics.n_legs": np.int64(2)}, p_max=np.float64(1.5))
+    env = make("skimmer/Skim-v1", **{"skim.horizon": 7, "physics.n_legs": np.int64(2)}, p_max=np.float64(1.5))
     cfg = env.unwrapped.config
     assert (cfg["skim"]["horizon"], cfg["physics"]["n_legs"], cfg["action"]["p_max"]) == (7, 2, 1.5)
     assert "takeoff" not in cfg
@@ -196,17 +196,17 @@ def test_kwargs_overrides_skim_and_numpy_values() -> None:
 )
 def test_bad_kwargs_name_the_key(kwargs: dict[str, Any], key: str, exc: Any) -> None:
     with pytest.raises(exc) as ei:
-        make("skimmer/Takeoff-v0", **kwargs)
+        make("skimmer/Takeoff-v1", **kwargs)
     assert key in str(ei.value)
 
 
 def test_config_path_and_task_mismatch(tmp_path: Path) -> None:
-    env = make("skimmer/Skim-v0", config_path=str(ROOT / "envs" / "skim.toml"), horizon=3)
+    env = make("skimmer/Skim-v1", config_path=str(ROOT / "envs" / "skim.toml"), horizon=3)
     assert env.unwrapped.config["skim"]["horizon"] == 3
     with pytest.raises(ValueError, match="task"):
-        make("skimmer/Takeoff-v0", config_path=str(ROOT / "envs" / "skim.toml"))
+        make("skimmer/Takeoff-v1", config_path=str(ROOT / "envs" / "skim.toml"))
     with pytest.raises(ValueError, match="nonexistent"):
-        make("skimmer/Takeoff-v0", config_path=str(tmp_path / "nonexistent.toml"))
+        make("skimmer/Takeoff-v1", config_path=str(tmp_path / "nonexistent.toml"))
     with pytest.raises(ValueError, match="render_mode"):
         skimmer.SkimmerEnv("takeoff", render_mode="ansi")  # "human" is a render mode now (tests/test_play.py)
 
@@ -228,7 +228,7 @@ def test_integrator_budget_truncates(tmp_path: Path) -> None:
     text = (ROOT / "envs" / "skim.toml").read_text().replace("rtol = 1e-6", "rtol = 1e-6\nmax_steps_per_beat = 3", 1)
     path = tmp_path / "skim_budget.toml"
     path.write_text(text)
-    env = make("skimmer/Skim-v0", config_path=str(path))
+    env = make("skimmer/Skim-v1", config_path=str(path))
     assert env.unwrapped.config["solver"]["max_steps_per_beat"] == 3
     env.reset(seed=0)
     _, _, term, trunc, info = env.step(SKIM_ACTION)
@@ -239,7 +239,7 @@ def test_integrator_budget_truncates(tmp_path: Path) -> None:
 
 def test_solver_keys_shown_in_config_can_be_overridden() -> None:
     env = make(
-        "skimmer/Takeoff-v0",
+        "skimmer/Takeoff-v1",
         max_steps_per_beat=1000,
         **{"solver.capture_speed": 2e-4, "max_events_per_beat": 100},
     )
@@ -252,7 +252,7 @@ def test_solver_keys_shown_in_config_can_be_overridden() -> None:
 
 
 def test_numpy_bool_override() -> None:
-    env = make("skimmer/Takeoff-v0", wetted=np.True_)
+    env = make("skimmer/Takeoff-v1", wetted=np.True_)
     assert env.unwrapped.config["physics"]["wetted"] is True
 
 
@@ -314,12 +314,12 @@ def test_huge_finite_actions_are_clipped(env_id: str) -> None:
 
 
 def test_action_mapping_and_force_cap() -> None:
-    core = make("skimmer/Takeoff-v0").unwrapped._core
+    core = make("skimmer/Takeoff-v1").unwrapped._core
     assert core.action_to_qp([-1.0, -1.0]) == (0.0, 0.0)
     assert core.action_to_qp([1.0, -1.0]) == (4.0, 0.0)
     q, p = core.action_to_qp([1.0, 1.0])  # 4·√2 > force_max = 4: q lowered
     assert p == 1.0 and q == pytest.approx(4.0 / math.sqrt(2.0))
-    assert make("skimmer/Skim-v0").unwrapped._core.action_to_qp(SKIM_ACTION) == (2.5, 2.0)
+    assert make("skimmer/Skim-v1").unwrapped._core.action_to_qp(SKIM_ACTION) == (2.5, 2.0)
     with pytest.raises(ValueError):
         core.action_to_qp([math.nan, 0.0])
 
@@ -336,7 +336,7 @@ def test_step_before_reset_raises(env_id: str) -> None:
 
 
 def test_step_after_episode_end_raises() -> None:
-    env = make("skimmer/Takeoff-v0", horizon=3)
+    env = make("skimmer/Takeoff-v1", horizon=3)
     env.reset(seed=0)
     for _ in range(3):
         _, _, term, trunc, _ = env.step(act(-1.0, -1.0))
@@ -404,7 +404,7 @@ def test_reset_options_fix_the_start(env_id: str) -> None:
     [{"z": 1.0}, {"Y": 0.0}, {"seed": 1}, {"y": math.nan}, {"ydot": math.inf}, {"y": 1.0}],
 )
 def test_bad_reset_options_raise(options: dict[str, Any]) -> None:
-    env = make("skimmer/Takeoff-v0")
+    env = make("skimmer/Takeoff-v1")
     with pytest.raises(ValueError) as ei:
         env.reset(seed=0, options=options)
     assert next(iter(options)) in str(ei.value) or "start y" in str(ei.value)
@@ -412,7 +412,7 @@ def test_bad_reset_options_raise(options: dict[str, Any]) -> None:
 
 @pytest.mark.parametrize("seed", range(8))
 def test_takeoff_feedback_rule_succeeds(seed: int) -> None:
-    env = make("skimmer/Takeoff-v0")
+    env = make("skimmer/Takeoff-v1")
     space = env.observation_space
     obs, info = env.reset(seed=seed)
     assert obs.dtype == np.float32 and obs.shape == (4,) and obs in space
@@ -437,7 +437,7 @@ def test_takeoff_feedback_rule_succeeds(seed: int) -> None:
 
 
 def test_skim_constant_gait_truncates_with_success() -> None:
-    env = make("skimmer/Skim-v0")
+    env = make("skimmer/Skim-v1")
     space = env.observation_space
     obs, info = env.reset(seed=0)
     for k in range(200):
@@ -456,7 +456,7 @@ def test_skim_constant_gait_truncates_with_success() -> None:
 
 
 def test_skim_break_terminates_with_penalty() -> None:
-    env = make("skimmer/Skim-v0", q_max=8.0, force_max=9.0)
+    env = make("skimmer/Skim-v1", q_max=8.0, force_max=9.0)
     env.reset(seed=0)
     for _ in range(20):
         _, reward, term, trunc, info = env.step(act(1.0, -1.0))  # q = 8 > q_static
@@ -490,7 +490,7 @@ def test_render(env_id: str) -> None:
 def test_render_collection_wrapper() -> None:
     from gymnasium.wrappers import RenderCollection
 
-    env = RenderCollection(make("skimmer/Skim-v0", render_mode="rgb_array"))
+    env = RenderCollection(make("skimmer/Skim-v1", render_mode="rgb_array"))
     env.reset(seed=0)
     for _ in range(4):
         env.step(SKIM_ACTION)
@@ -518,3 +518,27 @@ def test_single_and_batch_infos_share_one_table(env_id: str) -> None:
             kind = {np.dtype(np.float64): float, np.dtype(np.int64): int, np.dtype(np.bool_): bool}[batch[k].dtype]
             assert type(single[k]) is kind, k
             assert single[k] == batch[k][0], k
+
+
+@pytest.mark.filterwarnings("ignore:.*out of date:DeprecationWarning")
+@pytest.mark.parametrize("env_id", [t["id"] for t in skimmer.tasks()])
+def test_v0_ids_point_to_v1(env_id: str) -> None:
+    # The v1 step sequence moved every trajectory: v0 is no longer built, and both entry
+    # points say which id replaced it.
+    assert env_id.endswith("-v1")
+    old = env_id[:-1] + "0"
+    with pytest.raises(gymnasium.error.DeprecatedEnv, match=env_id):
+        gymnasium.make(old)
+    with pytest.raises(ValueError, match=f"old version.*{env_id}"):
+        skimmer.make_vec(old, 2)
+    with pytest.raises(ValueError, match="unknown env_id"):
+        skimmer.make_vec(env_id[:-3] + "Nope-v1", 2)
+
+
+def test_v0_states_are_refused() -> None:
+    env = gymnasium.make("skimmer/Takeoff-v1")
+    env.reset(seed=0)
+    state = bytearray(skimmer.get_state(env))
+    state[:4] = b"SKS2"
+    with pytest.raises(ValueError, match="v0 env"):
+        skimmer.set_state(env, bytes(state))

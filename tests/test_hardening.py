@@ -25,8 +25,8 @@ from skimmer.render import render_side_view, state_of
 from skimmer.sb3 import SkimmerVecEnv
 from skimmer.vector import SkimmerVectorEnv
 
-IDS = ["skimmer/Takeoff-v0", "skimmer/Skim-v0"]
-TAKEOFF = "skimmer/Takeoff-v0"
+IDS = ["skimmer/Takeoff-v1", "skimmer/Skim-v1"]
+TAKEOFF = "skimmer/Takeoff-v1"
 
 
 def actions(steps: int, n: Optional[int] = None, seed: int = 0) -> NDArray[np.float32]:
@@ -509,7 +509,7 @@ def test_bytes_like_states() -> None:
 
 
 def test_render_gauges_use_the_env_action_limits() -> None:
-    env = gymnasium.make("skimmer/Skim-v0", render_mode="rgb_array", q_max=8.0, force_max=9.0)
+    env = gymnasium.make("skimmer/Skim-v1", render_mode="rgb_array", q_max=8.0, force_max=9.0)
     env.reset(seed=0)
     env.step(np.array([0.5, 0.5], dtype=np.float32))
     core: Any = env.unwrapped
@@ -643,13 +643,13 @@ def test_config_files_are_read_to_a_bound(path: str, tmp_path: Path) -> None:
     "make",
     [
         lambda: gymnasium.make(TAKEOFF, task="skim"),
-        lambda: gymnasium.make("skimmer/Skim-v0", task="takeoff-noisy"),
-        lambda: gymnasium.make_vec("skimmer/Skim-v0", 2, vectorization_mode="vector_entry_point", task="takeoff"),
+        lambda: gymnasium.make("skimmer/Skim-v1", task="takeoff-noisy"),
+        lambda: gymnasium.make_vec("skimmer/Skim-v1", 2, vectorization_mode="vector_entry_point", task="takeoff"),
         lambda: gymnasium.make_vec(TAKEOFF, 2, vectorization_mode="sync", task="skim"),
     ],
 )
 def test_a_registered_id_fixes_its_task(make: Any) -> None:
-    """``gymnasium.make("skimmer/Takeoff-v0", task="skim")`` built a skim env under the take-off id."""
+    """``gymnasium.make("skimmer/Takeoff-v1", task="skim")`` built a skim env under the take-off id."""
     with pytest.raises(ValueError, match="task: task='.*' cannot change it"):
         make()
 

@@ -23,7 +23,7 @@ import pytest
 
 import skimmer
 
-TAKEOFF = "skimmer/Takeoff-v0"
+TAKEOFF = "skimmer/Takeoff-v1"
 
 
 def fails_fast(call: Callable[[], Any], exc: type[BaseException], match: str, seconds: float = 2.0) -> None:
@@ -50,9 +50,9 @@ def fails_fast(call: Callable[[], Any], exc: type[BaseException], match: str, se
         (lambda: skimmer.simulate(1.0, 0.0, 1, legs=4.9), ValueError, "n_legs"),
         (lambda: skimmer.simulate(1.0, 0.0, 1, dense=True, dense_per_beat=1.5), ValueError, "dense_per_beat"),
         (lambda: gym.make(TAKEOFF, p_max=1e155), ValueError, "p_max"),
-        (lambda: gym.make("skimmer/Skim-v0", c_min=5e-324), ValueError, "c_min"),
+        (lambda: gym.make("skimmer/Skim-v1", c_min=5e-324), ValueError, "c_min"),
         (lambda: gym.make(TAKEOFF, start_y=[0.0, 5.0], horizon=3), ValueError, "start_y"),
-        (lambda: gym.make("skimmer/Skim-v0").reset(seed=0, options={"x": 1e16}), ValueError, "x"),
+        (lambda: gym.make("skimmer/Skim-v1").reset(seed=0, options={"x": 1e16}), ValueError, "x"),
     ],
 )
 def test_bad_sizes_and_values_fail_fast_with_a_clear_error(call: Callable[[], Any], exc: type, match: str) -> None:
@@ -99,13 +99,14 @@ def _state_with(env: Any, offset: int, fmt: str, value: Any) -> bytes:
 
 
 # Byte offsets of the state layout (src/env/snapshot.rs): magic 4, fingerprint 8, t 8, u 5x8, h 8,
-# mode 1, fast 1, beat 8, phase 1, last break 8, last re-attachment 8, ...
-T_AT, Y_AT, MODE_AT, BEAT_AT, LAST_BREAK_AT = (
+# the half-strokes' steps 2x8, mode 1, fast 1, beat 8, phase 1, last break 8, last re-attachment 8, ...
+T_AT, Y_AT, H_STRETCH_AT, MODE_AT, BEAT_AT, LAST_BREAK_AT = (
     12,
     12 + 8 + 16,
     12 + 8 + 40 + 8,
-    12 + 8 + 40 + 8 + 2,
-    12 + 8 + 40 + 8 + 2 + 8 + 1,
+    12 + 8 + 40 + 8 + 16,
+    12 + 8 + 40 + 8 + 16 + 2,
+    12 + 8 + 40 + 8 + 16 + 2 + 8 + 1,
 )
 
 
@@ -114,6 +115,8 @@ T_AT, Y_AT, MODE_AT, BEAT_AT, LAST_BREAK_AT = (
     [
         (T_AT, "<d", 1e17, "t = "),
         (Y_AT, "<d", 50 * 259.6e-6, "branch"),
+        (H_STRETCH_AT + 8, "<d", -1e-4, "half-stroke step"),
+        (H_STRETCH_AT, "<d", float("nan"), "non-finite"),
         (MODE_AT, "<B", 5, "sliding"),  # Sliding(Zero) away from y = 0
         (BEAT_AT, "<Q", 2**64 - 1, "beat"),
         (LAST_BREAK_AT, "<d", float("inf"), "last break"),

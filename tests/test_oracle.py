@@ -155,7 +155,7 @@ def test_simulate_matches_oracle_schedules_and_wetted() -> None:
 
 # ---- (c) the environment vs OracleEnv ------------------------------------------------------------
 def _env_qp(env: Any, a: np.ndarray) -> tuple[float, float]:
-    """Takeoff-v0's documented action map, checked against the core's."""
+    """Takeoff-v1's documented action map, checked against the core's."""
     act = env.config["action"]
     a = np.clip(a, -1.0, 1.0)
     q = act["q_min"] + (a[0] + 1.0) / 2.0 * (act["q_max"] - act["q_min"])

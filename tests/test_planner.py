@@ -14,30 +14,30 @@ from skimmer import controllers
 from skimmer.planner import Planner, _with_stream
 from skimmer.rollout import rollout
 
-# The state bytes' layout (src/env/snapshot.rs, "SKS2"): the ChaCha8 stream word (u64) follows
+# The state bytes' layout (src/env/snapshot.rs, "SKS3"): the ChaCha8 stream word (u64) follows
 # magic, fingerprint, 7 f64, mode/fast, beat, phase, two f64 and the 32-byte seed.
-_STATE_LEN = 199
-_STREAM_AT = 4 + 8 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32
+_STATE_LEN = 215
+_STREAM_AT = 4 + 8 + 9 * 8 + 2 + 8 + 1 + 2 * 8 + 32
 
 SEED = 2_000_000  # train.EVAL_SEED: the held-out episodes
 
 
 def test_planner_beats_random_and_best_constant_on_skim() -> None:
-    pl = Planner("skimmer/Skim-v0", horizon=8, samples=48, iters=2, elites=8, seed=0, threads=1)
+    pl = Planner("skimmer/Skim-v1", horizon=8, samples=48, iters=2, elites=8, seed=0, threads=1)
     ep, recs = pl.episodes(2, SEED)
     pl.close()
-    am = skimmer.action_map("skimmer/Skim-v0")
+    am = skimmer.action_map("skimmer/Skim-v1")
     best_constant = controllers.Constant(2.5, 2.0, am)  # results/baselines.json: q = 2.5, p = 2
-    const = rollout("skimmer/Skim-v0", best_constant, 2, SEED, threads=1)
-    rand = rollout("skimmer/Skim-v0", controllers.Random(0), 2, SEED, threads=1)
+    const = rollout("skimmer/Skim-v1", best_constant, 2, SEED, threads=1)
+    rand = rollout("skimmer/Skim-v1", controllers.Random(0), 2, SEED, threads=1)
     assert ep.success.all() and not ep.broke.any()
     assert ep.ret.min() > const.ret.max() + 10.0 and const.ret.min() > rand.ret.max()
     assert all(r["decisions"] == 200 and r["ms_per_decision"] > 0 and r["fallbacks"] == 0 for r in recs)
 
 
 def test_planner_takes_off_and_is_deterministic_for_a_seed() -> None:
-    a = Planner("skimmer/Takeoff-v0", horizon=6, samples=32, iters=2, elites=6, seed=3, threads=1)
-    b = Planner("skimmer/Takeoff-v0", horizon=6, samples=32, iters=2, elites=6, seed=3, threads=2)
+    a = Planner("skimmer/Takeoff-v1", horizon=6, samples=32, iters=2, elites=6, seed=3, threads=1)
+    b = Planner("skimmer/Takeoff-v1", horizon=6, samples=32, iters=2, elites=6, seed=3, threads=2)
     ra, rb = a.episode(SEED), b.episode(SEED)
     assert ra["success"] and ra["ret"] > 10.0  # random: about -28, the best constant 9.4
     for k in ("ret", "length", "effort", "last_break_time", "x"):
@@ -49,41 +49,41 @@ def test_planner_takes_off_and_is_deterministic_for_a_seed() -> None:
 
 
 def test_act_on_an_env_and_the_terminal_value() -> None:
-    pl = Planner("skimmer/Takeoff-v0", horizon=4, samples=16, iters=1, elites=4, seed=0, threads=1)
+    pl = Planner("skimmer/Takeoff-v1", horizon=4, samples=16, iters=1, elites=4, seed=0, threads=1)
     assert pl.value == "shaped" and not pl.nominal
-    env = gym.make("skimmer/Takeoff-v0")
+    env = gym.make("skimmer/Takeoff-v1")
     env.reset(seed=SEED)
     a = pl.act(env)
     assert a.shape == (2,) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
-    skim = Planner("skimmer/Skim-v0", horizon=2, samples=4, iters=1, elites=2)
+    skim = Planner("skimmer/Skim-v1", horizon=2, samples=4, iters=1, elites=2)
     assert skim.value == "survival" and skim.noise_samples == 1
-    shaky = Planner("skimmer/Skim-Shaky-v0", horizon=2, samples=4, iters=1, elites=2)
+    shaky = Planner("skimmer/Skim-Shaky-v1", horizon=2, samples=4, iters=1, elites=2)
     assert shaky.noise_samples == 4 and not shaky.nominal  # actuation noise: 4 draws per candidate
-    assert Planner("skimmer/Skim-Noisy-v0", horizon=2, samples=4, iters=1, elites=2).noise_samples == 4
-    assert Planner("skimmer/Skim-Partial-v0", horizon=2, samples=4, iters=1, elites=2).noise_samples == 1
+    assert Planner("skimmer/Skim-Noisy-v1", horizon=2, samples=4, iters=1, elites=2).noise_samples == 4
+    assert Planner("skimmer/Skim-Partial-v1", horizon=2, samples=4, iters=1, elites=2).noise_samples == 1
     with pytest.raises(ValueError):
-        Planner("skimmer/Skim-v0", samples=4, elites=8)
+        Planner("skimmer/Skim-v1", samples=4, elites=8)
 
 
 def test_nominal_model_on_partial_levels() -> None:
-    pl = Planner("skimmer/Takeoff-Partial-v0", horizon=4, samples=16, iters=1, elites=4, seed=0, threads=1)
-    assert pl.nominal and pl.plan_id == "skimmer/Takeoff-v0"
-    env = gym.make("skimmer/Takeoff-Partial-v0")
+    pl = Planner("skimmer/Takeoff-Partial-v1", horizon=4, samples=16, iters=1, elites=4, seed=0, threads=1)
+    assert pl.nominal and pl.plan_id == "skimmer/Takeoff-v1"
+    env = gym.make("skimmer/Takeoff-Partial-v1")
     obs, _ = env.reset(seed=SEED)
     with pytest.raises(ValueError, match="obs="):
         pl.act(env)
     assert pl.act(env, obs).shape == (2,)
-    assert not Planner("skimmer/Takeoff-Shaky-v0", horizon=2, samples=4, iters=1, elites=2).nominal
+    assert not Planner("skimmer/Takeoff-Shaky-v1", horizon=2, samples=4, iters=1, elites=2).nominal
 
 
 def test_candidates_get_independent_random_streams() -> None:
-    env = gym.make("skimmer/Takeoff-Shaky-v0")
+    env = gym.make("skimmer/Takeoff-Shaky-v1")
     env.reset(seed=SEED)
     s = skimmer.get_state(env)
-    assert len(s) == _STATE_LEN and s[:4] == b"SKS2"
+    assert len(s) == _STATE_LEN and s[:4] == b"SKS3"
     t = _with_stream(s, 12345)
     assert t != s and t[:_STREAM_AT] == s[:_STREAM_AT] and t[_STREAM_AT + 8 :] == s[_STREAM_AT + 8 :]
-    vec = skimmer.make_vec("skimmer/Takeoff-Shaky-v0", 2, seed=0, threads=1)
+    vec = skimmer.make_vec("skimmer/Takeoff-Shaky-v1", 2, seed=0, threads=1)
     vec.reset(seed=0)
     vec.set_state([s, t])  # the core accepts the new stream
     act = np.full((2, 2), 0.5)
@@ -108,16 +108,16 @@ class _NeverDoneVec:
 
 
 def test_a_rollout_whose_batch_never_ends_raises_naming_the_env_and_the_cap(monkeypatch: pytest.MonkeyPatch) -> None:
-    const = controllers.Constant(2.5, 1.0, skimmer.action_map("skimmer/Skim-v0"))
+    const = controllers.Constant(2.5, 1.0, skimmer.action_map("skimmer/Skim-v1"))
     make_vec = skimmer.make_vec
     monkeypatch.setattr(skimmer, "make_vec", lambda *a, **k: _NeverDoneVec(make_vec(*a, **k)))
-    with pytest.raises(RuntimeError, match=r"skimmer/Skim-v0: an episode ran 27 steps .* cap of 26"):
-        rollout("skimmer/Skim-v0", const, episodes=3, seed=0, env_kwargs={"horizon": 10})
+    with pytest.raises(RuntimeError, match=r"skimmer/Skim-v1: an episode ran 27 steps .* cap of 26"):
+        rollout("skimmer/Skim-v1", const, episodes=3, seed=0, env_kwargs={"horizon": 10})
 
 
 def test_a_planner_episode_that_never_ends_raises(monkeypatch: pytest.MonkeyPatch) -> None:
-    planner = Planner("skimmer/Skim-v0", 2, 4, 1, 2, threads=1, env_kwargs={"horizon": 4})
+    planner = Planner("skimmer/Skim-v1", 2, 4, 1, 2, threads=1, env_kwargs={"horizon": 4})
     make = gym.make
     monkeypatch.setattr(gym, "make", lambda *a, **k: NeverDone(make(*a, **k)))
-    with pytest.raises(RuntimeError, match=r"skimmer/Skim-v0: an episode ran 21 steps .* cap of 20"):
+    with pytest.raises(RuntimeError, match=r"skimmer/Skim-v1: an episode ran 21 steps .* cap of 20"):
         planner.episode(0)

@@ -25,7 +25,7 @@ os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 pygame = pytest.importorskip("pygame")  # importing it opens nothing: the display starts with the first window
 
 ROOT = Path(__file__).resolve().parents[1]
-IDS = ["skimmer/Takeoff-v0", "skimmer/Skim-v0"]
+IDS = ["skimmer/Takeoff-v1", "skimmer/Skim-v1"]
 
 
 @pytest.fixture(autouse=True)
@@ -75,7 +75,7 @@ def test_human_mode_shows_the_rgb_array_frames(env_id: str) -> None:
 
 
 def test_frames_come_at_render_fps() -> None:
-    env = gymnasium.make("skimmer/Takeoff-v0", render_mode="human")
+    env = gymnasium.make("skimmer/Takeoff-v1", render_mode="human")
     assert env.unwrapped.metadata["render_fps"] == 30
     fast(env, 50.0)
     env.reset(seed=0)
@@ -89,7 +89,7 @@ def test_frames_come_at_render_fps() -> None:
 
 
 def test_env_usable_after_close_and_copies_get_their_own_window() -> None:
-    env = fast(gymnasium.make("skimmer/Skim-v0", render_mode="human"))
+    env = fast(gymnasium.make("skimmer/Skim-v1", render_mode="human"))
     env.reset(seed=1)
     base = env.unwrapped
     twin = copy.deepcopy(base)
@@ -100,11 +100,11 @@ def test_env_usable_after_close_and_copies_get_their_own_window() -> None:
     env.step(np.zeros(2, dtype=np.float32))  # the next frame opens a new window
     assert base.window.is_open
     env.close()
-    assert gymnasium.make("skimmer/Skim-v0").unwrapped.window is None  # no window without human mode
+    assert gymnasium.make("skimmer/Skim-v1").unwrapped.window is None  # no window without human mode
 
 
 def test_closing_the_window_by_hand_stops_showing() -> None:
-    env = fast(gymnasium.make("skimmer/Takeoff-v0", render_mode="human"))
+    env = fast(gymnasium.make("skimmer/Takeoff-v1", render_mode="human"))
     env.reset(seed=0)
     window = env.unwrapped.window
     pygame.event.post(pygame.event.Event(pygame.QUIT))
@@ -128,7 +128,7 @@ def test_checkers_pass_in_human_mode(env_id: str) -> None:
 
 
 def test_missing_pygame_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
-    env = gymnasium.make("skimmer/Takeoff-v0", render_mode="human")  # making it needs no pygame
+    env = gymnasium.make("skimmer/Takeoff-v1", render_mode="human")  # making it needs no pygame
     monkeypatch.setitem(sys.modules, "pygame", None)  # import pygame -> ImportError
     with pytest.raises(DependencyNotInstalled, match=r"skimmer-gym\[human\]"):
         env.reset(seed=0)
@@ -136,9 +136,9 @@ def test_missing_pygame_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None
 
 
 def test_keyboard_policy_moves_q_and_p() -> None:
-    kb = play.load("keyboard", "skimmer/Takeoff-v0")
+    kb = play.load("keyboard", "skimmer/Takeoff-v1")
     assert isinstance(kb, play.KeyboardPolicy)
-    am = skimmer.action_map("skimmer/Takeoff-v0")
+    am = skimmer.action_map("skimmer/Takeoff-v1")
     obs = np.zeros(4, dtype=np.float32)
 
     def qp() -> tuple[float, float]:
@@ -158,7 +158,7 @@ def test_keyboard_policy_moves_q_and_p() -> None:
 
 def test_play_a_controller_headless(capsys: pytest.CaptureFixture[str]) -> None:
     out = play.main(
-        ["--env", "skimmer/Takeoff-v0", "--policy", "feedback", "--episodes", "2", "--seed", "5", "--fps", "1000"]
+        ["--env", "skimmer/Takeoff-v1", "--policy", "feedback", "--episodes", "2", "--seed", "5", "--fps", "1000"]
     )
     assert [s["seed"] for s in out] == [5, 6] and all(s["done"] and s["success"] for s in out)
     assert "episode 1 (seed 6)" in capsys.readouterr().out
@@ -166,14 +166,14 @@ def test_play_a_controller_headless(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_play_max_steps_and_keyboard() -> None:
-    out = play.play("skimmer/Skim-v0", "keyboard", episodes=3, fps=1000, max_steps=5)
+    out = play.play("skimmer/Skim-v1", "keyboard", episodes=3, fps=1000, max_steps=5)
     assert len(out) == 1 and out[0]["wingbeats"] == 5 and not out[0]["done"]
 
 
 def test_play_the_committed_policy() -> None:
     pytest.importorskip("stable_baselines3")
     model = ROOT / "results" / "takeoff_ppo" / "best_model.zip"
-    out = play.main(["--env", "skimmer/Takeoff-v0", "--policy", str(model), "--fps", "1000", "--max-steps", "200"])
+    out = play.main(["--env", "skimmer/Takeoff-v1", "--policy", str(model), "--fps", "1000", "--max-steps", "200"])
     assert out[0]["done"] and out[0]["success"]
 
 
@@ -185,7 +185,7 @@ def test_module_runs(tmp_path: Path) -> None:
             "-m",
             "skimmer.play",
             "--env",
-            "skimmer/Skim-v0",
+            "skimmer/Skim-v1",
             "--policy",
             "feedback",
             "--max-steps",
@@ -207,10 +207,10 @@ def test_load_without_the_train_package(monkeypatch: pytest.MonkeyPatch) -> None
     """An installed skimmer (no repository): controllers and the keyboard still load, models do not."""
     monkeypatch.setitem(sys.modules, "train", None)
     monkeypatch.setitem(sys.modules, "train.evaluate", None)
-    c = play.load("damped_skim", "skimmer/Skim-v0")
+    c = play.load("damped_skim", "skimmer/Skim-v1")
     assert getattr(c, "name", "") == "damped_skim"
-    assert isinstance(play.load("keyboard", "skimmer/Skim-v0"), play.KeyboardPolicy)
+    assert isinstance(play.load("keyboard", "skimmer/Skim-v1"), play.KeyboardPolicy)
     with pytest.raises(ValueError, match="train package"):
-        play.load(str(ROOT / "results" / "skim_ppo" / "best_model.zip"), "skimmer/Skim-v0")
+        play.load(str(ROOT / "results" / "skim_ppo" / "best_model.zip"), "skimmer/Skim-v1")
     with pytest.raises(ValueError, match="train package"):
-        play.load("constant", "skimmer/Skim-v0")
+        play.load("constant", "skimmer/Skim-v1")

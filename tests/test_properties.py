@@ -345,7 +345,7 @@ def test_skim_constant_gait_speed_agrees_with_the_force_balance() -> None:
     o_m = OracleModel()
     thrust = 2.0 * 2.5 * o_m.mg * (1 - o_m.r) / math.pi
     v_bal = brentq(lambda v: o_m.Ax(v) + o_m.kW * v * v + o_m.Cx(v, 2) - thrust, o_m.c, 1.0)
-    env = gym.make("skimmer/Skim-v0").unwrapped
+    env = gym.make("skimmer/Skim-v1").unwrapped
     a = env.action_map.to_action(np.array([2.5]), np.array([2.0]))[0]
     speeds = []
     for seed in range(3):

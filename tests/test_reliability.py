@@ -27,7 +27,7 @@ def roll(env: skimmer.SkimmerEnv, n: int) -> list[tuple[bytes, float, bool, bool
     return out
 
 
-@pytest.mark.parametrize("env_id", ["skimmer/Takeoff-v0", "skimmer/Skim-v0"])
+@pytest.mark.parametrize("env_id", ["skimmer/Takeoff-v1", "skimmer/Skim-v1"])
 def test_get_set_state_replays_bit_identically(env_id: str) -> None:
     env = gym.make(env_id).unwrapped
     env.reset(seed=11)
@@ -43,7 +43,7 @@ def test_get_set_state_replays_bit_identically(env_id: str) -> None:
 
 
 def test_pickle_and_deepcopy_single_env() -> None:
-    env = gym.make("skimmer/Takeoff-v0").unwrapped
+    env = gym.make("skimmer/Takeoff-v1").unwrapped
     env.reset(seed=2)
     roll(env, 3)
     twins = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
@@ -53,7 +53,7 @@ def test_pickle_and_deepcopy_single_env() -> None:
 
 
 def test_pickle_vector_envs() -> None:
-    v = skimmer.make_vec("skimmer/Skim-v0", 5, seed=1)
+    v = skimmer.make_vec("skimmer/Skim-v1", 5, seed=1)
     v.reset()
     a = np.tile(np.array([0.2, 0.5]), (5, 1))
     v.step(a)
@@ -62,7 +62,7 @@ def test_pickle_vector_envs() -> None:
         o1, r1, *_ = v.step(a)
         o2, r2, *_ = twin.step(a)
         assert np.array_equal(o1, o2) and np.array_equal(r1, r2)
-    s = skimmer.make_vec("skimmer/Skim-v0", 3, seed=1, backend="sb3")
+    s = skimmer.make_vec("skimmer/Skim-v1", 3, seed=1, backend="sb3")
     s.reset()
     s2 = copy.deepcopy(s)
     z = np.zeros((3, 2))
@@ -71,7 +71,7 @@ def test_pickle_vector_envs() -> None:
 
 
 def test_bad_state_bytes_raise_and_change_nothing() -> None:
-    env = gym.make("skimmer/Takeoff-v0").unwrapped
+    env = gym.make("skimmer/Takeoff-v1").unwrapped
     env.reset(seed=4)
     state = env.get_state()
     with pytest.raises(ValueError, match="not a skimmer env state"):
@@ -82,7 +82,7 @@ def test_bad_state_bytes_raise_and_change_nothing() -> None:
 @pytest.mark.parametrize("method", ["forkserver", "spawn"])
 def test_subproc_vec_env_runs(method: str) -> None:
     # "skimmer:" makes gymnasium import skimmer (which registers the ids) in the child process.
-    venv = SubprocVecEnv([lambda: gym.make("skimmer:skimmer/Takeoff-v0") for _ in range(2)], start_method=method)
+    venv = SubprocVecEnv([lambda: gym.make("skimmer:skimmer/Takeoff-v1") for _ in range(2)], start_method=method)
     try:
         venv.seed(5)
         obs = venv.reset()
@@ -95,7 +95,7 @@ def test_subproc_vec_env_runs(method: str) -> None:
 
 
 def test_rust_panic_becomes_runtime_error_and_env_stays_usable() -> None:
-    env = gym.make("skimmer/Takeoff-v0").unwrapped
+    env = gym.make("skimmer/Takeoff-v1").unwrapped
     env.reset(seed=1)
     with pytest.raises(RuntimeError, match="internal error"):
         _core._debug_panic("on purpose")
@@ -213,7 +213,7 @@ def test_soak_catches_what_a_clipped_observation_hides(monkeypatch: pytest.Monke
 
 DIGEST = """
 import hashlib, numpy as np, skimmer
-v = skimmer.make_vec("skimmer/Takeoff-v0", 16, seed=123, threads={threads})
+v = skimmer.make_vec("skimmer/Takeoff-v1", 16, seed=123, threads={threads})
 v.reset()
 rng = np.random.default_rng(9)
 h = hashlib.sha256()

@@ -173,7 +173,7 @@ def test_state_of_an_env_matches_its_render() -> None:
 
     import skimmer  # noqa: F401  (registers the environments)
 
-    env = gym.make("skimmer/Takeoff-v0", render_mode="rgb_array")
+    env = gym.make("skimmer/Takeoff-v1", render_mode="rgb_array")
     env.reset(seed=3)
     env.step(np.array([0.5, -1.0], dtype=np.float32))
     core: Any = env.unwrapped

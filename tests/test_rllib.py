@@ -30,7 +30,7 @@ needs_ray = pytest.mark.skipif(
 def test_env_creator_gives_native_batch_or_single_env() -> None:
     import gymnasium as gym
 
-    creator = EnvCreator("skimmer/Takeoff-v0")
+    creator = EnvCreator("skimmer/Takeoff-v1")
     venv = creator({"num_envs": 3, "threads": 1, "horizon": 7})
     assert isinstance(venv, WorkerSeeds)
     assert type(venv.unwrapped).__name__ == "SkimmerVectorEnv"
@@ -44,14 +44,14 @@ def test_env_creator_gives_native_batch_or_single_env() -> None:
         EnvCreator("skimmer/Nope-v0")
     with pytest.raises(ValueError, match="horizon"):
         creator({"num_envs": 2, "horizon": -1})
-    assert registered_name("skimmer/Skim-v0") == "skimmer-native/Skim-v0"
+    assert registered_name("skimmer/Skim-v1") == "skimmer-native/Skim-v1"
 
 
 def test_env_creator_is_picklable() -> None:
     import pickle
 
-    c = pickle.loads(pickle.dumps(EnvCreator("skimmer/Skim-v0")))
-    assert c.env_id == "skimmer/Skim-v0"
+    c = pickle.loads(pickle.dumps(EnvCreator("skimmer/Skim-v1")))
+    assert c.env_id == "skimmer/Skim-v1"
 
 
 def test_worker_seeds_give_disjoint_blocks() -> None:
@@ -60,9 +60,9 @@ def test_worker_seeds_give_disjoint_blocks() -> None:
     n, s = 4, 10
     blocks = []
     for w in range(3):
-        wrapped = WorkerSeeds(skimmer.make_vec("skimmer/Takeoff-v0", n, threads=1), worker_index=w)
+        wrapped = WorkerSeeds(skimmer.make_vec("skimmer/Takeoff-v1", n, threads=1), worker_index=w)
         obs, info = wrapped.reset(seed=s + w)
-        plain = skimmer.make_vec("skimmer/Takeoff-v0", n, threads=1)
+        plain = skimmer.make_vec("skimmer/Takeoff-v1", n, threads=1)
         obs_ref, info_ref = plain.reset(seed=s + w * n)
         np.testing.assert_array_equal(obs, obs_ref)
         np.testing.assert_array_equal(info["y"], info_ref["y"])
@@ -173,7 +173,7 @@ def test_rllib_configs_normalise_rewards_like_the_sb3_configs() -> None:
     from train.rllib_train import CONFIG_DIR, _normalize_reward_kwargs, load_config
 
     for path in sorted(CONFIG_DIR.glob("*_rllib_ppo.yml")):
-        env_id = "skimmer/Takeoff-v0" if path.name.startswith("takeoff") else "skimmer/Skim-v0"
+        env_id = "skimmer/Takeoff-v1" if path.name.startswith("takeoff") else "skimmer/Skim-v1"
         sb3 = yaml.safe_load((CONFIG_DIR / path.name.replace("_rllib", "")).read_text())[env_id]
         sb3_norm = "norm_reward=True" in str(sb3.get("normalize", ""))
         assert (_normalize_reward_kwargs(load_config(path, env_id).get("normalize_reward")) is not None) == sb3_norm
@@ -208,9 +208,9 @@ def _takeoff_algo(seed: int, **hp_over: Any) -> Any:
     """An RLlib PPO algorithm from the Takeoff config, SMALL and ``hp_over``."""
     from train.rllib_train import build_config, default_config_path, load_config
 
-    hp = load_config(default_config_path("skimmer/Takeoff-v0"), "skimmer/Takeoff-v0")
+    hp = load_config(default_config_path("skimmer/Takeoff-v1"), "skimmer/Takeoff-v1")
     hp.update(SMALL, **hp_over)
-    return build_config("skimmer/Takeoff-v0", hp, seed=seed).build_algo()
+    return build_config("skimmer/Takeoff-v1", hp, seed=seed).build_algo()
 
 
 @needs_ray
@@ -220,7 +220,7 @@ def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tm
 
     out = tmp_path / "run"
     hp = [f"{k}={v}" for k, v in SMALL.items()]
-    meta = main(["--env", "skimmer/Takeoff-v0", "--iterations", "1", "--out", str(out), "--quiet", "--hp", *hp])
+    meta = main(["--env", "skimmer/Takeoff-v1", "--iterations", "1", "--out", str(out), "--quiet", "--hp", *hp])
     assert meta["iterations"] == 1
     assert meta["num_timesteps"] >= 256
     assert "SkimmerVectorEnv" in meta["env_runner_envs"]  # the runner steps a native batch
@@ -239,13 +239,13 @@ def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tm
     )
 
     # the same evaluation protocol and metrics as the SB3 models
-    res = ev.evaluate("skimmer/Takeoff-v0", str(out / "final_checkpoint"), episodes=8, n_envs=8)
-    sb3_like = ev.evaluate("skimmer/Takeoff-v0", "constant", episodes=8, n_envs=8)
+    res = ev.evaluate("skimmer/Takeoff-v1", str(out / "final_checkpoint"), episodes=8, n_envs=8)
+    sb3_like = ev.evaluate("skimmer/Takeoff-v1", "constant", episodes=8, n_envs=8)
     assert set(sb3_like) <= set(res)
     # Not `0 <= success_rate <= 1` (true of any ratio): the count is the episodes' own flags, and
     # each flag follows from its episode (a failed take-off runs to the 200-wingbeat horizon
     # unless the integrator fails; a take-off needs a break).
-    pe = ev.evaluate("skimmer/Takeoff-v0", str(out / "final_checkpoint"), episodes=8, n_envs=8, per_episode=True)[
+    pe = ev.evaluate("skimmer/Takeoff-v1", str(out / "final_checkpoint"), episodes=8, n_envs=8, per_episode=True)[
         "per_episode"
     ]
     won = np.asarray(pe["success"], dtype=bool)
@@ -256,7 +256,7 @@ def test_one_rllib_iteration_trains_checkpoints_and_evaluates(ray_local: Any, tm
     assert "|" in ev.table([res, sb3_like])
 
     # deterministic: the same observations give the same actions, inside the box
-    pol = ev.load_policy(str(out / "final_checkpoint"), "skimmer/Takeoff-v0")
+    pol = ev.load_policy(str(out / "final_checkpoint"), "skimmer/Takeoff-v1")
     obs = np.random.default_rng(0).normal(size=(16, 4)).astype(np.float32)
     a1, a2 = pol(obs), pol(obs)
     np.testing.assert_array_equal(a1, a2)
@@ -307,7 +307,7 @@ def test_two_env_runners_get_disjoint_seed_blocks(ray_local: Any) -> None:
         algo.stop()
     assert [w for w, _ in got] == [1, 2]
     for w, ys in got:
-        ref = skimmer.make_vec("skimmer/Takeoff-v0", 3, threads=1)
+        ref = skimmer.make_vec("skimmer/Takeoff-v1", 3, threads=1)
         _, info = ref.reset(seed=100 + w * 3)
         assert ys == np.asarray(info["y"]).tolist()
         ref.close()
@@ -394,7 +394,7 @@ def test_rllib_config_files_parse() -> None:
     paths = sorted(CONFIG_DIR.glob("*_rllib_ppo.yml"))
     assert [p.name for p in paths] == ["skim_rllib_ppo.yml", "takeoff_rllib_ppo.yml"]
     for path in paths:
-        env_id = "skimmer/Takeoff-v0" if path.name.startswith("takeoff") else "skimmer/Skim-v0"
+        env_id = "skimmer/Takeoff-v1" if path.name.startswith("takeoff") else "skimmer/Skim-v1"
         hp = load_config(path, env_id)
         assert {"n_timesteps", "num_env_runners", "num_envs_per_env_runner", "action_bias_init"} <= set(hp)
 
@@ -403,8 +403,8 @@ def test_rllib_config_rejects_unknown_keys(tmp_path: Path) -> None:
     from train.rllib_train import load_config
 
     p = tmp_path / "bad.yml"
-    p.write_text("skimmer/Takeoff-v0:\n  lr: 0.001\n  learning_rat: 0.1\n")
+    p.write_text("skimmer/Takeoff-v1:\n  lr: 0.001\n  learning_rat: 0.1\n")
     with pytest.raises(ValueError, match="learning_rat"):
-        load_config(p, "skimmer/Takeoff-v0")
-    with pytest.raises(ValueError, match="Skim-v0"):
-        load_config(p, "skimmer/Skim-v0")
+        load_config(p, "skimmer/Takeoff-v1")
+    with pytest.raises(ValueError, match="Skim-v1"):
+        load_config(p, "skimmer/Skim-v1")

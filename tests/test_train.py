@@ -21,7 +21,7 @@ from skimmer.rollout import perturbed_starts, reintegrate, rollout  # noqa: E402
 from train import baselines, evaluate, plots, promote, sensitivity  # noqa: E402
 from train import train as train_mod  # noqa: E402
 
-TAKEOFF, SKIM = "skimmer/Takeoff-v0", "skimmer/Skim-v0"
+TAKEOFF, SKIM = "skimmer/Takeoff-v1", "skimmer/Skim-v1"
 
 
 # --- statistics -------------------------------------------------------------------------------

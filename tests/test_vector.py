@@ -21,12 +21,12 @@ from numpy.typing import NDArray
 import skimmer
 from skimmer.vector import SkimmerVectorEnv
 
-IDS = ["skimmer/Takeoff-v0", "skimmer/Skim-v0"]
+IDS = ["skimmer/Takeoff-v1", "skimmer/Skim-v1"]
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP]
 STATE_KEYS = ("t", "x", "xdot", "y", "ydot", "attached")
 # Horizons short enough that a few dozen random steps cross several episode boundaries
 # (Skim also terminates on meniscus breaks).
-SHORT = {"skimmer/Takeoff-v0": 7, "skimmer/Skim-v0": 15}
+SHORT = {"skimmer/Takeoff-v1": 7, "skimmer/Skim-v1": 15}
 
 
 def native(env_id: str, n: int, **kw: Any) -> SkimmerVectorEnv:
@@ -104,7 +104,7 @@ def test_make_vec_returns_the_native_vector_env(env_id: str) -> None:
 
 
 def test_same_step_mode_and_config_kwargs() -> None:
-    v = native("skimmer/Takeoff-v0", 3, autoreset_mode=AutoresetMode.SAME_STEP, horizon=4, threads=1)
+    v = native("skimmer/Takeoff-v1", 3, autoreset_mode=AutoresetMode.SAME_STEP, horizon=4, threads=1)
     assert v.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
     assert v.config["takeoff"]["horizon"] == 4
     assert v.threads == 1
@@ -128,7 +128,7 @@ def test_same_step_mode_and_config_kwargs() -> None:
 
 def test_same_step_masks_only_done_envs() -> None:
     n = 6
-    env_id = "skimmer/Skim-v0"
+    env_id = "skimmer/Skim-v1"
     v = native(env_id, n, autoreset_mode=AutoresetMode.SAME_STEP, horizon=SHORT[env_id])
     seen_partial = False
     for obs, rew, term, trunc, info in rollout(v, 3, random_actions(n, 40))[1:]:
@@ -211,7 +211,7 @@ def test_env_i_is_gymnasium_make_seeded_s_plus_i(env_id: str) -> None:
 
 
 def test_threads_and_partition_do_not_change_a_bit() -> None:
-    env_id = "skimmer/Skim-v0"
+    env_id = "skimmer/Skim-v1"
     n, seed = 8, 555
     actions = random_actions(n, 40, seed=11)
     kw = {"horizon": SHORT[env_id]}
@@ -236,7 +236,7 @@ def test_threads_and_partition_do_not_change_a_bit() -> None:
 
 
 def test_seed_argument_and_seed_lists() -> None:
-    env_id = "skimmer/Takeoff-v0"
+    env_id = "skimmer/Takeoff-v1"
     a, _ = native(env_id, 4).reset(seed=42)
     b, _ = cast(Any, skimmer.make_vec(env_id, 4, seed=42)).reset()  # the constructor's seed: first reset
     c, _ = native(env_id, 4).reset(seed=[42, 43, 44, 45])
@@ -266,7 +266,7 @@ def test_record_episode_statistics(mode: AutoresetMode) -> None:
         # every mode as NEXT_STEP); ray[rllib] 2.61 pins gymnasium 1.2.2 (make pytest-rllib)
         pytest.xfail(f"RecordEpisodeStatistics SAME_STEP bug in gymnasium {gymnasium.__version__}")
 
-    env_id = "skimmer/Skim-v0"
+    env_id = "skimmer/Skim-v1"
     n = 5
     env = RecordEpisodeStatistics(native(env_id, n, autoreset_mode=mode, horizon=SHORT[env_id]))
     env.reset(seed=8)
@@ -324,7 +324,7 @@ BAD_ACTIONS: list[tuple[str, Callable[[int], Any]]] = [
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: m.name)
 @pytest.mark.parametrize("name,bad", BAD_ACTIONS, ids=[b[0] for b in BAD_ACTIONS])
 def test_bad_actions_raise_and_change_no_env(name: str, bad: Callable[[int], Any], mode: AutoresetMode) -> None:
-    env_id = "skimmer/Takeoff-v0"
+    env_id = "skimmer/Takeoff-v1"
     n = 4
     v = native(env_id, n, autoreset_mode=mode, horizon=3, threads=2)
     twin = native(env_id, n, autoreset_mode=mode, horizon=3, threads=1)
@@ -344,7 +344,7 @@ def test_bad_actions_raise_and_change_no_env(name: str, bad: Callable[[int], Any
 def test_actions_lists_ints_and_strided_arrays_are_accepted() -> None:
     n = 3
     a = random_actions(n, 1)[0]
-    v = [native("skimmer/Takeoff-v0", n) for _ in range(4)]
+    v = [native("skimmer/Takeoff-v1", n) for _ in range(4)]
     for e in v:
         e.reset(seed=0)
     strided = np.asfortranarray(np.repeat(a, 2, axis=1))[:, ::2]
@@ -352,7 +352,7 @@ def test_actions_lists_ints_and_strided_arrays_are_accepted() -> None:
     for o in outs[1:]:
         for j in range(4):
             assert_bits(outs[0][j], o[j])
-    ints = [native("skimmer/Takeoff-v0", n) for _ in range(2)]
+    ints = [native("skimmer/Takeoff-v1", n) for _ in range(2)]
     for e in ints:
         e.reset(seed=0)
     assert_bits(ints[0].step(np.ones((n, 2), np.int64))[0], ints[1].step(np.ones((n, 2), np.float32))[0])
@@ -376,28 +376,28 @@ def test_core_batch_reads_actions_in_row_order_whatever_the_memory_order() -> No
 def test_unknown_config_kwarg_names_it(make: str) -> None:
     with pytest.raises(ValueError, match="not_a_key"):
         if make == "gymnasium.make_vec":
-            native("skimmer/Takeoff-v0", 2, not_a_key=1)
+            native("skimmer/Takeoff-v1", 2, not_a_key=1)
         elif make == "skimmer.make_vec":
-            skimmer.make_vec("skimmer/Skim-v0", 2, not_a_key=1)
+            skimmer.make_vec("skimmer/Skim-v1", 2, not_a_key=1)
         else:
-            skimmer.make_vec("skimmer/Skim-v0", 2, backend="sb3", not_a_key=1)
+            skimmer.make_vec("skimmer/Skim-v1", 2, backend="sb3", not_a_key=1)
     with pytest.raises(ValueError, match="horizon"):
-        skimmer.make_vec("skimmer/Takeoff-v0", 2, horizon=-3)
+        skimmer.make_vec("skimmer/Takeoff-v1", 2, horizon=-3)
 
 
 def test_bad_constructor_arguments() -> None:
     with pytest.raises(ValueError, match="env_id"):
         skimmer.make_vec("skimmer/Nope-v0", 2)
     with pytest.raises(ValueError, match="backend"):
-        skimmer.make_vec("skimmer/Takeoff-v0", 2, backend="torch")
+        skimmer.make_vec("skimmer/Takeoff-v1", 2, backend="torch")
     with pytest.raises(ValueError, match="n_envs"):
-        skimmer.make_vec("skimmer/Takeoff-v0", 0)
+        skimmer.make_vec("skimmer/Takeoff-v1", 0)
     with pytest.raises(ValueError, match="threads"):
-        skimmer.make_vec("skimmer/Takeoff-v0", 2, threads=0)
+        skimmer.make_vec("skimmer/Takeoff-v1", 2, threads=0)
     with pytest.raises(ValueError):
-        native("skimmer/Takeoff-v0", 2, autoreset_mode="sometimes")
+        native("skimmer/Takeoff-v1", 2, autoreset_mode="sometimes")
     with pytest.raises(ValueError):
-        native("skimmer/Takeoff-v0", 2, render_mode="rgb_array")
+        native("skimmer/Takeoff-v1", 2, render_mode="rgb_array")
 
 
 @pytest.mark.parametrize(
@@ -412,7 +412,7 @@ def test_bad_constructor_arguments() -> None:
     ],
 )
 def test_bad_reset_options_raise_and_change_no_env(options: dict[str, Any], match: str) -> None:
-    v = native("skimmer/Takeoff-v0", 3)
+    v = native("skimmer/Takeoff-v1", 3)
     v.reset(seed=1)
     v.step(np.zeros((3, 2), np.float32))
     before = states(v)
@@ -422,7 +422,7 @@ def test_bad_reset_options_raise_and_change_no_env(options: dict[str, Any], matc
 
 
 def test_reset_options_set_start_states() -> None:
-    env_id = "skimmer/Takeoff-v0"
+    env_id = "skimmer/Takeoff-v1"
     n = 3
     ydot = np.array([-0.01, 0.0, 0.02])
     v = native(env_id, n)
@@ -449,7 +449,7 @@ def test_reset_options_set_start_states() -> None:
 
 
 def sb3(n: int = 3, **kw: Any) -> Any:
-    return skimmer.make_vec("skimmer/Takeoff-v0", n, backend="sb3", threads=1, **kw)
+    return skimmer.make_vec("skimmer/Takeoff-v1", n, backend="sb3", threads=1, **kw)
 
 
 def test_sb3_is_a_vec_env_with_the_whole_interface() -> None:
@@ -462,11 +462,11 @@ def test_sb3_is_a_vec_env_with_the_whole_interface() -> None:
     v = sb3(n, seed=21)
     assert isinstance(v, VecEnv) and isinstance(v, SkimmerVecEnv)
     assert v.num_envs == n
-    assert v.observation_space == gymnasium.make("skimmer/Takeoff-v0").observation_space
+    assert v.observation_space == gymnasium.make("skimmer/Takeoff-v1").observation_space
     assert v.action_space.shape == (2,)
     obs = np.asarray(v.reset())
     assert obs.shape == (n, 4) and obs.dtype == np.float32
-    assert_bits(obs, native("skimmer/Takeoff-v0", n).reset(seed=21)[0])  # seed= is the first reset's
+    assert_bits(obs, native("skimmer/Takeoff-v1", n).reset(seed=21)[0])  # seed= is the first reset's
     assert len(v.reset_infos) == n
     # step == step_async + step_wait
     twin = sb3(n, seed=21)
@@ -489,7 +489,7 @@ def test_sb3_is_a_vec_env_with_the_whole_interface() -> None:
     assert v.seed(100) == seeds
     o2 = v.reset()
     assert_bits(o1, o2)
-    assert_bits(o1, native("skimmer/Takeoff-v0", n).reset(seed=100)[0])
+    assert_bits(o1, native("skimmer/Takeoff-v1", n).reset(seed=100)[0])
     o3 = v.reset()  # no seed: each env continues its stream
     assert not same_bits(o1, o3)
     assert isinstance(v.seed(), list)
@@ -542,7 +542,7 @@ def _nan_equal(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> bool:
 def test_sb3_same_step_reset_terminal_observation_and_episode() -> None:
     n, horizon, seed = 3, 5, 31
     v = sb3(n, seed=seed, horizon=horizon)
-    ref = native("skimmer/Takeoff-v0", n, autoreset_mode=AutoresetMode.SAME_STEP, horizon=horizon)
+    ref = native("skimmer/Takeoff-v1", n, autoreset_mode=AutoresetMode.SAME_STEP, horizon=horizon)
     v.reset()
     ref.reset(seed=seed)
     ret = np.zeros(n)
@@ -575,12 +575,12 @@ def test_sb3_same_step_reset_terminal_observation_and_episode() -> None:
 
 def test_sb3_terminations_are_not_time_limits() -> None:
     n = 5
-    v = cast(Any, skimmer.make_vec("skimmer/Skim-v0", n, backend="sb3", seed=3, threads=2, horizon=15))
+    v = cast(Any, skimmer.make_vec("skimmer/Skim-v1", n, backend="sb3", seed=3, threads=2, horizon=15))
     v.reset()
     ret = np.zeros(n)
     length = np.zeros(n, dtype=int)
     kinds = set()
-    ref = native("skimmer/Skim-v0", n, autoreset_mode=AutoresetMode.SAME_STEP, horizon=15)
+    ref = native("skimmer/Skim-v1", n, autoreset_mode=AutoresetMode.SAME_STEP, horizon=15)
     ref.reset(seed=3)
     for a in random_actions(n, 40, seed=5):
         obs, rew, done, infos = v.step(a)
@@ -754,7 +754,7 @@ def test_simulate_batch_validates_n_wingbeats_like_simulate(n: Any) -> None:
 
 
 def test_same_step_info_of_a_done_env_is_its_reset_info() -> None:
-    env_id = "skimmer/Takeoff-v0"
+    env_id = "skimmer/Takeoff-v1"
     n = 2
     nat = native(env_id, n, autoreset_mode=AutoresetMode.SAME_STEP, horizon=3)
     ref = sync(env_id, n, AutoresetMode.SAME_STEP, horizon=3)
@@ -765,7 +765,7 @@ def test_same_step_info_of_a_done_env_is_its_reset_info() -> None:
 
 
 def test_vector_info_has_the_single_env_info_keys() -> None:
-    env_id = "skimmer/Skim-v0"
+    env_id = "skimmer/Skim-v1"
     e = gymnasium.make(env_id)
     e.reset(seed=0)
     single_keys = set(e.step(np.zeros(2, np.float32))[4])

@@ -271,7 +271,7 @@ assert not [p for p in sys.path if p and os.path.realpath(p).startswith(root)], 
 assert os.path.realpath(os.getcwd()) != root
 
 out = {"skimmer": skimmer.__file__, "gymnasium": gym.__version__, "numpy": np.__version__}
-for env_id in ("skimmer/Takeoff-v0", "skimmer/Skim-v0"):
+for env_id in ("skimmer/Takeoff-v1", "skimmer/Skim-v1"):
     # check_env's render check opens every render mode, "human" too: a pygame window (the `human`
     # extra); the core install renders rgb_array frames (pure numpy), checked below
     with warnings.catch_warnings(record=True) as caught:
@@ -324,7 +324,7 @@ def test_clean_venv_has_no_rust_and_no_checkout(venv: Venv) -> None:
 def test_installed_wheel_makes_checks_steps_pickles_and_simulates(venv: Venv) -> None:
     out = json.loads(venv.run("-c", SMOKE, str(ROOT)).strip().splitlines()[-1])
     assert Path(out["skimmer"]).resolve().is_relative_to(venv.path.resolve()), out
-    assert all(isinstance(out[k], float) for k in ("skimmer/Takeoff-v0", "skimmer/Skim-v0")), out
+    assert all(isinstance(out[k], float) for k in ("skimmer/Takeoff-v1", "skimmer/Skim-v1")), out
     assert out["simulate"], out
 
 
@@ -404,17 +404,17 @@ def test_zoo_extra_trains_a_config_with_only_the_wheel_and_evaluates_it(
     config = v.cwd / "takeoff_ppo.yml"
     shutil.copy(ROOT / "train" / "configs" / "takeoff_ppo.yml", config)
     small = {"n_envs": 4, "n_steps": 64, "batch_size": 64, "n_epochs": 1}
-    train = ["-m", "rl_zoo3.train", "--algo", "ppo", "--env", "skimmer/Takeoff-v0", "--gym-packages", "skimmer"]
+    train = ["-m", "rl_zoo3.train", "--algo", "ppo", "--env", "skimmer/Takeoff-v1", "--gym-packages", "skimmer"]
     v.run(
         *train,
         *("-conf", config.name, "-n", "512", "--seed", "0", "--num-threads", "1", "--device", "cpu"),
         *("--eval-freq", "-1", "-f", "logs", "--verbose", "0", "--hyperparams"),
         *[f"{k}:{x}" for k, x in small.items()],
     )
-    model = v.cwd / "logs" / "ppo" / "skimmer-Takeoff-v0_1" / "skimmer-Takeoff-v0.zip"
+    model = v.cwd / "logs" / "ppo" / "skimmer-Takeoff-v1_1" / "skimmer-Takeoff-v1.zip"
     assert model.is_file(), sorted(str(p.relative_to(v.cwd)) for p in v.cwd.rglob("*"))
     report = tmp_path / "eval.json"
-    evaluate = ["-m", "train.evaluate", "--env", "skimmer/Takeoff-v0", "--policy", str(model), "--episodes", "8"]
+    evaluate = ["-m", "train.evaluate", "--env", "skimmer/Takeoff-v1", "--policy", str(model), "--episodes", "8"]
     run([str(v.python), *evaluate, "--json", str(report)], v.env, ROOT)
     result = json.loads(report.read_text())
     assert result["episodes"] == 8 and 0.0 <= result["success_rate"] <= 1.0, result

@@ -36,7 +36,7 @@ needs_zoo = pytest.mark.skipif(
     not HAVE_ZOO and not REQUIRE, reason='rl_zoo3 not installed (pip install "skimmer-gym[zoo]")'
 )
 
-TAKEOFF, SKIM = "skimmer/Takeoff-v0", "skimmer/Skim-v0"
+TAKEOFF, SKIM = "skimmer/Takeoff-v1", "skimmer/Skim-v1"
 CONFIGS = sorted(p for p in train_mod.CONFIG_DIR.glob("*.yml") if "rllib" not in p.name)
 # the hyperparameters rl-zoo3's ExperimentManager takes out before the algorithm's constructor
 ZOO_KEYS = {
@@ -251,7 +251,7 @@ def test_train_train_reads_both_sections(tmp_path: Path) -> None:
     zoo_hp, train_hp = train_mod.split_config(hp)
     assert set(train_hp) == set(train_mod.TRAIN_KEYS) and not set(zoo_hp) & set(train_mod.TRAIN_KEYS)
     bad = tmp_path / "bad.yml"
-    bad.write_text("skimmer/Takeoff-v0:\n  n_timesteps: 10\ntrain.train:\n  eval_frq: 5\n")
+    bad.write_text("skimmer/Takeoff-v1:\n  n_timesteps: 10\ntrain.train:\n  eval_frq: 5\n")
     with pytest.raises(ValueError, match="eval_frq"):
         train_mod.load_config(bad, TAKEOFF)
     other = {"stable_baselines3.common.callbacks.StopTrainingOnMaxEpisodes": {"max_episodes": 3}}

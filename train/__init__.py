@@ -1,4 +1,4 @@
-"""Training and evaluation of policies for ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0``.
+"""Training and evaluation of policies for ``skimmer/Takeoff-v1`` and ``skimmer/Skim-v1``.
 
 - ``python -m train.train``      SB3 PPO / SAC on the native SB3 VecEnv, configs in ``train/configs/``
 - ``python -m train.evaluate``   batched evaluation of a saved model or a controller, JSON out
@@ -36,7 +36,7 @@ EVAL_SEED = 2_000_000
 GRID_SEED = 3_000_000
 SENSITIVITY_SEED = 4_000_000
 
-ENV_IDS = ("skimmer/Takeoff-v0", "skimmer/Skim-v0")
+ENV_IDS = ("skimmer/Takeoff-v1", "skimmer/Skim-v1")
 BODY_LENGTH = 6e-3  # m, G. nymphaeae (the paper: "body length of 6 mm")
 
 

@@ -120,7 +120,7 @@ def make(
 
 def main(argv: Optional[list[str]] = None) -> None:
     ap = argparse.ArgumentParser(description="Grid search of the best constant action; writes runs/baselines.json")
-    ap.add_argument("--env", nargs="+", default=["skimmer/Takeoff-v0", "skimmer/Skim-v0"])
+    ap.add_argument("--env", nargs="+", default=["skimmer/Takeoff-v1", "skimmer/Skim-v1"])
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--cache", type=Path, default=RUN_CACHE, help="output JSON (default runs/baselines.json)")
     args = ap.parse_args(argv)

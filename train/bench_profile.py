@@ -1,6 +1,6 @@
 """Where an SB3 PPO run's time goes: cProfile of a short :func:`train.train.train` run.
 
-    python -m train.bench_profile --env skimmer/Takeoff-v0 --timesteps 61440 --json runs/profile_ppo.json
+    python -m train.bench_profile --env skimmer/Takeoff-v1 --timesteps 61440 --json runs/profile_ppo.json
 
 The run is the task's PPO config (train/configs/<task>_ppo.yml) cut to ``--timesteps``, evaluations
 (EvalCallback) included as in a real run. The profile's time is split into:
@@ -126,7 +126,7 @@ def profile_run(env_id: str, timesteps: int, out: Path, compare: bool = False) -
 
 def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description="cProfile of a short SB3 PPO run")
-    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--env", default="skimmer/Takeoff-v1")
     ap.add_argument("--timesteps", type=int, default=61440)
     ap.add_argument("--compare", action="store_true", help="also time the same run without the profiler")
     ap.add_argument("--json", type=Path, default=None)

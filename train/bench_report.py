@@ -77,7 +77,7 @@ def leaderboard(
     algos = sorted({r["algo"] for r in runs})
     levels = sorted(
         {r["level"] for r in list(runs) + list(refs)},
-        key=lambda lv: (lv not in ("skimmer/Takeoff-v0", "skimmer/Skim-v0"), lv),
+        key=lambda lv: (lv not in ("skimmer/Takeoff-v1", "skimmer/Skim-v1"), lv),
     )
     ref_by = {(r["level"], r["algo"]): r for r in refs}
 

@@ -16,6 +16,7 @@ import inspect
 import json
 import os
 import platform
+import re
 import shutil
 import time
 from pathlib import Path
@@ -41,14 +42,14 @@ __all__ = [
 ]
 
 SCHEMA = "skimmer-benchmark/1"
-NOMINAL = {"takeoff": "skimmer/Takeoff-v0", "skim": "skimmer/Skim-v0"}
+NOMINAL = {"takeoff": "skimmer/Takeoff-v1", "skim": "skimmer/Skim-v1"}
 EVAL_KEYS_DROPPED = ("per_episode",)
 
 
 def slug(env_id: str) -> str:
-    """``skimmer/Takeoff-Noisy-v0`` → ``takeoff-noisy``."""
+    """``skimmer/Takeoff-Noisy-v1`` → ``takeoff-noisy``."""
     name = env_id.split("/", 1)[-1]
-    return name[:-3].lower() if name.endswith("-v0") else name.lower()
+    return re.sub(r"-v[0-9]+$", "", name).lower()
 
 
 def run_id(algo: str, env_id: str, seed: int) -> str:

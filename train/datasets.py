@@ -1,4 +1,4 @@
-"""Offline-RL datasets of ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0`` in Minari's format.
+"""Offline-RL datasets of ``skimmer/Takeoff-v1`` and ``skimmer/Skim-v1`` in Minari's format.
 
     python -m train.datasets          # both tasks x expert/medium/random, 1000 episodes each, in runs/datasets
     python -m train.datasets --out /tmp/ds --episodes 50 --tasks takeoff --kinds expert random
@@ -11,7 +11,7 @@ Minari's ``namespace/name-vN`` style, ``skimmer/<task>/<kind>-v0``):
 - ``expert``: the committed trained policy (``results/<task>_ppo/best_model.zip``, SB3 PPO with its
   VecNormalize statistics, deterministic; ``--expert-<task> PATH`` takes another model);
 - ``medium``: the task's hand-written ``feedback`` controller (:mod:`skimmer.controllers`:
-  resonance pumping on Takeoff-v0, damped skimming on Skim-v0);
+  resonance pumping on Takeoff-v1, damped skimming on Skim-v1);
 - ``random``: uniform random actions in [-1, 1]² (``controllers.make("random", seed=S)``).
 
 **Episodes.** Episode k (k = 0 … N−1, ``--episodes N``) of every dataset starts from
@@ -79,7 +79,7 @@ __all__ = [
 
 DATASET_SEED = 5_000_000
 KINDS = ("expert", "medium", "random")
-# the tasks with a committed trained policy (results/<task>_ppo): {"takeoff": "skimmer/Takeoff-v0", "skim": ...}
+# the tasks with a committed trained policy (results/<task>_ppo): {"takeoff": "skimmer/Takeoff-v1", "skim": ...}
 TASKS = {t["name"]: t["id"] for t in skimmer.tasks() if t["name"] in ("takeoff", "skim")}
 DEFAULT_ROOT = RUNS / "datasets"
 REF_EPISODES = 100  # episodes behind ref_min_score / ref_max_score
@@ -188,7 +188,7 @@ def _namespaces(task: str, env_id: str) -> None:
         create_namespace(
             "skimmer",
             description="skimmer: the water-lily beetle's interfacial flight "
-            "(gymnasium envs skimmer/Takeoff-v0, skimmer/Skim-v0; python -m train.datasets)",
+            "(gymnasium envs skimmer/Takeoff-v1, skimmer/Skim-v1; python -m train.datasets)",
         )
     if f"skimmer/{task}" not in have:
         doc = task_spec(task)["doc"].strip().splitlines()[0]

@@ -1,6 +1,6 @@
 """Evaluate a policy (a saved SB3 model or a baseline) on K held-out episodes.
 
-    python -m train.evaluate --env skimmer/Takeoff-v0 --policy results/takeoff_ppo/best_model.zip \
+    python -m train.evaluate --env skimmer/Takeoff-v1 --policy results/takeoff_ppo/best_model.zip \
         --episodes 1000 --seed 2000000 --json runs/eval_takeoff.json
 
 ``--policy`` is a controller name (``random``, ``constant`` = the best constant action,
@@ -312,7 +312,7 @@ def table(results: Sequence[dict[str, Any]]) -> str:
 
 def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--env", default="skimmer/Takeoff-v1")
     ap.add_argument(
         "--policy",
         nargs="+",

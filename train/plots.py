@@ -11,14 +11,14 @@ config (legs, frequency, c_min, action limits) read from the env.
 - ``learning_curves.png``: EvalCallback's ``evaluations.npz`` of each run (mean return ± std and
   success rate on the 1 000 000+ seeds against timesteps), with the baselines' mean return on
   the same seeds as horizontal lines.
-- ``takeoff_trajectory.png``: one Takeoff-v0 episode (seed 2 000 000) of the trained policy, the
+- ``takeoff_trajectory.png``: one Takeoff-v1 episode (seed 2 000 000) of the trained policy, the
   feedback baseline (resonance pumping) and the best constant action: y(t)/H with the ±H band
   and the contact state (blue attached, red airborne, dotted lines at meniscus breaks), q and p
   per wingbeat. The in-wingbeat trajectory is re-integrated with ``skimmer.simulate`` from the
   env's start state and applied (q, p) schedule (``phi=0``: each env step starts a downstroke;
   the env's rtol), as ``skimmer.demo`` does; the largest deviation from the env's own states at
   the wingbeat boundaries is printed.
-- ``skim_speed_profile.png``: one Skim-v0 episode of the trained policy, the feedback baseline
+- ``skim_speed_profile.png``: one Skim-v1 episode of the trained policy, the feedback baseline
   and the best constant: ẋ(t) (dense) and the mean speed of each wingbeat against c_min, y/H,
   and q, p per wingbeat.
 - ``videos/<run>-episode-0.mp4``: the env's side view (``skimmer.render``, what
@@ -62,7 +62,7 @@ def run_episode(env_id: str, policy: Callable[[np.ndarray], Any], seed: int) -> 
 
 
 def _policies(task: str, model: Optional[Path]) -> list[tuple[str, Any]]:
-    env_id = "skimmer/Takeoff-v0" if task == "takeoff" else "skimmer/Skim-v0"
+    env_id = "skimmer/Takeoff-v1" if task == "takeoff" else "skimmer/Skim-v1"
     pols: list[tuple[str, Any]] = []
     if model is not None and Path(model).exists():
         pols.append((f"trained ({Path(model).parent.name})", ModelPolicy(model, env_id)))
@@ -87,7 +87,7 @@ def _env_line(ep: Trajectory) -> str:
 
 def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
     plt = _mpl()
-    env_id = "skimmer/Takeoff-v0"
+    env_id = "skimmer/Takeoff-v1"
     pols = _policies("takeoff", model)
     fig, axes = plt.subplots(
         3,
@@ -133,7 +133,7 @@ def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Pat
     axes[1, 0].set_ylim(lim["q_min"] - 0.05 * (lim["q_max"] - lim["q_min"]), lim["q_max"] * 1.05)
     axes[2, 0].set_ylim(lim["p_min"] - 0.05 * (lim["p_max"] - lim["p_min"]), lim["p_max"] * 1.05)
     fig.suptitle(
-        f"Takeoff-v0, seed {seed} ({_env_line(ep)}; re-integrated with skimmer.simulate; dotted: meniscus breaks)",
+        f"Takeoff-v1, seed {seed} ({_env_line(ep)}; re-integrated with skimmer.simulate; dotted: meniscus breaks)",
         fontsize=10,
     )
     fig.tight_layout()
@@ -145,7 +145,7 @@ def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Pat
 
 def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
     plt = _mpl()
-    env_id = "skimmer/Skim-v0"
+    env_id = "skimmer/Skim-v1"
     pols = _policies("skim", model)
     fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True, gridspec_kw={"height_ratios": [2, 2, 1.2]})
     colors = ["tab:purple", "tab:orange", "tab:gray"]
@@ -178,7 +178,7 @@ def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
     axes[2].set_ylabel("q (solid), p (dashed)")
     axes[2].set_xlabel("t (ms)")
     fig.suptitle(
-        f"Skim-v0, seed {seed}: speed profile (thin: in-wingbeat ẋ re-integrated with skimmer.simulate)", fontsize=10
+        f"Skim-v1, seed {seed}: speed profile (thin: in-wingbeat ẋ re-integrated with skimmer.simulate)", fontsize=10
     )
     fig.tight_layout()
     path = out / "skim_speed_profile.png"
@@ -195,7 +195,7 @@ def plot_learning_curves(runs: list[Path], out: Path, baseline_episodes: int = 2
     by_task: dict[str, list[Path]] = {}
     for r in runs:
         meta = json.loads((r / "train_meta.json").read_text()) if (r / "train_meta.json").exists() else {}
-        env_id = meta.get("env_id", "skimmer/Takeoff-v0" if "takeoff" in r.name else "skimmer/Skim-v0")
+        env_id = meta.get("env_id", "skimmer/Takeoff-v1" if "takeoff" in r.name else "skimmer/Skim-v1")
         by_task.setdefault(env_id, []).append(r)
     fig, axes = plt.subplots(
         2,
@@ -298,7 +298,7 @@ def main(argv: Optional[list[str]] = None) -> None:
     )
     written = [plot_learning_curves(runs, out), plot_takeoff(takeoff, out, args.seed), plot_skim(skim, out, args.seed)]
     if not args.no_video:
-        for env_id, model, fps in (("skimmer/Takeoff-v0", takeoff, 10), ("skimmer/Skim-v0", skim, 30)):
+        for env_id, model, fps in (("skimmer/Takeoff-v1", takeoff, 10), ("skimmer/Skim-v1", skim, 30)):
             if model.exists():
                 written += record_video(
                     env_id, ModelPolicy(model, env_id), out / "videos", model.parent.name, args.seed, fps

@@ -1,9 +1,9 @@
 """Train PPO with Ray RLlib on a skimmer task, each env runner stepping one native skimmer batch.
 
-    python -m train.rllib_train --env skimmer/Takeoff-v0              # local: ray.init(num_cpus=2)
-    python -m train.rllib_train --env skimmer/Skim-v0 --address auto  # an existing Ray cluster
+    python -m train.rllib_train --env skimmer/Takeoff-v1              # local: ray.init(num_cpus=2)
+    python -m train.rllib_train --env skimmer/Skim-v1 --address auto  # an existing Ray cluster
     ray job submit --address http://HEAD:8265 --working-dir . -- \\
-        python -m train.rllib_train --env skimmer/Takeoff-v0 --num-env-runners 16
+        python -m train.rllib_train --env skimmer/Takeoff-v1 --num-env-runners 16
 
 Ray: ``--address`` (or ``RAY_ADDRESS``, which ``ray job submit`` sets) connects to a running
 cluster; without either a local Ray is started with ``--num-cpus`` CPUs (default: the machine's).
@@ -393,7 +393,7 @@ def _save(algo: Any, path: Path) -> None:
 
 def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--env", default="skimmer/Takeoff-v1")
     sft.add_run_arguments(ap, "train/configs/<task>_rllib_ppo.yml", "results/<task>_rllib_ppo")
     ap.add_argument("--iterations", type=int, default=None, help="stop after this many training iterations")
     ap.add_argument("--num-env-runners", type=int, default=None, help="override num_env_runners")

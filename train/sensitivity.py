@@ -1,7 +1,7 @@
 """Sensitivity of trained and baseline policies to perturbed starts and parameters (chaos).
 
-    python -m train.sensitivity --env skimmer/Takeoff-v0 --model results/takeoff_ppo/best_model.zip
-    python -m train.sensitivity --env skimmer/Skim-v0 --model results/skim_ppo/best_model.zip
+    python -m train.sensitivity --env skimmer/Takeoff-v1 --model results/takeoff_ppo/best_model.zip
+    python -m train.sensitivity --env skimmer/Skim-v1 --model results/skim_ppo/best_model.zip
 
 Every scenario runs the same policies (trained for the default config; baselines as
 defined for it) on the same ``--episodes`` seeds (4 000 000 + k) and reports the metrics of
@@ -10,7 +10,7 @@ defined for it) on the same ``--episodes`` seeds (4 000 000 + k) and reports the
 - ``default``: the task's own start distribution and parameters (reference row);
 - ``start x1``, ``start x2``: perturbed starts through reset options,
   ``y = −H + H·U(0, s)``, ``ẏ = 2πfH·U(−s/2, s/2)``, ``ẋ = c_min·U(0, s)`` with s = 1, 2
-  (Takeoff-v0 draws y from −H + H·U(0, 0.2) and ẏ from ±0.1·2πfH, Skim-v0 starts near rest);
+  (Takeoff-v1 draws y from −H + H·U(0, 0.2) and ẏ from ±0.1·2πfH, Skim-v1 starts near rest);
 - parameters as env kwargs: ``r`` 0.10 / 0.20 (upstroke/downstroke force ratio, default 0.15),
   ``sigma`` 0.060 / 0.085 N/m (surface tension −17 % / +18 %: warm or contaminated water, cold
   water), ``n_legs`` 2 (the take-off posture; the default is 4, the only other value the model allows), and
@@ -91,7 +91,7 @@ def table(results: list[dict[str, Any]], task: str) -> str:
 
 def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--env", default="skimmer/Takeoff-v1")
     ap.add_argument("--model", nargs="*", default=[], help="saved model path(s)")
     ap.add_argument("--baselines", nargs="*", default=["feedback", "constant", "beetle"])
     ap.add_argument("--episodes", type=int, default=1000)

@@ -1,9 +1,9 @@
 """Train an SB3 agent on a skimmer task, hyperparameters from an rl-zoo3 YAML config.
 
-    python -m train.train --env skimmer/Takeoff-v0 --algo ppo      # train/configs/takeoff_ppo.yml -> runs/takeoff_ppo
-    python -m train.train --env skimmer/Skim-v0 --algo sac --out runs/skim_sac_s1 --seed 1
+    python -m train.train --env skimmer/Takeoff-v1 --algo ppo      # train/configs/takeoff_ppo.yml -> runs/takeoff_ppo
+    python -m train.train --env skimmer/Skim-v1 --algo sac --out runs/skim_sac_s1 --seed 1
 
-The same files train with rl-zoo3 (``python -m rl_zoo3.train --algo ppo --env skimmer/Takeoff-v0
+The same files train with rl-zoo3 (``python -m rl_zoo3.train --algo ppo --env skimmer/Takeoff-v1
 --gym-packages skimmer -conf train/configs/takeoff_ppo.yml``; README: "Training"), and give the
 same policy for the same seed (``tests/test_zoo.py``).
 
@@ -15,7 +15,7 @@ evaluation runs the same held-out episodes (one per env), deterministic actions.
 
 Config (one YAML file per task × algorithm), two sections:
 
-- the env id's (``skimmer/Takeoff-v0:``), rl-zoo3's own hyperparameters, the only section
+- the env id's (``skimmer/Takeoff-v1:``), rl-zoo3's own hyperparameters, the only section
   rl-zoo3 reads: the algorithm's constructor arguments (``learning_rate`` may be ``lin_<x>``, a
   linear decay to 0; ``policy_kwargs`` a dict or a Python ``dict(...)`` string, with ``nn`` =
   ``torch.nn``), ``n_timesteps``, ``n_envs``, ``policy``, ``normalize`` (bool, dict or string of
@@ -477,7 +477,7 @@ def train(
 
 def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--env", default="skimmer/Takeoff-v0")
+    ap.add_argument("--env", default="skimmer/Takeoff-v1")
     ap.add_argument("--algo", default="ppo", choices=["ppo", "sac", "td3", "a2c"])
     add_run_arguments(ap, "train/configs/<task>_<algo>.yml", "runs/<task>_<algo>")
     ap.add_argument("--tensorboard", default=None, help="tensorboard log folder")

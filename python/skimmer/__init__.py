@@ -1,7 +1,7 @@
 """skimmer: the interfacial flight of the water-lily beetle as gymnasium environments.
 
-``import skimmer`` registers every task of the Rust core's registry (``skimmer/Takeoff-v0``,
-``skimmer/Skim-v0``, …; :func:`tasks` lists them) with gymnasium.
+``import skimmer`` registers every task of the Rust core's registry (``skimmer/Takeoff-v1``,
+``skimmer/Skim-v1``, …; :func:`tasks` lists them) with gymnasium.
 """
 
 from __future__ import annotations
@@ -48,6 +48,14 @@ _SPECS: dict[str, dict[str, Any]] = {t["id"]: dict(t) for t in _core.tasks()}
 
 def _spec(env_id: str) -> dict[str, Any]:
     if env_id not in _SPECS:
+        base, _, version = env_id.rpartition("-v")
+        newer = [i for i in _SPECS if i.rpartition("-v")[0] == base]
+        if base and version.isdigit() and newer:
+            # gymnasium.make says the same of an old version ("deprecated ... use ...").
+            raise ValueError(
+                f"{env_id!r} is an old version of the env, whose trajectories changed: use "
+                f"{newer[0]!r} (CHANGELOG.md, 'Env ids: version history')"
+            )
         raise ValueError(f"unknown env_id {env_id!r}; registered: {', '.join(_SPECS)}")
     return _SPECS[env_id]
 
@@ -91,7 +99,7 @@ def make_vec(
     backend: str = "gymnasium",
     **config: Any,
 ) -> Any:
-    """``n_envs`` envs of ``env_id`` (e.g. ``"skimmer/Takeoff-v0"``) stepped natively in Rust.
+    """``n_envs`` envs of ``env_id`` (e.g. ``"skimmer/Takeoff-v1"``) stepped natively in Rust.
 
     ``backend="gymnasium"`` gives a ``gymnasium.vector.VectorEnv``
     (:class:`skimmer.vector.SkimmerVectorEnv`; ``seed`` is used by its first ``reset``);

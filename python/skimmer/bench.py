@@ -1,6 +1,6 @@
 """Throughput and accuracy benchmark: ``python -m skimmer.bench [--quick] [--json OUT]``.
 
-Same task (Skim-v0, 4 legs), same tolerance (the task default, rtol 1e-6), same constant action
+Same task (Skim-v1, 4 legs), same tolerance (the task default, rtol 1e-6), same constant action
 (q = 2.5, p = 1: the chaotic belt, no take-off) for every implementation; wingbeat-steps/s:
 
 1. the independent scipy oracle (``tests/oracle.py``: numpy + ``solve_ivp`` DOP853 with events),
@@ -31,7 +31,7 @@ import skimmer
 from skimmer import _core
 
 Q, P = 2.5, 1.0
-ACTION = np.array([Q / 2.0 - 1.0, P / 1.0 - 1.0], dtype=np.float32)  # Skim-v0: q in [0, 4], p in [0, 2]
+ACTION = np.array([Q / 2.0 - 1.0, P / 1.0 - 1.0], dtype=np.float32)  # Skim-v1: q in [0, 4], p in [0, 2]
 
 
 def timed(fn: Callable[[], int], min_seconds: float) -> float:
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"skimmer {skimmer.__version__} · {platform.machine()} · {os.cpu_count()} cores · Python {platform.python_version()}"
     )
-    print("Skim-v0, rtol 1e-6, constant q = 2.5, p = 1\n")
+    print("Skim-v1, rtol 1e-6, constant q = 2.5, p = 1\n")
     print(f"{'implementation':34} {'N':>6} {'threads':>7} {'wingbeats/s':>14}")
     add("scipy oracle (solve_ivp DOP853)", 1, 1, bench_oracle(min_s))
     add("Rust env, one call at a time", 1, 1, bench_core(min_s))
@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> None:
             n,
             1,
             bench_vec(
-                lambda: gym.vector.SyncVectorEnv([lambda: gym.make("skimmer/Skim-v0") for _ in range(n)]),
+                lambda: gym.vector.SyncVectorEnv([lambda: gym.make("skimmer/Skim-v1") for _ in range(n)]),
                 n,
                 min_s,
                 False,
@@ -160,7 +160,7 @@ def main(argv: list[str] | None = None) -> None:
             "SB3 DummyVecEnv",
             n,
             1,
-            bench_vec(lambda: DummyVecEnv([lambda: gym.make("skimmer/Skim-v0") for _ in range(n)]), n, min_s, True),
+            bench_vec(lambda: DummyVecEnv([lambda: gym.make("skimmer/Skim-v1") for _ in range(n)]), n, min_s, True),
         )
     for n in [2, 8]:
         add(
@@ -169,7 +169,7 @@ def main(argv: list[str] | None = None) -> None:
             2,
             bench_vec(
                 lambda: SubprocVecEnv(
-                    [lambda: gym.make("skimmer/Skim-v0") for _ in range(n)], start_method="forkserver"
+                    [lambda: gym.make("skimmer/Skim-v1") for _ in range(n)], start_method="forkserver"
                 ),
                 n,
                 min_s,
@@ -182,7 +182,7 @@ def main(argv: list[str] | None = None) -> None:
                 "native batch (skimmer.make_vec)",
                 n,
                 threads,
-                bench_vec(lambda: skimmer.make_vec("skimmer/Skim-v0", n, threads=threads), n, min_s, False),
+                bench_vec(lambda: skimmer.make_vec("skimmer/Skim-v1", n, threads=threads), n, min_s, False),
             )
     acc = accuracy()
     print("\naccuracy (q = 0.9, periodic, 20 wingbeats, vs rtol 1e-12; scaled by H, 2πfH, c_min, 1 mm)")

@@ -14,18 +14,18 @@ no action limits are copied here.
 - ``constant``: the same (q, p) every wingbeat (``q=…, p=…``; the *best* constant, found by a
   grid search, is ``train.baselines.make("constant", env_id)``).
 - ``beetle``: the beetle's nominal open-loop flapping, a constant (q, p):
-  Takeoff-v0: ``q = 3.39, p = 0``: the paper's estimate of the beetle's maximal lift,
+  Takeoff-v1: ``q = 3.39, p = 0``: the paper's estimate of the beetle's maximal lift,
   ``L_max = 2·(2πσR_claw) + m g = 73.2 µN`` (Suppl. Sec. 3, from the static equilibrium in
   the 2-leg take-off posture), all of it directed into lift as in a stalled vertical take-off
   (the stroke plane angle approaches zero at take-off, Fig. 5B).
-  Skim-v0: ``q = 2.5, p = 2``: the body tilted to the end of the body-angle range (thrust
+  Skim-v1: ``q = 2.5, p = 2``: the body tilted to the end of the body-angle range (thrust
   twice the lift; interfacial flight is thrust-dominated, Suppl. Fig. 4) at the largest lift
   whose chaotic vertical oscillation stays within the observed ≈ 2H peak-to-peak (0.2–0.5 mm)
   without breaking the meniscus (README: q = 2.5 never breaks in 200 wingbeats, q = 2.75 does
   in 30 % of the episodes).
-- ``resonance_pumping`` (``feedback`` on Takeoff-v0): full lift while the claw moves up
+- ``resonance_pumping`` (``feedback`` on Takeoff-v1): full lift while the claw moves up
   (ẏ > 0) or is airborne, none otherwise; no thrust.
-- ``damped_skim`` (``feedback`` on Skim-v0): "damped skimming", the opposite of pumping: full
+- ``damped_skim`` (``feedback`` on Skim-v1): "damped skimming", the opposite of pumping: full
   thrust (p = 2) and full lift (q = 4) while the claw moves down (ẏ ≤ 0 at the start of the
   wingbeat), so the downstroke's lift opposes the motion and damps the oscillation, and half of
   it (q = 2) while it moves up (a full downstroke then would pump it towards +H and break the
@@ -138,7 +138,7 @@ class ResonancePumping(Controller):
 
 
 class DampedSkim(Controller):
-    """Skim-v0 feedback: high lift while the claw moves down, less while it moves up."""
+    """Skim-v1 feedback: high lift while the claw moves down, less while it moves up."""
 
     name = "damped_skim"
 

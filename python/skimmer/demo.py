@@ -1,4 +1,4 @@
-"""The hand-written controllers fly ``skimmer/Takeoff-v0`` and ``skimmer/Skim-v0`` (no learning).
+"""The hand-written controllers fly ``skimmer/Takeoff-v1`` and ``skimmer/Skim-v1`` (no learning).
 
 ``python -m skimmer.demo --out runs/demo`` evaluates resonance pumping and constant maximal
 lift on the same held-out seeds, prints a table, runs a grid of constant actions on both tasks,
@@ -25,7 +25,7 @@ import skimmer
 from .controllers import ActionMap, Constant, Controller, make
 from .rollout import Trajectory, reintegrate, rollout
 
-TAKEOFF, SKIM = "skimmer/Takeoff-v0", "skimmer/Skim-v0"
+TAKEOFF, SKIM = "skimmer/Takeoff-v1", "skimmer/Skim-v1"
 
 
 def evaluate(policy: Controller, episodes: int, seed0: int, env_id: str = TAKEOFF) -> dict[str, Any]:
@@ -65,7 +65,7 @@ def plot(example: Trajectory, out: Path) -> Path:
     ax.set_ylim(-1.5, 8)
     ax.set_ylabel("claw height y / H")
     legs = int(example.config["physics"]["n_legs"])
-    ax.set_title(f"Takeoff-v0, resonance pumping ({legs} legs, {f:g} Hz): meniscus breaks (dotted)")
+    ax.set_title(f"Takeoff-v1, resonance pumping ({legs} legs, {f:g} Hz): meniscus breaks (dotted)")
     ax.legend(loc="upper left", fontsize=8)
     tq = 1e3 * np.arange(n + 1) / f
     axq.step(tq, np.r_[example.q, example.q[-1]], where="post", color="k")
@@ -94,14 +94,14 @@ def main(argv: list[str] | None = None) -> None:
 
     t0 = time.perf_counter()
     am_takeoff, am_skim = skimmer.action_map(TAKEOFF), skimmer.action_map(SKIM)
-    p0 = float(am_takeoff.to_qp(np.array([-1.0, -1.0]))[1])  # p_min: thrust only costs on Takeoff-v0
+    p0 = float(am_takeoff.to_qp(np.array([-1.0, -1.0]))[1])  # p_min: thrust only costs on Takeoff-v1
     p_skim = float(am_skim.to_qp(np.array([-1.0, 1.0]))[1])  # p_max: the most thrust per lift
     pumping = make("resonance_pumping", TAKEOFF)
     results = {
         "resonance_pumping": evaluate(pumping, args.episodes, args.seed),
         "constant_max_lift": evaluate(Constant(_q_max(am_takeoff), p0, am_takeoff), args.episodes, args.seed),
     }
-    print(f"Takeoff-v0, {args.episodes} episodes each (seeds {args.seed}..{args.seed + args.episodes - 1}):")
+    print(f"Takeoff-v1, {args.episodes} episodes each (seeds {args.seed}..{args.seed + args.episodes - 1}):")
     print(f"{'policy':22} {'success':>8} {'median T_to (ms)':>17} {'(wingbeats)':>12} {'effort/episode':>15}")
     for name, r in results.items():
         med = r["median_takeoff_ms"]
@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> None:
             f"{name:22} {r['success_rate']:8.1%} {med if med is not None else math.nan:17.1f} "
             f"{medb if medb is not None else math.nan:12.1f} {r['mean_effort_per_episode']:15.1f}"
         )
-    print(f"\nconstant actions on Takeoff-v0 (p = {p0:g}):")
+    print(f"\nconstant actions on Takeoff-v1 (p = {p0:g}):")
     print(f"{'q':>6} {'success':>8} {'median T_to (ms)':>17}")
     grid: dict[float, dict[str, Any]] = {}
     for q in (3.0, 3.5, 3.7, 3.8, 3.9, 4.0):
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> None:
         grid[q] = r
         med = r["median_takeoff_ms"]
         print(f"{q:6.2f} {r['success_rate']:8.1%} {med if med is not None else math.nan:17.1f}")
-    print(f"\nconstant actions on Skim-v0 (p = {p_skim:g}), 200 wingbeats:")
+    print(f"\nconstant actions on Skim-v1 (p = {p_skim:g}), 200 wingbeats:")
     print(f"{'q':>6} {'no break':>8} {'mean speed (m/s)':>17}")
     skim: dict[float, dict[str, Any]] = {}
     for q in (2.0, 2.25, 2.5, 2.75, 3.0):

@@ -194,7 +194,7 @@ def as_action(action: Any) -> NDArray[np.float64]:
 
 def check_spec_task(spec: Optional[EnvSpec], task: str) -> None:
     """``ValueError`` when ``spec`` (what ``gymnasium.make`` sets on a new env) is a skimmer id of
-    another task than ``task``: ``gymnasium.make("skimmer/Takeoff-v0", task="skim")`` would build
+    another task than ``task``: ``gymnasium.make("skimmer/Takeoff-v1", task="skim")`` would build
     a skim env under the take-off id (the id fixes its task; ``task`` is not one of its keys)."""
     if spec is None:
         return

@@ -1,9 +1,9 @@
 """A planning reference: model-predictive control with the simulator itself (cross-entropy method).
 
     from skimmer.planner import Planner
-    pl = Planner("skimmer/Skim-v0", horizon=12, samples=128, iters=3, seed=0)
+    pl = Planner("skimmer/Skim-v1", horizon=12, samples=128, iters=3, seed=0)
     pl.episode(2_000_000)                      # one held-out episode: return, success, speed, cost …
-    python -m skimmer.planner --env skimmer/Skim-v0 --episodes 4
+    python -m skimmer.planner --env skimmer/Skim-v1 --episodes 4
 
 **What it does.** Before every wingbeat it plans the next ``horizon`` wingbeats' actions (``a_q``,
 ``a_p`` in the action space ``[-1, 1]²``) by the cross-entropy method: ``iters`` rounds of
@@ -20,7 +20,7 @@ exploration: a Gaussian around the old plan rarely finds full lift from a standi
 
 **Model and state.** On every level but the noisy and partial ones (``obs_noise``, ``partial``) it
 plans from the env's exact state (``skimmer.get_state``): the true model, the episode's drawn
-domain factors (``*-Random-v0``), the last commanded q (``Sluggish``), the true present state
+domain factors (``*-Random-v1``), the last commanded q (``Sluggish``), the true present state
 (``Delayed``) — privileged information a policy does not have. The random stream in that state is
 *not* used: the planning envs get other ChaCha8 streams (the state's ``stream`` word is replaced,
 see ``src/env/snapshot.rs``), so on the levels with actuation noise or ripples the candidates meet
@@ -28,7 +28,7 @@ fresh draws of the noise, never the realisation the real env will see. There eac
 scored over ``noise_samples`` draws (default 4 on those levels, else 1) by their mean, or their
 minimum (``risk="min"``: the worst draw, what the benchmark uses on Skim, where a break ends the
 episode), the same draws for every candidate of a decision (common random numbers). On the noisy and partial levels it
-plans with the nominal model (the level's task, ``skimmer/Takeoff-v0`` or ``skimmer/Skim-v0``) from
+plans with the nominal model (the level's task, ``skimmer/Takeoff-v1`` or ``skimmer/Skim-v1``) from
 the observation it gets: while the observation shows the claw attached, the planning state is a
 reset of the nominal task with ``options={"y", "ydot", "xdot"}`` read from the observation (``y``
 kept below the meniscus height; the velocities are 0 on the partial levels, where the observation
@@ -75,7 +75,7 @@ from .rollout import Episodes, check_step_cap, step_cap
 __all__ = ["Planner", "NOMINAL", "PER_EPISODE", "main"]
 
 FloatArray = NDArray[np.float64]
-NOMINAL = {"takeoff": "skimmer/Takeoff-v0", "skim": "skimmer/Skim-v0"}  # the nominal model of each task
+NOMINAL = {"takeoff": "skimmer/Takeoff-v1", "skim": "skimmer/Skim-v1"}  # the nominal model of each task
 PER_EPISODE = Episodes.PER_EPISODE  # the same per-episode metrics as the one rollout
 _CORNERS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0], [0.0, 0.0]])
 
@@ -416,7 +416,7 @@ def _summary(recs: Sequence[dict[str, Any]], task: str, frequency: float) -> str
 
 def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap = argparse.ArgumentParser(description="CEM planner (MPC with the simulator) on held-out episodes")
-    ap.add_argument("--env", default="skimmer/Skim-v0")
+    ap.add_argument("--env", default="skimmer/Skim-v1")
     ap.add_argument("--episodes", type=int, default=4)
     ap.add_argument("--seed", type=int, default=2_000_000, help="episode k is seeded seed + k (train.EVAL_SEED)")
     ap.add_argument("--horizon", type=int, default=12)

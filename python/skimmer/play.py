@@ -1,8 +1,8 @@
 """Watch a policy fly an env live, or fly it yourself with the keyboard.
 
-    python -m skimmer.play --env skimmer/Takeoff-v0 --policy results/takeoff_ppo/best_model.zip
-    python -m skimmer.play --env skimmer/Skim-v0 --policy feedback --episodes 3 --fps 60
-    python -m skimmer.play --env skimmer/Takeoff-v0 --policy keyboard
+    python -m skimmer.play --env skimmer/Takeoff-v1 --policy results/takeoff_ppo/best_model.zip
+    python -m skimmer.play --env skimmer/Skim-v1 --policy feedback --episodes 3 --fps 60
+    python -m skimmer.play --env skimmer/Takeoff-v1 --policy keyboard
 
 The env runs with ``render_mode="human"`` (a pygame window, ``pip install "skimmer-gym[human]"``):
 one frame per wingbeat at ``--fps`` (default the env's ``metadata["render_fps"]``, 30; the beetle
@@ -173,7 +173,7 @@ def play(
 
 def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--env", default="skimmer/Takeoff-v0", choices=[t["id"] for t in skimmer.tasks()])
+    ap.add_argument("--env", default="skimmer/Takeoff-v1", choices=[t["id"] for t in skimmer.tasks()])
     ap.add_argument(
         "--policy", default="feedback", help=f"keyboard, a controller ({', '.join(controllers.NAMES)}) or a model path"
     )

@@ -102,7 +102,7 @@ def on_environment_created(*, env_runner: Any, **kwargs: Any) -> None:
 
 
 def registered_name(env_id: str) -> str:
-    """The Ray-registry name :func:`configure` gives ``env_id``'s creator (``skimmer-native/Takeoff-v0``)."""
+    """The Ray-registry name :func:`configure` gives ``env_id``'s creator (``skimmer-native/Takeoff-v1``)."""
     skimmer.task_of(env_id)  # a registered id, or ValueError
     return "skimmer-native/" + env_id.split("/", 1)[1]
 

@@ -1,7 +1,7 @@
 """One rollout loop for every evaluation, baseline search, plot and demo.
 
     from skimmer.rollout import rollout
-    ep = rollout("skimmer/Takeoff-v0", policy, episodes=1000, seed=2_000_000)
+    ep = rollout("skimmer/Takeoff-v1", policy, episodes=1000, seed=2_000_000)
     ep.success.mean(), ep.ret.mean()
 
 **Episodes.** Episode k (k = 0 … K−1) starts from ``reset(seed=S + k)``. Episodes run in
@@ -182,7 +182,7 @@ def perturbed_starts(seeds: Sequence[int], constants: dict[str, float], scale: f
 
     ``y = −H + H·U(0, scale)`` (up to ``scale`` H above the rest height),
     ``ẏ = 2πfH·U(−scale/2, scale/2)``, ``ẋ = c_min·U(0, scale)``; scale 1 is five times the
-    Takeoff-v0 start spread in y and ẏ and adds forward speeds up to c_min.
+    Takeoff-v1 start spread in y and ẏ and adds forward speeds up to c_min.
     """
     H, ys, c = constants["H"], constants["ydot_scale"], constants["c_min"]
     u = np.array([np.random.default_rng([int(s), 7]).random(3) for s in seeds]).reshape(-1, 3)
@@ -294,7 +294,7 @@ def reintegrate(traj: Trajectory, dense_per_beat: int = 64) -> dict[str, Any]:
     step starts a downstroke; the env's legs, r, frequency and rtol). In the chaotic belt the
     env's per-step restarts and one continuous run drift apart at round-off level and then
     exponentially; if the run ends more than 1e-3 H from the env's states and the claw is
-    attached at every wingbeat start (Skim-v0), each wingbeat is instead re-integrated from the
+    attached at every wingbeat start (Skim-v1), each wingbeat is instead re-integrated from the
     env's own state at its start (exact to the integrator tolerance, ``piecewise = True``).
     ``max_dev_H`` is the largest deviation from the env's states at the wingbeat boundaries.
     """

@@ -125,7 +125,7 @@ def soak(
         "per_task": {},
     }
     t0 = time.perf_counter()
-    tasks = ["skimmer/Takeoff-v0", "skimmer/Skim-v0"]
+    tasks = ["skimmer/Takeoff-v1", "skimmer/Skim-v1"]
     per_task = max(1, wingbeats // len(tasks))
     consecutive = 0
 

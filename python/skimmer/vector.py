@@ -1,6 +1,6 @@
 """A native gymnasium ``VectorEnv``: N envs stepped together in Rust on a thread pool.
 
-``gymnasium.make_vec("skimmer/Takeoff-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+``gymnasium.make_vec("skimmer/Takeoff-v1", num_envs=N, vectorization_mode="vector_entry_point")``
 returns one; so does ``skimmer.make_vec(env_id, N)``. Env i of a reset with ``seed=s`` is
 seeded ``s + i``; results are bit-identical for any thread count.
 """

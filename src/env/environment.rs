@@ -113,6 +113,7 @@ impl<T: Task> Env<T> {
                 mode: Mode::Airborne,
                 fast: false,
                 h: 0.0,
+                h_stretch: [0.0; 2],
             },
             rng: ChaCha8Rng::seed_from_u64(0),
             beat: 0,
@@ -332,9 +333,7 @@ impl<T: Task> Env<T> {
             // resting on a switch is knocked off it).
             let u = sim.u;
             let kicked = [u[X], u[XDOT], u[Y], u[YDOT] + k * m.ydot_scale()];
-            let h = sim.h;
-            sim = SimState::new(m, &wing, sim.t, kicked, true)?;
-            sim.h = h;
+            sim = SimState::new(m, &wing, sim.t, kicked, true)?.with_control_of(&sim);
         }
         sim.u[WORK] = 0.0;
         let result = advance(m, &self.cfg.solver, &wing, &mut sim, t_end, &mut ev);
@@ -513,6 +512,11 @@ impl<T: Task> Env<T> {
         }
         if !(s.sim.h >= 0.0 && s.sim.h <= 100.0 * period) {
             return bad(format!("step-size suggestion h = {} s", s.sim.h));
+        }
+        for h in s.sim.h_stretch {
+            if !(h >= 0.0 && h <= 100.0 * period) {
+                return bad(format!("remembered half-stroke step h = {h} s"));
+            }
         }
         for (name, v) in [
             ("last break", s.last_break),

@@ -113,55 +113,55 @@ macro_rules! level {
 pub const LEVELS: &[LevelInfo] = &[
     level!(
         "takeoff-2legs",
-        "skimmer/Takeoff-TwoLegs-v0",
+        "skimmer/Takeoff-TwoLegs-v1",
         "takeoff_2legs.toml"
     ),
     level!(
         "takeoff-weak",
-        "skimmer/Takeoff-Weak-v0",
+        "skimmer/Takeoff-Weak-v1",
         "takeoff_weak.toml"
     ),
     level!(
         "takeoff-random",
-        "skimmer/Takeoff-Random-v0",
+        "skimmer/Takeoff-Random-v1",
         "takeoff_random.toml"
     ),
     level!(
         "takeoff-noisy",
-        "skimmer/Takeoff-Noisy-v0",
+        "skimmer/Takeoff-Noisy-v1",
         "takeoff_noisy.toml"
     ),
     level!(
         "takeoff-partial",
-        "skimmer/Takeoff-Partial-v0",
+        "skimmer/Takeoff-Partial-v1",
         "takeoff_partial.toml"
     ),
     level!(
         "takeoff-delayed",
-        "skimmer/Takeoff-Delayed-v0",
+        "skimmer/Takeoff-Delayed-v1",
         "takeoff_delayed.toml"
     ),
     level!(
         "takeoff-shaky",
-        "skimmer/Takeoff-Shaky-v0",
+        "skimmer/Takeoff-Shaky-v1",
         "takeoff_shaky.toml"
     ),
     level!(
         "takeoff-sluggish",
-        "skimmer/Takeoff-Sluggish-v0",
+        "skimmer/Takeoff-Sluggish-v1",
         "takeoff_sluggish.toml"
     ),
-    level!("skim-random", "skimmer/Skim-Random-v0", "skim_random.toml"),
-    level!("skim-noisy", "skimmer/Skim-Noisy-v0", "skim_noisy.toml"),
+    level!("skim-random", "skimmer/Skim-Random-v1", "skim_random.toml"),
+    level!("skim-noisy", "skimmer/Skim-Noisy-v1", "skim_noisy.toml"),
     level!(
         "skim-partial",
-        "skimmer/Skim-Partial-v0",
+        "skimmer/Skim-Partial-v1",
         "skim_partial.toml"
     ),
-    level!("skim-shaky", "skimmer/Skim-Shaky-v0", "skim_shaky.toml"),
+    level!("skim-shaky", "skimmer/Skim-Shaky-v1", "skim_shaky.toml"),
     level!(
         "skim-ripples",
-        "skimmer/Skim-Ripples-v0",
+        "skimmer/Skim-Ripples-v1",
         "skim_ripples.toml"
     ),
 ];

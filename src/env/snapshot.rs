@@ -1,7 +1,7 @@
 //! A byte encoding of [`EnvSnapshot`], for pickling and exact replay across processes.
 //!
-//! Layout (little endian): magic `SKS2`, the config fingerprint (u64), t, the 5 state components and the step suggestion h
-//! (f64), mode code (u8) and fast flag (u8), beat (u64), phase (u8), last break and last
+//! Layout (little endian): magic `SKS3`, the config fingerprint (u64), t, the 5 state
+//! components, the step suggestion h and the two half-strokes' remembered first steps (f64), mode code (u8) and fast flag (u8), beat (u64), phase (u8), last break and last
 //! re-attachment (f64, NaN = none), then the ChaCha8 stream: seed (32 bytes), stream (u64) and
 //! word position (u128), the domain factors (3 f64), the last commanded q (f64) and the last
 //! observation (4 f32). Nothing else is needed for the next steps to be bit-identical;
@@ -41,9 +41,9 @@ pub struct EnvSnapshot {
     pub last_reattach: Option<f64>,
 }
 
-const MAGIC: &[u8; 4] = b"SKS2";
+const MAGIC: &[u8; 4] = b"SKS3";
 /// Encoded length in bytes.
-pub const LEN: usize = 4 + 8 + 7 * 8 + 2 + 8 + 1 + 2 * 8 + 32 + 8 + 16 + 4 * 8 + 4 * 4;
+pub const LEN: usize = 4 + 8 + 9 * 8 + 2 + 8 + 1 + 2 * 8 + 32 + 8 + 16 + 4 * 8 + 4 * 4;
 
 fn mode_code(m: Mode) -> u8 {
     match m {
@@ -89,6 +89,9 @@ impl EnvSnapshot {
             b.extend_from_slice(&v.to_le_bytes());
         }
         b.extend_from_slice(&self.sim.h.to_le_bytes());
+        for v in self.sim.h_stretch {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
         b.push(mode_code(self.sim.mode));
         b.push(self.sim.fast as u8);
         b.extend_from_slice(&self.beat.to_le_bytes());
@@ -119,9 +122,15 @@ impl EnvSnapshot {
                 "a state of an older skimmer version (SKS1, no config fingerprint)",
             ));
         }
+        if b.starts_with(b"SKS2") {
+            return Err(bad(
+                "a state of a v0 env (SKS2): v1 envs integrate another step sequence, so a v0 \
+                 state has no v1 future; start a new episode",
+            ));
+        }
         if b.len() != LEN || &b[..4] != MAGIC {
             return Err(bad(&format!(
-                "expected {LEN} bytes starting with SKS2, got {} bytes",
+                "expected {LEN} bytes starting with SKS3, got {} bytes",
                 b.len()
             )));
         }
@@ -138,6 +147,7 @@ impl EnvSnapshot {
             *v = f64_();
         }
         let h = f64_();
+        let h_stretch = [f64_(), f64_()];
         let mode = mode_of(b[at]).ok_or_else(|| bad("mode code"))?;
         let fast = b[at + 1] != 0;
         at += 2;
@@ -173,7 +183,11 @@ impl EnvSnapshot {
             at += 4;
         }
         debug_assert_eq!(at, LEN);
-        if !(t.is_finite() && u.iter().all(|v| v.is_finite()) && h.is_finite()) {
+        if !(t.is_finite()
+            && u.iter().all(|v| v.is_finite())
+            && h.is_finite()
+            && h_stretch.iter().all(|v| v.is_finite()))
+        {
             return Err(bad("non-finite state"));
         }
         let mut rng = ChaCha8Rng::from_seed(seed);
@@ -190,6 +204,7 @@ impl EnvSnapshot {
                 mode,
                 fast,
                 h,
+                h_stretch,
             },
             rng,
             beat,

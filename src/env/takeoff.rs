@@ -1,4 +1,4 @@
-//! `skimmer/Takeoff-v0`: leave the water and stay airborne, quickly and cheaply.
+//! `skimmer/Takeoff-v1`: leave the water and stay airborne, quickly and cheaply.
 
 use crate::env::task::{check_non_negative, task_section, BeatSummary, Outcome, TaskDef};
 use crate::error::ConfigError;
@@ -16,10 +16,10 @@ task_section! {
 
 impl TaskDef for Takeoff {
     const NAME: &'static str = "takeoff";
-    const ID: &'static str = "skimmer/Takeoff-v0";
+    const ID: &'static str = "skimmer/Takeoff-v1";
     const TOML: &'static str = include_str!("../../envs/takeoff.toml");
     const DOC: &'static str = "\
-skimmer/Takeoff-v0: leave the water quickly and cheaply, from any start near rest.
+skimmer/Takeoff-v1: leave the water quickly and cheaply, from any start near rest.
 
 Action space: Box(-1, 1, (2,), float32). a[0] maps linearly to the lift amplitude q = L / (m g)
 in [q_min, q_max] (default [0, 4]), a[1] to the thrust-to-lift ratio p in [p_min, p_max]

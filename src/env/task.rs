@@ -120,7 +120,7 @@ pub trait TaskDef:
 {
     /// The section name and `task = "…"` value, e.g. `"takeoff"`.
     const NAME: &'static str;
-    /// The gymnasium id, e.g. `"skimmer/Takeoff-v0"`.
+    /// The gymnasium id, e.g. `"skimmer/Takeoff-v1"`.
     const ID: &'static str;
     /// The built-in config file (`include_str!` of `envs/<name>.toml`).
     const TOML: &'static str;

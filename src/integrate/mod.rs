@@ -89,6 +89,10 @@ pub struct SimState {
     pub fast: bool,
     /// The step size the controller suggests next (0: pick one).
     pub h: f64,
+    /// The step each half-stroke starts from: `[downstroke, upstroke]` (0: none yet). The step
+    /// carried across a stroke reversal suits the other half-stroke, and an env step is one
+    /// wingbeat, one stretch of each kind, so the memory lives in the state (docs/physics.md).
+    pub h_stretch: [f64; 2],
 }
 
 impl SimState {
@@ -118,11 +122,20 @@ impl SimState {
             mode,
             fast: xdot.abs() > m.params.c_min,
             h: 0.0,
+            h_stretch: [0.0; 2],
         })
     }
 
     pub fn attached(&self) -> bool {
         self.mode.attached()
+    }
+
+    /// This state with `other`'s step-size control (its suggestion and its per-half-stroke
+    /// memory): a state re-made mid-run (a kick, a perturbed copy) integrates on as before.
+    pub fn with_control_of(mut self, other: &SimState) -> Self {
+        self.h = other.h;
+        self.h_stretch = other.h_stretch;
+        self
     }
 }
 
@@ -134,8 +147,9 @@ pub trait Observer {
     fn wants_steps(&self) -> bool {
         false
     }
-    /// An accepted step (with its dense output) integrated in `mode`.
-    fn on_step(&mut self, _step: &Step, _mode: Mode) {}
+    /// An accepted step (with its dense output) integrated in `mode`, taken up to `t1` (the
+    /// step's end, or an event inside it where the state was read off the dense output).
+    fn on_step(&mut self, _step: &Step, _t1: f64, _mode: Mode) {}
 }
 
 /// An observer that ignores everything.
@@ -184,6 +198,39 @@ pub fn next_phase_point(m: &Model, wing: &Wing, t: f64, offset: f64) -> f64 {
 /// Whether [t, t_b] (between two stroke reversals) is a downstroke.
 fn stroke_is_down(m: &Model, wing: &Wing, t: f64, t_b: f64) -> bool {
     (m.omega * 0.5 * (t + t_b) + wing.phi).sin() >= 0.0
+}
+
+/// Whether `t` is a stroke reversal, up to the rounding of the times that name one: an env's
+/// wingbeat ends at `(beat + 1) / f`, a few ulps from the reversal `next_phase_point` computes.
+fn is_reversal(m: &Model, wing: &Wing, t: f64) -> bool {
+    let pi = std::f64::consts::PI;
+    let k = ((m.omega * t + wing.phi) / pi).round();
+    let tk = (k * pi - wing.phi) / m.omega;
+    (t - tk).abs() <= 64.0 * f64::EPSILON * t.abs().max(m.period())
+}
+
+/// |Σ_j E_j √c_j| over DOPRI5's error weights and nodes: the error estimate of one step over a
+/// forcing K√τ that switches on at the step's start is this times K h^{3/2}
+/// (tests/integrator.rs checks it against the tableau).
+pub const SQRT_ONSET_ERROR: f64 = 3.042_520_089_459_912e-4;
+
+/// The first step after the capillary–gravity wave drag switches on (|ẋ| rose through c_min),
+/// sized so that its error estimate is about half the tolerance. Past the onset
+/// |ẋ| − c_min ≈ a τ, so the drag's deceleration is K √τ with K = (k_wave / m) √(a / c_min),
+/// and the step's error is [`SQRT_ONSET_ERROR`] · K h^{3/2}: the controller's h⁵ model would
+/// propose a step far too long and see it rejected. `accel` is ẍ on the fast side at the
+/// onset; `None` where |ẋ| is not growing there.
+fn onset_step(m: &Model, rtol: f64, atol_xdot: f64, xdot: f64, accel: f64) -> Option<f64> {
+    let a = accel * xdot.signum();
+    // NaN (a non-finite stage) counts as not growing.
+    if a.is_nan() || a <= 0.0 {
+        return None;
+    }
+    let c = m.params.c_min;
+    let k = m.k_wave / m.params.mass * (a / c).sqrt();
+    // The RMS norm over 4 components: |r_ẋ| = 1 gives an error of 1/2.
+    let scale = atol_xdot + rtol * xdot.abs().max(c);
+    Some((scale / (SQRT_ONSET_ERROR * k)).powf(2.0 / 3.0))
 }
 
 /// L_y(t) over one stretch (fixed wing and half-stroke), remembering the last time asked: a
@@ -258,9 +305,12 @@ pub fn advance<O: Observer>(
     let h_min = 16.0 * f64::EPSILON * st.t.abs().max(period);
     // ln of the previous accepted error (PI control), kept as a log so a step costs one exp.
     let mut ln_err_old: f64 = (1e-4f64).ln();
+    // Whether the stretch about to start begins at a stroke reversal (a new half-stroke).
+    let mut at_reversal = is_reversal(m, wing, st.t);
 
     while st.t < t_end {
-        let t_b = next_phase_point(m, wing, st.t, 0.0).min(t_end);
+        let t_rev = next_phase_point(m, wing, st.t, 0.0);
+        let t_b = t_rev.min(t_end);
         if t_b.is_nan() || t_b <= st.t {
             return Err(SimError::Input(format!(
                 "t = {} s with stroke phase {} rad is beyond the resolution of the stroke \
@@ -269,6 +319,14 @@ pub fn advance<O: Observer>(
             )));
         }
         let down = stroke_is_down(m, wing, st.t, t_b);
+        let kind = if down { 0 } else { 1 };
+        // A new half-stroke starts from the step its last one of the same kind began with; its
+        // first accepted step updates that memory.
+        let mut remember = at_reversal;
+        if at_reversal && st.h_stretch[kind] > 0.0 {
+            st.h = st.h_stretch[kind];
+        }
+        at_reversal = t_rev <= t_end;
         st.mode = contact::recheck_sliding(m, wing, st.mode, st.t, down);
         let mut lift = LiftMemo::new(m, wing, down);
         let mut k1 = rhs_given_lift(m, wing, st.mode, st.fast, lift.at(st.t), &st.u);
@@ -329,42 +387,55 @@ pub fn advance<O: Observer>(
             stats.steps += 1;
             match find_event(m, wing, st.mode, st.fast, down, &step) {
                 Some((theta, ev)) => {
+                    remember = false;
+                    let onset = ev == Event::XToFast;
                     let mut h_ev = theta * hh;
-                    let mut part = if theta >= 1.0 {
-                        step
-                    } else {
-                        stats.rhs_evals += 6;
-                        dopri5::step(&mut f, st.t, &st.u, &k1, h_ev)
-                    };
-                    // The root was found on the 4th-order interpolant; polish it on the
-                    // integrated solution (Newton on y, redoing the step), so the snap onto the
-                    // switch moves the state by far less than the tolerance.
-                    if let Some((comp, level)) = switched_height(m, st.mode, ev) {
-                        for _ in 0..3 {
-                            let g = part.u1[comp] - level;
-                            let rate = part.k7[comp];
-                            if g.abs() <= 1e-2 * atol[comp] || rate == 0.0 {
-                                break;
-                            }
-                            let h_new = h_ev - g / rate;
-                            if !(h_new > 0.0 && h_new <= hh) {
-                                break;
-                            }
-                            h_ev = h_new;
-                            stats.rhs_evals += 6;
-                            part = dopri5::step(&mut f, st.t, &st.u, &k1, h_ev);
+                    let (t1, u1) = if onset && theta < 1.0 {
+                        // The slow side is smooth up to the onset, so the 4th-order continuous
+                        // extension is as good a state there as a step redone to it.
+                        let t1 = st.t + h_ev;
+                        if obs.wants_steps() {
+                            obs.on_step(&step, t1, st.mode);
                         }
-                    }
-                    let theta = h_ev / hh;
-                    if obs.wants_steps() {
-                        obs.on_step(&part, st.mode);
-                    }
-                    st.t = if theta >= 1.0 && clipped {
-                        t_stop
+                        (t1, step.dense(theta))
                     } else {
-                        st.t + h_ev
+                        let mut part = if theta >= 1.0 {
+                            step
+                        } else {
+                            stats.rhs_evals += 6;
+                            dopri5::step(&mut f, st.t, &st.u, &k1, h_ev)
+                        };
+                        // The root was found on the 4th-order interpolant; polish it on the
+                        // integrated solution (Newton on y, redoing the step), so the snap onto
+                        // the switch moves the state by far less than the tolerance.
+                        if let Some((comp, level)) = switched_height(m, st.mode, ev) {
+                            for _ in 0..3 {
+                                let g = part.u1[comp] - level;
+                                let rate = part.k7[comp];
+                                if g.abs() <= 1e-2 * atol[comp] || rate == 0.0 {
+                                    break;
+                                }
+                                let h_new = h_ev - g / rate;
+                                if !(h_new > 0.0 && h_new <= hh) {
+                                    break;
+                                }
+                                h_ev = h_new;
+                                stats.rhs_evals += 6;
+                                part = dopri5::step(&mut f, st.t, &st.u, &k1, h_ev);
+                            }
+                        }
+                        if obs.wants_steps() {
+                            obs.on_step(&part, part.t0 + part.h, st.mode);
+                        }
+                        let t1 = if h_ev / hh >= 1.0 && clipped {
+                            t_stop
+                        } else {
+                            st.t + h_ev
+                        };
+                        (t1, part.u1)
                     };
-                    st.u = part.u1;
+                    st.t = t1;
+                    st.u = u1;
                     apply_event(m, wing, opts, ev, &mut st, down, obs);
                     stats.events += 1;
                     if stats.events > opts.max_events_per_beat {
@@ -375,10 +446,15 @@ pub fn advance<O: Observer>(
                     }
                     k1 = rhs_given_lift(m, wing, st.mode, st.fast, lift.at(st.t), &st.u);
                     stats.rhs_evals += 1;
+                    if onset && st.fast {
+                        if let Some(h) = onset_step(m, rtol, atol[XDOT], st.u[XDOT], k1[XDOT]) {
+                            st.h = st.h.min(h);
+                        }
+                    }
                 }
                 None => {
                     if obs.wants_steps() {
-                        obs.on_step(&step, st.mode);
+                        obs.on_step(&step, step.t0 + hh, st.mode);
                     }
                     st.t = if clipped { t_stop } else { st.t + hh };
                     st.u = step.u1;
@@ -392,6 +468,15 @@ pub fn advance<O: Observer>(
                     }
                     ln_err_old = ln_e.max((1e-4f64).ln());
                     let proposal = hh * fac;
+                    if remember && !clipped {
+                        let old = st.h_stretch[kind];
+                        st.h_stretch[kind] = if old > 0.0 {
+                            proposal.min(STRETCH_GROWTH * old)
+                        } else {
+                            proposal
+                        };
+                    }
+                    remember = false;
                     st.h = if clipped && fac >= 1.0 {
                         proposal.max(st.h)
                     } else {
@@ -408,6 +493,11 @@ pub fn advance<O: Observer>(
     *state = st;
     Ok(stats)
 }
+
+/// How much a half-stroke's remembered first step may grow from one stretch to the next: the
+/// controller's factor after a well-inside step (up to 10×) would overshoot the next
+/// half-stroke's start and cost a rejection.
+const STRETCH_GROWTH: f64 = 1.2;
 
 /// The height switch an event crosses (`None` for the others). Only these are polished: a claw
 /// bouncing on y = −H crosses it hundreds of times a wingbeat, and each snap's error would add

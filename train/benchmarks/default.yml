@@ -10,8 +10,8 @@ description: all 15 env ids (2 tasks, 13 levels); PPO, SAC, TD3 everywhere, Recu
 levels: all
 seeds: 5
 seeds_per_level:
-  skimmer/Takeoff-v0: 10
-  skimmer/Skim-v0: 10
+  skimmer/Takeoff-v1: 10
+  skimmer/Skim-v1: 10
 budget:                  # env steps per run (per task), unless an algorithm sets its own
   takeoff: 300000
   skim: 1000000
@@ -59,7 +59,7 @@ algorithms:
           - train.bench_run.GaussianActionNoise: {sigma: 0.1}
   recurrent_ppo:
     algo: recurrent_ppo
-    levels: [skimmer/Takeoff-Partial-v0, skimmer/Skim-Partial-v0]
+    levels: [skimmer/Takeoff-Partial-v1, skimmer/Skim-Partial-v1]
     config: train/configs/{task}_ppo.yml
     # The Takeoff budget on Skim-Partial too: at PPO's 1 M steps an LSTM run costs ~1 200 s of CPU
     # (7x a PPO step), a quarter of the suite; at 300 000 the suite fits its 3 hours.
@@ -77,6 +77,6 @@ planner:                 # skimmer.planner.Planner's settings, per task, then pe
   takeoff: {horizon: 8, samples: 128, iters: 3, elites: 16}
   skim: {horizon: 16, samples: 256, iters: 3, elites: 16, risk: min}
   # 4 noise draws per candidate on these (actuation noise, ripples, observation noise): 64 x 4 envs
-  skimmer/Skim-Shaky-v0: {samples: 64, elites: 8}
-  skimmer/Skim-Ripples-v0: {samples: 64, elites: 8}
-  skimmer/Skim-Noisy-v0: {samples: 64, elites: 8}
+  skimmer/Skim-Shaky-v1: {samples: 64, elites: 8}
+  skimmer/Skim-Ripples-v1: {samples: 64, elites: 8}
+  skimmer/Skim-Noisy-v1: {samples: 64, elites: 8}

@@ -1,8 +1,8 @@
 # The quick suite (python -m train.benchmark --quick): real training and real aggregation in a few
 # minutes on 2 cores; 2 seeds, small budgets, the two default levels, a cheap planner.
 name: quick
-description: PPO and SAC on Takeoff-v0 and Skim-v0, 2 seeds, small budgets
-levels: [skimmer/Takeoff-v0, skimmer/Skim-v0]
+description: PPO and SAC on Takeoff-v1 and Skim-v1, 2 seeds, small budgets
+levels: [skimmer/Takeoff-v1, skimmer/Skim-v1]
 seeds: 2
 budget:
   takeoff: 20480

@@ -3,17 +3,17 @@
 # levels PPO, SAC and TD3 x 10 seeds (as the full suite); PPO x 3 seeds on the other Takeoff levels and
 # x 2 on the other Skim levels; RecurrentPPO x 3 seeds on Takeoff-Partial. The full suite is default.yml.
 name: reduced
-description: PPO, SAC, TD3 x 10 seeds on Takeoff-v0 and Skim-v0; PPO x 3 on the Takeoff variants, x 2 on the Skim variants; RecurrentPPO x 3 on Takeoff-Partial
+description: PPO, SAC, TD3 x 10 seeds on Takeoff-v1 and Skim-v1; PPO x 3 on the Takeoff variants, x 2 on the Skim variants; RecurrentPPO x 3 on Takeoff-Partial
 levels: all
 seeds: 3
 seeds_per_level:
-  skimmer/Takeoff-v0: 10
-  skimmer/Skim-v0: 10
-  skimmer/Skim-Random-v0: 2
-  skimmer/Skim-Noisy-v0: 2
-  skimmer/Skim-Partial-v0: 2
-  skimmer/Skim-Shaky-v0: 2
-  skimmer/Skim-Ripples-v0: 2
+  skimmer/Takeoff-v1: 10
+  skimmer/Skim-v1: 10
+  skimmer/Skim-Random-v1: 2
+  skimmer/Skim-Noisy-v1: 2
+  skimmer/Skim-Partial-v1: 2
+  skimmer/Skim-Shaky-v1: 2
+  skimmer/Skim-Ripples-v1: 2
 budget:
   takeoff: 300000
   skim: 1000000
@@ -24,13 +24,13 @@ algorithms:
     config: train/configs/{task}_ppo.yml
   sac:
     algo: sac
-    levels: [skimmer/Takeoff-v0, skimmer/Skim-v0]
+    levels: [skimmer/Takeoff-v1, skimmer/Skim-v1]
     config: train/configs/{task}_sac.yml
     budget: {takeoff: 100000, skim: 200000}
     cost_per_step: 5.0
   td3:
     algo: td3
-    levels: [skimmer/Takeoff-v0, skimmer/Skim-v0]
+    levels: [skimmer/Takeoff-v1, skimmer/Skim-v1]
     budget: {takeoff: 100000, skim: 200000}
     cost_per_step: 4.0
     hyperparameters:
@@ -63,7 +63,7 @@ algorithms:
           - train.bench_run.GaussianActionNoise: {sigma: 0.1}
   recurrent_ppo:              # the default suite's, on Takeoff-Partial only (about 3.5 min per run here)
     algo: recurrent_ppo
-    levels: [skimmer/Takeoff-Partial-v0]
+    levels: [skimmer/Takeoff-Partial-v1]
     config: train/configs/{task}_ppo.yml
     cost_per_step: 3.0
     hyperparameters:
@@ -78,6 +78,6 @@ planner:                 # skimmer.planner.Planner's settings, per task, then pe
   takeoff: {horizon: 8, samples: 128, iters: 3, elites: 16}
   skim: {horizon: 16, samples: 256, iters: 3, elites: 16, risk: min}
   # 4 noise draws per candidate on these (actuation noise, ripples, observation noise): 64 x 4 envs
-  skimmer/Skim-Shaky-v0: {samples: 64, elites: 8}
-  skimmer/Skim-Ripples-v0: {samples: 64, elites: 8}
-  skimmer/Skim-Noisy-v0: {samples: 64, elites: 8}
+  skimmer/Skim-Shaky-v1: {samples: 64, elites: 8}
+  skimmer/Skim-Ripples-v1: {samples: 64, elites: 8}
+  skimmer/Skim-Noisy-v1: {samples: 64, elites: 8}

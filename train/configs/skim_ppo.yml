@@ -1,8 +1,8 @@
-# PPO on skimmer/Skim-v0: an rl-zoo3 hyperparameter file (one section per env id).
-#   python -m train.train --env skimmer/Skim-v0 --algo ppo  # -> runs/skim_ppo
-#   python -m rl_zoo3.train --algo ppo --env skimmer/Skim-v0 --gym-packages skimmer \
+# PPO on skimmer/Skim-v1: an rl-zoo3 hyperparameter file (one section per env id).
+#   python -m train.train --env skimmer/Skim-v1 --algo ppo  # -> runs/skim_ppo
+#   python -m rl_zoo3.train --algo ppo --env skimmer/Skim-v1 --gym-packages skimmer \
 #       -conf train/configs/skim_ppo.yml --seed 0 -f runs/zoo  # -> runs/zoo/ppo/
-skimmer/Skim-v0:
+skimmer/Skim-v1:
   n_timesteps: !!float 1e6
   policy: MlpPolicy
   n_envs: 32

@@ -1,8 +1,8 @@
-# RLlib PPO on skimmer/Skim-v0 (same layout as the SB3 configs: one section per env id).
-# Default run: python -m train.rllib_train --env skimmer/Skim-v0  (-> results/skim_rllib_ppo)
+# RLlib PPO on skimmer/Skim-v1 (same layout as the SB3 configs: one section per env id).
+# Default run: python -m train.rllib_train --env skimmer/Skim-v1  (-> results/skim_rllib_ppo)
 # The PPO settings mirror train/configs/skim_ppo.yml (4096 transitions per update, minibatches of
 # 1024, 10 epochs, rewards normalised as VecNormalize does, start at the best constant action q = 2.5, p = 2).
-skimmer/Skim-v0:
+skimmer/Skim-v1:
   n_timesteps: !!float 1e6
   num_env_runners: 1
   num_envs_per_env_runner: 32

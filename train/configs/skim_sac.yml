@@ -1,8 +1,8 @@
-# SAC on skimmer/Skim-v0: an rl-zoo3 hyperparameter file (one section per env id).
-#   python -m train.train --env skimmer/Skim-v0 --algo sac  # -> runs/skim_sac
-#   python -m rl_zoo3.train --algo sac --env skimmer/Skim-v0 --gym-packages skimmer \
+# SAC on skimmer/Skim-v1: an rl-zoo3 hyperparameter file (one section per env id).
+#   python -m train.train --env skimmer/Skim-v1 --algo sac  # -> runs/skim_sac
+#   python -m rl_zoo3.train --algo sac --env skimmer/Skim-v1 --gym-packages skimmer \
 #       -conf train/configs/skim_sac.yml --seed 0 -f runs/zoo  # -> runs/zoo/sac/
-skimmer/Skim-v0:
+skimmer/Skim-v1:
   n_timesteps: !!float 2e5
   policy: MlpPolicy
   n_envs: 16

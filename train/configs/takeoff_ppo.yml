@@ -1,8 +1,8 @@
-# PPO on skimmer/Takeoff-v0: an rl-zoo3 hyperparameter file (one section per env id).
-#   python -m train.train --env skimmer/Takeoff-v0 --algo ppo  # -> runs/takeoff_ppo
-#   python -m rl_zoo3.train --algo ppo --env skimmer/Takeoff-v0 --gym-packages skimmer \
+# PPO on skimmer/Takeoff-v1: an rl-zoo3 hyperparameter file (one section per env id).
+#   python -m train.train --env skimmer/Takeoff-v1 --algo ppo  # -> runs/takeoff_ppo
+#   python -m rl_zoo3.train --algo ppo --env skimmer/Takeoff-v1 --gym-packages skimmer \
 #       -conf train/configs/takeoff_ppo.yml --seed 0 -f runs/zoo  # -> runs/zoo/ppo/
-skimmer/Takeoff-v0:
+skimmer/Takeoff-v1:
   n_timesteps: !!float 3e5
   policy: MlpPolicy
   n_envs: 32

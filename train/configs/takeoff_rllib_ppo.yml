@@ -1,9 +1,9 @@
-# RLlib PPO on skimmer/Takeoff-v0 (same layout as the SB3 configs: one section per env id).
-# Default run: python -m train.rllib_train --env skimmer/Takeoff-v0  (-> results/takeoff_rllib_ppo)
+# RLlib PPO on skimmer/Takeoff-v1 (same layout as the SB3 configs: one section per env id).
+# Default run: python -m train.rllib_train --env skimmer/Takeoff-v1  (-> results/takeoff_rllib_ppo)
 # The PPO settings mirror train/configs/takeoff_ppo.yml (2048 transitions per update, 4 minibatches
 # of 512, 10 epochs, two 64-unit tanh layers for pi and vf, rewards normalised as VecNormalize
 # does, start near full lift, no thrust).
-skimmer/Takeoff-v0:
+skimmer/Takeoff-v1:
   n_timesteps: !!float 3e5
   # env runners: each one steps one native batch of num_envs_per_env_runner envs in Rust
   num_env_runners: 1

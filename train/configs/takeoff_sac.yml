@@ -1,9 +1,9 @@
-# SAC on skimmer/Takeoff-v0 (optional; PPO is the default for this task): an rl-zoo3 hyperparameter
+# SAC on skimmer/Takeoff-v1 (optional; PPO is the default for this task): an rl-zoo3 hyperparameter
 # file (one section per env id).
-#   python -m train.train --env skimmer/Takeoff-v0 --algo sac  # -> runs/takeoff_sac
-#   python -m rl_zoo3.train --algo sac --env skimmer/Takeoff-v0 --gym-packages skimmer \
+#   python -m train.train --env skimmer/Takeoff-v1 --algo sac  # -> runs/takeoff_sac
+#   python -m rl_zoo3.train --algo sac --env skimmer/Takeoff-v1 --gym-packages skimmer \
 #       -conf train/configs/takeoff_sac.yml --seed 0 -f runs/zoo  # -> runs/zoo/sac/
-skimmer/Takeoff-v0:
+skimmer/Takeoff-v1:
   n_timesteps: !!float 1e5
   policy: MlpPolicy
   n_envs: 16

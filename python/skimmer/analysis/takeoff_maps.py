@@ -52,7 +52,7 @@ def takeoff_map(
     not equal wingbeat count). Arrays ``(len(q), len(values))``: ``first_break`` (s; NaN: none
     within the horizon), ``t_to`` (the paper's T_to: the last break within the horizon, NaN
     unless the claw then stays airborne for ``margin_beats`` wingbeats past the horizon — the
-    Takeoff-v0 success rule — so that a break just before the horizon followed by a fall back
+    Takeoff-v1 success rule — so that a break just before the horizon followed by a fall back
     does not count), ``n_breaks`` (within the horizon)."""
     t0 = time.perf_counter()
     q = np.asarray(q_values, dtype=np.float64)
