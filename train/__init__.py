@@ -1,6 +1,7 @@
 """Training and evaluation of policies for ``skimmer/Takeoff-v1`` and ``skimmer/Skim-v1``.
 
 - ``python -m train.train``      SB3 PPO / SAC on the native SB3 VecEnv, configs in ``train/configs/``
+  (``--lib sbx``: sbx-rl's JAX implementations, ``train.learners``)
 - ``python -m train.evaluate``   batched evaluation of a saved model or a controller, JSON out
 - ``python -m train.baselines``  grid search of the best constant action (``runs/baselines.json``)
 - ``python -m train.sensitivity`` the same metrics under perturbed starts and parameters

@@ -9,7 +9,9 @@
 it, ``<stem>_vecnormalize.pkl`` or ``vecnormalize.pkl``, are loaded when present) or an RLlib
 checkpoint folder (``python -m train.rllib_train``; needs ``ray[rllib]``; deterministic = the
 Gaussian mean). Every policy runs the same episodes through the same loop,
-``skimmer.rollout.rollout``.
+``skimmer.rollout.rollout``. A saved model is loaded with the library that trained it: ``--lib
+sb3|sbx``, else the ``lib`` of the ``train_meta.json`` beside it, else the module of the policy
+class in the zip (an sbx-rl model's is ``sbx.*``; :func:`train.learners.lib_of_model`), else sb3.
 
 **Episodes.** Episode k (k = 0 … K−1) starts from ``reset(seed=S + k)``, S = ``--seed``
 (default 2 000 000, disjoint from the training seeds 0 … n_envs−1, the EvalCallback's
@@ -166,11 +168,13 @@ def evaluate(
     env_kwargs: Optional[dict[str, Any]] = None,
     perturb_start: float = 0.0,
     per_episode: bool = False,
+    lib: Optional[str] = None,
 ) -> dict[str, Any]:
-    """Evaluates ``policy`` (a name or path for :func:`load_policy`, or a batch callable)."""
+    """Evaluates ``policy`` (a name or path for :func:`load_policy`, or a batch callable); ``lib``:
+    the learner library of a saved model (None: detected, see :class:`ModelPolicy`)."""
     t0 = time.perf_counter()
     name = policy if isinstance(policy, str) else getattr(policy, "name", repr(policy))
-    fn = load_policy(policy, env_id, seed=seed, env_kwargs=env_kwargs) if isinstance(policy, str) else policy
+    fn = load_policy(policy, env_id, seed=seed, env_kwargs=env_kwargs, lib=lib) if isinstance(policy, str) else policy
     ep = rollout(
         env_id, fn, episodes, seed, n_envs=n_envs, threads=threads, env_kwargs=env_kwargs, perturb_start=perturb_start
     )
@@ -191,20 +195,24 @@ def evaluate(
 
 # --- policies ---------------------------------------------------------------------------------
 class ModelPolicy:
-    """A saved SB3 model as a batch policy (deterministic), with its VecNormalize obs stats."""
+    """A saved SB3 or sbx-rl model as a batch policy (deterministic), with its VecNormalize obs stats.
 
-    def __init__(self, path: "str | Path", env_id: str, device: str = "cpu") -> None:
+    ``lib``: the library that saved it (``sb3``, ``sbx``); None: the ``lib`` of the
+    ``train_meta.json`` beside it, else the zip's policy class (:func:`train.learners.lib_of_model`)."""
+
+    def __init__(self, path: "str | Path", env_id: str, device: str = "cpu", lib: Optional[str] = None) -> None:
+        from train import learners
         from train.train import algo_classes
 
         path = Path(path)
         if not path.exists() and path.with_suffix(".zip").exists():
             path = path.with_suffix(".zip")
         self.name = str(path)
-        algo = None
         meta = path.parent / "train_meta.json"
-        if meta.exists():
-            algo = json.loads(meta.read_text()).get("algo")
-        algos = algo_classes()
+        saved: dict[str, Any] = json.loads(meta.read_text()) if meta.exists() else {}
+        algo = saved.get("algo")
+        self.lib = learners.check_lib(lib or saved.get("lib") or learners.lib_of_model(path) or learners.DEFAULT_LIB)
+        algos = algo_classes(self.lib)
         classes = [algos[algo]] if algo in algos else list(algos.values())
         err: Optional[Exception] = None
         self.model: Any = None
@@ -229,7 +237,7 @@ class ModelPolicy:
                     self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
                 self.vecnormalize = str(cand)
                 break
-        self.description = f"{type(self.model).__name__} model {path}" + (
+        self.description = f"{type(self.model).__name__} ({self.lib}) model {path}" + (
             f" (obs normalized by {self.vecnormalize})" if self.obs_rms is not None else ""
         )
 
@@ -247,9 +255,14 @@ class ModelPolicy:
 
 
 def load_policy(
-    policy: str, env_id: str, seed: int = EVAL_SEED, env_kwargs: Optional[dict[str, Any]] = None
+    policy: str,
+    env_id: str,
+    seed: int = EVAL_SEED,
+    env_kwargs: Optional[dict[str, Any]] = None,
+    lib: Optional[str] = None,
 ) -> BatchPolicy:
-    """A controller by name (for the env ``env_id`` under ``env_kwargs``), or a saved model by path."""
+    """A controller by name (for the env ``env_id`` under ``env_kwargs``), or a saved model by path
+    (``lib``: its learner library, None: detected, see :class:`ModelPolicy`)."""
     if policy in controllers.NAMES:  # "constant" is the best constant action (train.baselines)
         made: BatchPolicy = baselines.make(policy, env_id, seed=seed, env_kwargs=env_kwargs)
         return made
@@ -260,7 +273,7 @@ def load_policy(
             raise ValueError(f"{policy} is a folder but not an RLlib checkpoint (no rllib_checkpoint.json)")
         return rllib.load_policy(policy)
     if Path(policy).exists() or Path(policy + ".zip").exists():
-        return ModelPolicy(policy, env_id)
+        return ModelPolicy(policy, env_id, lib=lib)
     raise ValueError(f"--policy must be one of {', '.join(controllers.NAMES)} or a model path, got {policy!r}")
 
 
@@ -332,11 +345,19 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     )
     ap.add_argument("--json", type=Path, default=None, help="write the results (a list if several policies)")
     ap.add_argument("--per-episode", action="store_true", help="add per-episode arrays to the JSON")
+    from train.learners import LibraryMissing, xla_single_thread
+    from train.train import add_lib
+
+    add_lib(ap, None, "learner library of the saved models: sb3 or sbx (default: from train_meta.json or the zip)")
     args = ap.parse_args(argv)
     import torch
 
     torch.set_num_threads(1)
-    results = [call(evaluate, args, env_id=args.env, policy=p) for p in args.policy]
+    xla_single_thread()  # an sbx model's jax, as torch: one thread
+    try:
+        results = [call(evaluate, args, env_id=args.env, policy=p) for p in args.policy]
+    except LibraryMissing as e:
+        raise SystemExit(f"train.evaluate: {e}") from None
     extra = f", env kwargs {args.env_kwargs}" if args.env_kwargs else ""
     extra += f", perturbed starts (scale {args.perturb_start})" if args.perturb_start else ""
     print(f"{args.env}: {args.episodes} episodes, seeds {args.seed}..{args.seed + args.episodes - 1}{extra}")

@@ -2,6 +2,14 @@
 
     python -m train.train --env skimmer/Takeoff-v1 --algo ppo      # train/configs/takeoff_ppo.yml -> runs/takeoff_ppo
     python -m train.train --env skimmer/Skim-v1 --algo sac --out runs/skim_sac_s1 --seed 1
+    python -m train.train --env skimmer/Takeoff-v1 --algo ppo --lib sbx   # sbx-rl's JAX PPO -> runs/takeoff_ppo_sbx
+
+``--lib`` picks the learner library (:mod:`train.learners`): ``sb3`` (stable-baselines3, the default
+and the reference) or ``sbx`` (sbx-rl, the same algorithms in JAX with the SB3 API;
+``pip install "skimmer-gym[sbx]"``). Both read the same config files and run the same callbacks
+(:class:`skimmer.sb3.ActionBiasInit` sets sbx's flax parameters too), envs and evaluations; a
+``policy_kwargs`` string's ``nn`` is ``torch.nn`` for sb3 and ``flax.linen`` for sbx. With sbx,
+``torch_threads: 1`` (the default) also puts XLA on one thread (:func:`train.learners.xla_single_thread`).
 
 The same files train with rl-zoo3 (``python -m rl_zoo3.train --algo ppo --env skimmer/Takeoff-v1
 --gym-packages skimmer -conf train/configs/takeoff_ppo.yml``; README: "Training"), and give the
@@ -36,8 +44,9 @@ copies a run into the committed ``results/``): ``best_model.zip`` (+ ``best_mode
 no evaluation ran), ``final_model.zip``
 (+ ``vecnormalize.pkl``), ``evaluations.npz`` (EvalCallback: timesteps, results, ep_lengths,
 successes), ``checkpoints/``, ``config.yml`` (the resolved hyperparameters, in the two-section
-layout) and ``train_meta.json`` (command, seed, wall time, machine load, versions, last and best
-evaluation).
+layout) and ``train_meta.json`` (command, learner library, seed, wall time, machine load, versions,
+last and best evaluation; ``train.evaluate`` reads the library from it). With ``--lib sbx`` the default
+``--out`` is ``runs/<task>_<algo>_sbx``.
 """
 
 from __future__ import annotations
@@ -57,16 +66,17 @@ import yaml
 
 import skimmer
 from skimmer.cli import call
-from train import EVAL_CALLBACK_SEED, RUNS, lazy_attributes, task_of
+from train import EVAL_CALLBACK_SEED, RUNS, lazy_attributes, learners, task_of
+from train.learners import DEFAULT_LIB, LIBS
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
 
-def algo_classes() -> dict[str, Any]:
-    """``{"ppo": PPO, "sac": SAC, "td3": TD3, "a2c": A2C}`` (imported on call)."""
-    from stable_baselines3 import A2C, PPO, SAC, TD3
-
-    return {"ppo": PPO, "sac": SAC, "td3": TD3, "a2c": A2C}
+def algo_classes(lib: str = DEFAULT_LIB) -> dict[str, Any]:
+    """``lib``'s algorithms: sb3 ``{"ppo": PPO, "sac": SAC, "td3": TD3, "a2c": A2C}``, sbx ``{"ppo",
+    "sac", "td3", "tqc", "crossq"}`` (imported on call; :class:`train.learners.LibraryMissing` when
+    ``lib`` is not installed)."""
+    return learners.algo_classes(lib)
 
 
 # --- config -----------------------------------------------------------------------------------
@@ -122,12 +132,13 @@ def _parse_value(v: Any) -> Any:
     return v
 
 
-def _policy_kwargs(v: Any) -> dict[str, Any]:
+def _policy_kwargs(v: Any, lib: str = DEFAULT_LIB) -> dict[str, Any]:
+    """A config's ``policy_kwargs`` (a dict, or rl-zoo3's ``dict(...)`` string, ``nn`` = ``torch.nn``
+    for sb3, ``flax.linen`` for sbx)."""
     if v is None:
         return {}
     if isinstance(v, str):
-        import torch.nn as nn
-
+        nn = importlib.import_module("flax.linen" if lib == "sbx" else "torch.nn")
         return dict(eval(v, {"__builtins__": {}}, {"dict": dict, "nn": nn, "list": list}))  # rl-zoo3 convention
     return dict(v)
 
@@ -179,6 +190,16 @@ def add_run_arguments(ap: argparse.ArgumentParser, config: str, out: str) -> Non
     ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {out})")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
+
+
+def add_lib(ap: argparse.ArgumentParser, default: Optional[str] = DEFAULT_LIB, help: Optional[str] = None) -> None:
+    """``--lib sb3|sbx``: the learner library (:mod:`train.learners`)."""
+    ap.add_argument(
+        "--lib",
+        choices=LIBS,
+        default=default,
+        help=help or "learner library: sb3 (stable-baselines3, the reference; default) or sbx (sbx-rl, JAX)",
+    )
 
 
 def add_hp(ap: argparse.ArgumentParser) -> None:
@@ -319,7 +340,7 @@ def run_times(t_start: float, learn_s: float, steps: int, load_start: Optional[l
     }
 
 
-def versions(**libraries: str) -> dict[str, str]:
+def versions(**libraries: Optional[str]) -> dict[str, Optional[str]]:
     """The versions of Python, torch, ``libraries`` (the RL library's), skimmer and numpy."""
     import torch
 
@@ -346,17 +367,14 @@ def train(
     overrides: Optional[dict[str, Any]] = None,
     device: str = "cpu",
     verbose: int = 1,
+    lib: str = DEFAULT_LIB,
 ) -> dict[str, Any]:
-    """Trains and saves; returns the ``train_meta.json`` contents."""
-    import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-    from stable_baselines3.common.utils import set_random_seed
-
+    """Trains and saves; returns the ``train_meta.json`` contents. ``lib``: the learner library
+    (``sb3`` or ``sbx``, :mod:`train.learners`)."""
+    learners.check_lib(lib)
     t_start = time.perf_counter()
     load_start = _load_avg()
     config = Path(config) if config is not None else default_config_path(env_id, algo)
-    out = Path(out) if out is not None else RUNS / f"{task_of(env_id)}_{algo}"
-    out.mkdir(parents=True, exist_ok=True)
     hp = load_config(config, env_id)
     hp.update(overrides or {})
     if timesteps is not None:
@@ -377,14 +395,27 @@ def train(
     ckpt_freq = int(float(extras["checkpoint_freq"]))
     threads = extras["threads"]
     torch_threads = int(extras["torch_threads"])
+    xla_flags = None
+    if lib == "sbx":  # before jax makes its backend (sbx imports jax)
+        if torch_threads == 1:
+            xla_flags = learners.xla_single_thread()
+        if device == "cpu":
+            os.environ.setdefault("JAX_PLATFORMS", "cpu")
+    algos = algo_classes(lib)  # the library is missing: fail here, before anything is written
+    if algo not in algos:
+        raise ValueError(f"unknown algo {algo!r} for --lib {lib}; known: {', '.join(algos)}")
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.utils import set_random_seed
+
     config_callbacks = [_object_by_name(name)(**kw) for name, kw in _callback_entries(hp.pop("callback", None))]
     if "policy_kwargs" in hp:
-        hp["policy_kwargs"] = _policy_kwargs(hp["policy_kwargs"])
+        hp["policy_kwargs"] = _policy_kwargs(hp["policy_kwargs"], lib)
     for k in list(hp):
         hp[k] = _parse_value(hp[k])
-    algos = algo_classes()
-    if algo not in algos:
-        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(algos)}")
+    suffix = "" if lib == DEFAULT_LIB else f"_{lib}"
+    out = Path(out) if out is not None else RUNS / f"{task_of(env_id)}_{algo}{suffix}"
+    out.mkdir(parents=True, exist_ok=True)
 
     torch.set_num_threads(torch_threads)
     set_random_seed(seed)
@@ -431,7 +462,7 @@ def train(
         total_timesteps=n_timesteps,
         callback=CallbackList(callbacks),
         progress_bar=progress,
-        tb_log_name=f"{task_of(env_id)}_{algo}_s{seed}",
+        tb_log_name=f"{task_of(env_id)}_{algo}{suffix}_s{seed}",
     )
     learn_s = time.perf_counter() - t_learn
     model.save(str(out / "final_model"))
@@ -442,11 +473,10 @@ def train(
         if normalize is not None:
             env.save(str(out / "best_model_vecnormalize.pkl"))
     evals = evaluation_summary(out / "evaluations.npz")
-    import stable_baselines3
-
     meta = {
         "env_id": env_id,
         "algo": algo,
+        "lib": lib,
         "seed": seed,
         "config": str(config),
         "hyperparameters": resolved,
@@ -455,12 +485,13 @@ def train(
         "command": "python -m train.train " + " ".join(sys.argv[1:]),
         **run_times(t_start, learn_s, model.num_timesteps, load_start),
         "torch_threads": torch_threads,
+        "xla_flags": xla_flags,
         "env_threads": threads,
         "device": device,
         "eval_seed": EVAL_CALLBACK_SEED,
         "n_eval_episodes": n_eval,
         "evaluations": evals,
-        "versions": versions(stable_baselines3=stable_baselines3.__version__),
+        "versions": versions(**{k.replace("-", "_"): v for k, v in learners.lib_versions(lib).items()}),
         "files": sorted(p.name for p in out.iterdir() if p.is_file()),
     }
     (out / "train_meta.json").write_text(json.dumps(meta, indent=2))
@@ -469,7 +500,7 @@ def train(
     if verbose:
         best = evals.get("best", {})
         print(
-            f"trained {algo} on {env_id} for {model.num_timesteps} steps in {meta['wall_s']:.0f} s "
+            f"trained {algo} ({lib}) on {env_id} for {model.num_timesteps} steps in {meta['wall_s']:.0f} s "
             f"({meta['fps']:.0f} steps/s); best eval: {best}; wrote {out}"
         )
     return meta
@@ -478,22 +509,26 @@ def train(
 def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", default="skimmer/Takeoff-v1")
-    ap.add_argument("--algo", default="ppo", choices=["ppo", "sac", "td3", "a2c"])
-    add_run_arguments(ap, "train/configs/<task>_<algo>.yml", "runs/<task>_<algo>")
+    ap.add_argument("--algo", default="ppo", choices=sorted({a for algos in learners.ALGOS.values() for a in algos}))
+    add_lib(ap)
+    add_run_arguments(ap, "train/configs/<task>_<algo>.yml", "runs/<task>_<algo>[_sbx]")
     ap.add_argument("--tensorboard", default=None, help="tensorboard log folder")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_hp(ap)
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
-    return call(
-        train,
-        args,
-        env_id=args.env,
-        progress=not args.no_progress,
-        overrides=hp_overrides(args.hp),
-        verbose=0 if args.quiet else 1,
-    )
+    try:
+        return call(
+            train,
+            args,
+            env_id=args.env,
+            progress=not args.no_progress,
+            overrides=hp_overrides(args.hp),
+            verbose=0 if args.quiet else 1,
+        )
+    except learners.LibraryMissing as e:
+        raise SystemExit(f"train.train: {e}") from None
 
 
 if __name__ == "__main__":

@@ -257,7 +257,11 @@ def set_action_bias(model: Any, bias: Sequence[float]) -> None:
     of that layer by 0.01, so the policy starts from (nearly) the same action everywhere.
 
     PPO / A2C: the Gaussian mean's layer (``action_net``) gets ``bias`` as its bias; SAC / TD3: the
-    actor's ``mu`` gets ``atanh(bias)`` (tanh-squashed), and the target actor follows."""
+    actor's ``mu`` gets ``atanh(bias)`` (tanh-squashed), and the target actor follows. An sbx-rl
+    (JAX) model: the same on its flax parameters (:func:`_set_jax_action_bias`)."""
+    if _is_jax_policy(model.policy):
+        _set_jax_action_bias(model, bias)
+        return
     import torch
 
     b = torch.as_tensor(list(bias), dtype=torch.float32)
@@ -278,6 +282,54 @@ def set_action_bias(model: Any, bias: Sequence[float]) -> None:
         pol.actor_target.load_state_dict(pol.actor.state_dict())
 
 
+def _is_jax_policy(policy: Any) -> bool:
+    """An sbx-rl policy: its networks are flax modules whose parameters live in ``actor_state``."""
+    return hasattr(policy, "actor_state") and type(policy).__module__.split(".", 1)[0] == "sbx"
+
+
+def _set_jax_action_bias(model: Any, bias: Sequence[float]) -> None:
+    """:func:`set_action_bias` for an sbx-rl model: the actor's mean layer is the flax ``Dense``
+    after its hidden layers (``Dense_<len(net_arch_pi)>``: PPO's action mean, SAC's mean before the
+    tanh, TD3's output before the tanh); its bias becomes ``bias`` (``atanh(bias)`` where the policy
+    squashes its output) and its kernel is scaled by 0.01; a target actor (TD3) gets the same."""
+    import jax.numpy as jnp
+    from flax.core import unfreeze
+
+    pol = model.policy
+    state = pol.actor_state
+    params = unfreeze(state.params)  # mutable nested dicts, a copy
+    layers = params["params"]
+    name = f"Dense_{len(pol.net_arch_pi)}"
+    n_act = int(np.prod(model.action_space.shape))
+    if name not in layers or tuple(layers[name]["bias"].shape) != (n_act,):
+        raise ValueError(
+            f"an action bias is not supported for {type(pol).__name__}: no layer {name} of {n_act} outputs"
+        )
+    b = jnp.asarray(list(bias), dtype=jnp.float32)
+    if pol.squash_output:  # SAC, TD3: tanh(mean)
+        b = jnp.arctanh(jnp.clip(b, -0.995, 0.995))
+    layers[name] = {
+        **layers[name],
+        "bias": b.astype(layers[name]["bias"].dtype),
+        "kernel": layers[name]["kernel"] * 0.01,
+    }
+    changes: dict[str, Any] = {"params": params}
+    if hasattr(state, "target_params"):
+        changes["target_params"] = params
+    pol.actor_state = state.replace(**changes)
+
+
+def _has_trained(model: Any) -> bool:
+    """Whether ``model``'s optimizers have stepped (a loaded model trained before)."""
+    pol = model.policy
+    if _is_jax_policy(pol):
+        return int(pol.actor_state.step) > 0
+    import torch
+
+    opts = [getattr(m, "optimizer", None) for m in pol.modules()]
+    return any(isinstance(o, torch.optim.Optimizer) and o.state for o in opts)
+
+
 class ActionBiasInit(BaseCallback):  # type: ignore[misc, unused-ignore]
     """Starts the policy at the mean action ``bias`` (``[a_q, a_p]`` in [-1, 1]): an rl-zoo3
     ``callback`` entry, ``- skimmer.sb3.ActionBiasInit: {bias: [1.0, -1.0]}`` (see
@@ -285,6 +337,7 @@ class ActionBiasInit(BaseCallback):  # type: ignore[misc, unused-ignore]
 
     Applied at the start of training, before the first action, to a model whose optimizers have not
     stepped yet: a loaded model trained further (rl-zoo3 ``--trained-agent``) keeps its weights.
+    Works for stable-baselines3 (torch) and sbx-rl (JAX) models alike.
     """
 
     def __init__(self, bias: Sequence[float], verbose: int = 0) -> None:
@@ -292,10 +345,7 @@ class ActionBiasInit(BaseCallback):  # type: ignore[misc, unused-ignore]
         self.bias = [float(b) for b in bias]
 
     def _on_training_start(self) -> None:
-        import torch
-
-        opts = [getattr(m, "optimizer", None) for m in self.model.policy.modules()]
-        if any(isinstance(o, torch.optim.Optimizer) and o.state for o in opts):  # trained already (loaded)
+        if _has_trained(self.model):  # trained already (loaded)
             if self.verbose:
                 print("ActionBiasInit: the model has been trained; bias left as it is")
             return
