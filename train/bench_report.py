@@ -64,6 +64,26 @@ def cost_line(records: Sequence[dict[str, Any]], jobs: int) -> str:
     )
 
 
+def learner_line(runs: Sequence[dict[str, Any]]) -> Optional[str]:
+    """Which learner library trained each algorithm, when any is not SB3 (a leaderboard of SB3 runs
+    alone, the reference, says nothing of it), with the versions its records name."""
+    by: dict[str, list[str]] = {}
+    for r in runs:
+        lib = str(r.get("lib") or "sb3")
+        v = dict(r.get("versions") or {})
+        label = (
+            f"sbx (sbx-rl {v.get('sbx_rl')}, jax {v.get('jax')})"
+            if lib == "sbx"
+            else f"sb3 (stable-baselines3 {v.get('stable_baselines3')})"
+        )
+        names = by.setdefault(label, [])
+        if r["algo"] not in names:
+            names.append(str(r["algo"]))
+    if all(label.startswith("sb3") for label in by):
+        return None
+    return "Learners: " + "; ".join(f"{', '.join(sorted(a))}: {label}" for label, a in sorted(by.items())) + "."
+
+
 def leaderboard(
     runs: Sequence[dict[str, Any]],
     refs: Sequence[dict[str, Any]],
@@ -107,6 +127,9 @@ def leaderboard(
         )
     if runs:
         lines.append(cost_line(list(runs) + list(refs), int(meta.get("jobs") or 1)))
+        learner = learner_line(runs)
+        if learner:
+            lines.append(learner)
     if suite:
         budget = ", ".join(f"{k} {float(v):,.0f}" for k, v in dict(suite.get("budget") or {}).items())
         lines.append(

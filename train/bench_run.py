@@ -7,6 +7,10 @@ every level of a task), then evaluates its ``best_model.zip`` with :func:`train.
 not trained: ``random``, ``constant`` (the nominal task's best constant, ``results/baselines.json``,
 applied to each of its levels), ``feedback`` and ``planner`` (:mod:`skimmer.planner`, on the first
 ``episodes`` of the same held-out seeds). Each returns one JSON-ready record.
+
+A training run's learner library (``spec["lib"]``: ``sb3``, the default, or ``sbx``;
+:mod:`train.learners`) is named in its record (``lib``, and its versions), and is part of what decides
+whether a record is still current (``train.benchmark.stale_reason``).
 """
 
 from __future__ import annotations
@@ -56,8 +60,9 @@ def run_id(algo: str, env_id: str, seed: int) -> str:
     return f"{algo}__{slug(env_id)}__s{seed}"
 
 
-def versions() -> dict[str, Optional[str]]:
-    """The versions that matter for a run (None: not installed)."""
+def versions(lib: str = "sb3") -> dict[str, Optional[str]]:
+    """The versions that matter for a run (None: not installed); an sbx run's add sbx-rl's, jax's,
+    jaxlib's, flax's and optax's (read from the installed metadata, nothing imported)."""
     out: dict[str, Optional[str]] = {
         "python": platform.python_version(),
         "skimmer": skimmer.__version__,
@@ -68,6 +73,10 @@ def versions() -> dict[str, Optional[str]]:
             out[mod] = str(__import__(mod).__version__)
         except ImportError:  # pragma: no cover - optional
             out[mod] = None
+    if lib != "sb3":
+        from train.learners import lib_versions
+
+        out.update({k.replace("-", "_"): v for k, v in lib_versions(lib).items() if k != "stable-baselines3"})
     return out
 
 
@@ -93,10 +102,12 @@ def register_recurrent() -> None:
         return
     base = tt.algo_classes
 
-    def with_recurrent() -> dict[str, Any]:
+    def with_recurrent(lib: str = "sb3") -> dict[str, Any]:
+        if lib != "sb3":  # sb3-contrib builds on SB3's torch classes only
+            return base(lib)
         from sb3_contrib import RecurrentPPO
 
-        return {**base(), "recurrent_ppo": RecurrentPPO}
+        return {**base(lib), "recurrent_ppo": RecurrentPPO}
 
     tt.algo_classes = with_recurrent
 
@@ -200,8 +211,8 @@ def run_settings(spec: dict[str, Any]) -> dict[str, Any]:
 
 def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     """Trains and evaluates one run. ``spec``: ``algo_name``, ``algo`` (train.train's name),
-    ``env_id``, ``seed``, ``hyperparameters`` (flat), ``work`` (folder), ``eval_episodes``,
-    ``threads``, ``keep_models``, ``suite``. Returns the run's record."""
+    ``lib`` (``sb3`` where missing), ``env_id``, ``seed``, ``hyperparameters`` (flat), ``work``
+    (folder), ``eval_episodes``, ``threads``, ``keep_models``, ``suite``. Returns the run's record."""
     import torch
 
     from train import train as tt
@@ -209,6 +220,9 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
 
     t0, c0 = time.perf_counter(), time.process_time()
     algo, env_id, seed = str(spec["algo"]), str(spec["env_id"]), int(spec["seed"])
+    lib = str(spec.get("lib") or "sb3")
+    if lib != "sb3":
+        tt.algo_classes(lib)  # a missing library fails the run here, before its work folder is made
     if algo == "recurrent_ppo":
         register_recurrent()
     work = Path(spec["work"])
@@ -230,7 +244,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     config.write_text(yaml.safe_dump({env_id: zoo, section: extra}, sort_keys=False))
     torch.set_num_threads(1)
     kw = _train_keyword_args(
-        tt.train, {"config": config, "out": work / "model", "seed": seed, "progress": False, "verbose": 0}
+        tt.train, {"config": config, "out": work / "model", "seed": seed, "progress": False, "verbose": 0, "lib": lib}
     )
     meta = tt.train(env_id, algo, **kw)
     t_train = time.perf_counter() - t0
@@ -239,7 +253,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     if algo == "recurrent_ppo":
         res = evaluate(env_id, _RecurrentPolicy(model, env_id), episodes, EVAL_SEED, n_envs=episodes, threads=1)
     else:
-        res = evaluate(env_id, str(model), episodes, EVAL_SEED, threads=1)
+        res = evaluate(env_id, str(model), episodes, EVAL_SEED, threads=1, lib=lib)
     t_eval = time.perf_counter() - t0 - t_train
     if not spec.get("keep_models", True):
         shutil.rmtree(work / "model", ignore_errors=True)
@@ -248,7 +262,8 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         "kind": "train",
         "run_id": run_id(str(spec["algo_name"]), env_id, seed),
         "algo": str(spec["algo_name"]),
-        "sb3_algo": algo,
+        "sb3_algo": algo,  # train.train's algorithm name (in the library below)
+        "lib": lib,
         "level": env_id,
         "task": skimmer.task_of(env_id),
         "seed": seed,
@@ -267,7 +282,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
             "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
             "model": "best_model.zip (EvalCallback on seeds 1000000+)",
         },
-        "versions": versions(),
+        "versions": versions(lib),
         "machine": machine(),
         "metrics": _metrics(res),
     }

@@ -4,12 +4,22 @@
     python -m train.benchmark --suite train/benchmarks/default.yml --out runs/benchmark
     python -m train.benchmark --report runs/benchmark       # aggregate + leaderboard from the JSON only
     .venv-rllib/bin/python -m train.benchmark --ray local   # every run a Ray task (Ray lives in .venv-rllib)
+    python -m train.benchmark --quick --lib sbx --out runs/benchmark_quick_sbx   # sbx-rl's JAX learners
 
 A **suite** (YAML, ``train/benchmarks/*.yml``) names the levels, the algorithms (each with its
 hyperparameters: a config file of ``train/configs/`` and overrides, the same on every level of a
 task), the seeds per level, the budget (env steps per run, per task), the evaluation episodes and
 the reference policies (random, the nominal best constant, feedback, the planner). Every training
 run goes through :func:`train.train.train` and :func:`train.evaluate.evaluate` (``bench_run``).
+
+The **learner library** (:mod:`train.learners`) is the suite's ``lib`` (``sb3``, the default and the
+leaderboard's reference, or ``sbx``), which ``--lib`` replaces; an algorithm entry's own ``lib`` wins
+over both (a suite may hold ``ppo`` and ``ppo_sbx: {algo: ppo, lib: sbx}`` side by side). A record
+names its library (``lib``, with the versions it ran on), the library is part of what makes a record
+current (a record of another library is re-run, not kept: ``lib changed: sb3 -> sbx``; a record
+without ``lib`` is an SB3 one), and a report refuses an algorithm whose records come from more than
+one library (:class:`MixedLibs`). An sbx job runs XLA on one thread, as torch
+(:func:`train.learners.xla_single_thread`).
 
 Output (``--out``, default ``runs/benchmark``): ``runs/<algo>__<level>__s<seed>.json`` (one record per
 run: algo, level, seed, config, versions, wall time, training steps, metrics), ``reference/*.json``,
@@ -42,7 +52,7 @@ from typing import Any, Callable, Optional, Sequence
 import yaml
 
 import skimmer
-from train import ROOT, RUNS, files
+from train import ROOT, RUNS, files, learners
 from train.bench_run import reference_run, resolve_hyperparameters, run_id, run_settings, slug, train_run
 
 __all__ = [
@@ -55,6 +65,7 @@ __all__ = [
     "DamagedRecord",
     "NothingToReport",
     "EmptyAggregate",
+    "MixedLibs",
     "DEFAULT_SUITE",
     "QUICK_SUITE",
     "LOCK",
@@ -79,6 +90,16 @@ class NothingToReport(ValueError):
 
 class EmptyAggregate(NothingToReport):
     """Records, but not one (level, algorithm) score: no training run on a normalized level."""
+
+
+class MixedLibs(ValueError):
+    """The records of one algorithm come from more than one learner library (sb3 and sbx): their
+    scores must not be aggregated as one."""
+
+
+def record_lib(rec: dict[str, Any]) -> str:
+    """A record's learner library (``sb3`` for a record made before records named theirs)."""
+    return str(rec.get("lib") or learners.DEFAULT_LIB)
 
 
 # --- the suite ----------------------------------------------------------------------------------
@@ -109,12 +130,14 @@ def load_suite(path: Path) -> dict[str, Any]:
         "algorithms",
         "references",
         "planner",
+        "lib",
     }
     bad = sorted(set(data) - known)
     if bad:
         raise ValueError(f"{path}: unknown key(s) {bad} (known: {', '.join(sorted(known))})")
     if not data.get("algorithms"):
         raise ValueError(f"{path}: no algorithms")
+    learners.check_lib(str(data.get("lib") or learners.DEFAULT_LIB))
     data.setdefault("name", Path(path).stem)
     return data
 
@@ -128,8 +151,10 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
     budget = {k: v for k, v in dict(suite.get("budget") or {}).items()}
     threads = 1 if jobs > 1 else None
     out_jobs: list[Job] = []
+    suite_lib = str(suite.get("lib") or learners.DEFAULT_LIB)
     for name, entry in dict(suite["algorithms"]).items():
         entry = dict(entry or {})
+        lib = learners.check_lib(str(entry.get("lib") or suite_lib))
         lv = [x for x in _levels(entry.get("levels", suite.get("levels"))) if x in levels]
         for env_id in lv:
             hp = resolve_hyperparameters(entry, env_id, budget)
@@ -142,6 +167,7 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
                         "record": str(out / "runs" / f"{rid}.json"),
                         "algo_name": name,
                         "algo": entry.get("algo", name),
+                        "lib": lib,
                         "env_id": env_id,
                         "seed": seed,
                         "hyperparameters": hp,
@@ -190,6 +216,8 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
 # --- running ------------------------------------------------------------------------------------
 def execute(job: Job) -> dict[str, Any]:
     """Runs one job and writes its record (atomically: a record that exists is complete)."""
+    if job.get("lib") == "sbx":  # before jax is imported (in this worker: its first sbx job)
+        learners.xla_single_thread()
     import torch
 
     torch.set_num_threads(1)
@@ -220,9 +248,12 @@ def _section(rec: dict[str, Any], key: str) -> dict[str, Any]:
 
 
 def stale_reason(job: Job, rec: dict[str, Any]) -> Optional[str]:
-    """Why an existing record no longer answers ``job`` (the suite's hyperparameters, budget or
-    reference episodes changed since it ran), or None when it does."""
+    """Why an existing record no longer answers ``job`` (its learner library, the suite's
+    hyperparameters, budget or reference episodes changed since it ran), or None when it does."""
     if job["kind"] == "train":
+        want_lib, have_lib = str(job.get("lib") or learners.DEFAULT_LIB), record_lib(rec)
+        if want_lib != have_lib:
+            return f"lib changed: {have_lib} -> {want_lib}"
         want = json.loads(json.dumps(job["hyperparameters"], default=str))
         have = _section(rec, "config")
         own = run_settings(job)  # set by the run itself, not by the suite: not compared
@@ -378,6 +409,7 @@ def report(
     from train import bench_report, bench_stats
 
     runs, refs = _read(out / "runs", "train"), _read(out / "reference", "reference")
+    check_one_lib_per_algo(runs)
     if not runs and not refs:
         kept = f"; {docs} is left as it is" if docs is not None else ""
         raise NothingToReport(f"no usable record in {out / 'runs'} or {out / 'reference'}: nothing to report{kept}")
@@ -396,6 +428,22 @@ def report(
     if docs is not None:
         bench_report.replace_block(docs, md)
     return agg
+
+
+def check_one_lib_per_algo(runs: Sequence[dict[str, Any]]) -> None:
+    """:class:`MixedLibs` when the training records of one algorithm name come from more than one
+    learner library: sb3 and sbx scores are never aggregated as one algorithm."""
+    libs: dict[str, dict[str, int]] = {}
+    for r in runs:
+        by = libs.setdefault(str(r["algo"]), {})
+        by[record_lib(r)] = by.get(record_lib(r), 0) + 1
+    mixed = {a: by for a, by in sorted(libs.items()) if len(by) > 1}
+    if mixed:
+        what = "; ".join(f"{a}: " + ", ".join(f"{n} {lib}" for lib, n in sorted(by.items())) for a, by in mixed.items())
+        raise MixedLibs(
+            f"records of one algorithm from more than one learner library ({what}): re-run them with one --lib, "
+            "or give each library its own algorithm name in the suite (e.g. ppo_sbx: {algo: ppo, lib: sbx})"
+        )
 
 
 def check_reproduction(new: dict[str, Any], old: dict[str, Any]) -> list[dict[str, Any]]:
@@ -439,6 +487,13 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
     ap.add_argument("--seed-offset", type=int, default=0, help="train with seeds K, K+1, … (a re-run with new seeds)")
     ap.add_argument(
+        "--lib",
+        choices=learners.LIBS,
+        default=None,
+        help="learner library of the algorithms that do not name their own: sb3 (the reference) or sbx "
+        "(default: the suite's lib, else sb3)",
+    )
+    ap.add_argument(
         "--check-against",
         type=Path,
         default=None,
@@ -458,6 +513,8 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
         return agg
     suite_path = args.suite or (QUICK_SUITE if args.quick else DEFAULT_SUITE)
     suite = load_suite(suite_path)
+    if args.lib is not None:
+        suite["lib"] = args.lib
     out = args.out or (RUNS / ("benchmark_quick" if args.quick else "benchmark"))
     try:
         with files.exclusive_lock(out, LOCK):  # two runs on one folder would run (and write) each job twice
@@ -469,7 +526,7 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
 def _report(out: Path, docs: Optional[Path], **kw: Any) -> dict[str, Any]:
     try:
         return report(out, docs, **kw)
-    except NothingToReport as e:
+    except (NothingToReport, MixedLibs) as e:
         raise SystemExit(f"train.benchmark: {e}") from None
 
 
@@ -495,6 +552,10 @@ def _suite(args: argparse.Namespace, suite: dict[str, Any], suite_path: Path, ou
     jobs = plan_jobs(suite, out, args.jobs, args.seed_offset)
     if args.only:
         jobs = [j for j in jobs if any(s in j["id"] for s in args.only)]
+    for lib in sorted({str(j["lib"]) for j in jobs if j["kind"] == "train"}):
+        why = learners.unavailable(lib)
+        if why:
+            raise SystemExit(f"train.benchmark: {why}")
     t0 = time.perf_counter()
     counts = run_jobs(jobs, args.jobs, args.ray)
     wall = time.perf_counter() - t0
