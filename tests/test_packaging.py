@@ -16,6 +16,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import pytest
@@ -77,6 +78,27 @@ def test_dev_and_rllib_forks_resolve_apart() -> None:
     lock = (ROOT / "uv.lock").read_text()
     versions = re.findall(r'\[\[package\]\]\nname = "gymnasium"\nversion = "([^"]+)"', lock)
     assert "1.2.2" in versions and len(versions) == 2, versions
+
+
+def _locked(lock: dict[str, Any], name: str) -> list[dict[str, Any]]:
+    return [p for p in lock["package"] if p["name"] == name]
+
+
+def test_sbx_extra_is_locked_cpu_only_beside_the_one_stable_baselines3() -> None:
+    """The sbx extra (sbx-rl, jax, jaxlib) resolves with the lock's one stable-baselines3 (sbx-rl is
+    built on it) and gymnasium, and brings CPU-only jax: the index's jaxlib, no CUDA plugin."""
+    extra = PYPROJECT["project"]["optional-dependencies"]["sbx"]
+    names = {re.split(r"[\[<>=!~ ;]", r, maxsplit=1)[0].lower() for r in extra}
+    assert {"sbx-rl", "jax", "jaxlib", "stable-baselines3", "pyyaml", "scipy"} <= names, names
+    lock = tomllib.loads((ROOT / "uv.lock").read_text())
+    assert [p["version"] for p in _locked(lock, "stable-baselines3")] == ["2.9.2"]
+    [sbx] = _locked(lock, "sbx-rl")
+    assert sbx["version"].startswith("0.28.")
+    cp311 = {p["version"] for p in _locked(lock, "jaxlib") if any("cp311" in w["url"] for w in p.get("wheels", []))}
+    assert cp311 == {"0.10.2"}, cp311  # jax < 0.12 (sbx-rl's cap); 0.11 needs CPython >= 3.12
+    assert not [p["name"] for p in lock["package"] if "cuda" in p["name"] and p["name"].startswith("jax")]
+    project = [p for p in lock["package"] if p["name"] == "skimmer-gym"][0]
+    assert {d["name"] for d in project["optional-dependencies"]["sbx"]} >= {"sbx-rl", "jax", "jaxlib"}
 
 
 def test_citation_cites_the_software_and_the_paper() -> None:

@@ -341,6 +341,19 @@ EXTRA_IMPORTS = {
     "minari": ("train.datasets", "minari", "h5py", "train.evaluate"),
     "zoo": ("rl_zoo3.train", "rl_zoo3.enjoy", "train.evaluate", "skimmer.sb3"),
     "bench": ("train.benchmark", "train.bench_stats", "train.bench_run", "rliable.library", "sb3_contrib", "tqdm"),
+    # --lib sbx of train.train / train.evaluate (and benches/learner_fps.py): sbx-rl's JAX stack and SB3
+    "sbx": (
+        "sbx",
+        "jax",
+        "jaxlib",
+        "flax.linen",
+        "optax",
+        "tensorflow_probability.substrates.jax",
+        "train.learners",
+        "train.train",
+        "train.evaluate",
+        "skimmer.sb3",
+    ),
 }
 # the lock's fork each extra installs from (rllib conflicts with the dev group: uv.lock resolves it apart)
 FORK = {"rllib": "rllib"}
