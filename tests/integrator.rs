@@ -101,6 +101,18 @@ fn dopri5_global_order_is_five() {
     }
 }
 
+/// The default model and a wing at q = 1.5, p = 1 (the chaotic belt).
+fn belt_model_and_wing() -> (Model, Wing) {
+    let m = Model::new(Params::default());
+    let wing = Wing {
+        lift: 1.5 * m.weight,
+        p: 1.0,
+        r: m.params.r,
+        phi: 0.0,
+    };
+    (m, wing)
+}
+
 #[test]
 fn dense_reach_bounds_the_interpolant() {
     // The event search skips a step whose interpolant provably stays inside its region, so
@@ -142,13 +154,7 @@ fn dense_reach_bounds_the_interpolant() {
             (self.0)(step)
         }
     }
-    let m = Model::new(Params::default());
-    let wing = Wing {
-        lift: 1.5 * m.weight,
-        p: 1.0,
-        r: m.params.r,
-        phi: 0.0,
-    };
+    let (m, wing) = belt_model_and_wing();
     let mut st = SimState::new(&m, &wing, 0.0, [0.0, 0.0, -0.5 * m.h_max, 0.0], true).unwrap();
     let opts = SolverOptions::with_rtol(1e-6);
     advance(
@@ -887,13 +893,7 @@ fn few_steps_are_rejected_in_the_belt() {
 
 #[test]
 fn each_half_stroke_remembers_its_first_step() {
-    let m = Model::new(Params::default());
-    let wing = Wing {
-        lift: 1.5 * m.weight,
-        p: 1.0,
-        r: m.params.r,
-        phi: 0.0,
-    };
+    let (m, wing) = belt_model_and_wing();
     let opts = SolverOptions::with_rtol(1e-6);
     let mut st = SimState::new(&m, &wing, 0.0, [0.0, 0.0, -0.5 * m.h_max, 0.0], true).unwrap();
     assert_eq!(st.h_stretch, [0.0; 2]);
