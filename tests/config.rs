@@ -520,3 +520,78 @@ fn a_concrete_task_config_reads_only_its_own_task() {
     let e = TaskConfig::from_toml_str(&text, &none()).unwrap_err();
     assert_mentions(&e, &["extra"]);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Start ranges against the physics a level's [domain] can draw.
+
+#[test]
+fn domain_corners_span_the_box_of_factors() {
+    use skimmer::env::variation::Domain;
+    assert_eq!(Domain::default().corners(), vec![[1.0; 3]]);
+    let d = Domain {
+        sigma_spread: 0.1,
+        r_spread: 0.2,
+        mass_spread: 0.3,
+    };
+    let corners = d.corners();
+    assert_eq!(corners.len(), 8);
+    for (i, s) in [0.1, 0.2, 0.3].into_iter().enumerate() {
+        for c in &corners {
+            assert!(c[i] == 1.0 - s || c[i] == 1.0 + s, "{c:?}");
+        }
+        // Each factor is at its low end in half the corners and at its high end in the others.
+        assert_eq!(corners.iter().filter(|c| c[i] > 1.0).count(), 4);
+    }
+    let mut seen = corners.clone();
+    seen.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    seen.dedup();
+    assert_eq!(seen.len(), 8, "{corners:?}");
+}
+
+/// `1 − rest/H`: the top of `start_y` with which the claw starts at H, for `physics`.
+fn top_of_start_y(cfg: &TaskConfig, factors: [f64; 3]) -> f64 {
+    use skimmer::env::variation::Domain;
+    let m = skimmer::Model::new(Domain::apply(&cfg.physics, factors));
+    (m.h_max - m.rest_height()) / m.h_max
+}
+
+#[test]
+fn start_ranges_are_checked_at_the_domain_extremes() {
+    use skimmer::env::environment::{Env, StartState};
+    let sym = ("meniscus", toml::Value::from("symmetric"));
+    let spreads = [
+        ("sigma_spread", toml::Value::from(0.2)),
+        ("mass_spread", toml::Value::from(0.2)),
+    ];
+    let nominal = builtin("takeoff", std::slice::from_ref(&sym));
+    let hi = top_of_start_y(&nominal, [1.0; 3]);
+    let range = |top: f64| ("start_y", toml::Value::from(vec![0.999 * top, top]));
+    // Accepted without a domain; refused with one, naming the corner where the claw would start
+    // above H (the most σ and the least mass hold the claw highest at rest).
+    builtin("takeoff", &[sym.clone(), range(hi)]);
+    let with = |r| [sym.clone(), spreads[0].clone(), spreads[1].clone(), r];
+    builtin_err(
+        "takeoff",
+        &with(range(hi)),
+        &["start_y", "[domain]", "sigma x 1.2", "mass x 0.8"],
+    );
+    // The top of that corner is accepted, and then every seeded reset starts.
+    let worst = top_of_start_y(&nominal, [1.2, 1.0, 0.8]);
+    assert!(worst < hi);
+    let cfg = builtin("takeoff", &with(range(worst)));
+    let mut env = Env::new(cfg).unwrap();
+    for seed in 0..2000 {
+        if let Err(e) = env.reset(Some(seed), &StartState::default()) {
+            panic!("seed {seed}: {e}");
+        }
+    }
+    // The bottom of the range moves with the domain too (100 H below the water line).
+    let lo = -100.0 + top_of_start_y(&nominal, [1.0; 3]) - 1.0;
+    let low = |bottom: f64| ("start_y", toml::Value::from(vec![bottom, bottom + 1.0]));
+    builtin("takeoff", &[sym.clone(), low(lo)]);
+    builtin_err(
+        "takeoff",
+        &with(low(lo)),
+        &["start_y", "sigma x 0.8", "mass x 1.2"],
+    );
+}

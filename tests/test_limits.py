@@ -337,3 +337,48 @@ def test_the_ctrl_c_tests_pass_in_a_process_started_with_sigint_ignored(tmp_path
     assert r.returncode == 0, r.stdout + r.stderr
     suite = ET.parse(report).getroot().find("testsuite")
     assert suite is not None and (suite.get("tests"), suite.get("skipped")) == (str(len(CTRL_C_CALLS)), "0")
+
+
+def _top_of_start_y(env_id: str, **kwargs: Any) -> float:
+    """The largest `b` with `start_y=[0.999 b, b]` accepted, by bisection on what `gym.make` accepts."""
+
+    def accepted(top: float) -> bool:
+        try:
+            gym.make(env_id, start_y=[0.999 * top, top], **kwargs).close()
+        except ValueError as e:
+            assert "start_y" in str(e), e
+            return False
+        return True
+
+    lo, hi = 0.0, 4.0
+    assert accepted(1e-9) and not accepted(hi)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if accepted(mid) else (lo, mid)
+    return lo
+
+
+@pytest.mark.parametrize("meniscus", ["literal", "symmetric"])
+@pytest.mark.parametrize("env_id", sorted(i for i in gym.registry if i.startswith("skimmer/")))
+def test_every_accepted_start_range_starts_every_episode(env_id: str, meniscus: str) -> None:
+    """Issue 23.1: a start range at the edge of what the check allows starts every seeded episode,
+    domain-randomized levels included (their σ and mass move the rest height), and a batch of them
+    steps through its autoresets."""
+    top = _top_of_start_y(env_id, meniscus=meniscus)
+    kwargs = {"meniscus": meniscus, "start_y": [0.999 * top, top]}
+    env = gym.make(env_id, **kwargs)
+    for seed in range(300):
+        env.reset(seed=seed)
+    vec = skimmer.make_vec(env_id, 8, **kwargs)
+    vec.reset(seed=0)
+    for _ in range(30):
+        vec.step(np.ones((8, 2), np.float32))
+    vec.close()
+
+
+def test_a_start_range_the_domain_pushes_above_h_is_refused_at_make() -> None:
+    """The reproducer of issue 23.1: the nominal physics' top of start_y on a level whose σ and
+    mass vary used to fail half the resets, and jam a batch for good."""
+    top = _top_of_start_y(TAKEOFF, meniscus="symmetric")
+    with pytest.raises(ValueError, match=r"start_y.*\[domain\].*sigma x 1\.2.*mass x 0\.8"):
+        gym.make("skimmer/Takeoff-Random-v1", meniscus="symmetric", start_y=[0.999 * top, top])

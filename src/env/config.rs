@@ -301,7 +301,29 @@ impl<T: Task> TaskConfig<T> {
         self.actuation.validate()?;
         self.disturbance.validate()?;
         self.domain.validate()?;
-        self.task.validate(&Model::new(self.physics.clone()))
+        self.task.validate(&Model::new(self.physics.clone()))?;
+        if self.domain.is_active() {
+            for factors in self.domain.corners() {
+                let model = Model::new(Domain::apply(&self.physics, factors));
+                self.task.validate(&model).map_err(|e| match e {
+                    ConfigError::Invalid {
+                        field,
+                        value,
+                        reason,
+                    } => ConfigError::Invalid {
+                        field,
+                        value,
+                        reason: format!(
+                            "{reason}, for every episode the [domain] can draw: at sigma x {}, \
+                             r x {}, mass x {} it does not",
+                            factors[0], factors[1], factors[2]
+                        ),
+                    },
+                    other => other,
+                })?;
+            }
+        }
+        Ok(())
     }
 }
 

@@ -106,6 +106,28 @@ impl Domain {
         [f(self.sigma_spread), f(self.r_spread), f(self.mass_spread)]
     }
 
+    /// The corners of the box the factors are drawn from (the nominal `[1, 1, 1]` alone when
+    /// the domain does not vary). A start range is checked against each: its bounds, in H
+    /// above the rest height, move with rest/H, which is monotone in σ and in the mass, so the
+    /// corners are the extremes of every episode the level can draw.
+    pub fn corners(&self) -> Vec<[f64; 3]> {
+        if !self.is_active() {
+            return vec![[1.0; 3]];
+        }
+        let s = [self.sigma_spread, self.r_spread, self.mass_spread];
+        (0..8)
+            .map(|bits: usize| {
+                std::array::from_fn(|i| {
+                    if bits >> i & 1 == 1 {
+                        1.0 + s[i]
+                    } else {
+                        1.0 - s[i]
+                    }
+                })
+            })
+            .collect()
+    }
+
     /// `base` with the factors applied (r kept within [0, 1]).
     pub fn apply(base: &Params, factors: [f64; 3]) -> Params {
         let mut p = base.clone();
