@@ -578,8 +578,27 @@ pub fn state_bytes(data: &[u8]) -> Reach {
             }
         }
         3 | 4 => {
-            // One field: an f64 among t, u, h, last break / re-attachment; or a code byte.
-            let f64_fields = [12, 20, 28, 36, 44, 52, 60, 79, 87];
+            // One field: an f64 among t, u, h, the half-strokes' steps, last break /
+            // re-attachment, the domain factors and the last q; or a code byte; or one value
+            // of the last observation.
+            use skimmer::env::snapshot::at;
+            let f64_fields = [
+                at::T,
+                at::U,
+                at::U + 8,
+                at::U + 16,
+                at::U + 24,
+                at::U + 32,
+                at::H,
+                at::H_STRETCH,
+                at::H_STRETCH + 8,
+                at::LAST_BREAK,
+                at::LAST_REATTACH,
+                at::FACTORS,
+                at::FACTORS + 8,
+                at::FACTORS + 16,
+                at::PREV_Q,
+            ];
             if b.bool() {
                 let at = f64_fields[usize::from(b.u8()) % f64_fields.len()];
                 let v = if b.bool() {
@@ -589,10 +608,20 @@ pub fn state_bytes(data: &[u8]) -> Reach {
                     old * (1.0 + (2.0 * b.unit() - 1.0) * 1e-3) + (2.0 * b.unit() - 1.0) * 1e-6
                 };
                 bytes[at..at + 8].copy_from_slice(&v.to_le_bytes());
-            } else {
+            } else if b.bool() {
                 // mode, fast, the beat counter's low byte, phase
-                let at = [68, 69, 70, 78][usize::from(b.u8()) % 4];
+                let at = [at::MODE, at::FAST, at::BEAT, at::PHASE][usize::from(b.u8()) % 4];
                 bytes[at] = b.u8();
+            } else {
+                let at = at::PREV_OBS + 4 * (usize::from(b.u8()) % 4);
+                let old = f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+                let v = match b.u8() % 4 {
+                    0 => f32::NAN,
+                    1 => 0.5,
+                    2 => -old,
+                    _ => old + (2.0 * b.unit() as f32 - 1.0) * 1e-3,
+                };
+                bytes[at..at + 4].copy_from_slice(&v.to_le_bytes());
             }
         }
         _ => {

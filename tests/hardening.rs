@@ -235,6 +235,196 @@ fn states_an_env_produces_always_restore() {
     }
 }
 
+/// Issue 23.8: restored states beyond what reset and step can reach (a ẏ or x near the largest
+/// double, a wingbeat's work of 1e308) were accepted; the next step then truncated or lost the
+/// distance reward to rounding.
+#[test]
+fn states_beyond_reach_are_refused() {
+    let e = running_env("takeoff");
+    let good = e.snapshot();
+    for (i, v, name) in [
+        (3, 1e300, "ydot"),
+        (3, -1e300, "ydot"),
+        (1, -1e300, "xdot"),
+        (0, 1.7e308, "x"),
+        (2, 1e200, "y"),
+        (4, 1e308, "work"),
+    ] {
+        let mut s = good.clone();
+        s.sim.u[i] = v;
+        rejects(&e, &s, &format!("{name} = "));
+        rejects(&e, &s, "what reset and step can reach");
+    }
+    // The bound on x, written out independently of the code that computes it: the start's 1000 m
+    // plus the most 100 c_min and the largest wing force can add by t.
+    let m = e.model();
+    let a = &e.config().action;
+    let wing = a.force_max.max(a.q_max * (1.0 + a.p_max * a.p_max).sqrt()) * m.weight;
+    let t = good.sim.t;
+    let run = (100.0 * m.params.c_min + wing / m.params.mass * t) * t;
+    for (factor, ok) in [(0.999, true), (1.001, false)] {
+        for sign in [1.0, -1.0] {
+            let mut s = good.clone();
+            s.sim.u[0] = sign * (1000.0 + factor * run);
+            assert_eq!(
+                e.check_snapshot(&s).is_ok(),
+                ok,
+                "x = ±(1000 m + {factor} x run)"
+            );
+        }
+    }
+    // The bound on ẏ, on a level with ripples: 100 (2πfH), plus what the wing, gravity and F can
+    // add, plus the largest kick (8.57 standard deviations, the Box–Muller radius at 2⁻⁵³) per
+    // wingbeat.
+    let rippled = running_env_with(
+        "takeoff",
+        &[("kick_prob", 1.0.into()), ("kick_ydot", 2.0.into())],
+    );
+    let mut e = rippled;
+    for _ in 0..4 {
+        e.step([0.0, 0.0]).unwrap();
+    }
+    let good = e.snapshot();
+    let m = e.model();
+    let (t, beats) = (good.sim.t, good.beat as f64);
+    let ay = (wing + m.weight + m.f_max) / m.params.mass;
+    let kick = 2.0 * (-2.0 * (2f64.powi(-53)).ln()).sqrt() * m.ydot_scale();
+    let bound = 100.0 * m.ydot_scale() + ay * t + beats * kick;
+    for (factor, ok) in [(0.999, true), (1.001, false)] {
+        for sign in [1.0, -1.0] {
+            let mut s = good.clone();
+            s.sim.u[3] = sign * factor * bound;
+            let r = e.check_snapshot(&s);
+            assert_eq!(r.is_ok(), ok, "ydot = {} x bound: {r:?}", sign * factor);
+        }
+    }
+    // At t = 0 the bounds are the explicit-start limits.
+    let mut fresh = Env::new(cfg("takeoff", &[])).unwrap();
+    let at = |x: f64| StartState {
+        x: Some(x),
+        ..Default::default()
+    };
+    fresh.reset(Some(0), &at(999.0)).unwrap();
+    let mut s = fresh.snapshot();
+    fresh.check_snapshot(&s).unwrap();
+    s.sim.u[0] = 1000.01;
+    rejects(&fresh, &s, "x = ");
+}
+
+/// The published byte offsets are where the encoder writes each field.
+#[test]
+fn snapshot_offsets_are_the_layout() {
+    use skimmer::env::snapshot::{at, LEN};
+    let e = running_env_with("takeoff", &[("obs_delay", 1.into())]);
+    let s = e.snapshot();
+    let b = s.to_bytes();
+    assert_eq!(b.len(), LEN);
+    let f64_at = |i: usize| f64::from_le_bytes(b[i..i + 8].try_into().unwrap());
+    let u64_at = |i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap());
+    assert_eq!(u64_at(at::FINGERPRINT), s.fingerprint);
+    assert_eq!(f64_at(at::T), s.sim.t);
+    for i in 0..5 {
+        assert_eq!(f64_at(at::U + 8 * i), s.sim.u[i]);
+    }
+    assert_eq!(f64_at(at::H), s.sim.h);
+    assert_eq!(f64_at(at::H_STRETCH), s.sim.h_stretch[0]);
+    assert_eq!(f64_at(at::H_STRETCH + 8), s.sim.h_stretch[1]);
+    assert_eq!(b[at::FAST], s.sim.fast as u8);
+    assert_eq!(u64_at(at::BEAT), s.beat);
+    assert_eq!(b[at::PHASE], 1);
+    assert_eq!(
+        f64_at(at::LAST_BREAK).to_bits(),
+        s.last_break.unwrap_or(f64::NAN).to_bits()
+    );
+    assert_eq!(b[at::RNG_SEED..at::RNG_SEED + 32], s.rng.get_seed());
+    assert_eq!(u64_at(at::RNG_STREAM), s.rng.get_stream());
+    for i in 0..3 {
+        assert_eq!(f64_at(at::FACTORS + 8 * i), s.factors[i]);
+    }
+    assert_eq!(f64_at(at::PREV_Q), s.prev_q);
+    for i in 0..4 {
+        let o = f32::from_le_bytes(b[at::PREV_OBS + 4 * i..][..4].try_into().unwrap());
+        assert_eq!(o, s.prev_obs[i]);
+    }
+    assert_eq!(at::PREV_OBS + 16, LEN);
+}
+
+/// Issue 23.8: a delayed level handed out a restored last observation such as
+/// [99, -99, 55, 0.5]. It is the measurement of the current state, so it must be one.
+#[test]
+fn a_restored_last_observation_is_a_measurement() {
+    let delayed = running_env_with("takeoff", &[("obs_delay", 1.into())]);
+    let good = delayed.snapshot();
+    delayed.check_snapshot(&good).unwrap();
+    let mut s = good.clone();
+    s.prev_obs = [99.0, -99.0, 55.0, 0.5];
+    rejects(&delayed, &s, "contact flag");
+    let mut s = good.clone();
+    s.prev_obs[0] += 0.01;
+    rejects(&delayed, &s, "not a measurement");
+    let mut s = good.clone();
+    s.prev_obs[3] = 1.0 - s.prev_obs[3];
+    rejects(&delayed, &s, "not a measurement");
+    // With noise, within the largest draw of it (0.1 x 8.57) and not beyond.
+    let noisy = running_env_with(
+        "takeoff",
+        &[("obs_delay", 1.into()), ("obs_noise", 0.1.into())],
+    );
+    let truth = skimmer::env::observation(noisy.model(), noisy.state());
+    for (gap, ok) in [(0.8, true), (-0.8, true), (0.9, false), (-0.9, false)] {
+        let mut s = noisy.snapshot();
+        s.prev_obs = truth;
+        s.prev_obs[1] += gap;
+        assert_eq!(noisy.check_snapshot(&s).is_ok(), ok, "a gap of {gap}");
+    }
+    // Hidden velocities are 0 on a partial level, delayed or not.
+    for delay in [0, 1] {
+        let partial = running_env_with(
+            "takeoff",
+            &[("partial", true.into()), ("obs_delay", delay.into())],
+        );
+        let mut s = partial.snapshot();
+        partial.check_snapshot(&s).unwrap();
+        s.prev_obs[2] = 0.5;
+        rejects(&partial, &s, "hides");
+    }
+    // Without a delay the last observation is never handed out: only its flag is checked.
+    let plain = running_env("takeoff");
+    let mut s = plain.snapshot();
+    s.prev_obs[0] += 0.01;
+    plain.check_snapshot(&s).unwrap();
+    s.prev_obs[3] = 0.5;
+    rejects(&plain, &s, "contact flag");
+}
+
+/// Every state along seeded episodes of every level restores: the level checks (delay, noise,
+/// partial observation, ripples, domain factors) reject only what an env could not produce.
+#[test]
+fn states_of_every_level_restore() {
+    for spec in skimmer::env::env_specs() {
+        let horizon = ("horizon", toml::Value::from(40));
+        let load = || {
+            let mut over = toml::Table::new();
+            over.insert(horizon.0.into(), horizon.1.clone());
+            Env::new(TaskConfig::load(spec.name, None, &over).unwrap()).unwrap()
+        };
+        let (mut e, fresh) = (load(), load());
+        for (seed, a) in [(1u64, [1.0, 1.0]), (2, [0.2, -0.5]), (3, [0.9, 0.3])] {
+            e.reset(Some(seed), &StartState::default()).unwrap();
+            loop {
+                if let Err(why) = fresh.check_snapshot(&e.snapshot()) {
+                    panic!("{} seed {seed}: {why}", spec.name);
+                }
+                let r = e.step(a).unwrap();
+                if r.terminated || r.truncated {
+                    fresh.check_snapshot(&e.snapshot()).unwrap();
+                    break;
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn levels_load() {
     for spec in skimmer::env::env_specs() {

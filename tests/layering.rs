@@ -32,6 +32,7 @@ const ORDER: &[&str] = &[
     "env/variation.rs",
     "env/config.rs",
     "env/obs.rs",
+    "env/reach.rs",
     "env/info.rs",
     "env/snapshot.rs",
     "env/environment.rs",

@@ -100,6 +100,7 @@ def _state_with(env: Any, offset: int, fmt: str, value: Any) -> bytes:
 
 # Byte offsets of the state layout (src/env/snapshot.rs): magic 4, fingerprint 8, t 8, u 5x8, h 8,
 # the half-strokes' steps 2x8, mode 1, fast 1, beat 8, phase 1, last break 8, last re-attachment 8, ...
+X_AT = 12 + 8
 T_AT, Y_AT, H_STRETCH_AT, MODE_AT, BEAT_AT, LAST_BREAK_AT = (
     12,
     12 + 8 + 16,
@@ -120,6 +121,10 @@ T_AT, Y_AT, H_STRETCH_AT, MODE_AT, BEAT_AT, LAST_BREAK_AT = (
         (MODE_AT, "<B", 5, "sliding"),  # Sliding(Zero) away from y = 0
         (BEAT_AT, "<Q", 2**64 - 1, "beat"),
         (LAST_BREAK_AT, "<d", float("inf"), "last break"),
+        (X_AT, "<d", 1.7e308, "x = .*can reach"),
+        (X_AT + 8 * 3, "<d", 1e300, "ydot = .*can reach"),
+        (X_AT + 8 * 3, "<d", -1e300, "ydot = .*can reach"),
+        (X_AT + 8 * 4, "<d", 1e308, "work = .*can reach"),
     ],
 )
 def test_impossible_states_are_refused_and_change_nothing(offset: int, fmt: str, value: Any, match: str) -> None:
@@ -133,6 +138,23 @@ def test_impossible_states_are_refused_and_change_nothing(offset: int, fmt: str,
         env.unwrapped.set_state(bad)
     assert env.unwrapped.get_state() == before
     env.step(np.array([0.3, 0.0], np.float32))  # still usable
+
+
+def test_a_delayed_level_refuses_a_last_observation_that_is_no_measurement() -> None:
+    """Issue 23.8: the last observation (the state's last 16 bytes) is what a delayed level hands
+    out next; [99, -99, 55, 0.5] used to be accepted and handed out."""
+    env = gym.make("skimmer/Takeoff-Delayed-v1")
+    env.reset(seed=4)
+    env.step(np.array([0.3, 0.0], np.float32))
+    before = env.unwrapped.get_state()
+    for obs, match in [([99, -99, 55, 0.5], "contact flag"), ([99, -99, 55, 1.0], "not a measurement")]:
+        bad = bytearray(before)
+        struct.pack_into("<4f", bad, len(bad) - 16, *obs)
+        with pytest.raises(ValueError, match=match):
+            env.unwrapped.set_state(bytes(bad))
+        assert env.unwrapped.get_state() == before
+    env.unwrapped.set_state(before)
+    env.step(np.array([0.3, 0.0], np.float32))
 
 
 def test_a_state_restores_only_into_an_env_of_the_same_config() -> None:

@@ -10,6 +10,8 @@ use crate::env::config::TaskConfig;
 use crate::env::config::MAX_P;
 use crate::env::info::{StepInfo, NO_EVENT_YET};
 use crate::env::obs::{observation, OBS_DIM, OBS_LIMIT};
+use crate::env::reach::{normal_max, Reach};
+pub use crate::env::reach::{START_SPEED_LIMIT, START_X_LIMIT_M, START_Y_LIMIT_H};
 use crate::env::snapshot::{EnvSnapshot, Phase};
 use crate::env::task::{BeatSummary, Task};
 use crate::env::variation::{normal, Domain};
@@ -93,12 +95,6 @@ pub fn fingerprint(text: &str) -> u64 {
 
 /// How far from its region (in units of H) a stored height may lie and still count as in it.
 const REGION_SLACK: f64 = 1e-6;
-
-/// Bounds of an explicit start (docs/model.md#env): far outside them the model has nothing to
-/// say, and a large x would lose the distance reward to rounding.
-pub const START_Y_LIMIT_H: f64 = 100.0;
-pub const START_SPEED_LIMIT: f64 = 100.0;
-pub const START_X_LIMIT_M: f64 = 1000.0;
 
 impl<T: Task> Env<T> {
     pub fn new(cfg: TaskConfig<T>) -> Result<Self, ConfigError> {
@@ -496,6 +492,13 @@ impl<T: Task> Env<T> {
             }
             _ => {}
         }
+        let reach = Reach::new(m, &self.cfg.action, &self.cfg.disturbance, t, beat);
+        if let Err(why) = reach.check(&s.sim.u) {
+            return bad(why);
+        }
+        if let Err(why) = self.check_last_observation(m, s) {
+            return bad(why);
+        }
         if let Err(why) = contact::consistent(m, s.sim.mode, &s.sim.u, REGION_SLACK) {
             return bad(why);
         }
@@ -529,6 +532,51 @@ impl<T: Task> Env<T> {
                     ));
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// The last observation of a snapshot. On a delayed level it is what the next step hands
+    /// out, the measurement of the current state, so it must be one: that state's contact flag,
+    /// the velocities 0 when they are hidden, and each value exactly the true one without noise
+    /// (within the largest draw of it with noise). Elsewhere it is the episode's first
+    /// measurement, of which only the flag and the hidden velocities are known.
+    fn check_last_observation(&self, m: &Model, s: &EnvSnapshot) -> Result<(), String> {
+        let (o, sensing) = (s.prev_obs, &self.cfg.sensing);
+        let shown = |o: [f32; OBS_DIM]| format!("{o:?}");
+        if o[3] != 0.0 && o[3] != 1.0 {
+            return Err(format!(
+                "the last observation {} has a contact flag other than 0 or 1",
+                shown(o)
+            ));
+        }
+        if sensing.partial && (o[1] != 0.0 || o[2] != 0.0) {
+            return Err(format!(
+                "the last observation {} shows velocities the level hides",
+                shown(o)
+            ));
+        }
+        if sensing.obs_delay == 0 || s.phase == Phase::NeedsReset {
+            return Ok(());
+        }
+        let truth = observation(m, &s.sim);
+        let tol = if sensing.obs_noise > 0.0 {
+            // The noise's largest draw, plus the float32 rounding of a value within ±OBS_LIMIT.
+            sensing.obs_noise * normal_max() * (1.0 + 1e-9) + 1e-4
+        } else {
+            0.0
+        };
+        let off = (0..OBS_DIM).any(|i| {
+            let hidden = sensing.partial && (i == 1 || i == 2);
+            let gap = (f64::from(o[i]) - f64::from(truth[i])).abs();
+            !hidden && if i == 3 { gap != 0.0 } else { gap > tol }
+        });
+        if off {
+            return Err(format!(
+                "the last observation {} is not a measurement of the state (true: {})",
+                shown(o),
+                shown(truth)
+            ));
         }
         Ok(())
     }

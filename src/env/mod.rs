@@ -11,6 +11,7 @@ pub mod config;
 pub mod environment;
 pub mod info;
 pub mod obs;
+pub mod reach;
 pub mod snapshot;
 pub mod task;
 pub mod variation;

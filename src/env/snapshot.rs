@@ -41,6 +41,31 @@ pub struct EnvSnapshot {
     pub last_reattach: Option<f64>,
 }
 
+/// Byte offsets of the fields, for tools that edit one of them (the fuzz targets, tests).
+pub mod at {
+    pub const FINGERPRINT: usize = 4;
+    pub const T: usize = 12;
+    /// The 5 state components, 8 bytes each.
+    pub const U: usize = 20;
+    pub const H: usize = 60;
+    /// The two half-strokes' remembered first steps.
+    pub const H_STRETCH: usize = 68;
+    pub const MODE: usize = 84;
+    pub const FAST: usize = 85;
+    pub const BEAT: usize = 86;
+    pub const PHASE: usize = 94;
+    pub const LAST_BREAK: usize = 95;
+    pub const LAST_REATTACH: usize = 103;
+    pub const RNG_SEED: usize = 111;
+    pub const RNG_STREAM: usize = 143;
+    pub const RNG_WORD_POS: usize = 151;
+    /// The 3 domain factors.
+    pub const FACTORS: usize = 167;
+    pub const PREV_Q: usize = 191;
+    /// The 4 float32 values of the last observation.
+    pub const PREV_OBS: usize = 199;
+}
+
 const MAGIC: &[u8; 4] = b"SKS3";
 /// Encoded length in bytes.
 pub const LEN: usize = 4 + 8 + 9 * 8 + 2 + 8 + 1 + 2 * 8 + 32 + 8 + 16 + 4 * 8 + 4 * 4;
