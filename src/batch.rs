@@ -10,7 +10,7 @@ use crate::env::obs::OBS_DIM;
 use crate::env::snapshot::{EnvSnapshot, Phase};
 use crate::env::task::Task;
 use crate::error::{ConfigError, SimError};
-use crate::pool::{available_threads, Pool, MAX_THREADS};
+use crate::pool::{available_threads, Never, Pool, Stop, MAX_THREADS};
 use std::sync::Mutex;
 
 /// What happens to an env whose episode ended.
@@ -254,6 +254,12 @@ impl<T: Task> BatchEnv<T> {
     /// inf) and, with autoreset disabled, ended or unreset envs are refused before any env
     /// moves.
     pub fn step(&mut self, actions: &[f64]) -> Result<(), SimError> {
+        self.step_until(actions, &Never)
+    }
+
+    /// [`BatchEnv::step`], stopping with [`SimError::Interrupted`] when `stop` says so (asked
+    /// before each env's step and at the integrator's polls inside it); no env changes then.
+    pub fn step_until(&mut self, actions: &[f64], stop: &dyn Stop) -> Result<(), SimError> {
         let n = self.envs.len();
         if actions.len() != 2 * n {
             return Err(SimError::Action(format!(
@@ -287,7 +293,10 @@ impl<T: Task> BatchEnv<T> {
         }
         let mode = self.autoreset;
         self.transact(|i, env, rec| {
-            *rec = step_one(env, [actions[2 * i], actions[2 * i + 1]], mode)?;
+            if stop.stop() {
+                return Err(SimError::Interrupted);
+            }
+            *rec = step_one(env, [actions[2 * i], actions[2 * i + 1]], mode, stop)?;
             Ok(())
         })
     }
@@ -297,6 +306,7 @@ fn step_one<T: Task>(
     env: &mut Env<T>,
     action: [f64; 2],
     mode: AutoReset,
+    stop: &dyn Stop,
 ) -> Result<Record, SimError> {
     if env.phase() == Phase::Ended && mode == AutoReset::NextStep {
         let obs = env.reset(None, &StartState::default())?;
@@ -307,7 +317,7 @@ fn step_one<T: Task>(
             ..Default::default()
         });
     }
-    let r = env.step(action)?;
+    let r = env.step_until(action, stop)?;
     let mut rec = Record {
         obs: r.obs,
         reward: r.reward,

@@ -367,6 +367,29 @@ impl<'a, T> SharedSlice<'a, T> {
     }
 }
 
+/// What a long computation asks now and then (between wingbeats, between the envs of a batch,
+/// and every [`crate::integrate::POLL_STEPS`] integrator steps inside one wingbeat): whether
+/// to stop, because the caller was interrupted (Ctrl-C). Shared by the threads of a batch.
+pub trait Stop: Sync {
+    fn stop(&self) -> bool;
+}
+
+/// Never stops (the plain, uninterruptible calls).
+pub struct Never;
+
+impl Stop for Never {
+    #[inline]
+    fn stop(&self) -> bool {
+        false
+    }
+}
+
+impl Stop for Cancel {
+    fn stop(&self) -> bool {
+        self.is_cancelled()
+    }
+}
+
 /// A flag a long computation polls once per wingbeat, so a caller (e.g. on Ctrl-C) can stop it.
 #[derive(Debug, Default)]
 pub struct Cancel(AtomicBool);

@@ -463,3 +463,82 @@ fn config_files_are_read_to_a_bound() {
     assert!(TaskConfig::load("takeoff", Some(&ok), &toml::Table::new()).is_ok());
     std::fs::remove_file(&ok).unwrap();
 }
+
+/// A [`skimmer::pool::Stop`] that says stop from its `after`-th question on, counting them.
+struct StopAfter {
+    after: usize,
+    asked: std::sync::atomic::AtomicUsize,
+}
+
+impl StopAfter {
+    fn new(after: usize) -> Self {
+        StopAfter {
+            after,
+            asked: 0.into(),
+        }
+    }
+    fn asked(&self) -> usize {
+        self.asked.load(std::sync::atomic::Ordering::SeqCst)
+    }
+}
+
+impl skimmer::pool::Stop for StopAfter {
+    fn stop(&self) -> bool {
+        self.asked.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 >= self.after
+    }
+}
+
+/// Issue 23.5: a long step (1 Hz wingbeats at rtol 1e-14: tens of thousands of integrator
+/// steps) is asked whether to stop every POLL_STEPS steps; a stop leaves the env as it was, its
+/// random stream and rate-limit memory included, so the step can be retried.
+#[test]
+fn a_long_step_stops_when_asked_and_changes_nothing() {
+    let slow = [
+        ("frequency", toml::Value::from(1.0)),
+        ("rtol", 1e-14.into()),
+        ("q_noise", 0.2.into()),
+        ("q_rate_max", 0.5.into()),
+    ];
+    let mut e = Env::new(cfg("takeoff", &slow)).unwrap();
+    e.reset(Some(5), &StartState::default()).unwrap();
+    e.step([0.2, 0.0]).unwrap();
+    let before = e.snapshot();
+    let mut twin = e.clone();
+    let stop = StopAfter::new(3);
+    let err = e.step_until([1.0, 0.5], &stop).unwrap_err();
+    assert_eq!(err, SimError::Interrupted);
+    assert_eq!(stop.asked(), 3);
+    assert_eq!(e.snapshot(), before);
+    // Retried, the step is the one an uninterrupted env takes.
+    let again = e.step([1.0, 0.5]).unwrap();
+    let plain = twin.step([1.0, 0.5]).unwrap();
+    assert_eq!(format!("{again:?}"), format!("{plain:?}"));
+    assert!(again.info.stats.steps > 3 * skimmer::integrate::POLL_STEPS);
+    // An ordinary wingbeat takes far fewer steps than a poll needs: it is never asked.
+    let mut fast = running_env("takeoff");
+    let never = StopAfter::new(1);
+    fast.step_until([1.0, 0.5], &never).unwrap();
+    assert_eq!(never.asked(), 0);
+}
+
+/// A batch is asked before each env's step; a stop anywhere leaves every env as it was.
+#[test]
+fn a_batch_step_stops_when_asked_and_changes_no_env() {
+    for threads in [1, 2] {
+        let mut b =
+            BatchEnv::new(cfg("takeoff", &[]), 16, Some(threads), AutoReset::NextStep).unwrap();
+        b.reset(Some(1), None).unwrap();
+        b.step(&[0.5; 32]).unwrap();
+        let snaps = |b: &BatchEnv<skimmer::AnyTask>| -> Vec<EnvSnapshot> {
+            b.envs().iter().map(|e| e.snapshot()).collect()
+        };
+        let before = snaps(&b);
+        let records = format!("{:?}", b.records());
+        let stop = StopAfter::new(9);
+        assert_eq!(b.step_until(&[1.0; 32], &stop), Err(SimError::Interrupted));
+        assert!(stop.asked() >= 9);
+        assert_eq!(snaps(&b), before);
+        assert_eq!(format!("{:?}", b.records()), records);
+        b.step_until(&[1.0; 32], &skimmer::pool::Never).unwrap();
+    }
+}

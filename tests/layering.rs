@@ -41,6 +41,7 @@ const ORDER: &[&str] = &[
     "lib.rs",
     // the binding: errors → conversions → env → batch → science → module
     "python/errors.rs",
+    "python/interrupt.rs",
     "python/convert.rs",
     "python/env.rs",
     "python/batch.rs",

@@ -404,3 +404,82 @@ def test_a_start_range_the_domain_pushes_above_h_is_refused_at_make() -> None:
     top = _top_of_start_y(TAKEOFF, meniscus="symmetric")
     with pytest.raises(ValueError, match=r"start_y.*\[domain\].*sigma x 1\.2.*mass x 0\.8"):
         gym.make("skimmer/Takeoff-Random-v1", meniscus="symmetric", start_y=[0.999 * top, top])
+
+
+_CTRL_C_BATCH_CHILD = """
+import faulthandler, os, signal, threading
+signal.signal(signal.SIGINT, signal.default_int_handler)
+import numpy as np
+import skimmer
+# 1 Hz wingbeats at rtol 1e-14: each env's step takes tens of thousands of integrator steps, the
+# batch's step seconds on two threads
+vec = skimmer.make_vec("skimmer/Takeoff-Noisy-v1", 512, frequency=1.0, rtol=1e-14, threads=2)
+vec.reset(seed=0)
+before = vec.get_state()
+faulthandler.dump_traceback_later(120, exit=True)
+threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
+try:
+    vec.step(np.ones((512, 2), np.float32))
+except KeyboardInterrupt:
+    pass
+else:
+    raise SystemExit("the step ended before Ctrl-C came")
+faulthandler.cancel_dump_traceback_later()
+# All or nothing: had the step run to its end before the interrupt was raised, every env would
+# have moved.
+print(vec.get_state() == before)
+"""
+
+
+def test_ctrl_c_stops_a_long_batch_step_and_changes_no_env() -> None:
+    """Issue 23.5: a batch step ran to its end whatever Ctrl-C said (a slow config's step takes
+    seconds); it now runs Python's signal handlers between envs and inside long wingbeats, and
+    an interrupted step changes no env."""
+    r = subprocess.run([sys.executable, "-c", _CTRL_C_BATCH_CHILD], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["True"], r.stdout + r.stderr
+
+
+_EXIT_CHILD = """
+import sys, threading, time
+import numpy as np
+import gymnasium as gym
+import skimmer
+
+def loop(kind):
+    if kind == "simulate":
+        while True:
+            skimmer.simulate(1.5, 1.0, 10**6)
+    if kind == "simulate_batch":
+        while True:
+            skimmer.simulate_batch(np.full(64, 1.5), 1.0, 10**4, threads=2)
+    if kind == "lyapunov":
+        while True:
+            skimmer.lyapunov(np.full(16, 1.5), transient=10**4, beats=10**4)
+    if kind == "env":
+        env = gym.make("skimmer/Skim-v1")
+        env.reset(seed=0)
+        while True:
+            _, _, term, trunc, _ = env.step(np.ones(2, np.float32))
+            if term or trunc:
+                env.reset()
+    if kind == "batch":
+        vec = skimmer.make_vec("skimmer/Skim-v1", 64, threads=2)
+        vec.reset(seed=0)
+        while True:
+            vec.step(np.ones((64, 2), np.float32))
+
+threading.Thread(target=loop, args=(sys.argv[1],), daemon=True).start()
+time.sleep(0.3)
+print("exiting")
+"""
+
+
+@pytest.mark.parametrize("kind", ["simulate", "simulate_batch", "lyapunov", "env", "batch"])
+def test_exit_with_a_daemon_thread_inside_a_call_is_clean(kind: str) -> None:
+    """Issue 23.2: the interpreter ends a daemon thread that re-takes the GIL during finalization
+    with a forced unwind, which aborted the process (SIGABRT, "FATAL: exception not rethrown")
+    when it ran through a skimmer call's frames. An atexit hook now makes such threads park."""
+    r = subprocess.run([sys.executable, "-c", _EXIT_CHILD, kind], capture_output=True, text=True, timeout=120)
+    assert (r.returncode, r.stdout.split()) == (0, ["exiting"]), r.stderr
+    assert "FATAL" not in r.stderr, r.stderr

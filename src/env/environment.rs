@@ -20,6 +20,7 @@ use crate::integrate::{advance, Observer, SimState};
 use crate::model::contact::{self, Mode, Transition};
 use crate::model::forces::Model;
 use crate::model::state::{Wing, WORK, X, XDOT, Y, YDOT};
+use crate::pool::{Never, Stop};
 
 /// An explicit start state for `reset` (SI units); unset fields are drawn as usual.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -40,16 +41,33 @@ pub struct StepResult {
     pub info: StepInfo,
 }
 
-/// Counts breaks and re-attachments during one wingbeat (no allocation).
-#[derive(Default)]
-struct BeatEvents {
+/// Counts breaks and re-attachments during one wingbeat (no allocation), and passes the
+/// integrator's polls on to the caller's [`Stop`].
+struct BeatEvents<'a> {
     breaks: u32,
     reattaches: u32,
     last_break: Option<f64>,
     last_reattach: Option<f64>,
+    stop: &'a dyn Stop,
 }
 
-impl Observer for BeatEvents {
+impl<'a> BeatEvents<'a> {
+    fn new(stop: &'a dyn Stop) -> Self {
+        BeatEvents {
+            breaks: 0,
+            reattaches: 0,
+            last_break: None,
+            last_reattach: None,
+            stop,
+        }
+    }
+}
+
+impl Observer for BeatEvents<'_> {
+    fn interrupted(&mut self) -> bool {
+        self.stop.stop()
+    }
+
     fn on_transition(&mut self, t: f64, what: Transition) {
         match what {
             Transition::Break => {
@@ -293,6 +311,28 @@ impl<T: Task> Env<T> {
     /// Advances one wingbeat. Bad actions and calls outside an episode are errors that leave the
     /// env unchanged.
     pub fn step(&mut self, action: [f64; 2]) -> Result<StepResult, SimError> {
+        self.step_until(action, &Never)
+    }
+
+    /// [`Env::step`], stopping with [`SimError::Interrupted`] when `stop` says so at one of the
+    /// integrator's polls; the env is then as it was before the call (its random stream and
+    /// rate-limit memory included), so the step can be retried.
+    pub fn step_until(
+        &mut self,
+        action: [f64; 2],
+        stop: &dyn Stop,
+    ) -> Result<StepResult, SimError> {
+        // The draws of the actuation noise and the ripples come before the integration.
+        let (rng, prev_q) = (self.rng.clone(), self.prev_q);
+        let r = self.step_inner(action, stop);
+        if r.is_err() {
+            self.rng = rng;
+            self.prev_q = prev_q;
+        }
+        r
+    }
+
+    fn step_inner(&mut self, action: [f64; 2], stop: &dyn Stop) -> Result<StepResult, SimError> {
         match self.phase {
             Phase::NeedsReset => {
                 return Err(SimError::State("step() called before reset()".into()))
@@ -322,7 +362,7 @@ impl<T: Task> Env<T> {
         };
         let t_end = (self.beat + 1) as f64 * period;
         let before = self.sim;
-        let mut ev = BeatEvents::default();
+        let mut ev = BeatEvents::new(stop);
         let mut sim = self.sim;
         if let Some(k) = kick {
             // A ripple changes ẏ at the wingbeat's start; the mode is classified anew (a claw
@@ -358,7 +398,7 @@ impl<T: Task> Env<T> {
             // Keep the last good state and forget what the discarded run saw; truncate.
             sim = before;
             sim.u[WORK] = 0.0;
-            ev = BeatEvents::default();
+            ev = BeatEvents::new(stop);
         }
         self.sim = sim;
         if let Some(t) = ev.last_break {

@@ -150,7 +150,17 @@ pub trait Observer {
     /// An accepted step (with its dense output) integrated in `mode`, taken up to `t1` (the
     /// step's end, or an event inside it where the state was read off the dense output).
     fn on_step(&mut self, _step: &Step, _t1: f64, _mode: Mode) {}
+    /// Asked every [`POLL_STEPS`] attempted steps: `true` stops [`advance`] with
+    /// [`SimError::Interrupted`], leaving its state argument as it was.
+    fn interrupted(&mut self) -> bool {
+        false
+    }
 }
+
+/// How many attempted steps [`advance`] takes between two [`Observer::interrupted`] polls: a
+/// wingbeat takes a few dozen, so only a step that runs far past its usual cost (an extreme
+/// tolerance or step budget) is ever polled, and a poll costs nothing on the usual ones.
+pub const POLL_STEPS: u64 = 1024;
 
 /// An observer that ignores everything.
 pub struct Quiet;
@@ -335,11 +345,15 @@ pub fn advance<O: Observer>(
         let mut last_reject: Option<(f64, f64, f64)> = None;
 
         while st.t < t_b {
-            if stats.steps + stats.rejected >= opts.max_steps_per_beat {
+            let tried = stats.steps + stats.rejected;
+            if tried >= opts.max_steps_per_beat {
                 return Err(SimError::Budget {
                     t: st.t,
                     what: "too many steps in one wingbeat",
                 });
+            }
+            if tried % POLL_STEPS == POLL_STEPS - 1 && obs.interrupted() {
+                return Err(SimError::Interrupted);
             }
             let mut t_stop = t_b;
             if matches!(st.mode, Mode::Sliding(_)) {

@@ -16,6 +16,7 @@ use super::convert::{
 };
 use super::env::{load_config, PyActionMap};
 use super::errors::{borrow, borrow_mut, config_err, guard, sim_err};
+use super::interrupt::{detach, SignalStop};
 use crate::batch::{AutoReset, BatchEnv, Record};
 use crate::env::{AnyTask, EnvSnapshot, StartState};
 use crate::TaskConfig;
@@ -166,10 +167,7 @@ impl PyBatchEnv {
                 .collect()
         });
         let inner = &mut this.inner;
-        guard(|| {
-            py.detach(|| inner.reset(seed, starts.as_deref()))
-                .map_err(sim_err)
-        })?;
+        guard(|| detach(py, || inner.reset(seed, starts.as_deref())).map_err(sim_err))?;
         let recs = this.inner.records();
         Ok((
             obs_matrix(py, recs.iter().map(|r| r.obs))?,
@@ -202,7 +200,8 @@ impl PyBatchEnv {
             _ => this.actions.extend(arr.as_array().iter().copied()),
         }
         let (inner, flat) = (&mut this.inner, &this.actions);
-        guard(|| py.detach(|| inner.step(flat)).map_err(sim_err))?;
+        let stop = SignalStop::new();
+        guard(|| detach(py, || inner.step_until(flat, &stop)).map_err(|e| stop.error(e)))?;
         let recs = this.inner.records();
         let same_step = this.inner.autoreset() == AutoReset::SameStep;
         let final_obs = if same_step {

@@ -12,6 +12,7 @@ use super::convert::{
     config_dict, dict_to_table, info_dict, model_constants, obs_array, read_action, state_dict,
 };
 use super::errors::{borrow, borrow_mut, config_err, guard, sim_err};
+use super::interrupt::{detach, SignalStop};
 use crate::env::{AnyTask, Env, EnvSnapshot, StartState};
 use crate::{ActionLimits, TaskConfig};
 
@@ -86,7 +87,8 @@ impl PyEnv {
         let a = read_action(action)?;
         let mut this = borrow_mut(slf)?;
         let inner = &mut this.inner;
-        let r = guard(|| py.detach(|| inner.step(a)).map_err(sim_err))?;
+        let stop = SignalStop::new();
+        let r = guard(|| detach(py, || inner.step_until(a, &stop)).map_err(|e| stop.error(e)))?;
         Ok((
             obs_array(py, &r.obs),
             r.reward,

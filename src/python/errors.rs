@@ -1,18 +1,15 @@
 //! The one mapping of core errors (and panics) to Python exceptions.
 
 use std::panic::AssertUnwindSafe;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
 use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::PyClass;
 
 use crate::error::{ConfigError, SimError};
-use crate::pool::Cancel;
 
 /// The message of a panic payload.
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())
@@ -20,52 +17,10 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-fn internal(msg: String) -> PyErr {
+pub(crate) fn internal(msg: String) -> PyErr {
     PyRuntimeError::new_err(format!(
         "internal error in skimmer's Rust core (please report): {msg}"
     ))
-}
-
-/// Runs `work` on a helper thread with the GIL released while this (the calling) thread
-/// checks for signals every 50 ms: on Ctrl-C it cancels the work (which stops at its next
-/// wingbeat) and raises the signal's exception (KeyboardInterrupt) at once. For the long
-/// science calls; a panic in `work` becomes a `RuntimeError`.
-pub(crate) fn interruptible<T: Send>(
-    py: Python<'_>,
-    work: impl FnOnce(&Cancel) -> Result<T, SimError> + Send,
-) -> PyResult<T> {
-    let cancel = Cancel::new();
-    let done = AtomicBool::new(false);
-    let caller = std::thread::current();
-    std::thread::scope(|s| {
-        let handle = s.spawn(|| {
-            let r = std::panic::catch_unwind(AssertUnwindSafe(|| work(&cancel)));
-            done.store(true, Ordering::Release);
-            caller.unpark();
-            r
-        });
-        loop {
-            let finished = py.detach(|| {
-                if !done.load(Ordering::Acquire) {
-                    std::thread::park_timeout(Duration::from_millis(50));
-                }
-                done.load(Ordering::Acquire)
-            });
-            if finished {
-                break;
-            }
-            if let Err(e) = py.check_signals() {
-                cancel.cancel();
-                let _ = py.detach(|| handle.join());
-                return Err(e);
-            }
-        }
-        match handle.join() {
-            Ok(Ok(Ok(v))) => Ok(v),
-            Ok(Ok(Err(e))) => Err(sim_err(e)),
-            Ok(Err(payload)) | Err(payload) => Err(internal(panic_message(payload.as_ref()))),
-        }
-    })
 }
 
 /// Runs `f`, turning a Rust panic into a Python `RuntimeError` (pyo3 would raise

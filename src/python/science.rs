@@ -10,7 +10,8 @@ use pyo3::types::{PyDict, PyList};
 
 use super::batch::optional_column;
 use super::convert::{dict_to_table, model_constants, to_python};
-use super::errors::{config_err, interruptible, sim_err};
+use super::errors::{config_err, sim_err};
+use super::interrupt::interruptible;
 use crate::env::{env_specs, task_info, LEVELS};
 use crate::model::forces::{air_drag, capillary_wave_drag, water_drag};
 use crate::sim::{
