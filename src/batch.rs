@@ -81,6 +81,9 @@ pub struct BatchEnv<T: Task> {
     staged_records: Vec<Record>,
     pool: Pool,
     autoreset: AutoReset,
+    /// Successful steps since the batch was built: a caller whose own bookkeeping may have been
+    /// cut short (Ctrl-C raised as a step returns) tells from it whether the step happened.
+    steps: u64,
 }
 
 /// A vector of `n` copies of `v`, or an error (not an abort) when memory runs out.
@@ -132,6 +135,7 @@ impl<T: Task> BatchEnv<T> {
             staged_records: filled("the records", n, Record::default())?,
             pool,
             autoreset,
+            steps: 0,
         })
     }
 
@@ -151,6 +155,11 @@ impl<T: Task> BatchEnv<T> {
         &self.envs
     }
     /// The records of the last `step` / `reset`.
+    /// Successful [`BatchEnv::step`]s since the batch was built.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
     pub fn records(&self) -> &[Record] {
         &self.records
     }
@@ -168,6 +177,15 @@ impl<T: Task> BatchEnv<T> {
         for (i, (env, s)) in self.envs.iter().zip(snaps).enumerate() {
             env.check_snapshot(s)
                 .map_err(|e| SimError::Input(format!("state {i}: {e}")))?;
+            // A same-step batch resets an env in the step that ends its episode, so it never
+            // holds an ended one (and could not step it).
+            if self.autoreset == AutoReset::SameStep && s.phase == Phase::Ended {
+                return Err(SimError::Input(format!(
+                    "state {i}: its episode has ended (a state taken between an episode's end and \
+                     its autoreset); this batch resets envs in the step that ends them, so it \
+                     cannot continue it: restore a state of a running or fresh env, or reset"
+                )));
+            }
         }
         for (env, s) in self.envs.iter_mut().zip(snaps) {
             env.restore(s)?;
@@ -298,7 +316,9 @@ impl<T: Task> BatchEnv<T> {
             }
             *rec = step_one(env, [actions[2 * i], actions[2 * i + 1]], mode, stop)?;
             Ok(())
-        })
+        })?;
+        self.steps += 1;
+        Ok(())
     }
 }
 

@@ -15,7 +15,7 @@ import threading
 import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 import gymnasium as gym
 import numpy as np
@@ -483,3 +483,85 @@ def test_exit_with_a_daemon_thread_inside_a_call_is_clean(kind: str) -> None:
     r = subprocess.run([sys.executable, "-c", _EXIT_CHILD, kind], capture_output=True, text=True, timeout=120)
     assert (r.returncode, r.stdout.split()) == (0, ["exiting"]), r.stderr
     assert "FATAL" not in r.stderr, r.stderr
+
+
+def test_the_sb3_vecenv_refuses_a_transposed_action_array() -> None:
+    """Issue 23.9: ``step_async`` reshaped any array of 2N values, so a ``(2, N)`` array paired
+    env i with the wrong values; one row per env is required, as in the gymnasium vector env."""
+    vec = skimmer.make_vec(TAKEOFF, 3, seed=0, backend="sb3")
+    vec.reset()
+    rows = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.5]], np.float32)
+    for bad in (rows.T, rows.ravel(), rows.reshape(2, 3), rows[None]):
+        with pytest.raises(ValueError, match=r"shape \(3, 2\)"):
+            vec.step_async(bad)
+    vec.step_async(rows[:, None, :])  # (3, 1, 2): still one row per env
+    vec.step_wait()
+    vec.step_async(rows)
+    vec.step_wait()
+
+
+def test_the_sb3_vecenv_refuses_states_whose_episodes_have_ended() -> None:
+    """Issue 23.9: a gymnasium vector env's state between an episode's end and its autoreset was
+    accepted, after which every ``step_wait`` raised until a full reset. It is refused naming the
+    env, and the VecEnv is as it was."""
+    vec = skimmer.make_vec(TAKEOFF, 2, seed=0, horizon=3)
+    vec.reset(seed=0)
+    for _ in range(3):
+        vec.step(np.zeros((2, 2), np.float32))
+    ended = vec.get_state()  # both episodes truncated, autoreset pending
+    sb3 = skimmer.make_vec(TAKEOFF, 2, seed=0, horizon=3, backend="sb3")
+    sb3.reset()
+    before = sb3.get_state()
+    with pytest.raises(ValueError, match="state 0: its episode has ended"):
+        sb3.set_state(ended)
+    assert sb3.get_state() == before
+    sb3.step_async(np.zeros((2, 2), np.float32))
+    sb3.step_wait()
+
+
+class _InterruptedAsItReturns:
+    """A batch whose ``step`` at call ``k`` steps, then raises KeyboardInterrupt, as Ctrl-C does
+    when it arrives as the step returns (the core has stepped; the return value is lost)."""
+
+    def __init__(self, batch: Any, k: int) -> None:
+        self._batch, self._k, self._calls = batch, k, 0
+
+    def step(self, actions: Any) -> Any:
+        self._calls += 1
+        out = self._batch.step(actions)
+        if self._calls == self._k:
+            raise KeyboardInterrupt
+        return out
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._batch, name)
+
+
+def test_a_ctrl_c_as_an_sb3_step_returns_keeps_the_episode_statistics_right() -> None:
+    """Issue 23.9: after Ctrl-C during a step, the episode's length and return skipped that step.
+    The step is counted when the core took it: the episodes' statistics are those of a VecEnv
+    that was never interrupted."""
+
+    def episodes(interrupt_at: Optional[int]) -> list[tuple[int, float, int]]:
+        vec = skimmer.make_vec(TAKEOFF, 2, seed=7, horizon=6, backend="sb3")
+        if interrupt_at is not None:
+            vec._batch = _InterruptedAsItReturns(vec._batch, interrupt_at)
+        vec.reset()
+        out = []
+        for t in range(20):
+            vec.step_async(np.full((2, 2), 0.3, np.float32))
+            try:
+                _, _, done, infos = vec.step_wait()
+            except KeyboardInterrupt:
+                assert t + 1 == interrupt_at
+                continue
+            out += [(i, infos[i]["episode"]["r"], infos[i]["episode"]["l"]) for i in range(2) if done[i]]
+        return out
+
+    plain = episodes(None)
+    assert len(plain) >= 4
+    for k in (1, 4, 6):
+        got = episodes(k)
+        # the episode that ended at the interrupted step was not reported; the others are exact
+        lost = {(i, r, n) for (i, r, n) in plain} - set(got)
+        assert set(got) <= set(plain) and len(lost) <= 2, (k, got, plain)

@@ -27,6 +27,7 @@ __all__ = [
     "tasks",
     "builtin_config",
     "_debug_panic",
+    "_at_exit",
     "state_with_stream",
     "drag_forces",
     "__version__",
@@ -163,6 +164,10 @@ def drag_forces(xdot: NDArray[np.float64], params: Optional[_Overrides] = None) 
 def _debug_panic(msg: str) -> None:
     """Panics inside the Rust guard on purpose: raises ``RuntimeError`` (tests only)."""
 
+def _at_exit() -> None:
+    """The ``atexit`` hook registered at import: no thread re-takes the GIL from a skimmer call
+    after it (a daemon thread inside a call at exit parks instead of aborting the process)."""
+
 def state_with_stream(state: bytes, stream: int) -> bytes:
     """``state`` (bytes of ``get_state``) on the random stream ``stream``: the seed and position
     kept, an independent future of the noise. Raises ``ValueError`` on bytes that are not a state."""
@@ -213,6 +218,23 @@ class BatchEnv:
     ]:
         """Steps with ``actions`` of shape ``(n_envs, 2)``: (obs, rewards, terminated, truncated,
         infos, reset mask, final obs, final infos); the last two only with ``autoreset="same_step"``."""
+    def last_step(
+        self,
+    ) -> tuple[
+        NDArray[np.float32],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, NDArray[Any]],
+        NDArray[np.bool_],
+        Optional[NDArray[np.float32]],
+        Optional[dict[str, NDArray[Any]]],
+    ]:
+        """What the last successful ``step`` returned, rebuilt from the batch's records."""
+    @property
+    def steps(self) -> int:
+        """Successful steps since the batch was built (a caller interrupted as a step returned
+        tells from it whether the step happened)."""
     def state(self, i: int) -> dict[str, Any]:
         """SI state of env ``i``."""
     def get_state(self) -> list[bytes]:

@@ -122,14 +122,43 @@ class SkimmerVecEnv(VecEnv):
 
     def step_async(self, actions: np.ndarray) -> None:
         refuse_masked("actions", actions)
-        self._actions = as_actions(np.asarray(actions).reshape(self.num_envs, -1), self.num_envs)
+        a = np.asarray(actions)
+        n = self.num_envs
+        # One row per env, as SB3's policies give them: a (2, n) array has 2n values too, and
+        # reshaped it would pair env i with the wrong values.
+        if a.ndim == 0 or a.shape[0] != n or a[0].size != 2:
+            raise ValueError(f"actions must have shape ({n}, 2) (one row per env), got {a.shape}")
+        self._actions = as_actions(a.reshape(n, 2), n)
 
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async()")
-        obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(self._actions)
-        assert final_obs is not None and final_info is not None  # same-step batch
+        done_before = self._batch.steps
+        try:
+            out = self._batch.step(self._actions)
+        except KeyboardInterrupt:
+            # Ctrl-C stops a step in the core with no env moved; but one that comes as the step
+            # returns is raised here after the batch stepped: count that step all the same.
+            if self._batch.steps != done_before:
+                self._actions = None
+                self._account(*self._batch.last_step())
+            raise
         self._actions = None
+        return self._account(*out)
+
+    def _account(
+        self,
+        obs: NDArray[np.float32],
+        rew: NDArray[np.float64],
+        term: NDArray[np.bool_],
+        trunc: NDArray[np.bool_],
+        info: dict[str, Any],
+        _reset: NDArray[np.bool_],
+        final_obs: Optional[NDArray[np.float32]],
+        final_info: Optional[dict[str, Any]],
+    ) -> VecEnvStepReturn:
+        """The episode statistics and SB3's infos of one batch step."""
+        assert final_obs is not None and final_info is not None  # same-step batch
         self._ep_ret += rew
         self._ep_len += 1
         done = term | trunc

@@ -202,28 +202,19 @@ impl PyBatchEnv {
         let (inner, flat) = (&mut this.inner, &this.actions);
         let stop = SignalStop::new();
         guard(|| detach(py, || inner.step_until(flat, &stop)).map_err(|e| stop.error(e)))?;
-        let recs = this.inner.records();
-        let same_step = this.inner.autoreset() == AutoReset::SameStep;
-        let final_obs = if same_step {
-            Some(obs_matrix(py, recs.iter().map(|r| r.final_obs))?)
-        } else {
-            None
-        };
-        let final_info = if same_step {
-            Some(info_columns(py, recs, |r: &Record| &r.final_info)?)
-        } else {
-            None
-        };
-        Ok((
-            obs_matrix(py, recs.iter().map(|r| r.obs))?,
-            column(py, recs, |r| r.reward),
-            column(py, recs, |r| r.terminated),
-            column(py, recs, |r| r.truncated),
-            infos(py, recs)?,
-            column(py, recs, |r| r.reset),
-            final_obs,
-            final_info,
-        ))
+        step_tuple(py, &this.inner)
+    }
+
+    /// What the last successful `step` returned, rebuilt from the batch's records (for a caller
+    /// whose step was interrupted as it returned: see `steps`).
+    fn last_step<'py>(slf: &Bound<'py, Self>) -> PyResult<BatchStep<'py>> {
+        step_tuple(slf.py(), &borrow(slf)?.inner)
+    }
+
+    /// Successful steps since the batch was built.
+    #[getter]
+    fn steps(slf: &Bound<'_, Self>) -> PyResult<u64> {
+        Ok(borrow(slf)?.inner.steps())
     }
 
     /// Every env's exact state (bytes each; see `Env.get_state`).
@@ -309,4 +300,30 @@ impl PyBatchEnv {
             limits: borrow(slf)?.inner.envs()[0].config().action.clone(),
         })
     }
+}
+
+/// The tuple a batch step returns, from the batch's current records.
+fn step_tuple<'py>(py: Python<'py>, batch: &BatchEnv<AnyTask>) -> PyResult<BatchStep<'py>> {
+    let recs = batch.records();
+    let same_step = batch.autoreset() == AutoReset::SameStep;
+    let final_obs = if same_step {
+        Some(obs_matrix(py, recs.iter().map(|r| r.final_obs))?)
+    } else {
+        None
+    };
+    let final_info = if same_step {
+        Some(info_columns(py, recs, |r: &Record| &r.final_info)?)
+    } else {
+        None
+    };
+    Ok((
+        obs_matrix(py, recs.iter().map(|r| r.obs))?,
+        column(py, recs, |r| r.reward),
+        column(py, recs, |r| r.terminated),
+        column(py, recs, |r| r.truncated),
+        infos(py, recs)?,
+        column(py, recs, |r| r.reset),
+        final_obs,
+        final_info,
+    ))
 }
