@@ -86,6 +86,12 @@ pub struct BatchEnv<T: Task> {
     steps: u64,
 }
 
+/// The memory one env costs a batch: the env and its record, each twice (the second buffers
+/// that make a step all or nothing). Heap memory: none (no field of an env allocates).
+pub fn bytes_per_env<T: Task>() -> usize {
+    2 * (std::mem::size_of::<Env<T>>() + std::mem::size_of::<Record>())
+}
+
 /// A vector of `n` copies of `v`, or an error (not an abort) when memory runs out.
 fn filled<V: Clone>(what: &str, n: usize, v: V) -> Result<Vec<V>, ConfigError> {
     let mut out = Vec::new();

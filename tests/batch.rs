@@ -484,3 +484,18 @@ fn failed_reset_keeps_the_records() {
     let after: Vec<String> = b.records().iter().map(fp).collect();
     assert_eq!(before, after);
 }
+
+/// What one env costs a batch: the env and its record, twice (the staging buffers that make a
+/// step all or nothing). Pinned, so that it cannot grow unnoticed (docs/reliability.md).
+#[test]
+fn an_env_costs_a_batch_under_3_kib() {
+    use skimmer::batch::{BatchEnv, Record};
+    let per_env = skimmer::batch::bytes_per_env::<skimmer::AnyTask>();
+    assert_eq!(
+        per_env,
+        2 * (std::mem::size_of::<skimmer::env::Env<skimmer::AnyTask>>()
+            + std::mem::size_of::<Record>())
+    );
+    assert!(per_env <= 3 * 1024, "{per_env} bytes per env");
+    let _ = BatchEnv::<skimmer::AnyTask>::new; // the type it is about
+}

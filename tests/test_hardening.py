@@ -10,7 +10,7 @@ import math
 import pickle
 import warnings
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import gymnasium
 import numpy as np
@@ -623,6 +623,29 @@ def test_masked_arrays_are_refused_and_change_nothing() -> None:
     vec = skimmer.make_vec(TAKEOFF, 2, seed=0)
     with pytest.raises(ValueError, match="'xdot' must not be a masked array"):
         vec.reset(options={"xdot": _masked([0.0, 0.1])})
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: skimmer.simulate(_masked(np.full(3, 1.5)), 1.0, 3), "q"),
+        (lambda: skimmer.simulate(1.5, _masked(np.ones(3)), 3), "p"),
+        (lambda: skimmer.simulate_batch(_masked(np.full(2, 1.5)), 1.0, 3), "q"),
+        (lambda: skimmer.simulate_batch(np.full(2, 1.5), _masked(np.ones(2)), 3), "p"),
+        (lambda: skimmer.simulate_batch(np.full(2, 1.5), 1.0, 3, y0=_masked(np.zeros(2))), "y0"),
+        (lambda: skimmer.simulate_batch(np.full(2, 1.5), 1.0, 3, ydot0=_masked(np.zeros(2))), "ydot0"),
+        (lambda: skimmer.simulate_batch(np.full(2, 1.5), 1.0, 3, xdot0=_masked(np.zeros(2))), "xdot0"),
+        (lambda: skimmer.simulate_batch(np.full(2, 1.5), 1.0, 3, r=_masked(np.ones(2))), "r"),
+        (lambda: skimmer.simulate_batch(np.full(2, 1.5), 1.0, 3, phi=_masked(np.zeros(2))), "phi"),
+        (lambda: skimmer.simulate_batch(np.full(2, 1.5), 1.0, 3, f=_masked(np.full(2, 100.0))), "f"),
+        (lambda: skimmer.lyapunov(_masked(np.full(2, 1.5)), transient=1, beats=1), "q"),
+    ],
+)
+def test_masked_arrays_are_refused_by_the_science_calls(call: Callable[[], Any], name: str) -> None:
+    """Issue 23.11: ``simulate``, ``simulate_batch`` and ``lyapunov`` dropped a masked array's
+    mask and used the masked-out values as data."""
+    with pytest.raises(ValueError, match=f"`{name}` must not be a masked array"):
+        call()
 
 
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")

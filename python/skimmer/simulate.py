@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _core
+from .env import refuse_masked
 
 
 def _schedule(name: str, v: ArrayLike, n: int) -> np.ndarray:
@@ -66,6 +67,7 @@ def simulate(
     meniscus break) and ``reattach_times``, integrator ``stats``, and with ``dense=True`` a
     ``dense`` dict sampled ``dense_per_beat`` times per wingbeat.
     """
+    _no_masks(q=q, p=p)
     n = _n_wingbeats(n_wingbeats)
     qa = _schedule("q", q, n)
     pa = _schedule("p", p, n)
@@ -97,6 +99,12 @@ _KEYS = {
     "rtol": "rtol",
     "wetted": "wetted",
 }
+
+
+def _no_masks(**arrays: Any) -> None:
+    """``ValueError`` for a masked array among ``arrays``: its mask would be dropped."""
+    for name, v in arrays.items():
+        refuse_masked(f"`{name}`", v)
 
 
 def _setup_args(**kw: Any) -> dict[str, Any]:
@@ -142,6 +150,7 @@ def simulate_batch(
     ``takeoff_times``, ``reattach_times``; row b equals ``simulate`` of row b, bit for bit.
     Keywords left at ``None`` take the core's defaults, as in :func:`simulate`.
     """
+    _no_masks(q=q, p=p, y0=y0, ydot0=ydot0, xdot0=xdot0, r=r, phi=phi, f=f)
     n = _n_wingbeats(n_wingbeats)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
         raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
@@ -215,6 +224,7 @@ def lyapunov(
 
     Returns arrays ``q``, ``exponent`` (−inf: both trajectories came to rest on a switch — a
     superstable orbit; NaN: took off during the transient), ``beats`` averaged, ``broke``."""
+    _no_masks(q=q)
     qa = np.ascontiguousarray(np.atleast_1d(np.asarray(q, dtype=np.float64)))
     args = _setup_args(legs=legs, r=r, f=f, phi=phi, meniscus=meniscus, rtol=rtol, wetted=wetted)
     return _core.lyapunov(
