@@ -70,6 +70,11 @@ pub const MAX_ENVS: usize = 1 << 20;
 /// Chunks per thread in a batch step (see `BatchEnv::chunk`).
 const CHUNKS_PER_THREAD: usize = 16;
 
+/// The fewest envs in a chunk: handing a chunk to another thread costs about a wake-up (tens of
+/// µs, and a scheduler slice when another process keeps that core busy), a few envs' steps, so
+/// a batch of at most this many envs runs on the calling thread alone.
+const MIN_CHUNK: usize = 8;
+
 /// A batch of envs.
 pub struct BatchEnv<T: Task> {
     envs: Vec<Env<T>>,
@@ -161,6 +166,17 @@ impl<T: Task> BatchEnv<T> {
         &self.envs
     }
     /// The records of the last `step` / `reset`.
+    /// The pieces a step or reset is split into (1: the calling thread does it alone).
+    pub fn chunks(&self) -> usize {
+        self.envs.len().div_ceil(self.chunk())
+    }
+
+    /// The worker threads that helped with the last step or reset (0: the calling thread did
+    /// it alone, as it does for a batch of at most one chunk).
+    pub fn helpers_of_last_job(&self) -> usize {
+        self.pool.helpers_of_last_job()
+    }
+
     /// Successful [`BatchEnv::step`]s since the batch was built.
     pub fn steps(&self) -> u64 {
         self.steps
@@ -205,7 +221,7 @@ impl<T: Task> BatchEnv<T> {
         self.envs
             .len()
             .div_ceil(self.threads() * CHUNKS_PER_THREAD)
-            .max(1)
+            .max(MIN_CHUNK)
     }
 
     /// Runs `f` on every (env, record) pair of the staged copies, in parallel chunks (or inline

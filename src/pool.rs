@@ -10,6 +10,12 @@
 //! that posts the next job within that time finds it awake, and the caller spins on the last
 //! items instead of sleeping. A worker that spins in vain costs at most [`SPIN`] of a core per job.
 //!
+//! A job has a helper slot per item but the caller's (at most one per worker), and a worker
+//! takes part only after taking one: a job of 4 items on 1024 threads wakes 3 workers, not 1023,
+//! and waits for none of the others. Once the caller has claimed the last item it withdraws the
+//! slots nobody took, so it never waits for a worker that the OS did not schedule in time (on a
+//! machine where another process keeps a core busy).
+//!
 //! Threads do not survive `fork()`: a forked child (Linux's default start method of
 //! `multiprocessing`) that hands work to its parent's workers would wait forever. [`Pool`]
 //! remembers the process that built it and builds fresh workers, the first time it is used, in
@@ -57,22 +63,36 @@ pub type ChunkFn<'a, A, B> = dyn Fn(usize, &mut [A], &mut [B]) + Sync + 'a;
 /// the caller does not return before every worker has finished the job (`busy == 0`).
 type Task = *const (dyn Fn(usize) + Sync + 'static);
 
+/// The job word's low half: the helper slots of the posted job no worker has taken yet.
+const SLOTS: u64 = 0xFFFF_FFFF;
+
+/// The job number in a job word (its high half).
+fn job_of(word: u64) -> u64 {
+    word >> 32
+}
+
 /// What the caller and the workers share.
 struct Shared {
-    /// Bumped by the caller to post a job (and once more to shut down).
+    /// The job word: the posted job's number (high half, bumped by the caller to post a job and
+    /// once more to shut down) and its helper slots left (low half). A worker helps with a job
+    /// only after taking one of its slots, so a job wakes and waits for as many workers as it
+    /// has items for (the caller takes part too), not for every worker of the pool; and the
+    /// caller withdraws the slots no worker has taken once it has claimed the last item, so it
+    /// never waits for a worker that was not scheduled in time (a busy neighbour).
     epoch: AtomicU64,
     /// The posted job's item count, and the next item to claim.
     len: AtomicUsize,
     next: AtomicUsize,
-    /// Workers that have not finished the posted job yet.
+    /// Helper slots of the posted job not yet given back: taken ones whose worker has not
+    /// finished, and untaken ones the caller has not withdrawn.
     busy: AtomicUsize,
     /// Parked workers: the caller signals `wake` only when there is one.
     sleeping: AtomicUsize,
     lock: Mutex<()>,
     wake: Condvar,
     shutdown: AtomicBool,
-    /// Written by the caller only while no worker is busy; read by workers after they see a new
-    /// epoch (the epoch's release/acquire orders the write before the read).
+    /// Written by the caller only while no worker is busy; read by a worker only after it took
+    /// a slot of the job (the job word's release/acquire orders the write before the read).
     task: UnsafeCell<Option<Task>>,
     /// The first panic of an item of the posted job, re-raised on the caller's thread.
     panic: Mutex<Option<Box<dyn Any + Send>>>,
@@ -122,10 +142,10 @@ impl Shared {
         }
     }
 
-    /// Waits until the epoch differs from `seen`: spinning for up to [`SPIN`], then parked.
+    /// Waits until the job number differs from `seen`: spinning for up to [`SPIN`], then parked.
     fn wait_past(&self, seen: u64) -> u64 {
-        if spin_until(|| self.epoch.load(Ordering::Acquire) != seen) {
-            return self.epoch.load(Ordering::Acquire);
+        if spin_until(|| job_of(self.epoch.load(Ordering::Acquire)) != seen) {
+            return job_of(self.epoch.load(Ordering::Acquire));
         }
         let mut g = relock(self.lock.lock());
         // SeqCst with the caller's epoch store and `sleeping` load: either the caller sees this
@@ -133,12 +153,29 @@ impl Shared {
         // worker sees the new epoch here and never waits.
         self.sleeping.fetch_add(1, Ordering::SeqCst);
         loop {
-            let e = self.epoch.load(Ordering::SeqCst);
+            let e = job_of(self.epoch.load(Ordering::SeqCst));
             if e != seen {
                 self.sleeping.fetch_sub(1, Ordering::SeqCst);
                 return e;
             }
             g = relock(self.wake.wait(g));
+        }
+    }
+
+    /// Takes a helper slot of job `job`, if that job is still the posted one and has one left.
+    fn take_slot(&self, job: u64) -> bool {
+        let mut w = self.epoch.load(Ordering::Acquire);
+        loop {
+            if job_of(w) != job || w & SLOTS == 0 {
+                return false;
+            }
+            match self
+                .epoch
+                .compare_exchange_weak(w, w - 1, Ordering::AcqRel, Ordering::Acquire)
+            {
+                Ok(_) => return true,
+                Err(now) => w = now,
+            }
         }
     }
 
@@ -149,8 +186,12 @@ impl Shared {
             if self.shutdown.load(Ordering::Acquire) {
                 return;
             }
-            // SAFETY: the caller wrote the task before bumping the epoch, and keeps it alive and
-            // unchanged until this worker has decremented `busy`.
+            if !self.take_slot(seen) {
+                // Enough helpers (or the caller finished alone): this worker is not needed.
+                continue;
+            }
+            // SAFETY: the caller wrote the task before posting the job, and keeps it alive and
+            // unchanged until this worker has given its slot back (`busy`).
             if let Some(task) = unsafe { *self.task.get() } {
                 self.drain(unsafe { &*task });
             }
@@ -158,10 +199,13 @@ impl Shared {
         }
     }
 
-    fn signal(&self) {
+    /// Wakes up to `k` parked workers (the ones spinning see the job by themselves).
+    fn signal(&self, k: usize) {
         if self.sleeping.load(Ordering::SeqCst) > 0 {
             let _g = relock(self.lock.lock());
-            self.wake.notify_all();
+            for _ in 0..k.min(self.sleeping.load(Ordering::SeqCst)) {
+                self.wake.notify_one();
+            }
         }
     }
 }
@@ -198,7 +242,7 @@ impl Workers {
 
     fn stop(&mut self) {
         self.shared.shutdown.store(true, Ordering::Release);
-        self.shared.epoch.fetch_add(1, Ordering::SeqCst);
+        self.shared.epoch.fetch_add(1 << 32, Ordering::SeqCst);
         drop(relock(self.shared.lock.lock())); // a worker between its epoch check and its wait
         self.shared.wake.notify_all();
         for h in self.handles.drain(..) {
@@ -212,6 +256,8 @@ impl Workers {
 pub struct Pool {
     workers: Workers,
     pid: u32,
+    /// The workers that took part in the last job (for the tests of the job protocol).
+    helped: usize,
 }
 
 impl Pool {
@@ -226,12 +272,19 @@ impl Pool {
         Ok(Pool {
             workers: Workers::start(threads)?,
             pid: std::process::id(),
+            helped: 0,
         })
     }
 
     /// The threads, the caller's included: the started workers and the caller.
     pub fn threads(&self) -> usize {
         self.workers.handles.len() + 1
+    }
+
+    /// How many workers took part in the last job run on other threads: at most one fewer than
+    /// its items (the caller takes part too), and none that came too late to find an item.
+    pub fn helpers_of_last_job(&self) -> usize {
+        self.helped
     }
 
     /// The workers, started afresh first if this is a forked child of the process that built them.
@@ -252,9 +305,11 @@ impl Pool {
         if self.workers.handles.is_empty() || n <= 1 {
             // Handing work to another thread costs a wake-up; alone, the caller is as fast.
             (0..n).for_each(f);
+            self.helped = 0;
             return Ok(());
         }
-        let workers = self.workers.handles.len();
+        // Helpers beyond one per item but the caller's would find nothing to do.
+        let slots = self.workers.handles.len().min(n - 1);
         let sh = self.shared()?;
         // SAFETY (lifetime erased): this function does not return, or unwind, before `busy` is
         // back to 0, i.e. before every worker is done with `f`.
@@ -264,10 +319,20 @@ impl Pool {
         unsafe { *sh.task.get() = Some(task) };
         sh.len.store(n, Ordering::Relaxed);
         sh.next.store(0, Ordering::Relaxed);
-        sh.busy.store(workers, Ordering::Relaxed);
-        sh.epoch.fetch_add(1, Ordering::SeqCst);
-        sh.signal();
+        sh.busy.store(slots, Ordering::Relaxed);
+        // Only the caller changes the job number (the workers take slots), and the previous
+        // job's slots were withdrawn, so the low half is 0 here.
+        let job = job_of(sh.epoch.load(Ordering::Relaxed)).wrapping_add(1) & SLOTS;
+        sh.epoch.store(job << 32 | slots as u64, Ordering::SeqCst);
+        sh.signal(slots);
         sh.drain(f);
+        // Every item is claimed: a worker that has not taken its slot yet would find nothing,
+        // so withdraw the slots left and wait only for the workers that took one.
+        let untaken = (sh.epoch.fetch_and(!SLOTS, Ordering::AcqRel) & SLOTS) as usize;
+        if untaken > 0 {
+            sh.busy.fetch_sub(untaken, Ordering::AcqRel);
+        }
+        let helped = slots - untaken;
         let done = || sh.busy.load(Ordering::Acquire) == 0;
         if !spin_until(done) {
             // A worker was descheduled mid-item: let it have the core.
@@ -277,7 +342,9 @@ impl Pool {
         }
         // SAFETY: no worker is busy.
         unsafe { *sh.task.get() = None };
-        if let Some(p) = relock(sh.panic.lock()).take() {
+        let panic = relock(sh.panic.lock()).take();
+        self.helped = helped;
+        if let Some(p) = panic {
             resume_unwind(p);
         }
         Ok(())

@@ -499,3 +499,23 @@ fn an_env_costs_a_batch_under_3_kib() {
     assert!(per_env <= 3 * 1024, "{per_env} bytes per env");
     let _ = BatchEnv::<skimmer::AnyTask>::new; // the type it is about
 }
+
+/// A batch of at most one chunk's worth of envs (8) runs on the calling thread alone:
+/// handing a few envs to another thread costs more than stepping them.
+#[test]
+fn a_small_batch_steps_on_the_calling_thread_alone() {
+    let cfg = || TaskConfig::builtin("takeoff", &toml::Table::new()).unwrap();
+    for (n, alone) in [(1, true), (4, true), (8, true), (9, false), (256, false)] {
+        let mut b = BatchEnv::new(cfg(), n, Some(2), AutoReset::NextStep).unwrap();
+        b.reset(Some(0), None).unwrap();
+        for _ in 0..5 {
+            b.step(&vec![0.3; 2 * n]).unwrap();
+            assert_eq!(b.chunks() == 1, alone, "n = {n}: {} chunks", b.chunks());
+            if alone {
+                assert_eq!(b.helpers_of_last_job(), 0, "n = {n}");
+            } else {
+                assert!(b.helpers_of_last_job() <= 1, "n = {n}");
+            }
+        }
+    }
+}

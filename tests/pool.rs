@@ -101,3 +101,40 @@ fn parked_workers_wake_for_the_next_job() {
         assert_eq!(seen.lock().unwrap().len(), 2, "both threads took items");
     }
 }
+
+/// Issue 23.10: every job woke every worker and waited for each to check in, so `threads=1024`
+/// with 4 envs cost 323 ms a step. A job now has one helper slot per item but the caller's, and
+/// only workers that take one take part (and are waited for).
+#[test]
+fn a_job_engages_at_most_one_worker_per_item_but_the_callers() {
+    let mut pool = Pool::new(Some(64)).unwrap();
+    for n in [2usize, 3, 5, 16] {
+        for round in 0..10 {
+            let threads = Mutex::new(std::collections::HashSet::new());
+            pool.for_each(n, &|_| {
+                threads.lock().unwrap().insert(std::thread::current().id());
+                // Slow items in some rounds give every woken worker time to take a slot, were
+                // there more slots than items (only an extra helper could fail this test).
+                if round % 2 == 1 {
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+            })
+            .unwrap();
+            let helped = pool.helpers_of_last_job();
+            assert!(helped < n, "{helped} helpers for {n} items");
+            // Every thread that ran an item is the caller or a worker that took a slot.
+            assert!(threads.lock().unwrap().len() <= helped + 1);
+        }
+    }
+    // A job that blocks until a worker has joined shows the slot was taken (no timing margin:
+    // the caller's item waits for the worker's).
+    let joined = (Mutex::new(0usize), Condvar::new());
+    pool.for_each(2, &|_| {
+        let mut k = joined.0.lock().unwrap();
+        *k += 1;
+        joined.1.notify_all();
+        let _k = joined.1.wait_while(k, |k| *k < 2).unwrap();
+    })
+    .unwrap();
+    assert_eq!(pool.helpers_of_last_job(), 1);
+}
