@@ -1022,3 +1022,29 @@ fn force_cap_inside_the_shipped_tasks() {
         r2.info.y
     );
 }
+
+/// Unseeded resets continue the env's stream: each starts anew, none repeats the seeded start
+/// (every unseeded reset repeating seed 0's start once passed all but the golden file).
+#[test]
+fn unseeded_resets_continue_the_stream() {
+    for task in ["takeoff", "skim"] {
+        let mut e = env(task);
+        e.reset(Some(0), &StartState::default()).unwrap();
+        let mut seen = vec![e.state().u];
+        for _ in 0..6 {
+            e.reset(None, &StartState::default()).unwrap();
+            let u = e.state().u;
+            assert!(
+                !seen.contains(&u),
+                "{task}: an unseeded reset repeated a start"
+            );
+            seen.push(u);
+        }
+        // A fresh env's unseeded resets differ from each other too.
+        let mut fresh = env(task);
+        fresh.reset(None, &StartState::default()).unwrap();
+        let first = fresh.state().u;
+        fresh.reset(None, &StartState::default()).unwrap();
+        assert_ne!(fresh.state().u, first, "{task}");
+    }
+}

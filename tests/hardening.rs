@@ -542,3 +542,160 @@ fn a_batch_step_stops_when_asked_and_changes_no_env() {
         b.step_until(&[1.0; 32], &skimmer::pool::Never).unwrap();
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Issue 24's table: each mutation that once passed every test fails one of these.
+
+/// The ranges docs/reliability.md publishes for the physics are the code's, and each bound is
+/// where the code starts refusing (the σ bound loosened 1 → 1e6 passed every test once).
+#[test]
+fn the_documented_physics_ranges_are_where_the_code_refuses() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/reliability.md");
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut documented = std::collections::HashMap::new();
+    let mut in_physics = false;
+    for line in text.lines() {
+        if line.starts_with("| physics (SI) |") {
+            in_physics = true;
+        } else if !line.starts_with("| |") {
+            in_physics = false;
+        }
+        if !in_physics {
+            continue;
+        }
+        let cells: Vec<&str> = line.split('|').collect();
+        let (keys, ranges): (Vec<&str>, Vec<&str>) =
+            (cells[2].split(';').collect(), cells[3].split(';').collect());
+        assert_eq!(keys.len(), ranges.len(), "{line}");
+        for (k, r) in keys.iter().zip(ranges) {
+            let Some(inner) = r.split('[').nth(1).and_then(|s| s.split(']').next()) else {
+                continue; // n_legs: "2 or 4"
+            };
+            let (lo, hi) = inner.split_once(',').unwrap();
+            let bounds: (f64, f64) = (lo.trim().parse().unwrap(), hi.trim().parse().unwrap());
+            for key in k.split(',') {
+                documented.insert(key.trim().to_string(), bounds);
+            }
+        }
+    }
+    for (key, lo, hi) in skimmer::model::params::RANGES {
+        assert_eq!(
+            documented.get(key),
+            Some(&(lo, hi)),
+            "{key}: docs against code"
+        );
+        let refused = |v: f64| TaskConfig::builtin("takeoff", &over(&[(key, v.into())])).is_err();
+        assert!(refused(hi * (1.0 + 1e-9)), "{key} above {hi}");
+        assert!(
+            refused(if lo > 0.0 { lo * (1.0 - 1e-9) } else { -1e-12 }),
+            "{key} below {lo}"
+        );
+    }
+    assert_eq!(documented.len(), skimmer::model::params::RANGES.len());
+}
+
+/// A level's [domain] scales σ, r and the mass of each episode by its drawn factors, each
+/// within its spread (the mass factor once went missing and no test saw it).
+#[test]
+fn domain_randomization_scales_sigma_r_and_mass() {
+    let spreads = [
+        ("sigma_spread", toml::Value::from(0.2)),
+        ("r_spread", 0.3.into()),
+        ("mass_spread", 0.4.into()),
+    ];
+    let mut e = Env::new(cfg("takeoff", &spreads)).unwrap();
+    let base = e.config().physics.clone();
+    let mut wide = [false; 3];
+    for seed in 0..64 {
+        e.reset(Some(seed), &StartState::default()).unwrap();
+        let f = e.snapshot().factors;
+        let p = &e.model().params;
+        assert_eq!(p.sigma, base.sigma * f[0]);
+        assert_eq!(p.r, (base.r * f[1]).clamp(0.0, 1.0));
+        assert_eq!(p.mass, base.mass * f[2]);
+        assert_eq!(e.model().weight, p.mass * p.gravity);
+        for (i, s) in [0.2, 0.3, 0.4].into_iter().enumerate() {
+            assert!((f[i] - 1.0).abs() <= s, "factor {i} = {}", f[i]);
+            wide[i] |= (f[i] - 1.0).abs() > 0.5 * s;
+        }
+    }
+    assert_eq!(wide, [true; 3], "64 episodes should span each spread");
+}
+
+/// A ripple kick changes ẏ by kick_ydot · N(0, 1) · 2πfH at the wingbeat's start: the kicked
+/// env steps as an unkicked one started with that ẏ (a kick 3× too strong passed every test).
+#[test]
+fn a_ripple_kick_is_its_documented_size() {
+    use rand::Rng;
+    let ripples = [
+        ("kick_prob", toml::Value::from(1.0)),
+        ("kick_ydot", 0.5.into()),
+    ];
+    for seed in 0..8u64 {
+        let mut kicked = Env::new(cfg("skim", &ripples)).unwrap();
+        kicked.reset(Some(seed), &StartState::default()).unwrap();
+        let start = *kicked.state();
+        // The kick the step will draw: its probability test, then the normal (the env's stream).
+        let mut rng = kicked.snapshot().rng;
+        assert!(rng.random::<f64>() < 1.0);
+        let k = 0.5 * skimmer::env::variation::normal(&mut rng);
+        let m = kicked.model().clone();
+        let mut plain = Env::new(cfg("skim", &[])).unwrap();
+        plain
+            .reset(
+                Some(seed),
+                &StartState {
+                    y: Some(start.u[2]),
+                    ydot: Some(start.u[3] + k * m.ydot_scale()),
+                    xdot: Some(start.u[1]),
+                    x: Some(start.u[0]),
+                },
+            )
+            .unwrap();
+        let (a, b) = (
+            kicked.step([0.2, 0.1]).unwrap(),
+            plain.step([0.2, 0.1]).unwrap(),
+        );
+        assert!(k.abs() > 1e-3, "seed {seed}: kick {k}");
+        for (name, va, vb, scale) in [
+            ("y", a.info.y, b.info.y, m.h_max),
+            ("ydot", a.info.ydot, b.info.ydot, m.ydot_scale()),
+        ] {
+            assert!(
+                (va - vb).abs() <= 1e-6 * scale,
+                "seed {seed}: {name} {va} against {vb}"
+            );
+        }
+    }
+}
+
+/// The snapshot check refuses an out-of-range last command and observation, and events in the
+/// future (both once passed every test).
+#[test]
+fn last_command_observation_and_future_events_are_checked() {
+    let e = running_env("takeoff");
+    let good = e.snapshot();
+    let q_max = e.config().action.q_max;
+    for q in [-0.1, q_max * 1.001, f64::NAN] {
+        let mut s = good.clone();
+        s.prev_q = q;
+        rejects(&e, &s, "last command or observation");
+    }
+    for v in [100.5f32, -100.5, f32::NAN] {
+        let mut s = good.clone();
+        s.prev_obs[1] = v;
+        rejects(&e, &s, "last command or observation");
+    }
+    let period = e.model().period();
+    for (which, dt) in [(0, period), (0, 1e-9), (1, period), (1, 1e-9)] {
+        let mut s = good.clone();
+        let future = Some(s.sim.t + dt);
+        if which == 0 {
+            s.last_break = future;
+            rejects(&e, &s, "last break");
+        } else {
+            s.last_reattach = future;
+            rejects(&e, &s, "last re-attachment");
+        }
+    }
+}
