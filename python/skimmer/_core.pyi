@@ -175,6 +175,19 @@ def state_with_stream(state: bytes, stream: int) -> bytes:
 def builtin_config(task: str) -> str:
     """The built-in task file ``envs/<task>.toml`` as text (``ValueError`` for another task)."""
 
+# What a batch step returns: obs, rewards, terminated, truncated, infos, reset mask, final obs and
+# final infos (the last two only with autoreset="same_step").
+_BatchStep = tuple[
+    NDArray[np.float32],
+    NDArray[np.float64],
+    NDArray[np.bool_],
+    NDArray[np.bool_],
+    dict[str, NDArray[Any]],
+    NDArray[np.bool_],
+    Optional[NDArray[np.float32]],
+    Optional[dict[str, NDArray[Any]]],
+]
+
 @final
 class BatchEnv:
     """``n_envs`` envs of one task stepped together on a Rust thread pool (GIL released).
@@ -204,32 +217,10 @@ class BatchEnv:
         x: Optional[NDArray[np.float64]] = None,
     ) -> tuple[NDArray[np.float32], dict[str, NDArray[Any]]]:
         """Resets every env; returns observations ``(n_envs, 4)`` and the packed info columns."""
-    def step(
-        self, actions: NDArray[np.float64]
-    ) -> tuple[
-        NDArray[np.float32],
-        NDArray[np.float64],
-        NDArray[np.bool_],
-        NDArray[np.bool_],
-        dict[str, NDArray[Any]],
-        NDArray[np.bool_],
-        Optional[NDArray[np.float32]],
-        Optional[dict[str, NDArray[Any]]],
-    ]:
+    def step(self, actions: NDArray[np.float64]) -> _BatchStep:
         """Steps with ``actions`` of shape ``(n_envs, 2)``: (obs, rewards, terminated, truncated,
         infos, reset mask, final obs, final infos); the last two only with ``autoreset="same_step"``."""
-    def last_step(
-        self,
-    ) -> tuple[
-        NDArray[np.float32],
-        NDArray[np.float64],
-        NDArray[np.bool_],
-        NDArray[np.bool_],
-        dict[str, NDArray[Any]],
-        NDArray[np.bool_],
-        Optional[NDArray[np.float32]],
-        Optional[dict[str, NDArray[Any]]],
-    ]:
+    def last_step(self) -> _BatchStep:
         """What the last successful ``step`` returned, rebuilt from the batch's records."""
     @property
     def steps(self) -> int:
