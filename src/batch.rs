@@ -165,7 +165,6 @@ impl<T: Task> BatchEnv<T> {
     pub fn envs(&self) -> &[Env<T>] {
         &self.envs
     }
-    /// The records of the last `step` / `reset`.
     /// The pieces a step or reset is split into (1: the calling thread does it alone).
     pub fn chunks(&self) -> usize {
         self.envs.len().div_ceil(self.chunk())
@@ -182,6 +181,7 @@ impl<T: Task> BatchEnv<T> {
         self.steps
     }
 
+    /// The records of the last `step` / `reset`.
     pub fn records(&self) -> &[Record] {
         &self.records
     }

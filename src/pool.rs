@@ -154,7 +154,8 @@ impl Shared {
         self.sleeping.fetch_add(1, Ordering::SeqCst);
         loop {
             let e = job_of(self.epoch.load(Ordering::SeqCst));
-            if e != seen {
+            // Shutdown too: after 2³² jobs the job number could read as `seen` again.
+            if e != seen || self.shutdown.load(Ordering::SeqCst) {
                 self.sleeping.fetch_sub(1, Ordering::SeqCst);
                 return e;
             }

@@ -565,3 +565,29 @@ def test_a_ctrl_c_as_an_sb3_step_returns_keeps_the_episode_statistics_right() ->
         # the episode that ended at the interrupted step was not reported; the others are exact
         lost = {(i, r, n) for (i, r, n) in plain} - set(got)
         assert set(got) <= set(plain) and len(lost) <= 2, (k, got, plain)
+
+
+_LATE_ATEXIT_CHILD = """
+import atexit
+import numpy as np
+
+def final_eval():
+    import gymnasium as gym
+    import skimmer
+    env = gym.make("skimmer/Takeoff-v1")
+    env.reset(seed=0)
+    env.step(np.ones(2, np.float32))
+    print("after", skimmer.simulate(1.0, 0.0, 2)["t"].size)
+
+atexit.register(final_eval)  # before skimmer's own hook: atexit runs it after that one
+import skimmer  # noqa: E402
+print("exiting")
+"""
+
+
+def test_skimmer_calls_from_atexit_callbacks_run_after_the_exit_hook() -> None:
+    """The exit hook parks threads that would re-take the GIL at exit, but not the thread that
+    finalizes: an atexit callback registered before skimmer's (so run after it) still steps and
+    simulates, and the process exits."""
+    r = subprocess.run([sys.executable, "-c", _LATE_ATEXIT_CHILD], capture_output=True, text=True, timeout=120)
+    assert (r.returncode, r.stdout.split()) == (0, ["exiting", "after", "3"]), r.stdout + r.stderr

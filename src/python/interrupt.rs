@@ -18,7 +18,7 @@
 
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::SeqCst};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 use std::thread::ThreadId;
 use std::time::{Duration, Instant};
 
@@ -30,6 +30,9 @@ use crate::pool::{Cancel, Stop};
 
 /// Set by the `atexit` hook: the interpreter is finalizing.
 static EXITING: AtomicBool = AtomicBool::new(false);
+/// The thread that ran the hook: it goes on finalizing (later atexit callbacks, `__del__`) and
+/// may still call skimmer, so it never parks.
+static FINALIZING: OnceLock<ThreadId> = OnceLock::new();
 /// Threads between the end of their GIL-free work and holding the GIL again.
 static RETURNING: AtomicUsize = AtomicUsize::new(0);
 
@@ -50,10 +53,15 @@ fn park_forever() -> ! {
 /// (SeqCst), so either the hook waits for this thread or this thread sees the flag.
 fn returning() {
     RETURNING.fetch_add(1, SeqCst);
-    if EXITING.load(SeqCst) {
+    if exiting_elsewhere() {
         RETURNING.fetch_sub(1, SeqCst);
         park_forever();
     }
+}
+
+/// The interpreter is exiting and this is not the thread finalizing it.
+fn exiting_elsewhere() -> bool {
+    EXITING.load(SeqCst) && FINALIZING.get() != Some(&std::thread::current().id())
 }
 
 fn returned() {
@@ -63,7 +71,7 @@ fn returned() {
 /// `py.detach(f)`: runs `f` with the GIL released, then re-takes it, or parks for good if the
 /// interpreter began to exit meanwhile. A panic in `f` resumes after the GIL is back.
 pub(crate) fn detach<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> T {
-    if EXITING.load(SeqCst) {
+    if exiting_elsewhere() {
         py.detach(|| park_forever());
     }
     let r = py.detach(|| {
@@ -87,6 +95,7 @@ fn reattach<T>(f: impl for<'py> FnOnce(Python<'py>) -> T) -> T {
 /// The `atexit` hook: no thread re-takes the GIL from a skimmer frame after this returns.
 #[pyfunction]
 pub(crate) fn _at_exit(py: Python<'_>) {
+    let _ = FINALIZING.set(std::thread::current().id());
     EXITING.store(true, SeqCst);
     let t0 = Instant::now();
     while RETURNING.load(SeqCst) > 0 && t0.elapsed() < EXIT_WAIT {
@@ -119,9 +128,11 @@ impl SignalStop {
     /// The call's error: the handler's exception if one raised, else `e` mapped as usual.
     pub(crate) fn error(&self, e: SimError) -> PyErr {
         let raised = self.raised.lock().unwrap_or_else(|p| p.into_inner()).take();
-        match (e, raised) {
-            (SimError::Interrupted, Some(err)) => err,
-            (e, _) => sim_err(e),
+        // A handler's exception wins: the step stopped for it, even where another env's error
+        // came first in the batch's order.
+        match raised {
+            Some(err) => err,
+            None => sim_err(e),
         }
     }
 }
