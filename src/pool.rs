@@ -91,6 +91,8 @@ struct Shared {
     lock: Mutex<()>,
     wake: Condvar,
     shutdown: AtomicBool,
+    /// Workers that have started running (see `Workers::start`).
+    started: AtomicUsize,
     /// Written by the caller only while no worker is busy; read by a worker only after it took
     /// a slot of the job (the job word's release/acquire orders the write before the read).
     task: UnsafeCell<Option<Task>>,
@@ -119,6 +121,7 @@ impl Shared {
             lock: Mutex::new(()),
             wake: Condvar::new(),
             shutdown: AtomicBool::new(false),
+            started: AtomicUsize::new(0),
             task: UnsafeCell::new(None),
             panic: Mutex::new(None),
         }
@@ -181,6 +184,7 @@ impl Shared {
     }
 
     fn worker(&self) {
+        self.started.fetch_add(1, Ordering::Release);
         let mut seen = 0;
         loop {
             seen = self.wait_past(seen);
@@ -237,6 +241,12 @@ impl Workers {
                     return Err(format!("cannot start {threads} threads: {e}"));
                 }
             }
+        }
+        // Wait until every worker runs: a job no longer waits for workers that have not joined
+        // it, so a thread still starting (its start-up allocates) would otherwise do so during
+        // some later step, which must allocate nothing (tests/alloc.rs).
+        while w.shared.started.load(Ordering::Acquire) < w.handles.len() {
+            std::thread::yield_now();
         }
         Ok(w)
     }
