@@ -6,8 +6,9 @@
 #   python -m train.benchmark --suite train/benchmarks/sbx_agreement.yml --out runs/benchmark_agree_sbx \
 #       --check-against runs/benchmark_agree_sb3
 # (40 runs and 8 references each; SB3's committed records of the same 40 runs, on v0, took 0.81
-# CPU-hours. Not run yet: SB3 stays the leaderboard's reference until this is run and sbx's cells
-# fall inside SB3's intervals, or their differences are understood.)
+# CPU-hours. Run part-way so far: results/bench/sbx_agreement_partial.txt. SB3 stays the
+# leaderboard's reference until this is run and sbx's cells fall inside SB3's intervals, or their
+# differences are understood.)
 name: sbx_agreement
 description: PPO and SAC with sbx-rl (JAX) on Takeoff-v1 and Skim-v1, 10 seeds, the default suite's settings
 lib: sbx
