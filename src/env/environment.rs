@@ -322,11 +322,13 @@ impl<T: Task> Env<T> {
         action: [f64; 2],
         stop: &dyn Stop,
     ) -> Result<StepResult, SimError> {
-        // The draws of the actuation noise and the ripples come before the integration.
-        let (rng, prev_q) = (self.rng.clone(), self.prev_q);
+        // The draws of the actuation noise and the ripples come before the integration. The
+        // stream's position is enough to rewind it (seed and stream do not change), and is far
+        // less to keep on every step than a copy of the generator's buffer.
+        let (pos, prev_q) = (self.rng.get_word_pos(), self.prev_q);
         let r = self.step_inner(action, stop);
         if r.is_err() {
-            self.rng = rng;
+            self.rng.set_word_pos(pos);
             self.prev_q = prev_q;
         }
         r
