@@ -4,12 +4,13 @@
 //!
 //! The modules form layers, each using only the ones before it (`tests/layering.rs` checks
 //! this): `error` → `model` (params, forces, state, contact, rhs) → `integrate` → `pool` →
-//! `sim` → `analysis` → `env` (tasks, config, the env) → `batch` → `python`.
+//! `exclusive` → `sim` → `analysis` → `env` (tasks, config, the env) → `batch` → `python`.
 
 pub mod analysis;
 pub mod batch;
 pub mod env;
 pub mod error;
+pub mod exclusive;
 pub mod integrate;
 pub mod model;
 pub mod pool;

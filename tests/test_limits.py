@@ -198,6 +198,89 @@ def test_a_batch_inherited_through_fork_works_in_the_child(threads: int) -> None
     assert np.array_equal(np.array(got, np.float32), ref)  # the same steps as in the parent
 
 
+# A thread steps `env` over and over; the main thread forks while that thread is inside a step
+# (get_state() answers "busy" just before), and the child reports how the env answers there: a
+# clean error naming the fork, until a reset, after which it steps as a fresh env does. Should a
+# step end between the check and the fork, the child finds an ordinary env, and the parent tries
+# again: each try either meets a step or says so.
+_FORK_CHILD = """
+import os, sys, threading
+import numpy as np
+import gymnasium as gym
+import skimmer
+
+kind = sys.argv[1]
+def make():
+    if kind == "env":
+        return gym.make("skimmer/Takeoff-v1", frequency=2.0, rtol=1e-12).unwrapped  # a long step
+    return skimmer.make_vec("skimmer/Takeoff-v1", 4096, threads=int(kind[-1]))
+def step(env):
+    n = getattr(env, "num_envs", None)
+    return env.step(np.full((n, 2) if n else 2, 0.5, np.float32))[0]
+def first_steps(env):
+    env.reset(seed=3)
+    return [step(env) for _ in range(2)]
+
+ref = first_steps(make())
+env = make()
+env.reset(seed=0)
+stop = threading.Event()
+def loop():
+    while not stop.is_set():
+        step(env)
+        if kind == "env" and env._core.state()["t"] > 0.5:
+            env.reset()
+t = threading.Thread(target=loop)
+t.start()
+for attempt in range(100):
+    while True:
+        try:
+            env.get_state()
+        except RuntimeError:
+            break  # the other thread is inside a step
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            env.get_state()
+            code = 3  # the step ended before the fork: an ordinary env
+        except RuntimeError as e:
+            calls = [lambda: step(env), env.get_state]
+            if kind == "env":
+                calls += [env._core.state, lambda: env._core.constants]
+            refused = []
+            for call in calls:
+                try:
+                    call()
+                except RuntimeError as e:
+                    refused.append("forked" in str(e) and "reset()" in str(e))
+            got = first_steps(env)
+            if refused == [True] * len(calls) and all(np.array_equal(a, b) for a, b in zip(got, ref)):
+                code = 0
+        finally:
+            os._exit(code)  # never run the rest of the script, or the interpreter's exit, here
+    _, status = os.waitpid(pid, 0)
+    if os.waitstatus_to_exitcode(status) != 3:
+        break
+stop.set()
+t.join()
+print(os.waitstatus_to_exitcode(status), attempt)
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+@pytest.mark.parametrize("kind", ["env", "batch-1", "batch-2"])
+def test_a_fork_during_another_threads_step_leaves_a_usable_env(kind: str) -> None:
+    """Issue 23.11: a fork while another thread was inside ``step`` left the child's env or batch
+    "Already borrowed" for good (pyo3's borrow flag, set by a thread the child does not have).
+    The child now gets a clean ``RuntimeError`` naming the fork until it resets, and the reset
+    env steps exactly as a fresh one."""
+    r = subprocess.run([sys.executable, "-c", _FORK_CHILD, kind], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    code, attempt = r.stdout.split()
+    assert code == "0", f"the child's env misbehaved (exit {code}): {r.stderr}"
+
+
 BUSY = "stepped from another thread"
 
 

@@ -15,10 +15,11 @@ use super::convert::{
     config_dict, count_arg, info_columns, model_constants, obs_matrix, state_dict,
 };
 use super::env::{load_config, PyActionMap};
-use super::errors::{borrow, borrow_mut, config_err, guard, sim_err};
+use super::errors::{config_err, guard, lock, lock_anew, sim_err};
 use super::interrupt::{detach, SignalStop};
 use crate::batch::{AutoReset, BatchEnv, Record};
 use crate::env::{AnyTask, EnvSnapshot, StartState};
+use crate::exclusive::{Exclusive, Held};
 use crate::TaskConfig;
 
 fn column<'py, T: numpy::Element>(
@@ -33,13 +34,73 @@ fn infos<'py>(py: Python<'py>, recs: &[Record]) -> PyResult<Bound<'py, PyDict>> 
     info_columns(py, recs, |r: &Record| &r.info)
 }
 
-#[pyclass(name = "BatchEnv", module = "skimmer._core")]
+#[pyclass(name = "BatchEnv", module = "skimmer._core", frozen)]
 pub struct PyBatchEnv {
+    /// What the batch was built from, which no call changes (read without the lock).
+    config: TaskConfig,
+    n_envs: usize,
+    threads: usize,
+    autoreset: AutoReset,
+    /// The envs; one call at a time (see `crate::exclusive`).
+    live: Exclusive<Live>,
+}
+
+struct Live {
     inner: BatchEnv<AnyTask>,
     /// The actions of the step being taken, copied out of the caller's array before the GIL is
     /// released (another Python thread could write that array meanwhile); reused, so a step
     /// allocates nothing for it.
     actions: Vec<f64>,
+}
+
+const BATCH: &str = "BatchEnv";
+
+impl PyBatchEnv {
+    fn build(
+        config: TaskConfig,
+        n_envs: usize,
+        threads: Option<usize>,
+        autoreset: AutoReset,
+    ) -> PyResult<Self> {
+        let live = Live::build(&config, n_envs, threads, autoreset)?;
+        Ok(PyBatchEnv {
+            config,
+            n_envs,
+            threads: live.inner.threads(),
+            autoreset,
+            live: Exclusive::new(live),
+        })
+    }
+
+    fn lock(&self) -> PyResult<Held<'_, Live>> {
+        lock(&self.live, BATCH)
+    }
+
+    /// The batch for a call that sets every env's whole state (see `lock_anew`).
+    fn lock_anew(&self) -> PyResult<Held<'_, Live>> {
+        lock_anew(&self.live, BATCH, || {
+            Live::build(
+                &self.config,
+                self.n_envs,
+                Some(self.threads),
+                self.autoreset,
+            )
+        })
+    }
+}
+
+impl Live {
+    fn build(
+        config: &TaskConfig,
+        n_envs: usize,
+        threads: Option<usize>,
+        autoreset: AutoReset,
+    ) -> PyResult<Self> {
+        Ok(Live {
+            inner: BatchEnv::new(config.clone(), n_envs, threads, autoreset).map_err(config_err)?,
+            actions: Vec::new(),
+        })
+    }
 }
 
 fn autoreset_mode(name: &str) -> PyResult<AutoReset> {
@@ -121,20 +182,16 @@ impl PyBatchEnv {
         let n_envs = count_arg("n_envs", n_envs)?;
         let threads = threads.map(|t| count_arg("threads", t)).transpose()?;
         let cfg = load_config(task, overrides, config_path)?;
-        let mode = autoreset_mode(autoreset)?;
-        Ok(PyBatchEnv {
-            actions: Vec::new(),
-            inner: BatchEnv::new(cfg, n_envs, threads, mode).map_err(config_err)?,
-        })
+        PyBatchEnv::build(cfg, n_envs, threads, autoreset_mode(autoreset)?)
     }
 
     #[getter]
     fn num_envs(slf: &Bound<'_, Self>) -> PyResult<usize> {
-        Ok(borrow(slf)?.inner.len())
+        Ok(slf.get().n_envs)
     }
     #[getter]
     fn threads(slf: &Bound<'_, Self>) -> PyResult<usize> {
-        Ok(borrow(slf)?.inner.threads())
+        Ok(slf.get().threads)
     }
 
     /// Resets all envs (env i seeded `seed + i`); optional per-env start arrays (SI).
@@ -148,7 +205,7 @@ impl PyBatchEnv {
         x: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
         let py = slf.py();
-        let mut this = borrow_mut(slf)?;
+        let mut this = slf.get().lock_anew()?;
         let n = this.inner.len();
         let cols = [
             optional_column("y", y, n)?,
@@ -178,7 +235,7 @@ impl PyBatchEnv {
     /// Steps every env with `actions` of shape (n_envs, 2).
     fn step<'py>(slf: &Bound<'py, Self>, actions: &Bound<'py, PyAny>) -> PyResult<BatchStep<'py>> {
         let py = slf.py();
-        let mut guarded = borrow_mut(slf)?;
+        let mut guarded = slf.get().lock()?;
         let this = &mut *guarded;
         let n = this.inner.len();
         let arr: PyReadonlyArray2<'py, f64> = actions.extract().map_err(|_| {
@@ -208,24 +265,28 @@ impl PyBatchEnv {
     /// What the last successful `step` returned, rebuilt from the batch's records (for a caller
     /// whose step was interrupted as it returned: see `steps`).
     fn last_step<'py>(slf: &Bound<'py, Self>) -> PyResult<BatchStep<'py>> {
-        step_tuple(slf.py(), &borrow(slf)?.inner)
+        step_tuple(slf.py(), &slf.get().lock()?.inner)
     }
 
     /// Successful steps since the batch was built.
     #[getter]
     fn steps(slf: &Bound<'_, Self>) -> PyResult<u64> {
-        Ok(borrow(slf)?.inner.steps())
+        Ok(slf.get().lock()?.inner.steps())
     }
 
     /// Every env's exact state (bytes each; see `Env.get_state`).
     fn get_state<'py>(slf: &Bound<'py, Self>) -> PyResult<Vec<Bound<'py, PyBytes>>> {
-        Ok(states(slf.py(), &borrow(slf)?.inner))
+        Ok(states(slf.py(), &slf.get().lock()?.inner))
     }
 
     /// Restores `get_state()`; on a bad state (or count) no env changes.
     fn set_state(slf: &Bound<'_, Self>, states: Vec<Vec<u8>>) -> PyResult<()> {
         let snaps = snapshots(&states)?;
-        borrow_mut(slf)?.inner.restore(&snaps).map_err(sim_err)
+        slf.get()
+            .lock_anew()?
+            .inner
+            .restore(&snaps)
+            .map_err(sim_err)
     }
 
     /// Pickling (and `copy.deepcopy`): config, size, threads, autoreset mode and exact states.
@@ -238,16 +299,15 @@ impl PyBatchEnv {
     )> {
         let py = slf.py();
         let ctor = slf.get_type().getattr("_restore")?;
-        let this = borrow(slf)?;
-        let mode = this.inner.autoreset().name();
+        let me = slf.get();
         Ok((
             ctor,
             (
-                this.inner.envs()[0].config().to_toml_string(),
-                this.inner.len(),
-                this.inner.threads(),
-                mode,
-                states(py, &this.inner),
+                me.config.to_toml_string(),
+                me.n_envs,
+                me.threads,
+                me.autoreset.name(),
+                states(py, &me.lock()?.inner),
             ),
         ))
     }
@@ -262,18 +322,17 @@ impl PyBatchEnv {
         states: Vec<Vec<u8>>,
     ) -> PyResult<Self> {
         let cfg = TaskConfig::from_toml_str(config, &toml::Table::new()).map_err(config_err)?;
-        let mode = autoreset_mode(autoreset)?;
-        let mut inner = BatchEnv::new(cfg, n_envs, Some(threads), mode).map_err(config_err)?;
-        inner.restore(&snapshots(&states)?).map_err(sim_err)?;
-        Ok(PyBatchEnv {
-            actions: Vec::new(),
-            inner,
-        })
+        let me = PyBatchEnv::build(cfg, n_envs, Some(threads), autoreset_mode(autoreset)?)?;
+        me.lock()?
+            .inner
+            .restore(&snapshots(&states)?)
+            .map_err(sim_err)?;
+        Ok(me)
     }
 
     /// SI state of env `i`.
     fn state<'py>(slf: &Bound<'py, Self>, i: usize) -> PyResult<Bound<'py, PyDict>> {
-        let this = borrow(slf)?;
+        let this = slf.get().lock()?;
         let env = this.inner.envs().get(i).ok_or_else(|| {
             PyValueError::new_err(format!(
                 "env index {i} out of range (n_envs = {})",
@@ -285,19 +344,19 @@ impl PyBatchEnv {
 
     #[getter]
     fn constants<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
-        model_constants(slf.py(), borrow(slf)?.inner.envs()[0].model())
+        model_constants(slf.py(), slf.get().lock()?.inner.envs()[0].model())
     }
 
     #[getter]
     fn config<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
-        config_dict(slf.py(), borrow(slf)?.inner.envs()[0].config())
+        config_dict(slf.py(), &slf.get().config)
     }
 
     /// The batch's action ↔ (q, p) map (every env has the same config).
     #[getter]
     fn action_map(slf: &Bound<'_, Self>) -> PyResult<PyActionMap> {
         Ok(PyActionMap {
-            limits: borrow(slf)?.inner.envs()[0].config().action.clone(),
+            limits: slf.get().config.action.clone(),
         })
     }
 }

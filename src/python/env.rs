@@ -11,9 +11,10 @@ use pyo3::types::{PyBytes, PyDict};
 use super::convert::{
     config_dict, dict_to_table, info_dict, model_constants, obs_array, read_action, state_dict,
 };
-use super::errors::{borrow, borrow_mut, config_err, guard, sim_err};
+use super::errors::{config_err, guard, lock, lock_anew, sim_err};
 use super::interrupt::{detach, SignalStop};
 use crate::env::{AnyTask, Env, EnvSnapshot, StartState};
+use crate::exclusive::Exclusive;
 use crate::{ActionLimits, TaskConfig};
 
 /// The config an `Env` / `BatchEnv` of `task` is built from (see [`TaskConfig::load`]).
@@ -38,9 +39,30 @@ type StepTuple<'py> = (
 );
 
 /// One skimmer environment (a wingbeat per step). Wrapped by `skimmer.SkimmerEnv`.
-#[pyclass(name = "Env", module = "skimmer._core")]
+#[pyclass(name = "Env", module = "skimmer._core", frozen)]
 pub(crate) struct PyEnv {
-    inner: Env<AnyTask>,
+    /// The resolved config, which no call changes (read without the lock).
+    config: TaskConfig,
+    /// The env; one call at a time (see `crate::exclusive`).
+    env: Exclusive<Env<AnyTask>>,
+}
+
+const ENV: &str = "Env";
+
+impl PyEnv {
+    fn build(config: TaskConfig) -> PyResult<Self> {
+        Ok(PyEnv {
+            env: Exclusive::new(Env::new(config.clone()).map_err(config_err)?),
+            config,
+        })
+    }
+
+    /// The env for a call that sets its whole state (see `lock_anew`).
+    fn lock_anew(&self) -> PyResult<crate::exclusive::Held<'_, Env<AnyTask>>> {
+        lock_anew(&self.env, ENV, || {
+            Env::new(self.config.clone()).map_err(config_err)
+        })
+    }
 }
 
 #[pymethods]
@@ -54,10 +76,7 @@ impl PyEnv {
         overrides: Option<&Bound<'_, PyDict>>,
         config_path: Option<PathBuf>,
     ) -> PyResult<Self> {
-        let cfg = load_config(task, overrides, config_path)?;
-        Ok(PyEnv {
-            inner: Env::new(cfg).map_err(config_err)?,
-        })
+        PyEnv::build(load_config(task, overrides, config_path)?)
     }
 
     /// Starts an episode: `(obs, info)`. `y`, `ydot`, `xdot`, `x` (SI) fix the start.
@@ -72,21 +91,18 @@ impl PyEnv {
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
         let py = slf.py();
         let start = StartState { y, ydot, xdot, x };
-        let mut this = borrow_mut(slf)?;
-        let inner = &mut this.inner;
+        let mut env = slf.get().lock_anew()?;
+        let inner = &mut *env;
         let obs = guard(|| inner.reset(seed, &start).map_err(sim_err))?;
-        Ok((
-            obs_array(py, &obs),
-            info_dict(py, &this.inner.reset_info())?,
-        ))
+        Ok((obs_array(py, &obs), info_dict(py, &env.reset_info())?))
     }
 
     /// Advances one wingbeat: `(obs, reward, terminated, truncated, info)`.
     fn step<'py>(slf: &Bound<'py, Self>, action: &Bound<'py, PyAny>) -> PyResult<StepTuple<'py>> {
         let py = slf.py();
         let a = read_action(action)?;
-        let mut this = borrow_mut(slf)?;
-        let inner = &mut this.inner;
+        let mut env = lock(&slf.get().env, ENV)?;
+        let inner = &mut *env;
         let stop = SignalStop::new();
         let r = guard(|| detach(py, || inner.step_until(a, &stop)).map_err(|e| stop.error(e)))?;
         Ok((
@@ -101,64 +117,64 @@ impl PyEnv {
     /// (q, p) that an action maps to (clipped to [-1, 1], then force-capped).
     fn action_to_qp(slf: &Bound<'_, Self>, action: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
         let a = read_action(action)?;
-        borrow(slf)?.inner.action_to_qp(a).map_err(sim_err)
+        slf.get().config.action.to_qp(a).map_err(sim_err)
     }
 
     /// The env's action ↔ (q, p) map.
     #[getter]
     fn action_map(slf: &Bound<'_, Self>) -> PyResult<PyActionMap> {
         Ok(PyActionMap {
-            limits: borrow(slf)?.inner.config().action.clone(),
+            limits: slf.get().config.action.clone(),
         })
     }
 
     /// The SI state: dict with t, x, xdot, y, ydot, attached.
     fn state<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
-        state_dict(slf.py(), borrow(slf)?.inner.state())
+        state_dict(slf.py(), lock(&slf.get().env, ENV)?.state())
     }
 
     /// The env's whole dynamical state and random stream as bytes (see `set_state`).
     fn get_state<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyBytes>> {
         Ok(PyBytes::new(
             slf.py(),
-            &borrow(slf)?.inner.snapshot().to_bytes(),
+            &lock(&slf.get().env, ENV)?.snapshot().to_bytes(),
         ))
     }
 
     /// Restores a `get_state()`: the next steps are bit-identical to the original's.
     fn set_state(slf: &Bound<'_, Self>, state: &[u8]) -> PyResult<()> {
         let snap = EnvSnapshot::from_bytes(state).map_err(sim_err)?;
-        borrow_mut(slf)?.inner.restore(&snap).map_err(sim_err)
+        slf.get().lock_anew()?.restore(&snap).map_err(sim_err)
     }
 
     /// Pickling (and `copy.deepcopy`): the resolved config and the exact state.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
         let ctor = slf.get_type().getattr("_restore")?;
-        let this = borrow(slf)?;
-        let state = PyBytes::new(slf.py(), &this.inner.snapshot().to_bytes());
-        Ok((ctor, (this.inner.config().to_toml_string(), state)))
+        let me = slf.get();
+        let state = PyBytes::new(slf.py(), &lock(&me.env, ENV)?.snapshot().to_bytes());
+        Ok((ctor, (me.config.to_toml_string(), state)))
     }
 
     /// Rebuilds an env from `__reduce__`'s parts.
     #[staticmethod]
     fn _restore(config: &str, state: &[u8]) -> PyResult<Self> {
         let cfg = TaskConfig::from_toml_str(config, &toml::Table::new()).map_err(config_err)?;
-        let mut inner = Env::new(cfg).map_err(config_err)?;
+        let me = PyEnv::build(cfg)?;
         let snap = EnvSnapshot::from_bytes(state).map_err(sim_err)?;
-        inner.restore(&snap).map_err(sim_err)?;
-        Ok(PyEnv { inner })
+        lock(&me.env, ENV)?.restore(&snap).map_err(sim_err)?;
+        Ok(me)
     }
 
     /// The whole config as nested dicts.
     #[getter]
     fn config<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
-        config_dict(slf.py(), borrow(slf)?.inner.config())
+        config_dict(slf.py(), &slf.get().config)
     }
 
     /// Derived constants: H, F, m g, 2πfH, c_min, period, rest height, static threshold, ….
     #[getter]
     fn constants<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
-        model_constants(slf.py(), borrow(slf)?.inner.model())
+        model_constants(slf.py(), lock(&slf.get().env, ENV)?.model())
     }
 }
 

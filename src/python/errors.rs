@@ -4,9 +4,9 @@ use std::panic::AssertUnwindSafe;
 
 use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::PyClass;
 
 use crate::error::{ConfigError, SimError};
+use crate::exclusive::{Exclusive, Held, Refusal};
 
 /// The message of a panic payload.
 pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
@@ -33,8 +33,7 @@ pub(crate) fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 }
 
 /// The one answer to a call on an env (or batch) that another call is still inside: a step
-/// released the GIL and another Python thread reached the same object (pyo3's own answer is a
-/// bare "Already borrowed", or a `PanicException` where a method borrows by hand).
+/// released the GIL and another Python thread reached the same object.
 fn busy(name: &str) -> PyErr {
     PyRuntimeError::new_err(format!(
         "skimmer {name} is busy: it is being stepped from another thread (or another call on it \
@@ -42,17 +41,38 @@ fn busy(name: &str) -> PyErr {
     ))
 }
 
-/// Shared access to `slf` for a method, or [`busy`]: every method of `Env` and `BatchEnv` goes
-/// through this or [`borrow_mut`], so concurrent use is always the same clean `RuntimeError`.
-pub(crate) fn borrow<'py, T: PyClass>(slf: &Bound<'py, T>) -> PyResult<PyRef<'py, T>> {
-    slf.try_borrow().map_err(|_| busy(T::NAME))
+/// The answer to a call on an env (or batch) whose state this process inherited, through
+/// `fork`, from a call that was inside it on another thread of the parent.
+fn inherited(name: &str) -> PyErr {
+    PyRuntimeError::new_err(format!(
+        "skimmer {name} was being stepped on another thread when this process was forked from \
+         its parent; that step never finished here, so the state is unknown: call reset() (or \
+         set_state()) first"
+    ))
 }
 
-/// Exclusive access to `slf` for a method, or [`busy`].
-pub(crate) fn borrow_mut<'py, T: PyClass<Frozen = pyo3::pyclass::boolean_struct::False>>(
-    slf: &Bound<'py, T>,
-) -> PyResult<PyRefMut<'py, T>> {
-    slf.try_borrow_mut().map_err(|_| busy(T::NAME))
+fn refused(r: Refusal, name: &str) -> PyErr {
+    match r {
+        Refusal::Busy => busy(name),
+        Refusal::Inherited => inherited(name),
+    }
+}
+
+/// The episode state behind `cell`, or the clean `RuntimeError` of [`busy`] or [`inherited`]:
+/// every method of `Env` and `BatchEnv` that reads or writes it goes through this or
+/// [`lock_anew`].
+pub(crate) fn lock<'a, T>(cell: &'a Exclusive<T>, name: &str) -> PyResult<Held<'a, T>> {
+    cell.lock().map_err(|r| refused(r, name))
+}
+
+/// [`lock`] for a call that sets the whole state (a reset, a restore): an inherited state is
+/// first replaced by `fresh()`.
+pub(crate) fn lock_anew<'a, T>(
+    cell: &'a Exclusive<T>,
+    name: &str,
+    fresh: impl FnOnce() -> PyResult<T>,
+) -> PyResult<Held<'a, T>> {
+    cell.lock_or_replace(fresh).map_err(|r| refused(r, name))?
 }
 
 /// Panics on purpose inside the guard (for the tests of panic handling).
