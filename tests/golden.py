@@ -22,6 +22,8 @@ import skimmer
 
 PATH = Path(__file__).parent / "data" / "golden.json"
 IDS = ("skimmer/Takeoff-v1", "skimmer/Skim-v1")
+#: every registered level (an id of its own beyond the two plain tasks)
+LEVELS = tuple(sorted(k for k in gym.registry if k.startswith("skimmer/") and k not in IDS))
 
 
 def enc(v: Any) -> Any:
@@ -91,6 +93,41 @@ def batches() -> dict[str, Any]:
     return out
 
 
+def levels() -> dict[str, Any]:
+    """One seeded episode of every level (cut at 40 wingbeats), and the next, unseeded, start."""
+    out: dict[str, Any] = {}
+    for env_id in LEVELS:
+        env = gym.make(env_id)
+        obs, info = env.reset(seed=5)
+        rec: dict[str, Any] = {"reset_obs": enc(obs), "reset_info": enc(info), "steps": []}
+        for a in _actions(200, 40):
+            obs, r, term, trunc, info = env.step(a)
+            rec["steps"].append(enc({"obs": obs, "reward": r, "terminated": term, "truncated": trunc, "info": info}))
+            if term or trunc:
+                break
+        obs, info = env.reset()
+        rec["second_reset_obs"] = enc(obs)
+        out[env_id] = rec
+    return out
+
+
+def sb3() -> dict[str, Any]:
+    """The SB3 VecEnv over a short horizon, so that its autoreset, terminal observations and
+    episode statistics are in it (but the statistics' wall-clock time ``t``)."""
+    out: dict[str, Any] = {}
+    for env_id in IDS:
+        vec = skimmer.make_vec(env_id, 4, seed=3, backend="sb3", horizon=12)
+        rec: dict[str, Any] = {"reset_obs": enc(vec.reset()), "steps": []}
+        for a in np.random.default_rng(11).uniform(-1.0, 1.0, size=(30, 4, 2)).astype(np.float32):
+            obs, r, done, infos = vec.step(a)
+            for info in infos:
+                if "episode" in info:
+                    info["episode"] = {k: v for k, v in info["episode"].items() if k != "t"}
+            rec["steps"].append(enc({"obs": obs, "reward": r, "done": done, "infos": infos}))
+        out[env_id] = rec
+    return out
+
+
 def open_loop() -> dict[str, Any]:
     cases: dict[str, Any] = {
         "chaotic_q1.5": skimmer.simulate(1.5, 1.0, 40),
@@ -110,8 +147,12 @@ def open_loop() -> dict[str, Any]:
     return out
 
 
+#: the golden file's parts, each recorded by its function
+PARTS = {"episodes": episodes, "batches": batches, "simulate": open_loop, "levels": levels, "sb3": sb3}
+
+
 def record() -> dict[str, Any]:
-    return {"episodes": episodes(), "batches": batches(), "simulate": open_loop()}
+    return {part: make() for part, make in PARTS.items()}
 
 
 def main() -> None:

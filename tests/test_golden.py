@@ -16,9 +16,6 @@ import pytest
 
 import golden  # pytest puts tests/ on sys.path (no __init__.py: rootdir-relative "prepend" import)
 
-DATA = json.loads(golden.PATH.read_text()) if golden.PATH.exists() else None
-
-
 NO_EVENT = (None, "nan", (-1.0).hex())
 
 
@@ -41,11 +38,10 @@ def _same(old: Any, new: Any, where: str) -> None:
     assert old == new, f"{where}: {old!r} -> {new!r}"
 
 
-@pytest.mark.skipif(DATA is None, reason="no golden file recorded")
-@pytest.mark.parametrize("part", ["episodes", "batches", "simulate"])
+@pytest.mark.parametrize("part", golden.PARTS)
 def test_golden(part: str) -> None:
-    assert DATA is not None
-    new = json.loads(
-        json.dumps(getattr(golden, {"episodes": "episodes", "batches": "batches", "simulate": "open_loop"}[part])())
-    )
-    _same(DATA[part], new, part)
+    """A missing file, or a part missing from it, fails (run ``python tests/golden.py``)."""
+    assert golden.PATH.exists(), f"{golden.PATH} is missing: record it with `python tests/golden.py`"
+    data = json.loads(golden.PATH.read_text())
+    assert part in data, f"{golden.PATH} has no {part!r} part: record it with `python tests/golden.py`"
+    _same(data[part], json.loads(json.dumps(golden.PARTS[part]())), part)
