@@ -16,7 +16,7 @@ pytest.importorskip("rliable")
 pytest.importorskip("tqdm")
 
 from test_files import hold_lock  # noqa: E402  (pytest puts tests/ on sys.path)
-from train import benchmark  # noqa: E402
+from train import bench_run, benchmark, provenance  # noqa: E402
 from train.bench_report import END, START  # noqa: E402
 
 TINY: dict[str, Any] = {
@@ -59,6 +59,9 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
         assert r["config"]["n_steps"] == 64 and r["versions"]["stable_baselines3"]
         assert r["metrics"]["episodes"] == 40 and r["metrics"]["seeds"] == [2_000_000, 2_000_039]
         assert "return_mean" in r["metrics"] and "success_rate" in r["metrics"]
+        assert r["seeds"] == _seeds({**r, "algo_name": r["algo"], "env_id": r["level"], "hyperparameters": r["config"]})
+        assert r["provenance"]["level_fingerprint"] == provenance.level_fingerprint(r["level"])
+        assert r["provenance"]["commit"] == provenance.commit()["commit"] and r["provenance"]["suite_sha256"]
     refs = sorted(p.name for p in (out / "reference").glob("*.json"))
     assert refs == [f"{n}__takeoff.json" for n in ("constant", "feedback", "planner", "random")]
     planner = json.loads((out / "reference" / "planner__takeoff.json").read_text())
@@ -128,17 +131,91 @@ def test_a_record_from_other_settings_is_rerun(tmp_path: Path, capsys: pytest.Ca
     ref = next(j for j in jobs if j["kind"] == "reference")
     assert not benchmark.is_current(train)  # no record yet
     config = {**json.loads(json.dumps(train["hyperparameters"])), "threads": 1, "checkpoint_freq": 0}
+    made = {"provenance": _provenance(train), "seeds": _seeds(train)}  # what the run's record carries
     Path(train["record"]).parent.mkdir(parents=True)
-    Path(train["record"]).write_text(json.dumps({"config": config}))
+    Path(train["record"]).write_text(json.dumps({**made, "config": config}))
     assert benchmark.is_current(train)  # what a run sets for itself (threads, checkpoints) is not compared
-    Path(train["record"]).write_text(json.dumps({"config": {**config, "n_timesteps": 4096}}))
-    assert benchmark.stale_reason(train, {"config": {**config, "n_timesteps": 4096}}) == (
+    Path(train["record"]).write_text(json.dumps({**made, "config": {**config, "n_timesteps": 4096}}))
+    assert benchmark.stale_reason(train, {**made, "config": {**config, "n_timesteps": 4096}}) == (
         "hyperparameters changed: n_timesteps"
     )
     assert not benchmark.is_current(train)
     assert "re-running ppo__takeoff__s0: hyperparameters changed: n_timesteps" in capsys.readouterr().err
-    assert benchmark.stale_reason(ref, {"metrics": {"episodes": ref["episodes"]}}) is None
-    assert benchmark.stale_reason(ref, {"metrics": {"episodes": 3}}) == f"episodes changed: 3 -> {ref['episodes']}"
+    at = {"provenance": _provenance(ref)}
+    assert benchmark.stale_reason(ref, {**at, "metrics": {"episodes": ref["episodes"]}}) is None
+    assert benchmark.stale_reason(ref, {**at, "metrics": {"episodes": 3}}) == (
+        f"episodes changed: 3 -> {ref['episodes']}"
+    )
+
+
+def _provenance(job: dict[str, Any]) -> dict[str, Any]:
+    return {"level_fingerprint": provenance.level_fingerprint(job["env_id"])}
+
+
+def _seeds(job: dict[str, Any]) -> dict[str, Any]:
+    n_envs = int(job["hyperparameters"].get("n_envs", 16))
+    return bench_run.record_seeds(provenance.run_seeds(job["algo_name"], job["env_id"], job["seed"]), n_envs)
+
+
+@pytest.mark.parametrize("suite", ["default", "reduced", "quick", "sbx_agreement"])
+def test_no_two_runs_of_a_suite_share_a_random_stream(suite: str, tmp_path: Path) -> None:
+    """Issue 22.3: the training envs of run s were seeded s ... s + n_envs - 1, so runs s and s + 1
+    shared all but one env stream. Each run's streams now come from a SeedSequence of (run seed,
+    algorithm, level): no two runs' env seed ranges overlap, none reaches the seed blocks of the
+    evaluations (below 2**32), and no two runs share a learner seed."""
+    jobs = benchmark.plan_jobs(benchmark.load_suite(benchmark.SUITES / f"{suite}.yml"), tmp_path, 2)
+    train = [j for j in jobs if j["kind"] == "train"]
+    spans = sorted(tuple(_seeds(j)["envs"]) for j in train)
+    assert len(spans) == len(train) > 1
+    for (_, last), (first, _) in zip(spans, spans[1:]):
+        assert first > last, "two runs share env streams"
+    assert all(2**62 <= a <= b < 2**63 for a, b in spans)
+    models = [_seeds(j)["model"] for j in train]
+    assert len(set(models)) == len(models) and all(0 <= m < 2**32 for m in models)
+
+
+def test_a_runs_seeds_are_its_own_and_reproducible() -> None:
+    one = provenance.run_seeds("ppo", "skimmer/Takeoff-v1", 3)
+    assert one == provenance.run_seeds("ppo", "skimmer/Takeoff-v1", 3)  # the same run, the same streams
+    assert one == provenance.run_seeds("ppo", "skimmer/Takeoff-v2", 3)  # a re-versioned level keeps them
+    others = [
+        provenance.run_seeds("ppo", "skimmer/Takeoff-v1", 4),
+        provenance.run_seeds("sac", "skimmer/Takeoff-v1", 3),
+        provenance.run_seeds("ppo", "skimmer/Takeoff-Weak-v1", 3),
+    ]
+    for o in others:
+        assert o["model_seed"] != one["model_seed"] and abs(o["env_seed"] - one["env_seed"]) > 2**40
+
+
+def test_a_record_of_a_changed_level_is_rerun(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 22: a record says what produced it (the level's fingerprint, the suite's digest, the
+    commit), and one whose level changed, in its spec or in its dynamics, is re-run."""
+    jobs = benchmark.plan_jobs(dict(TINY), tmp_path, 1)
+    ref = next(j for j in jobs if j["kind"] == "reference")
+    rec = {"metrics": {"episodes": ref["episodes"]}}
+    assert benchmark.stale_reason(ref, rec) == "no level fingerprint (a record from before records carried one)"
+    assert benchmark.stale_reason(ref, {**rec, "provenance": {"level_fingerprint": "0" * 64}}).startswith(
+        "the level changed (its spec or dynamics): fingerprint 000000000000 -> "
+    )
+    fp = provenance.level_fingerprint("skimmer/Takeoff-v1")
+    assert len({fp, provenance.level_fingerprint("skimmer/Takeoff-Weak-v1")}) == 2  # another spec
+    # the same spec with other dynamics (here: one observation one float32 step off, once)
+    import gymnasium as gym
+
+    class Nudged(gym.Wrapper):  # type: ignore[type-arg]
+        def step(self, action: Any) -> Any:
+            obs, *rest = self.env.step(action)
+            return (np.nextafter(obs, np.float32(np.inf)), *rest)
+
+    make = gym.make
+    monkeypatch.setattr(gym, "make", lambda *a, **k: Nudged(make(*a, **k)))
+    provenance.level_fingerprint.cache_clear()
+    try:
+        assert provenance.level_fingerprint("skimmer/Takeoff-v1") != fp
+    finally:
+        monkeypatch.undo()
+        provenance.level_fingerprint.cache_clear()
+    assert provenance.level_fingerprint("skimmer/Takeoff-v1") == fp  # and reproducible
 
 
 def test_seed_offset_and_reproduction_check(tmp_path: Path) -> None:
@@ -183,6 +260,8 @@ def _fake_train(job: dict[str, Any]) -> dict[str, Any]:
         "task": "takeoff",
         "seed": job["seed"],
         "config": json.loads(json.dumps(job["hyperparameters"], default=str)),
+        "seeds": _seeds(job),
+        "provenance": _provenance(job),
         "training_steps": 2048,
         "wall_s": 1.0,
         "cpu_s": 1.0,
@@ -194,7 +273,14 @@ def _fake_reference(job: dict[str, Any]) -> dict[str, Any]:
     ret = {"random": 0.0, "planner": 20.0}.get(job["name"], 5.0)
     metrics = {"return_mean": ret, "success_rate": 0.5, "episodes": job["episodes"], "takeoff_ms_median": 9}
     rec = {"kind": "reference", "algo": job["name"], "level": job["env_id"], "task": "takeoff", "seed": None}
-    return {**rec, "wall_s": 1.0, "cpu_s": 1.0, "ms_per_decision": 1.0, "metrics": metrics}
+    return {
+        **rec,
+        "provenance": _provenance(job),
+        "wall_s": 1.0,
+        "cpu_s": 1.0,
+        "ms_per_decision": 1.0,
+        "metrics": metrics,
+    }
 
 
 @pytest.fixture()

@@ -31,6 +31,8 @@ import yaml
 
 import skimmer
 from train import EVAL_SEED, ROOT, lazy_attributes
+from train.provenance import commit, level_fingerprint, run_seeds
+from train.train import DEFAULT_N_ENVS
 
 __all__ = [
     "SCHEMA",
@@ -203,6 +205,21 @@ def _metrics(res: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in res.items() if k not in EVAL_KEYS_DROPPED}
 
 
+def record_seeds(seeds: dict[str, int], n_envs: int) -> dict[str, Any]:
+    """A record's ``seeds``: the learner's, and the first and last training env's."""
+    return {"model": seeds["model_seed"], "envs": [seeds["env_seed"], seeds["env_seed"] + n_envs - 1]}
+
+
+def provenance(env_id: str, spec: dict[str, Any]) -> dict[str, Any]:
+    """A record's ``provenance``: the level's fingerprint (compared on resume), the suite's digest
+    and the commit (for the reader)."""
+    return {
+        "level_fingerprint": level_fingerprint(env_id),
+        "suite_sha256": spec.get("suite_sha256"),
+        **commit(),
+    }
+
+
 def run_settings(spec: dict[str, Any]) -> dict[str, Any]:
     """What a benchmark run sets for itself over the suite's hyperparameters: its threads, torch
     on 1 thread, no checkpoints (resuming compares records without these keys)."""
@@ -211,8 +228,10 @@ def run_settings(spec: dict[str, Any]) -> dict[str, Any]:
 
 def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     """Trains and evaluates one run. ``spec``: ``algo_name``, ``algo`` (train.train's name),
-    ``lib`` (``sb3`` where missing), ``env_id``, ``seed``, ``hyperparameters`` (flat), ``work``
-    (folder), ``eval_episodes``, ``threads``, ``keep_models``, ``suite``. Returns the run's record."""
+    ``lib`` (``sb3`` where missing), ``env_id``, ``seed`` (the run's: its streams are
+    :func:`train.provenance.run_seeds`'), ``hyperparameters`` (flat), ``work`` (folder),
+    ``eval_episodes``, ``threads``, ``keep_models``, ``suite``, ``suite_sha256``. Returns the run's
+    record."""
     import torch
 
     from train import train as tt
@@ -220,6 +239,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
 
     t0, c0 = time.perf_counter(), time.process_time()
     algo, env_id, seed = str(spec["algo"]), str(spec["env_id"]), int(spec["seed"])
+    seeds = run_seeds(str(spec["algo_name"]), env_id, seed)
     lib = str(spec.get("lib") or "sb3")
     if lib != "sb3":
         tt.algo_classes(lib)  # a missing library fails the run here, before its work folder is made
@@ -244,7 +264,16 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     config.write_text(yaml.safe_dump({env_id: zoo, section: extra}, sort_keys=False))
     torch.set_num_threads(1)
     kw = _train_keyword_args(
-        tt.train, {"config": config, "out": work / "model", "seed": seed, "progress": False, "verbose": 0, "lib": lib}
+        tt.train,
+        {
+            "config": config,
+            "out": work / "model",
+            "seed": seeds["model_seed"],
+            "env_seed": seeds["env_seed"],
+            "progress": False,
+            "verbose": 0,
+            "lib": lib,
+        },
     )
     meta = tt.train(env_id, algo, **kw)
     t_train = time.perf_counter() - t0
@@ -267,7 +296,9 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         "level": env_id,
         "task": skimmer.task_of(env_id),
         "seed": seed,
+        "seeds": record_seeds(seeds, int(hp.get("n_envs", DEFAULT_N_ENVS))),
         "suite": spec.get("suite"),
+        "provenance": provenance(env_id, spec),
         "config": json.loads(json.dumps(meta.get("hyperparameters", hp), default=str)),
         "budget_steps": int(float(hp["n_timesteps"])),
         "training_steps": int(meta.get("num_timesteps", 0)),
@@ -335,6 +366,7 @@ def reference_run(spec: dict[str, Any]) -> dict[str, Any]:
         "task": task,
         "seed": None,
         "suite": spec.get("suite"),
+        "provenance": provenance(env_id, spec),
         "wall_s": time.perf_counter() - t0,
         "cpu_s": time.process_time() - c0,
         "versions": versions(),

@@ -53,7 +53,17 @@ import yaml
 
 import skimmer
 from train import ROOT, RUNS, files, learners
-from train.bench_run import reference_run, resolve_hyperparameters, run_id, run_settings, slug, train_run
+from train.bench_run import (
+    record_seeds,
+    reference_run,
+    resolve_hyperparameters,
+    run_id,
+    run_settings,
+    slug,
+    train_run,
+)
+from train.provenance import digest, level_fingerprint, run_seeds
+from train.train import DEFAULT_N_ENVS
 
 __all__ = [
     "load_suite",
@@ -152,6 +162,7 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
     threads = 1 if jobs > 1 else None
     out_jobs: list[Job] = []
     suite_lib = str(suite.get("lib") or learners.DEFAULT_LIB)
+    suite_sha = digest(suite)
     for name, entry in dict(suite["algorithms"]).items():
         entry = dict(entry or {})
         lib = learners.check_lib(str(entry.get("lib") or suite_lib))
@@ -176,6 +187,7 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
                         "threads": threads,
                         "keep_models": True,
                         "suite": suite["name"],
+                        "suite_sha256": suite_sha,
                         "cost": float(hp["n_timesteps"]) * float(entry.get("cost_per_step", 1.0)),
                     }
                 )
@@ -207,6 +219,7 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
                     "episodes": eps,
                     "planner": kw,
                     "suite": suite["name"],
+                    "suite_sha256": suite_sha,
                     "cost": 0.0,
                 }
             )
@@ -248,9 +261,22 @@ def _section(rec: dict[str, Any], key: str) -> dict[str, Any]:
 
 
 def stale_reason(job: Job, rec: dict[str, Any]) -> Optional[str]:
-    """Why an existing record no longer answers ``job`` (its learner library, the suite's
-    hyperparameters, budget or reference episodes changed since it ran), or None when it does."""
+    """Why an existing record no longer answers ``job`` (the level's spec or dynamics, the run's
+    seeds, its learner library, the suite's hyperparameters, budget or reference episodes changed
+    since it ran), or None when it does."""
+    for key in ("config", "metrics"):
+        _section(rec, key)  # a damaged record says so first
+    have_fp = _section(rec, "provenance").get("level_fingerprint")
+    want_fp = level_fingerprint(str(job["env_id"]))
+    if have_fp is None:
+        return "no level fingerprint (a record from before records carried one)"
+    if have_fp != want_fp:
+        return f"the level changed (its spec or dynamics): fingerprint {str(have_fp)[:12]} -> {want_fp[:12]}"
     if job["kind"] == "train":
+        n_envs = int(dict(job["hyperparameters"]).get("n_envs", DEFAULT_N_ENVS))
+        want_seeds = record_seeds(run_seeds(str(job["algo_name"]), str(job["env_id"]), int(job["seed"])), n_envs)
+        if rec.get("seeds") != want_seeds:
+            return f"seeds changed: {rec.get('seeds')} -> {want_seeds}"
         want_lib, have_lib = str(job.get("lib") or learners.DEFAULT_LIB), record_lib(rec)
         if want_lib != have_lib:
             return f"lib changed: {have_lib} -> {want_lib}"

@@ -15,8 +15,9 @@ The same files train with rl-zoo3 (``python -m rl_zoo3.train --algo ppo --env sk
 --gym-packages skimmer -conf train/configs/takeoff_ppo.yml``; README: "Training"), and give the
 same policy for the same seed (``tests/test_zoo.py``).
 
-Training envs: the native SB3 VecEnv ``skimmer.make_vec(env_id, n_envs, seed=seed,
-backend="sb3", **env_kwargs)`` (env i seeded ``seed + i``), optionally under ``VecNormalize``.
+Training envs: the native SB3 VecEnv ``skimmer.make_vec(env_id, n_envs, seed=env_seed,
+backend="sb3", **env_kwargs)`` (env i seeded ``env_seed + i``; ``--env-seed``, by default
+``--seed`` as in rl-zoo3), optionally under ``VecNormalize``.
 Evaluation during training (``EvalCallback``): a separate native VecEnv of ``n_eval_episodes``
 envs, re-seeded with ``train.EVAL_CALLBACK_SEED`` (1 000 000) before every evaluation, so every
 evaluation runs the same held-out episodes (one per env), deterministic actions.
@@ -285,6 +286,9 @@ def make_env(
     return venv
 
 
+#: training envs where a config names no ``n_envs``
+DEFAULT_N_ENVS = 16
+
 # rl-zoo3's callback name for the initial mean action; the class lives in the package, so the
 # configs train with only the wheel installed. Older configs name it train.train.ActionBiasInit.
 ACTION_BIAS_INIT = "skimmer.sb3.ActionBiasInit"
@@ -361,6 +365,7 @@ def train(
     config: Optional[Path] = None,
     out: Optional[Path] = None,
     seed: int = 0,
+    env_seed: Optional[int] = None,
     timesteps: Optional[int] = None,
     tensorboard: Optional[str] = None,
     progress: bool = True,
@@ -369,8 +374,10 @@ def train(
     verbose: int = 1,
     lib: str = DEFAULT_LIB,
 ) -> dict[str, Any]:
-    """Trains and saves; returns the ``train_meta.json`` contents. ``lib``: the learner library
-    (``sb3`` or ``sbx``, :mod:`train.learners`)."""
+    """Trains and saves; returns the ``train_meta.json`` contents. ``seed`` seeds the learner
+    (torch, numpy, the algorithm) and, unless ``env_seed`` is given, the training envs (env i:
+    ``env_seed + i``, as rl-zoo3 seeds them). ``lib``: the learner library (``sb3`` or ``sbx``,
+    :mod:`train.learners`)."""
     learners.check_lib(lib)
     t_start = time.perf_counter()
     load_start = _load_avg()
@@ -384,7 +391,7 @@ def train(
     resolved = dict(hp)
     extras = {**TRAIN_DEFAULTS, **{k: hp.pop(k) for k in TRAIN_KEYS if k in hp}}
     n_timesteps = int(float(hp.pop("n_timesteps")))
-    n_envs = int(hp.pop("n_envs", 16))
+    n_envs = int(hp.pop("n_envs", DEFAULT_N_ENVS))
     policy = hp.pop("policy", "MlpPolicy")
     normalize = _normalize_kwargs(hp.pop("normalize", None))
     if normalize is not None and "gamma" in hp:  # VecNormalize's discount is the algorithm's (as in rl-zoo3)
@@ -419,7 +426,8 @@ def train(
 
     torch.set_num_threads(torch_threads)
     set_random_seed(seed)
-    env = make_env(env_id, n_envs, seed, threads=threads, env_kwargs=env_kwargs, normalize=normalize, training=True)
+    env_seed = seed if env_seed is None else int(env_seed)
+    env = make_env(env_id, n_envs, env_seed, threads=threads, env_kwargs=env_kwargs, normalize=normalize, training=True)
     eval_env = make_env(
         env_id, n_eval, EVAL_CALLBACK_SEED, threads=threads, env_kwargs=env_kwargs, normalize=normalize, training=False
     )
@@ -478,6 +486,7 @@ def train(
         "algo": algo,
         "lib": lib,
         "seed": seed,
+        "env_seed": env_seed,
         "config": str(config),
         "hyperparameters": resolved,
         "n_timesteps": n_timesteps,
@@ -512,6 +521,9 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap.add_argument("--algo", default="ppo", choices=sorted({a for algos in learners.ALGOS.values() for a in algos}))
     add_lib(ap)
     add_run_arguments(ap, "train/configs/<task>_<algo>.yml", "runs/<task>_<algo>[_sbx]")
+    ap.add_argument(
+        "--env-seed", type=int, default=None, help="the training envs' first seed (env i: + i; default: --seed)"
+    )
     ap.add_argument("--tensorboard", default=None, help="tensorboard log folder")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_hp(ap)
