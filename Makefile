@@ -114,9 +114,11 @@ pytest-rllib: build $(RLLIB_VENV)/.built
 test: lock-check build lint cargo-test pytest pytest-rllib wheel-test bench-quick
 
 # The benchmark's quick suite: PPO and SAC x 2 seeds on Takeoff-v1 and Skim-v1, small budgets,
-# the references, rliable aggregation (27 s on 2 cores at load 1, 67 s at load 5.5).
+# the references, rliable aggregation, checked against the records (train.bench_verify). Its
+# folder is this target's scratch, emptied first: --quick trains every run afresh.
 .PHONY: bench-quick
 bench-quick: build
+	rm -rf runs/benchmark_quick
 	$(PY) -m train.benchmark --quick --out runs/benchmark_quick
 
 # `pip install skimmer-gym` without a Rust toolchain: `make wheel` builds the abi3 wheel (one for

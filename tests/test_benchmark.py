@@ -543,3 +543,79 @@ def test_normalize_score_matrix_and_the_aggregate_against_a_hand_computation() -
     for k in ("iqm", "median", "mean", "optimality_gap"):
         lo, hi = o[k]["ci95"]
         assert lo <= o[k]["value"] <= hi, k
+
+
+# --- the aggregate, recomputed from the records (train.bench_verify) ----------------------------
+def _skewed_train(job: dict[str, Any]) -> dict[str, Any]:
+    """A faked run whose return grows with the square of its seed: an IQM unlike the mean."""
+    rec = _fake_train(job)
+    rec["metrics"] = {**rec["metrics"], "return_mean": 10.0 + float(job["seed"]) ** 2}
+    return rec
+
+
+def _broken(monkeypatch: pytest.MonkeyPatch, how: str) -> None:
+    from rliable import metrics
+
+    from train import bench_stats
+
+    if how == "normalization shifted by -1":
+        normalize = bench_stats.normalize
+        monkeypatch.setattr(bench_stats, "normalize", lambda ret, norm: normalize(ret, norm) - 1.0)
+    elif how == "IQM replaced by the mean":
+        monkeypatch.setattr(metrics, "aggregate_iqm", lambda x: float(np.mean(x)))
+    elif how == "a run dropped":
+        score_matrix = bench_stats.score_matrix
+        monkeypatch.setattr(
+            bench_stats, "score_matrix", lambda *a: (lambda m: m if m is None else m[1:])(score_matrix(*a))
+        )
+    elif how == "the median of all scores":
+        four = bench_stats._four
+        monkeypatch.setattr(bench_stats, "_four", lambda x: np.concatenate([four(x)[:1], [np.median(x)], four(x)[2:]]))
+
+
+BROKEN = ["normalization shifted by -1", "IQM replaced by the mean", "a run dropped", "the median of all scores"]
+
+
+@pytest.mark.parametrize("how", [None, *BROKEN])
+def test_the_aggregate_is_checked_against_its_records(
+    how: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue 22.6 / 24: an aggregate that a broken bench_stats wrote (the mutations the audit found
+    passing every test, and two more) disagrees with the records recomputed without bench_stats
+    (scipy's trim_mean, numpy, rliable's interval estimates called directly); a sound one agrees."""
+    from train import bench_verify
+
+    suite = {**TINY, "seeds": 6, "levels": ["skimmer/Takeoff-v1", "skimmer/Skim-v1"]}
+    path = tmp_path / "six.yml"
+    path.write_text(yaml.safe_dump(suite))
+    monkeypatch.setattr(benchmark, "train_run", _skewed_train)
+    monkeypatch.setattr(benchmark, "reference_run", _fake_reference)
+    if how is not None:
+        _broken(monkeypatch, how)
+    out = tmp_path / "bench"
+    argv = ["--suite", str(path), "--out", str(out), "--jobs", "1", "--no-plots", "--reps", "50"]
+    benchmark.main(argv)
+    problems = bench_verify.verify(out)
+    assert (problems == []) == (how is None), problems
+    if how is None:
+        benchmark.main(argv + ["--verify"])  # passes
+    else:  # and --verify fails the suite
+        with pytest.raises(SystemExit, match="disagrees with its records"):
+            benchmark.main(argv + ["--verify"])
+
+
+def test_quick_trains_afresh_and_verifies(
+    fake_runs: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue 22.6: a second ``--quick`` into one folder trained nothing and passed; --quick now
+    refuses a folder that holds records, and ends with the check of its aggregate (exit status 1
+    on a mismatch)."""
+    out = tmp_path / "quick"
+    argv = ["--quick", "--out", str(out), "--jobs", "1", "--no-plots", "--reps", "50"]
+    agg = benchmark.main(argv)
+    assert agg["counts"]["skipped"] == agg["counts"]["failed"] == 0 < agg["counts"]["done"]
+    with pytest.raises(SystemExit, match=r"holds \d+ records already, and --quick trains every run afresh"):
+        benchmark.main(argv)
+    _broken(monkeypatch, "normalization shifted by -1")
+    with pytest.raises(SystemExit, match="disagrees with its records"):
+        benchmark.main(["--quick", "--out", str(tmp_path / "quick2"), "--jobs", "1", "--no-plots", "--reps", "50"])

@@ -520,6 +520,11 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
         "(default: the suite's lib, else sb3)",
     )
     ap.add_argument(
+        "--verify",
+        action="store_true",
+        help="after the report, recompute the aggregate from the records (train.bench_verify; always with --quick)",
+    )
+    ap.add_argument(
         "--check-against",
         type=Path,
         default=None,
@@ -544,6 +549,8 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     out = args.out or (RUNS / ("benchmark_quick" if args.quick else "benchmark"))
     try:
         with files.exclusive_lock(out, LOCK):  # two runs on one folder would run (and write) each job twice
+            if args.quick:
+                _fresh(out)
             return _suite(args, suite, Path(suite_path), out, cmd)
     except files.Busy as e:
         raise SystemExit(f"train.benchmark: {e}") from None
@@ -612,7 +619,33 @@ def _suite(args: argparse.Namespace, suite: dict[str, Any], suite_path: Path, ou
     if args.check_against is not None:
         agg["reproduction"] = _check_against(agg, args.check_against, out)
     _fail_on_failed_runs(counts)
+    if args.quick or args.verify:
+        _verify(out)
     return agg
+
+
+def _verify(out: Path) -> None:
+    """The aggregate recomputed from the records without ``bench_stats`` (:mod:`train.bench_verify`);
+    exit status 1 on any mismatch."""
+    from train.bench_verify import verify
+
+    problems = verify(out)
+    for p in problems:
+        print(f"bench_verify: {p}", file=sys.stderr)
+    if problems:
+        raise SystemExit(f"train.benchmark: {out / 'aggregate.json'} disagrees with its records ({len(problems)})")
+    print(f"checked {out / 'aggregate.json'} against its records: they agree")
+
+
+def _fresh(out: Path) -> None:
+    """``--quick`` is a check, so it trains every run: an output folder that holds records already
+    (a second ``--quick`` into it would train nothing) is refused."""
+    held = [p for sub in ("runs", "reference") for p in (out / sub).glob("*.json")] if out.exists() else []
+    if held:
+        raise SystemExit(
+            f"train.benchmark --quick: {out} holds {len(held)} records already, and --quick trains every run "
+            "afresh: remove the folder or pass another --out (a plain --suite run resumes instead)"
+        )
 
 
 def _fail_on_failed_runs(counts: dict[str, int]) -> None:

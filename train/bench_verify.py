@@ -1,0 +1,154 @@
+"""Checks a benchmark's ``aggregate.json`` against its raw records, recomputed independently.
+
+``train.benchmark --quick`` (and ``make test``) ends with this check, so that a broken aggregation
+(a normalization shifted, an IQM replaced by a mean, a score matrix that drops a run, an interval
+not rliable's) fails instead of printing plausible numbers. Each value is recomputed here from the
+records alone, without :mod:`train.bench_stats`:
+
+- the normalization: the ``random`` and ``planner`` references' mean returns, per level;
+- every run's normalized score, ``(return − random) / (planner − random)``, by seed;
+- the per-level IQM (``scipy.stats.trim_mean``, a quarter cut at each end) and, over the levels,
+  IQM, median (of the levels' mean scores), mean and optimality gap of the runs × levels matrix
+  (numpy);
+- the 95 % intervals, by calling rliable's ``get_interval_estimates`` directly with the
+  aggregate's bootstrap settings.
+
+    python -m train.bench_verify runs/benchmark_quick      # exit 1, naming each mismatch
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["verify", "main"]
+
+#: how far a recomputed value may lie from the aggregate's (the same arithmetic in another order)
+TOL = 1e-9
+#: the bootstrap's random state that ``train.bench_stats`` documents (``SEED``)
+BOOTSTRAP_SEED = 0
+
+
+def _records(folder: Path) -> list[dict[str, Any]]:
+    return [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))] if folder.exists() else []
+
+
+def _iqm(x: NDArray[np.float64]) -> float:
+    from scipy.stats import trim_mean  # type: ignore[import-untyped]
+
+    return float(trim_mean(np.ravel(x), 0.25))
+
+
+def _four(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """IQM, median, mean and optimality gap (threshold 1) of a runs × levels matrix, as Agarwal et
+    al. define them: the IQM over all its scores; the median over levels of each level's mean
+    score; the mean score; the mean shortfall below 1."""
+    per_level = np.mean(x, axis=0)
+    return np.array([_iqm(x), float(np.median(per_level)), float(np.mean(x)), float(np.mean(np.maximum(1.0 - x, 0.0)))])
+
+
+def _intervals(
+    scores: dict[str, NDArray[np.float64]], fn: Callable[[NDArray[np.float64]], NDArray[np.float64]], reps: int
+) -> dict[str, NDArray[np.float64]]:
+    from rliable import library as rly
+
+    np.random.seed(BOOTSTRAP_SEED)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, ci = rly.get_interval_estimates(
+            scores, fn, reps=reps, confidence_interval_size=0.95, random_state=np.random.RandomState(BOOTSTRAP_SEED)
+        )
+    return dict(ci)
+
+
+def verify(out: Path) -> list[str]:
+    """Every mismatch between ``out/aggregate.json`` and its records (empty: all agree)."""
+    agg = json.loads((out / "aggregate.json").read_text())
+    runs = [r for r in _records(out / "runs") if r.get("kind") == "train"]
+    refs = {(r["algo"], r["level"]): float(r["metrics"]["return_mean"]) for r in _records(out / "reference")}
+    problems: list[str] = []
+
+    def close(what: str, got: Any, want: float) -> None:
+        if not (isinstance(got, (int, float)) and abs(float(got) - want) <= TOL * max(1.0, abs(want))):
+            problems.append(f"{what}: the aggregate says {got!r}, the records give {want!r}")
+
+    norms: dict[str, tuple[float, float]] = {}
+    for level, n in dict(agg.get("normalization") or {}).items():
+        lo, hi = refs.get(("random", level)), refs.get(("planner", level))
+        if lo is None or hi is None:
+            problems.append(f"normalization of {level}: no random or planner record")
+            continue
+        close(f"normalization of {level}: random", n.get("random"), lo)
+        close(f"normalization of {level}: planner", n.get("planner"), hi)
+        norms[level] = (lo, hi)
+
+    def scores(algo: str, level: str, n: Optional[int] = None) -> NDArray[np.float64]:
+        lo, hi = norms[level]
+        rets = [
+            float(r["metrics"]["return_mean"])
+            for r in sorted(runs, key=lambda r: int(r["seed"]))
+            if r["algo"] == algo and r["level"] == level
+        ]
+        return np.asarray((np.array(rets[:n]) - lo) / (hi - lo), dtype=np.float64)
+
+    reps = int(agg["bootstrap"]["reps"])
+    per_level = dict(agg.get("per_level") or {})
+    for level, cells in per_level.items():
+        if level not in norms:
+            problems.append(f"{level}: scored, but not normalized")
+            continue
+        mine = {a: scores(a, level) for a in sorted(cells)}
+        for a, cell in cells.items():
+            where = f"{level} {a}"
+            if cell.get("runs") != len(mine[a]) or len(cell.get("scores", [])) != len(mine[a]):
+                problems.append(f"{where}: {cell.get('runs')} runs in the aggregate, {len(mine[a])} records")
+                continue
+            for k, (got, want) in enumerate(zip(cell["scores"], mine[a])):
+                close(f"{where}: score of run {k}", got, float(want))
+            close(f"{where}: IQM", cell.get("iqm"), _iqm(mine[a]))
+        ci = _intervals({a: m[:, None] for a, m in mine.items()}, lambda x: np.array([_iqm(x)]), reps)
+        for a, cell in cells.items():
+            if a in ci and len(cell.get("ci95", [])) == 2:
+                close(f"{level} {a}: IQM interval low", cell["ci95"][0], float(ci[a][0, 0]))
+                close(f"{level} {a}: IQM interval high", cell["ci95"][1], float(ci[a][1, 0]))
+
+    overall = dict(agg.get("overall") or {})
+    matrices: dict[str, NDArray[np.float64]] = {}
+    for a, summary in overall.items():
+        levels, n = list(summary["levels"]), int(summary["runs_per_level"])
+        matrices[a] = np.stack([scores(a, lv, n) for lv in levels], axis=1)
+        for i, name in enumerate(("iqm", "median", "mean", "optimality_gap")):
+            close(f"overall {a}: {name}", summary[name]["value"], float(_four(matrices[a])[i]))
+    if matrices:
+        ci = _intervals(matrices, _four, reps)
+        for a, summary in overall.items():
+            for i, name in enumerate(("iqm", "median", "mean", "optimality_gap")):
+                close(f"overall {a}: {name} interval low", summary[name]["ci95"][0], float(ci[a][0, i]))
+                close(f"overall {a}: {name} interval high", summary[name]["ci95"][1], float(ci[a][1, i]))
+    scored = {(r["algo"], r["level"]) for r in runs if r["level"] in norms}
+    missing = sorted(f"{lv} {a}" for a, lv in scored if a not in per_level.get(lv, {}))
+    problems += [f"{cell}: records, but no score in the aggregate" for cell in missing]
+    return problems
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", type=Path, help="a benchmark output folder (with aggregate.json)")
+    args = ap.parse_args(argv)
+    problems = verify(args.out)
+    for p in problems:
+        print(f"bench_verify: {p}", file=sys.stderr)
+    if not problems:
+        print(f"bench_verify: {args.out / 'aggregate.json'} agrees with its records")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
