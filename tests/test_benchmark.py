@@ -18,6 +18,7 @@ pytest.importorskip("tqdm")
 from test_files import hold_lock  # noqa: E402  (pytest puts tests/ on sys.path)
 from train import bench_run, benchmark, provenance  # noqa: E402
 from train.bench_report import END, START  # noqa: E402
+from train.evaluate import evaluate  # noqa: E402
 
 TINY: dict[str, Any] = {
     "name": "tiny",
@@ -62,6 +63,15 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
         assert r["seeds"] == _seeds({**r, "algo_name": r["algo"], "env_id": r["level"], "hyperparameters": r["config"]})
         assert r["provenance"]["level_fingerprint"] == provenance.level_fingerprint(r["level"])
         assert r["provenance"]["commit"] == provenance.commit()["commit"] and r["provenance"]["suite_sha256"]
+        # scored: the final policy (issue 22.4), the EvalCallback's pick beside it, its steps counted
+        model = out / "work" / r["run_id"] / "model"
+        assert r["eval_protocol"]["model"].startswith("final_model.zip")
+        assert r["metrics"]["return_mean"] == evaluate(r["level"], str(model / "final_model.zip"), 40)["return_mean"]
+        assert (
+            r["best_checkpoint_metrics"]["return_mean"]
+            == (evaluate(r["level"], str(model / "best_model.zip"), 40)["return_mean"])
+        )
+        assert r["validation_steps"] == int(np.load(model / "evaluations.npz")["ep_lengths"].sum()) > 0
     refs = sorted(p.name for p in (out / "reference").glob("*.json"))
     assert refs == [f"{n}__takeoff.json" for n in ("constant", "feedback", "planner", "random")]
     planner = json.loads((out / "reference" / "planner__takeoff.json").read_text())
@@ -131,7 +141,7 @@ def test_a_record_from_other_settings_is_rerun(tmp_path: Path, capsys: pytest.Ca
     ref = next(j for j in jobs if j["kind"] == "reference")
     assert not benchmark.is_current(train)  # no record yet
     config = {**json.loads(json.dumps(train["hyperparameters"])), "threads": 1, "checkpoint_freq": 0}
-    made = {"provenance": _provenance(train), "seeds": _seeds(train)}  # what the run's record carries
+    made = {"provenance": _provenance(train), "seeds": _seeds(train), "best_checkpoint_metrics": {}}
     Path(train["record"]).parent.mkdir(parents=True)
     Path(train["record"]).write_text(json.dumps({**made, "config": config}))
     assert benchmark.is_current(train)  # what a run sets for itself (threads, checkpoints) is not compared
@@ -262,6 +272,7 @@ def _fake_train(job: dict[str, Any]) -> dict[str, Any]:
         "config": json.loads(json.dumps(job["hyperparameters"], default=str)),
         "seeds": _seeds(job),
         "provenance": _provenance(job),
+        "best_checkpoint_metrics": {"return_mean": ret + 1.0},
         "training_steps": 2048,
         "wall_s": 1.0,
         "cpu_s": 1.0,
@@ -619,3 +630,75 @@ def test_quick_trains_afresh_and_verifies(
     _broken(monkeypatch, "normalization shifted by -1")
     with pytest.raises(SystemExit, match="disagrees with its records"):
         benchmark.main(["--quick", "--out", str(tmp_path / "quick2"), "--jobs", "1", "--no-plots", "--reps", "50"])
+
+
+def test_a_record_that_scored_the_best_checkpoint_is_rerun(tmp_path: Path) -> None:
+    """Issue 22.4: runs were scored with the checkpoint the EvalCallback picked on validation
+    episodes the budget does not count; a record from then is re-run, not mixed in."""
+    train = next(j for j in benchmark.plan_jobs(dict(TINY), tmp_path, 1) if j["kind"] == "train")
+    config = {**json.loads(json.dumps(train["hyperparameters"])), "threads": 1, "checkpoint_freq": 0}
+    rec = {"provenance": _provenance(train), "seeds": _seeds(train), "config": config}
+    assert (
+        benchmark.stale_reason(train, rec)
+        == "it scored the best checkpoint, not the final policy (a record from before)"
+    )
+    assert benchmark.stale_reason(train, {**rec, "best_checkpoint_metrics": {}}) is None
+
+
+def _cells(**scores: list[float]) -> dict[str, dict[str, Any]]:
+    from scipy.stats import trim_mean
+
+    return {a: {"scores": x, "iqm": float(trim_mean(x, 0.25)), "runs": len(x)} for a, x in scores.items()}
+
+
+def test_a_level_says_whether_it_separates_its_algorithms() -> None:
+    """Issue 22.5: each level reports the spread between algorithms against the spread between
+    seeds; one that does not separate them (a Kruskal–Wallis p of 0.05 or more, or IQMs within
+    0.05 of each other: saturated) says so."""
+    from train import bench_report, bench_stats
+
+    apart = bench_stats.discrimination(_cells(a=[0.1, 0.2, 0.15, 0.12, 0.18], b=[0.9, 0.95, 0.92, 0.97, 0.91]))
+    assert apart is not None and apart["separates"] and apart["why"] is None
+    assert apart["between_algorithms"] == pytest.approx(0.92 - 0.15, abs=0.02) and apart["kruskal_p"] < 0.05
+    assert apart["between_seeds"] == pytest.approx(
+        float(np.median([np.std([0.1, 0.2, 0.15, 0.12, 0.18], ddof=1), np.std([0.9, 0.95, 0.92, 0.97, 0.91], ddof=1)]))
+    )
+    mixed = bench_stats.discrimination(_cells(a=[0.1, 0.9, 0.5, 0.3, 0.7], b=[0.2, 0.8, 0.6, 0.4, 0.65]))
+    assert mixed is not None and not mixed["separates"] and mixed["why"].startswith("Kruskal–Wallis p = ")
+    close = bench_stats.discrimination(_cells(a=[0.99, 0.991, 0.992, 0.993], b=[1.0, 1.001, 1.002, 1.003]))
+    assert close is not None and close["kruskal_p"] < 0.05 and not close["separates"]
+    assert close["why"] == "IQMs within 0.010 < 0.05 (saturated)"
+    tied = bench_stats.discrimination(_cells(a=[1.0, 1.0], b=[1.0, 1.0]))
+    assert tied is not None and tied["kruskal_p"] == 1.0 and not tied["separates"]
+    assert bench_stats.discrimination(_cells(a=[1.0, 0.5])) is None  # one algorithm: nothing to compare
+    board = bench_report.leaderboard([], [], {"discrimination": {"skimmer/Skim-v1": close}}, {})
+    assert "| Skim-v1 | a, b | 0.01 |" in board and "**no**: IQMs within 0.010 < 0.05 (saturated)" in board
+
+
+def test_a_run_is_scored_by_its_final_policy(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 22.4: the score is the policy the budget produced (``final_model.zip``), the
+    EvalCallback's pick (``best_model.zip``) is reported beside it, and the validation episodes'
+    steps are counted (training and evaluation faked: which file is scored is the point)."""
+    import train.evaluate
+    import train.train as tt
+
+    def fake_train(env_id: str, algo: str, **kw: Any) -> dict[str, Any]:
+        out = Path(kw["out"])
+        out.mkdir(parents=True)
+        for name in ("final_model.zip", "best_model.zip"):
+            (out / name).write_bytes(b"")
+        np.savez(out / "evaluations.npz", timesteps=[1, 2], results=[[0.0] * 3] * 2, ep_lengths=[[5, 6, 7], [8, 9, 10]])
+        return {"num_timesteps": 2048}
+
+    def fake_evaluate(env_id: str, policy: Any, episodes: int, seed: int, **kw: Any) -> dict[str, Any]:
+        return {
+            "return_mean": {"final_model.zip": 1.0, "best_model.zip": 2.0}[Path(str(policy)).name],
+            "episodes": episodes,
+        }
+
+    monkeypatch.setattr(tt, "train", fake_train)
+    monkeypatch.setattr(train.evaluate, "evaluate", fake_evaluate)
+    job = next(j for j in benchmark.plan_jobs(dict(TINY), tmp_path, 1) if j["kind"] == "train")
+    rec = bench_run.train_run(job)
+    assert rec["metrics"]["return_mean"] == 1.0 and rec["best_checkpoint_metrics"]["return_mean"] == 2.0
+    assert rec["validation_steps"] == 45 and rec["training_steps"] == 2048

@@ -2,7 +2,8 @@
 
 One matrix (levels × policies: IQM of the normalized score with its 95 % stratified-bootstrap
 interval; the reference policies' single evaluations as plain numbers), one detailed table per task
-(success rate, median take-off time or mean speed, return, budget and wall time per run), the
+(success rate, median take-off time or mean speed, return and the best checkpoint's, budget and
+validation steps and wall time per run), whether each level separates its algorithms, the
 aggregate over levels and the probabilities of improvement. ``replace_block`` writes it between
 ``<!-- leaderboard:start -->`` and ``<!-- leaderboard:end -->`` of a markdown file.
 """
@@ -183,7 +184,9 @@ def leaderboard(
                         _f(100 * (_mean([m["success_rate"] for m in ms]) or 0), 1),
                         _task_metric(task, ms),
                         _f(_mean([m["return_mean"] for m in ms])),
+                        _f(_mean([dict(r.get("best_checkpoint_metrics") or {}).get("return_mean") for r in rs])),
                         _f(_mean([r["training_steps"] for r in rs]), 0),
+                        _f(_mean([r.get("validation_steps") for r in rs]), 0),
                         _f(_mean([r["wall_s"] for r in rs]), 0),
                     ]
                 )
@@ -206,11 +209,46 @@ def leaderboard(
                         _task_metric(task, [m]),
                         _f(m["return_mean"]),
                         "—",
+                        "—",
+                        "—",
                         cost,
                     ]
                 )
-        cols = [f"{task} level", "policy", "runs", "success %", head, "return", "env steps / run", "wall s / run"]
+        cols = [
+            f"{task} level",
+            "policy",
+            "runs",
+            "success %",
+            head,
+            "return",
+            "best checkpoint's return",
+            "env steps / run",
+            "validation steps / run",
+            "wall s / run",
+        ]
         lines += markdown_table(cols, rows, right_from=2) + [""]
+    disc = dict(agg.get("discrimination") or {})
+    if disc:
+        lines.append(
+            "Does a level tell the algorithms apart? The range of their IQMs against the spread of one "
+            "algorithm's seeds (the median over algorithms of their runs' standard deviation), and the "
+            "Kruskal–Wallis test of their scores; a level separates them with p < 0.05 and IQMs at least "
+            "0.05 apart (else it is too noisy for its seeds, or saturated)."
+        )
+        lines.append("")
+        rows = [
+            [
+                _short(lv),
+                ", ".join(d["algorithms"]),
+                _f(d["between_algorithms"]),
+                _f(d["between_seeds"]),
+                f"{d['kruskal_p']:.3g}",
+                "yes" if d["separates"] else f"**no**: {d['why']}",
+            ]
+            for lv, d in sorted(disc.items(), key=lambda kv: levels.index(kv[0]) if kv[0] in levels else 99)
+        ]
+        cols = ["level", "algorithms", "IQM range", "seeds' SD", "Kruskal–Wallis p", "separates"]
+        lines += markdown_table(cols, rows) + [""]
     overall = agg.get("overall", {})
     if overall:
         cols = ["algorithm", "levels", "runs per level", "IQM [95 % CI]", "median", "mean", "optimality gap"]

@@ -2,8 +2,9 @@
 
 A *training run* trains one algorithm on one level with one seed through :func:`train.train.train`
 (hyperparameters from the suite: the task's config file plus the suite's overrides, the same on
-every level of a task), then evaluates its ``best_model.zip`` with :func:`train.evaluate.evaluate`
-(``episodes`` held-out episodes seeded ``train.EVAL_SEED + k``). A *reference* is a policy that is
+every level of a task), then evaluates its ``final_model.zip`` (the score) and its
+``best_model.zip`` (the EvalCallback's pick, reported beside it) with
+:func:`train.evaluate.evaluate` (``episodes`` held-out episodes seeded ``train.EVAL_SEED + k``). A *reference* is a policy that is
 not trained: ``random``, ``constant`` (the nominal task's best constant, ``results/baselines.json``,
 applied to each of its levels), ``feedback`` and ``planner`` (:mod:`skimmer.planner`, on the first
 ``episodes`` of the same held-out seeds). Each returns one JSON-ready record.
@@ -201,6 +202,14 @@ class _RecurrentPolicy:
         return np.asarray(act)
 
 
+def _validation_steps(path: Path) -> int:
+    """The env steps the EvalCallback spent on its validation episodes (``evaluations.npz``'s
+    episode lengths), which the training budget does not count."""
+    if not path.exists():
+        return 0
+    return int(np.load(path)["ep_lengths"].sum())
+
+
 def _metrics(res: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in res.items() if k not in EVAL_KEYS_DROPPED}
 
@@ -277,12 +286,18 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     )
     meta = tt.train(env_id, algo, **kw)
     t_train = time.perf_counter() - t0
-    model = work / "model" / "best_model.zip"
     episodes = int(spec["eval_episodes"])
-    if algo == "recurrent_ppo":
-        res = evaluate(env_id, _RecurrentPolicy(model, env_id), episodes, EVAL_SEED, n_envs=episodes, threads=1)
-    else:
-        res = evaluate(env_id, str(model), episodes, EVAL_SEED, threads=1, lib=lib)
+
+    def held_out(model: Path) -> dict[str, Any]:
+        if algo == "recurrent_ppo":
+            return evaluate(env_id, _RecurrentPolicy(model, env_id), episodes, EVAL_SEED, n_envs=episodes, threads=1)
+        return evaluate(env_id, str(model), episodes, EVAL_SEED, threads=1, lib=lib)
+
+    # The score is the policy the budget produced; the EvalCallback's pick (chosen on validation
+    # episodes whose steps the budget does not count) is reported beside it.
+    res = held_out(work / "model" / "final_model.zip")
+    best = held_out(work / "model" / "best_model.zip")
+    validation_steps = _validation_steps(work / "model" / "evaluations.npz")
     t_eval = time.perf_counter() - t0 - t_train
     if not spec.get("keep_models", True):
         shutil.rmtree(work / "model", ignore_errors=True)
@@ -302,6 +317,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         "config": json.loads(json.dumps(meta.get("hyperparameters", hp), default=str)),
         "budget_steps": int(float(hp["n_timesteps"])),
         "training_steps": int(meta.get("num_timesteps", 0)),
+        "validation_steps": validation_steps,
         "wall_s": time.perf_counter() - t0,
         "cpu_s": time.process_time() - c0,  # this process's CPU time, all its threads (Rust and torch)
         "train_wall_s": t_train,
@@ -311,11 +327,13 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         "eval_protocol": {
             "episodes": episodes,
             "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
-            "model": "best_model.zip (EvalCallback on seeds 1000000+)",
+            "model": "final_model.zip (the policy at the end of the budget)",
+            "best_checkpoint": "best_model.zip (EvalCallback on seeds 1000000+): best_checkpoint_metrics",
         },
         "versions": versions(lib),
         "machine": machine(),
         "metrics": _metrics(res),
+        "best_checkpoint_metrics": _metrics(best),
     }
 
 

@@ -13,7 +13,10 @@ every aggregate. With ``rliable``:
   the levels the algorithm ran;
 - performance profiles (``rly.create_performance_profile``, the fraction of runs above τ);
 - the probability of improvement of each algorithm over each other on the levels both ran
-  (``metrics.probability_of_improvement``).
+  (``metrics.probability_of_improvement``);
+- per level, whether it discriminates (:func:`discrimination`): the spread between algorithms
+  against the spread between seeds, and a Kruskal–Wallis test; a level that does not separate its
+  algorithms says so in the leaderboard.
 
 Plots (PNG) go into the output folder: ``aggregate.png``, ``performance_profile.png``,
 ``probability_of_improvement.png``, ``per_level_iqm.png``.
@@ -31,7 +34,18 @@ from numpy.typing import NDArray
 
 from train import files
 
-__all__ = ["normalizers", "unnormalized", "score_matrix", "aggregate", "unusable", "REPS", "MIN_SPAN"]
+__all__ = [
+    "normalizers",
+    "unnormalized",
+    "score_matrix",
+    "discrimination",
+    "aggregate",
+    "unusable",
+    "REPS",
+    "MIN_SPAN",
+    "SEPARATES_P",
+    "MIN_SEPARATION",
+]
 
 REPS = 2000
 SEED = 0  # the bootstrap's random state: a report regenerated from the same JSON is the same
@@ -225,6 +239,43 @@ def _plots(
     return written
 
 
+#: below this Kruskal–Wallis p-value a level separates its algorithms from their seeds' spread
+SEPARATES_P = 0.05
+#: and by at least this much of the normalization's span between their IQMs (below it the level
+#: is saturated: every algorithm about as good, however consistent its seeds)
+MIN_SEPARATION = 0.05
+
+
+def discrimination(cells: dict[str, dict[str, Any]]) -> Optional[dict[str, Any]]:
+    """Whether a level tells its algorithms apart: the spread between algorithms (the range of
+    their IQMs) against the spread between seeds (the median over algorithms of the standard
+    deviation of their runs' scores), and the Kruskal–Wallis test of the algorithms' scores.
+    ``separates``: p below :data:`SEPARATES_P` and IQMs at least :data:`MIN_SEPARATION` apart
+    (``why`` says which fails). ``None`` with fewer than two algorithms of two runs each."""
+    from scipy.stats import kruskal  # type: ignore[import-untyped]
+
+    cells = {a: c for a, c in cells.items() if len(c["scores"]) >= 2}
+    if len(cells) < 2:
+        return None
+    samples = [np.asarray(c["scores"], dtype=np.float64) for c in cells.values()]
+    iqms = [float(c["iqm"]) for c in cells.values()]
+    pooled = np.concatenate(samples)
+    p = 1.0 if np.all(pooled == pooled[0]) else float(kruskal(*samples).pvalue)  # all tied: nothing to tell
+    spread = max(iqms) - min(iqms)
+    why = [
+        *([f"Kruskal–Wallis p = {p:.2g} ≥ {SEPARATES_P}"] if p >= SEPARATES_P else []),
+        *([f"IQMs within {spread:.3f} < {MIN_SEPARATION} (saturated)"] if spread < MIN_SEPARATION else []),
+    ]
+    return {
+        "algorithms": sorted(cells),
+        "between_algorithms": spread,
+        "between_seeds": float(np.median([np.std(x, ddof=1) for x in samples])),
+        "kruskal_p": p,
+        "separates": not why,
+        "why": "; ".join(why) or None,
+    }
+
+
 def aggregate(
     runs: Sequence[dict[str, Any]],
     references: Sequence[dict[str, Any]],
@@ -298,6 +349,7 @@ def aggregate(
         written = _plots(out, overall, pairs, per_level, reps)
     return {
         "normalization": {lv: {"random": lo, "planner": hi} for lv, (lo, hi) in norms.items()},
+        "discrimination": {lv: d for lv, cells in per_level.items() if (d := discrimination(cells)) is not None},
         "not_normalized": unnormalized(references),
         "per_level": per_level,
         "overall": summary,

@@ -273,6 +273,8 @@ def stale_reason(job: Job, rec: dict[str, Any]) -> Optional[str]:
     if have_fp != want_fp:
         return f"the level changed (its spec or dynamics): fingerprint {str(have_fp)[:12]} -> {want_fp[:12]}"
     if job["kind"] == "train":
+        if "best_checkpoint_metrics" not in rec:
+            return "it scored the best checkpoint, not the final policy (a record from before)"
         n_envs = int(dict(job["hyperparameters"]).get("n_envs", DEFAULT_N_ENVS))
         want_seeds = record_seeds(run_seeds(str(job["algo_name"]), str(job["env_id"]), int(job["seed"])), n_envs)
         if rec.get("seeds") != want_seeds:
