@@ -519,3 +519,116 @@ fn a_small_batch_steps_on_the_calling_thread_alone() {
         }
     }
 }
+
+/// Envs of a batch split into several chunks: [`N`] fits one chunk, so the other tests never
+/// copy a chunk that starts past env 0 into the staging buffer.
+const MANY: usize = 35;
+
+/// A batch of several chunks is its envs, each a batch of one seeded s + i fed its row, for any
+/// thread count (a staging copy taken from the wrong offset once passed every Rust test).
+#[test]
+fn a_batch_of_several_chunks_is_its_envs_one_by_one() {
+    let actions = action_stream(MANY, 40);
+    for (task, horizon) in [("takeoff", 30), ("skim", 40)] {
+        let mut b1 = batch(task, horizon, MANY, 1, AutoReset::NextStep);
+        assert!(b1.chunks() > 2, "{} chunks", b1.chunks());
+        let (trace, _) = run(&mut b1, SEED, &actions);
+        for threads in [2, 3] {
+            let mut b = batch(task, horizon, MANY, threads, AutoReset::NextStep);
+            assert_eq!(
+                run(&mut b, SEED, &actions).0,
+                trace,
+                "{task}: threads = {threads}"
+            );
+        }
+        for i in 0..MANY {
+            let rows: Vec<Vec<f64>> = actions
+                .iter()
+                .map(|a| a[2 * i..2 * i + 2].to_vec())
+                .collect();
+            let mut one = batch(task, horizon, 1, 1, AutoReset::NextStep);
+            let (t1, _) = run(&mut one, SEED + i as u64, &rows);
+            let col: Vec<&String> = trace.iter().map(|r| &r[i]).collect();
+            let col1: Vec<&String> = t1.iter().map(|r| &r[0]).collect();
+            assert_eq!(col, col1, "{task}: env {i} of {MANY}");
+        }
+    }
+}
+
+/// A reset's record of env i is a single env's reset seeded s + i: its observation, its
+/// reset info, and `reset` set (so a caller knows the episode is new).
+#[test]
+fn a_reset_record_is_the_single_envs_reset() {
+    for task in ["takeoff", "skim"] {
+        let (b, twins) = batch_and_twins(task, 30, MANY, 2, AutoReset::NextStep);
+        for (i, (rec, e)) in b.records().iter().zip(&twins).enumerate() {
+            let mut fresh = single(task, 30);
+            let obs = fresh
+                .reset(Some(SEED + i as u64), &StartState::default())
+                .unwrap();
+            let want = Record {
+                obs,
+                reset: true,
+                info: e.reset_info(),
+                ..Default::default()
+            };
+            assert_eq!(fp(rec), fp(&want), "{task}: env {i}");
+        }
+    }
+}
+
+/// `steps()` counts the successful steps, and only those.
+#[test]
+fn the_step_counter_counts_successful_steps() {
+    let n = 3;
+    let mut b = batch("takeoff", 30, n, 1, AutoReset::NextStep);
+    assert_eq!(b.steps(), 0);
+    b.reset(Some(SEED), None).unwrap();
+    for k in 1..=4 {
+        b.step(&vec![0.2; 2 * n]).unwrap();
+        assert_eq!(b.steps(), k);
+    }
+    assert!(b.step(&[f64::NAN; 6]).is_err());
+    assert_eq!(b.steps(), 4, "a refused step is not counted");
+    b.reset(Some(SEED), None).unwrap();
+    assert_eq!(b.steps(), 4, "a reset is not a step");
+}
+
+/// The modes' names are gymnasium's, and each maps back to its mode.
+#[test]
+fn autoreset_modes_are_named_as_in_gymnasium() {
+    for (mode, name) in [
+        (AutoReset::NextStep, "next_step"),
+        (AutoReset::SameStep, "same_step"),
+        (AutoReset::Disabled, "disabled"),
+    ] {
+        assert_eq!(mode.name(), name);
+        assert_eq!(AutoReset::from_name(name), Some(mode));
+    }
+    for bad in ["", "NextStep", "next-step", "same"] {
+        assert_eq!(AutoReset::from_name(bad), None, "{bad:?}");
+    }
+}
+
+/// A same-step batch never holds an ended env, so it refuses to restore one, naming it, and
+/// changes nothing; a state of a running env restores.
+#[test]
+fn a_same_step_batch_refuses_an_ended_state_and_takes_a_running_one() {
+    let n = 3;
+    let mut b = batch("skim", 40, n, 1, AutoReset::SameStep);
+    b.reset(Some(SEED), None).unwrap();
+    b.step(&vec![0.1; 2 * n]).unwrap();
+    let running = snaps(&b);
+    let mut ended = running.clone();
+    ended[2].phase = Phase::Ended;
+    let before = snaps_fp(&b);
+    let err = b.restore(&ended).unwrap_err();
+    assert!(
+        err.to_string().contains("state 2") && err.to_string().contains("ended"),
+        "{err}"
+    );
+    assert_eq!(snaps_fp(&b), before);
+    b.step(&vec![0.1; 2 * n]).unwrap();
+    b.restore(&running).unwrap();
+    assert_eq!(snaps_fp(&b), before, "a running env's state restores");
+}
