@@ -912,3 +912,86 @@ fn every_config_key_has_a_finite_documented_range_the_code_enforces() {
         );
     }
 }
+
+/// Issue 24.4: the start ranges' lower bound and `start_xdot` were never tried at their edges.
+/// y = rest + H·U(start_y) must lie in [-100 H, H] (100 H wetted) and the speeds within 100 of
+/// their scales: a range reaching past an end is refused when the config is made, one reaching
+/// exactly to it is accepted and its episodes start there (both tasks, both readings, wetted
+/// both ways).
+#[test]
+fn start_ranges_are_refused_past_their_edges_and_start_at_them() {
+    let range = |a: f64, b: f64| toml::Value::Array(vec![a.into(), b.into()]);
+    for task in ["takeoff", "skim"] {
+        for meniscus in ["literal", "symmetric"] {
+            for wetted in [false, true] {
+                let physics = [("meniscus", meniscus.into()), ("wetted", wetted.into())];
+                let make = |key: &str, a: f64, b: f64| {
+                    let mut pairs = physics.to_vec();
+                    pairs.push((key, range(a, b)));
+                    TaskConfig::builtin(task, &over(&pairs))
+                };
+                let m = Env::new(cfg(task, &physics)).unwrap().model().clone();
+                let (h, rest) = (m.h_max, m.rest_height());
+                let top = if wetted { 100.0 * h } else { h };
+                let (lo, hi) = ((-100.0 * h - rest) / h, (top - rest) / h);
+                let what = format!("{task}, {meniscus}, wetted {wetted}");
+                // Each end is accepted; a range a hair inside it (1e-9 of its unit) starts there.
+                for (key, end, inward, want) in [
+                    ("start_y", lo, 1.0, -100.0 * h),
+                    ("start_y", hi, -1.0, top),
+                    ("start_ydot", -100.0, 1.0, -100.0 * m.ydot_scale()),
+                    ("start_ydot", 100.0, -1.0, 100.0 * m.ydot_scale()),
+                    ("start_xdot", -100.0, 1.0, -100.0 * m.params.c_min),
+                    ("start_xdot", 100.0, -1.0, 100.0 * m.params.c_min),
+                ] {
+                    make(key, end, end).unwrap_or_else(|e| panic!("{what}: {key}: {e}"));
+                    let a = end + inward * 1e-9;
+                    let mut e = Env::new(make(key, a, a).unwrap()).unwrap();
+                    e.reset(Some(1), &StartState::default())
+                        .unwrap_or_else(|err| panic!("{what}: {key} = [{a}, {a}]: {err}"));
+                    let got = match key {
+                        "start_y" => e.state().u[2],
+                        "start_ydot" => e.state().u[3],
+                        _ => e.state().u[1],
+                    };
+                    assert!(
+                        (got - want).abs() <= 1e-8 * want.abs(),
+                        "{what}: {key}: {got} against {want}"
+                    );
+                }
+                let past = 1e-6;
+                for (key, a, b) in [
+                    ("start_y", lo - past, 0.0),
+                    ("start_y", 0.0, hi + past),
+                    ("start_y", lo - 1.0, hi + 1.0),
+                    ("start_ydot", -100.0 - past, 0.0),
+                    ("start_ydot", 0.0, 100.0 + past),
+                    ("start_xdot", -100.0 - past, 0.0),
+                    ("start_xdot", 0.0, 100.0 + past),
+                    ("start_xdot", 0.5, 0.2),
+                    ("start_xdot", f64::NAN, 0.0),
+                    ("start_ydot", 0.0, f64::INFINITY),
+                ] {
+                    let e = make(key, a, b).expect_err(&format!("{what}: {key} = [{a}, {b}]"));
+                    assert!(e.to_string().contains(key), "{what}: {e}");
+                }
+            }
+        }
+    }
+}
+
+/// Issue 24.4, a finding: with the symmetric reading, `start_y = [lo, lo]` at the exact lower
+/// end the config accepts (lo = (-100 H - rest) / H) starts at rest + H·lo, which rounds to 1
+/// ulp below -100 H, and every reset is refused ("start y = -0.025960255302419803 is outside
+/// [-2.59602553024198e-2, ...]"): an accepted config that cannot start. Only a range whose draw
+/// lands exactly on its lower end meets it (a degenerate range, or u = 0, 2⁻⁵³ a draw).
+#[test]
+#[ignore = "issue 24.4 finding: an accepted start range can miss -100 H by 1 ulp (see the doc comment)"]
+fn a_start_range_at_its_accepted_lower_end_starts() {
+    let mut pairs = vec![("meniscus", toml::Value::from("symmetric"))];
+    let m = Env::new(cfg("takeoff", &pairs)).unwrap().model().clone();
+    let lo = (-100.0 * m.h_max - m.rest_height()) / m.h_max;
+    pairs.push(("start_y", toml::Value::Array(vec![lo.into(), lo.into()])));
+    let mut e = Env::new(cfg("takeoff", &pairs)).unwrap();
+    e.reset(Some(1), &StartState::default()).unwrap();
+}
