@@ -995,3 +995,123 @@ fn a_start_range_at_its_accepted_lower_end_starts() {
     let mut e = Env::new(cfg("takeoff", &pairs)).unwrap();
     e.reset(Some(1), &StartState::default()).unwrap();
 }
+
+/// Issue 24.4: a ripple kicks only an attached claw ("a vertical kick while attached"). On the
+/// water a step draws from the env's stream and depends on it; in the air it draws nothing and
+/// two envs whose streams differ step alike.
+#[test]
+fn ripples_kick_only_an_attached_claw() {
+    let ripples = [
+        ("kick_prob", toml::Value::from(1.0)),
+        ("kick_ydot", 0.5.into()),
+    ];
+    let mut e = Env::new(cfg("takeoff", &ripples)).unwrap();
+    e.reset(Some(4), &StartState::default()).unwrap();
+    let (mut on_water, mut in_air) = (None, None);
+    for _ in 0..100 {
+        if e.state().attached() {
+            on_water.get_or_insert(e.snapshot());
+        } else {
+            in_air = Some(e.snapshot());
+            break;
+        }
+        let r = e.step([1.0, -1.0]).unwrap();
+        assert!(!r.terminated && !r.truncated);
+    }
+    for (s, attached) in [
+        (on_water.unwrap(), true),
+        (in_air.expect("a take-off"), false),
+    ] {
+        let mut other = s.clone();
+        other.rng.set_word_pos(s.rng.get_word_pos() + 4096); // another stretch of the stream
+        let step = |s: &EnvSnapshot| {
+            let mut e = Env::new(cfg("takeoff", &ripples)).unwrap();
+            e.restore(s).unwrap();
+            let r = e.step([0.3, 0.0]).unwrap();
+            (r, e.snapshot().rng.get_word_pos() - s.rng.get_word_pos())
+        };
+        let ((a, drawn), (b, _)) = (step(&s), step(&other));
+        if attached {
+            assert!(drawn > 0, "an attached claw's step drew nothing");
+            assert_ne!(
+                a.info.ydot, b.info.ydot,
+                "the kick did not depend on the stream"
+            );
+        } else {
+            assert_eq!(drawn, 0, "an airborne claw's step drew from the stream");
+            assert_eq!(
+                format!("{a:?}"),
+                format!("{b:?}"),
+                "an airborne claw was kicked"
+            );
+        }
+    }
+}
+
+/// Issue 24.4: `[actuation]` noise scales q and p each by its own draw, q·max(0, 1 +
+/// q_noise·N(0, 1)) and p·max(0, 1 + p_noise·N(0, 1)), then caps the force again; p's noise was
+/// never checked (the level test looks at q only, and both levels use one value for both).
+#[test]
+fn actuation_noise_scales_q_and_p_by_their_own_draws() {
+    use skimmer::env::variation::normal;
+    let shaky = [("q_noise", toml::Value::from(0.1)), ("p_noise", 0.3.into())];
+    let mut e = Env::new(cfg("takeoff", &shaky)).unwrap();
+    let force_max = e.config().action.force_max;
+    let (mut moved, mut capped) = (0, 0);
+    for seed in 0..4 {
+        e.reset(Some(seed), &StartState::default()).unwrap();
+        for k in 0..30 {
+            let action = [0.5 * (k as f64 * 0.7).sin(), 0.8 * (k as f64 * 0.3).cos()];
+            let (q0, p0) = e.action_to_qp(action).unwrap();
+            let mut rng = e.snapshot().rng;
+            let (nq, np) = (normal(&mut rng), normal(&mut rng));
+            let p = p0 * (1.0 + 0.3 * np).max(0.0);
+            let mut q = q0 * (1.0 + 0.1 * nq).max(0.0);
+            if q * (1.0 + p * p).sqrt() > force_max {
+                q = force_max / (1.0 + p * p).sqrt();
+                capped += 1;
+            }
+            let r = e.step(action).unwrap();
+            assert_eq!((r.info.q, r.info.p), (q, p), "seed {seed}, wingbeat {k}");
+            moved += usize::from(p != p0);
+            if r.terminated || r.truncated {
+                break;
+            }
+        }
+    }
+    assert!(moved > 20 && capped > 0, "{moved} noisy p, {capped} capped");
+}
+
+/// Issue 24.4: a restored state's domain factors must lie within the level's spreads (all 1
+/// without a `[domain]`): a state drawn under other physics is refused.
+#[test]
+fn domain_factors_outside_the_spreads_are_refused() {
+    let plain = running_env("takeoff");
+    for (i, f) in [(0, 1.1), (1, 0.9), (2, 1.0 + 1e-9), (2, f64::NAN)] {
+        let mut s = plain.snapshot();
+        s.factors[i] = f;
+        rejects(&plain, &s, "domain factors");
+    }
+    let random = running_env_with(
+        "takeoff",
+        &[
+            ("sigma_spread", 0.2.into()),
+            ("r_spread", 0.2.into()),
+            ("mass_spread", 0.2.into()),
+        ],
+    );
+    let good = random.snapshot();
+    for (i, f, ok) in [
+        (0, 1.19, true),
+        (0, 1.21, false),
+        (1, 0.81, true),
+        (1, 0.79, false),
+        (2, 1.2, true),
+        (2, 0.7, false),
+    ] {
+        let mut s = good.clone();
+        s.factors[i] = f;
+        let r = random.check_snapshot(&s);
+        assert_eq!(r.is_ok(), ok, "factor {i} = {f}: {r:?}");
+    }
+}
