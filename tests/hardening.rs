@@ -1115,3 +1115,49 @@ fn domain_factors_outside_the_spreads_are_refused() {
         assert_eq!(r.is_ok(), ok, "factor {i} = {f}: {r:?}");
     }
 }
+
+/// Issue 24.4: the 2·10⁹-wingbeat work bound was untested. It counts every run of a call
+/// (`lyapunov` runs two trajectories per q, of transient + beats wingbeats each, and has no
+/// output to bound it otherwise). A call within the bound is accepted (cancelled beforehand
+/// here, so it stops at its first wingbeat), one wingbeat more is refused before any work.
+#[test]
+fn a_call_of_more_than_two_billion_wingbeats_is_refused() {
+    use skimmer::analysis::lyapunov_batch;
+    use skimmer::sim::{check_work, MAX_WINGBEATS};
+    assert_eq!(MAX_WINGBEATS, 2e9);
+    check_work(1, 2_000_000_000).unwrap();
+    check_work(4, 500_000_000).unwrap();
+    for (runs, n) in [
+        (1, 2_000_000_001),
+        (4, 500_000_001),
+        (usize::MAX, usize::MAX),
+    ] {
+        let e = check_work(runs, n).unwrap_err();
+        assert!(
+            matches!(e, SimError::TooLarge(_)) && e.to_string().contains("2e9"),
+            "{e}"
+        );
+    }
+    let setup = SimSetup::new(Params::default());
+    let cancel = Cancel::new();
+    cancel.cancel();
+    for (qs, transient, beats, refused) in [
+        (&[1.5][..], 0, 1_000_000_000, false),
+        (&[1.5], 0, 1_000_000_001, true),
+        (&[1.5], 500_000_000, 500_000_000, false),
+        (&[1.5], 500_000_000, 500_000_001, true),
+        (&[1.0, 2.0], 250_000_000, 250_000_000, false),
+        (&[1.0, 2.0], 250_000_000, 250_000_001, true),
+    ] {
+        let t0 = std::time::Instant::now();
+        let e =
+            lyapunov_batch(&setup, qs, 0.5, transient, beats, 1e-6, Some(1), &cancel).unwrap_err();
+        let want = if refused { "TooLarge" } else { "Interrupted" };
+        assert!(
+            format!("{e:?}").starts_with(want),
+            "{} q, {transient} + {beats} wingbeats: {e:?}",
+            qs.len()
+        );
+        assert!(t0.elapsed().as_secs_f64() < 5.0);
+    }
+}
