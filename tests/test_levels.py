@@ -41,19 +41,29 @@ def test_every_level_passes_both_checkers(env_id: str) -> None:
     assert np.array_equal(o1[0], o2[0]) and o1[1] == o2[1]
 
 
-@pytest.mark.parametrize("env_id", LEVELS[:3] + skimmer.levels("skim")[:2])
+@pytest.mark.parametrize("env_id", LEVELS)
 def test_levels_batch_like_their_single_env(env_id: str) -> None:
+    """Issue 24.4: this covered 5 of the 13 levels, env 0 of the batch only, and the SB3 VecEnv's
+    shape only. Now every level: each env i of the native vector env (seed 11 + i) and of the SB3
+    VecEnv (seed 3 + i) steps bit-identically to a single env of that seed, until an episode ends."""
+    acts = np.random.default_rng(0).uniform(-1, 1, (8, 3, 2)).astype(np.float32)
     vec = skimmer.make_vec(env_id, 3, seed=11, threads=2)
-    obs, _ = vec.reset()
-    single = gym.make(env_id)
-    o, _ = single.reset(seed=11)
-    assert np.array_equal(obs[0], o)
-    acts = np.random.default_rng(0).uniform(-1, 1, (5, 3, 2)).astype(np.float32)
-    for a in acts:
-        ov, rv, tv, *_ = vec.step(a)
-        os_, rs, ts, *_ = single.step(a[0])
-        assert np.array_equal(ov[0], os_) and rv[0] == rs
-        if tv[0]:
-            break
-    sb3 = skimmer.make_vec(env_id, 2, seed=3, backend="sb3")
-    assert sb3.reset().shape == (2, 4)
+    sb3 = skimmer.make_vec(env_id, 3, seed=3, backend="sb3")
+    for batch, seed in ((vec, 11), (sb3, 3)):
+        singles = [gym.make(env_id) for _ in range(3)]
+        first = [s.reset(seed=seed + i)[0] for i, s in enumerate(singles)]
+        obs = batch.reset()
+        assert np.array_equal(obs[0] if batch is vec else obs, np.stack(first)), env_id
+        for a in acts:
+            if batch is vec:
+                ov, rv, tv, trv, _ = vec.step(a)
+                ended = tv | trv
+            else:
+                ov, rv, ended, _ = sb3.step(a)
+            for i, s in enumerate(singles):
+                o, r, te, tr, _ = s.step(a[i])
+                if not ended[i]:  # an ended env's row is already its next episode's (SB3)
+                    assert np.array_equal(ov[i], o) and rv[i] == r, (env_id, i)
+                assert rv[i] == r and bool(ended[i]) == (te or tr), (env_id, i)
+            if ended.any():
+                break
