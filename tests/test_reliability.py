@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import copy
 import pickle
-from typing import Any
+from typing import Any, Optional
 
 import gymnasium as gym
 import numpy as np
@@ -79,19 +79,54 @@ def test_bad_state_bytes_raise_and_change_nothing() -> None:
     assert env.get_state() == state
 
 
-@pytest.mark.parametrize("method", ["forkserver", "spawn"])
-def test_subproc_vec_env_runs(method: str) -> None:
-    # "skimmer:" makes gymnasium import skimmer (which registers the ids) in the child process.
-    venv = SubprocVecEnv([lambda: gym.make("skimmer:skimmer/Takeoff-v1") for _ in range(2)], start_method=method)
+# "skimmer:" makes gymnasium import skimmer (which registers the ids) in the child process.
+_SUBPROC_IDS = ["skimmer:skimmer/Takeoff-Noisy-v1", "skimmer:skimmer/Skim-Ripples-v1"]
+
+
+def _vec_rollout(venv: Any, seed: Optional[int]) -> list[bytes]:
+    """40 steps of fixed random actions (the episodes end and autoreset): every observation,
+    reward, done flag, info (the unclipped state, q, p, ...: exact reprs) and terminal
+    observation, as bytes. Rewards as float32: SB3's DummyVecEnv keeps them so, its
+    SubprocVecEnv as float64 (the infos carry the state exactly)."""
+    out = []
     try:
-        venv.seed(5)
-        obs = venv.reset()
-        assert obs.shape == (2, 4)
-        for _ in range(5):
-            obs, rew, done, infos = venv.step(np.tile(ACT, (2, 1)))
-        assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
+        if seed is not None:
+            venv.seed(seed)
+        out.append(venv.reset().tobytes())
+        for a in np.random.default_rng(8).uniform(-1, 1, (40, 2, 2)).astype(np.float32):
+            obs, rew, done, infos = venv.step(a)
+            out += [obs.tobytes(), rew.astype(np.float32).tobytes(), done.tobytes()]
+            out += [repr(sorted((k, v) for k, v in i.items() if k != "terminal_observation")).encode() for i in infos]
+            out += [infos[i]["terminal_observation"].tobytes() for i in np.flatnonzero(done)]
     finally:
         venv.close()
+    return out
+
+
+@pytest.mark.parametrize("method", ["forkserver", "spawn"])
+def test_a_subproc_vec_env_steps_bit_identically_to_an_in_process_one(method: str) -> None:
+    """Issue 24.4: this was checked for shape and finiteness only. SB3's SubprocVecEnv, with envs
+    built in each worker from the same seeds, and with envs built, seeded and stepped here and sent
+    whole (pickled) to the workers, gives bit for bit the observations, rewards, dones and terminal
+    observations of a DummyVecEnv of the same envs in this process (levels whose random stream
+    matters, with an override, over autoresets)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    fns = [lambda env_id=env_id: gym.make(env_id, horizon=12) for env_id in _SUBPROC_IDS]
+    remote = _vec_rollout(SubprocVecEnv(fns, start_method=method), seed=5)
+    assert remote == _vec_rollout(DummyVecEnv(fns), seed=5)
+    envs = []
+    for k, env_id in enumerate(_SUBPROC_IDS):
+        env = gym.make(env_id, horizon=12)
+        env.reset(seed=20 + k)
+        for _ in range(3 + k):
+            env.step(ACT)
+        envs.append(env)
+    # The workers get pickled copies of the envs as they are now (an unseeded reset continues
+    # each env's stream); the in-process one then steps the originals.
+    sent = SubprocVecEnv([lambda env=env: env for env in envs], start_method=method)
+    remote = _vec_rollout(sent, seed=None)
+    assert remote == _vec_rollout(DummyVecEnv([lambda env=env: env for env in envs]), seed=None)
 
 
 def test_rust_panic_becomes_runtime_error_and_env_stays_usable() -> None:
