@@ -53,6 +53,8 @@ def fails_fast(call: Callable[[], Any], exc: type[BaseException], match: str, se
         (lambda: gym.make("skimmer/Skim-v1", c_min=5e-324), ValueError, "c_min"),
         (lambda: gym.make(TAKEOFF, start_y=[0.0, 5.0], horizon=3), ValueError, "start_y"),
         (lambda: gym.make("skimmer/Skim-v1").reset(seed=0, options={"x": 1e16}), ValueError, "x"),
+        # Issue 24.4: the work bound (2 trajectories of transient + beats per q), as MemoryError.
+        (lambda: skimmer.lyapunov([1.5], transient=0, beats=10**9 + 1), MemoryError, "2e9"),
     ],
 )
 def test_bad_sizes_and_values_fail_fast_with_a_clear_error(call: Callable[[], Any], exc: type, match: str) -> None:
@@ -84,6 +86,40 @@ def test_simulate_batch_checks_its_size_before_building_rows(n: int, match: str)
     r = subprocess.run([sys.executable, "-c", _UNDER_AS_LIMIT, str(n)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
     assert match in r.stdout
+
+
+# Under an address-space limit of 300 MB above what the interpreter holds: calls whose size
+# estimate passes (simulate: 1.1 GB of output for 2e7 wingbeats, under the 4 GB bound; 2**20 envs:
+# 3 GB, under the n_envs bound) but whose memory is not there.
+_ALLOCATION_UNDER_AS_LIMIT = """
+import resource, sys
+import skimmer
+vm = int(open("/proc/self/status").read().split("VmSize:")[1].split()[0]) * 1024
+resource.setrlimit(resource.RLIMIT_AS, (vm + 300_000_000, resource.RLIM_INFINITY))
+try:
+    if sys.argv[1] == "simulate":
+        skimmer.simulate(1.5, 1.0, 2 * 10**7)
+    else:
+        skimmer.make_vec("skimmer/Takeoff-v1", 2**20, threads=1)
+except (MemoryError, ValueError) as e:
+    print(type(e).__name__, e)
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs /proc")
+@pytest.mark.parametrize(
+    "call, match",
+    [("simulate", "MemoryError too large: cannot allocate"), ("make_vec", "cannot allocate the envs for 1048576 envs")],
+)
+def test_allocation_is_fallible_within_the_size_bounds(call: str, match: str) -> None:
+    """Issue 24.4: "allocation is fallible" had a test for simulate_batch's row table only. A call
+    within the size bounds whose memory is not there (an address-space limit) raises, naming the
+    allocation, instead of aborting the process."""
+    r = subprocess.run(
+        [sys.executable, "-c", _ALLOCATION_UNDER_AS_LIMIT, call], capture_output=True, text=True, timeout=120
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert match in r.stdout, r.stdout
 
 
 def test_empty_batches_and_schedules_are_fine() -> None:
