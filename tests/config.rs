@@ -585,8 +585,9 @@ fn start_ranges_are_checked_at_the_domain_extremes() {
             panic!("seed {seed}: {e}");
         }
     }
-    // The bottom of the range moves with the domain too (100 H below the water line).
-    let lo = -100.0 + top_of_start_y(&nominal, [1.0; 3]) - 1.0;
+    // The bottom of the range moves with the domain too (100 H below the water line); 1e-9 H
+    // inside the nominal bound (the bound itself can start an ulp below -100 H: refused).
+    let lo = -100.0 + top_of_start_y(&nominal, [1.0; 3]) - 1.0 + 1e-9;
     let low = |bottom: f64| ("start_y", toml::Value::from(vec![bottom, bottom + 1.0]));
     builtin("takeoff", &[sym.clone(), low(lo)]);
     builtin_err(

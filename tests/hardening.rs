@@ -4,6 +4,7 @@
 use skimmer::batch::{AutoReset, BatchEnv, MAX_ENVS};
 use skimmer::env::{Env, EnvSnapshot, Phase, StartState};
 use skimmer::model::contact::{Level, Mode};
+use skimmer::model::state::Y;
 use skimmer::pool::{Cancel, Pool};
 use skimmer::sim::{simulate_until, MAX_PHI};
 use skimmer::{simulate, ConfigError, Params, SimError, SimSetup, TaskConfig};
@@ -787,18 +788,12 @@ fn documented_for<'a>(table: &'a [(String, Documented)], key: &str) -> Option<&'
         .map(|(_, d)| d)
 }
 
-/// Documented ends the code does not refuse past (issue 24.4 findings, reported, not fixed
-/// here): `success_beats` is documented in [1, 1e7], but `Takeoff::validate_keys` checks only
-/// `> 0`, so 10⁷ + 1 (and up to 2⁶³ − 1) is accepted.
-const UNENFORCED: [(&str, f64); 1] = [("success_beats", 1e7)];
-
 /// Issue 24.4: "every config value has a finite range" sampled 11 keys and never compared the
 /// table with the code. Every numeric key of every section of both tasks' resolved configs
 /// (physics, solver, action, the task's own, and the four level sections) has a row in the
 /// table, its range is finite, the code accepts each documented end and refuses just past it;
-/// every row of the config sections names a key that exists.
-///
-/// One documented end is not enforced, and is left out until it is ([`UNENFORCED`]).
+/// every row of the config sections names a key that exists. (This found `success_beats`
+/// accepted above its documented 10⁷: `Takeoff::validate_keys` checked only `> 0`.)
 #[test]
 fn every_config_key_has_a_finite_documented_range_the_code_enforces() {
     let table = documented_ranges();
@@ -874,9 +869,7 @@ fn every_config_key_has_a_finite_documented_range_the_code_enforces() {
                             } else {
                                 refused(end);
                             }
-                            if !UNENFORCED.contains(&(key.as_str(), end)) {
-                                refused(past);
-                            }
+                            refused(past);
                         }
                         if !int {
                             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -944,7 +937,13 @@ fn start_ranges_are_refused_past_their_edges_and_start_at_them() {
                     ("start_xdot", -100.0, 1.0, -100.0 * m.params.c_min),
                     ("start_xdot", 100.0, -1.0, 100.0 * m.params.c_min),
                 ] {
-                    make(key, end, end).unwrap_or_else(|e| panic!("{what}: {key}: {e}"));
+                    // An end of start_y in units of H may land an ulp past its limit in metres,
+                    // and is then refused (an_accepted_start_range_end_starts_to_the_last_bit).
+                    let y_end = rest + h * end;
+                    let beyond = key == "start_y" && !(-100.0 * h..=top).contains(&y_end);
+                    if !beyond {
+                        make(key, end, end).unwrap_or_else(|e| panic!("{what}: {key}: {e}"));
+                    }
                     let a = end + inward * 1e-9;
                     let mut e = Env::new(make(key, a, a).unwrap()).unwrap();
                     e.reset(Some(1), &StartState::default())
@@ -980,20 +979,47 @@ fn start_ranges_are_refused_past_their_edges_and_start_at_them() {
     }
 }
 
-/// Issue 24.4, a finding: with the symmetric reading, `start_y = [lo, lo]` at the exact lower
-/// end the config accepts (lo = (-100 H - rest) / H) starts at rest + H·lo, which rounds to 1
-/// ulp below -100 H, and every reset is refused ("start y = -0.025960255302419803 is outside
-/// [-2.59602553024198e-2, ...]"): an accepted config that cannot start. Only a range whose draw
-/// lands exactly on its lower end meets it (a degenerate range, or u = 0, 2⁻⁵³ a draw).
+/// Issue 24.4, a finding: with the symmetric reading, `start_y = [lo, lo]` at the lower end the
+/// config accepted (lo = (-100 H - rest) / H, in units of H) started at rest + H·lo, which
+/// rounds to 1 ulp below -100 H, and every reset was refused ("start y = -0.025960255302419803
+/// is outside [-2.59602553024198e-2, ...]"). The check now takes the ends as a reset computes
+/// them: an end whose start lands below -100 H is refused at make, and every end it accepts
+/// starts. Tried at the ends a few ulps around the limit, both readings, both tasks.
 #[test]
-#[ignore = "issue 24.4 finding: an accepted start range can miss -100 H by 1 ulp (see the doc comment)"]
-fn a_start_range_at_its_accepted_lower_end_starts() {
-    let mut pairs = vec![("meniscus", toml::Value::from("symmetric"))];
-    let m = Env::new(cfg("takeoff", &pairs)).unwrap().model().clone();
-    let lo = (-100.0 * m.h_max - m.rest_height()) / m.h_max;
-    pairs.push(("start_y", toml::Value::Array(vec![lo.into(), lo.into()])));
-    let mut e = Env::new(cfg("takeoff", &pairs)).unwrap();
-    e.reset(Some(1), &StartState::default()).unwrap();
+fn an_accepted_start_range_end_starts_to_the_last_bit() {
+    for task in ["takeoff", "skim"] {
+        for meniscus in ["literal", "symmetric"] {
+            let mut pairs = vec![("meniscus", toml::Value::from(meniscus))];
+            let m = Env::new(cfg(task, &pairs)).unwrap().model().clone();
+            let limit = (-100.0 * m.h_max - m.rest_height()) / m.h_max;
+            let (mut accepted, mut refused) = (0, 0);
+            let mut u = limit;
+            for _ in 0..3 {
+                u = u.next_down();
+            }
+            for _ in 0..7 {
+                pairs.truncate(1);
+                pairs.push(("start_y", toml::Value::Array(vec![u.into(), u.into()])));
+                match TaskConfig::builtin(task, &over(&pairs)).and_then(Env::new) {
+                    Ok(mut e) => {
+                        accepted += 1;
+                        e.reset(Some(1), &StartState::default())
+                            .unwrap_or_else(|err| panic!("{task} {meniscus} u = {u:e}: {err}"));
+                        assert!(e.state().u[Y] >= -100.0 * m.h_max);
+                    }
+                    Err(err) => {
+                        refused += 1;
+                        assert!(err.to_string().contains("start_y"), "{err}");
+                    }
+                }
+                u = u.next_up();
+            }
+            assert!(
+                accepted > 0 && refused > 0,
+                "{task} {meniscus}: the limit is inside the 7 ends"
+            );
+        }
+    }
 }
 
 /// Issue 24.4: a ripple kicks only an attached claw ("a vertical kick while attached"). On the

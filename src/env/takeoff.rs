@@ -1,6 +1,6 @@
 //! `skimmer/Takeoff-v1`: leave the water and stay airborne, quickly and cheaply.
 
-use crate::env::task::{check_non_negative, task_section, BeatSummary, Outcome, TaskDef};
+use crate::env::task::{check_non_negative, task_section, BeatSummary, Outcome, TaskDef, MAX_HORIZON};
 use crate::error::ConfigError;
 
 task_section! {
@@ -43,8 +43,12 @@ meniscus break with no re-landing; truncated after horizon (200) wingbeats or if
 exceeds its budget (info[\"budget_exceeded\"]).";
 
     fn validate_keys(&self) -> Result<(), ConfigError> {
-        if self.success_beats == 0 {
-            return Err(ConfigError::invalid("success_beats", 0, "must be > 0"));
+        if self.success_beats == 0 || self.success_beats > MAX_HORIZON {
+            return Err(ConfigError::invalid(
+                "success_beats",
+                self.success_beats,
+                &format!("must lie in [1, {MAX_HORIZON}] (a success longer than any horizon is none)"),
+            ));
         }
         check_non_negative("success_bonus", self.success_bonus)?;
         check_non_negative("beat_cost", self.beat_cost)?;

@@ -226,7 +226,10 @@ pub fn check_start(model: &Model, start: &StartRanges) -> Result<(), ConfigError
     let (h, rest) = (model.h_max, model.rest_height());
     let y_hi = if model.params.wetted { 100.0 * h } else { h };
     let (lo, hi) = ((-100.0 * h - rest) / h, (y_hi - rest) / h);
-    if start.y[0] < lo || start.y[1] > hi {
+    // The ends as a reset computes them (rest + H u, monotone in u even rounded): an end at the
+    // limit in units of H can land an ulp beyond it in metres.
+    let y_at = |u: f64| rest + h * u;
+    if y_at(start.y[0]) < -100.0 * h || y_at(start.y[1]) > y_hi {
         return Err(ConfigError::invalid(
             "start_y",
             format!("[{}, {}]", start.y[0], start.y[1]),
