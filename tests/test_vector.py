@@ -9,6 +9,7 @@ semantics (``SyncVectorEnv`` over single envs).
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from typing import Any, Callable, cast
 
@@ -541,14 +542,23 @@ def _nan_equal(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> bool:
 
 def test_sb3_same_step_reset_terminal_observation_and_episode() -> None:
     n, horizon, seed = 3, 5, 31
+    # episode["t"] is SB3 Monitor's: the wall time (s, rounded to 1 µs) from the VecEnv's
+    # creation to the step that ended the episode. It is checked against clock readings taken
+    # around the creation and around that step, so the bounds hold on a loaded machine too.
+    import skimmer.sb3  # noqa: F401  (SB3's import is not part of the creation timed here)
+
+    made_lo = time.perf_counter()
     v = sb3(n, seed=seed, horizon=horizon)
+    made_hi = time.perf_counter()
     ref = native("skimmer/Takeoff-v1", n, autoreset_mode=AutoresetMode.SAME_STEP, horizon=horizon)
     v.reset()
     ref.reset(seed=seed)
     ret = np.zeros(n)
     acts = random_actions(n, 2 * horizon + 2, seed=4)
     for k, a in enumerate(acts):
+        step_lo = time.perf_counter()
         obs, rew, done, infos = v.step(a)
+        step_hi = time.perf_counter()
         robs, rrew, rterm, rtrunc, rinfo = ref.step(a)
         assert_bits(obs, robs)
         assert_bits(rew, rrew.astype(np.float32))
@@ -564,7 +574,8 @@ def test_sb3_same_step_reset_terminal_observation_and_episode() -> None:
                 assert set(d["episode"]) == {"r", "l", "t"}
                 assert d["episode"]["r"] == pytest.approx(ret[i], rel=1e-12)
                 assert d["episode"]["l"] == horizon
-                assert d["episode"]["t"] >= 0.0
+                rounding = 5e-7  # round(t, 6)
+                assert step_lo - made_hi - rounding <= d["episode"]["t"] <= step_hi - made_lo + rounding
                 ret[i] = 0.0
                 # the returned obs is the new episode's first
                 assert v.env_method("state", indices=[i])[0]["t"] == 0.0
