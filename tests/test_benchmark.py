@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -50,13 +51,19 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
     suite.write_text(yaml.safe_dump(TINY))
     out = tmp_path / "bench"
     argv = ["--suite", str(suite), "--out", str(out), "--jobs", "1", "--reps", "200"]
+    t0 = time.perf_counter()
     agg = benchmark.main(argv)
+    elapsed = time.perf_counter() - t0
     assert agg["counts"] == {"done": 6, "skipped": 0, "failed": 0}
     recs = _records(out)
     assert sorted(recs) == ["ppo__takeoff__s0.json", "ppo__takeoff__s1.json"]
     for r in recs.values():
         assert r["algo"] == "ppo" and r["level"] == "skimmer/Takeoff-v1" and r["kind"] == "train"
-        assert r["training_steps"] >= 2048 and r["wall_s"] > 0 and r["budget_steps"] == 2048
+        assert r["training_steps"] >= 2048 and r["budget_steps"] == 2048
+        # A run's wall time is the whole run: its training and its evaluation (clock readings
+        # taken inside it, so this holds exactly, however loaded the machine is) ...
+        assert 0 < r["train_wall_s"] and 0 < r["eval_wall_s"]
+        assert r["train_wall_s"] + r["eval_wall_s"] <= r["wall_s"]
         assert r["config"]["n_steps"] == 64 and r["versions"]["stable_baselines3"]
         assert r["metrics"]["episodes"] == 40 and r["metrics"]["seeds"] == [2_000_000, 2_000_039]
         assert "return_mean" in r["metrics"] and "success_rate" in r["metrics"]
@@ -74,6 +81,12 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
         assert r["validation_steps"] == int(np.load(model / "evaluations.npz")["ep_lengths"].sum()) > 0
     refs = sorted(p.name for p in (out / "reference").glob("*.json"))
     assert refs == [f"{n}__takeoff.json" for n in ("constant", "feedback", "planner", "random")]
+    # ... and, with one job, the runs follow one another inside the call: their wall times add
+    # up to at most the suite's, which is at most the call's, measured around it.
+    walls = [r["wall_s"] for r in recs.values()]
+    walls += [json.loads(p.read_text())["wall_s"] for p in (out / "reference").glob("*.json")]
+    (suite_wall,) = [i["wall_s"] for i in json.loads((out / benchmark.META).read_text())["invocations"]]
+    assert min(walls) > 0 and sum(walls) <= suite_wall <= elapsed
     planner = json.loads((out / "reference" / "planner__takeoff.json").read_text())
     assert planner["ms_per_decision"] > 0 and planner["planner"]["horizon"] == 4
     # the aggregate: normalized by random (0) and planner (1), rliable IQM with an interval
