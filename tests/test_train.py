@@ -61,10 +61,47 @@ def test_no_lift_never_takes_off() -> None:
     assert r["length_mean"] == 200 and r["return_mean"] == pytest.approx(-20.0, abs=1e-5)
 
 
+def _oracle_takeoff_times(env_id: str, seeds: list[int], last_breaks: np.ndarray) -> np.ndarray:
+    """The resonance-pumping rule run in the independent oracle (tests/oracle.py, at rtol 1e-10)
+    from the starts of ``env_id``'s resets with ``seeds``: the time of its last break up to the
+    end of the wingbeat in which the env's episode had its last break (``last_breaks``); NaN
+    where the oracle has no break by then."""
+    from oracle import OracleEnv  # tests/ is on sys.path under pytest
+
+    env = gym.make(env_id).unwrapped
+    phys, act = env.config["physics"], env.config["action"]
+    legs, men, wet = phys["n_legs"], phys["meniscus"], phys["wetted"]
+    ref = OracleEnv(legs=legs, meniscus=men, wetted=wet).M
+    assert (ref.f, ref.r, act["p_min"]) == (phys["frequency"], phys["r"], 0.0)
+    out = []
+    for seed, t_core in zip(seeds, last_breaks):
+        _, info = env.reset(seed=seed)
+        o = OracleEnv(legs=legs, rtol=1e-10, meniscus=men, wetted=wet)
+        o.reset(info["y"], info["ydot"], info["xdot"])
+        s = o.state()  # y, ydot, xdot, attached
+        for _ in range(math.floor(t_core * phys["frequency"]) + 1):
+            up = s[1] > 0.0 or s[3] < 0.5  # controllers.ResonancePumping on the oracle's state
+            s = o.step(act["q_max"] if up else act["q_min"], 0.0)
+        assert o.sim is not None
+        out.append(o.sim.takeoff_times[-1] if o.sim.takeoff_times else math.nan)  # NaN: no break
+    return np.asarray(out)
+
+
 def test_resonance_pumping_always_takes_off() -> None:
-    r = evaluate.evaluate(TAKEOFF, "feedback", 50)
+    r = evaluate.evaluate(TAKEOFF, "feedback", 50, per_episode=True)
     assert r["success_rate"] == 1.0 and r["success_ci95"][1] == 1.0 and r["success_ci95"][0] > 0.9
-    assert 30.0 < r["takeoff_ms_median"] < 70.0  # README: 46.3 ms
+    # Each episode's take-off time against the independent oracle from the same start. The env
+    # integrates at its rtol: an event time starts off by about rtol wingbeats (rtol·T) and the
+    # error grows through the bounces of the pumping (the longest take-offs are off the most),
+    # so the bound is 1e3 rtol·T, checked for every episode; the median of the 50 is then
+    # within it of the oracle's median (a median moves by at most the largest change).
+    t_core = np.asarray(r["per_episode"]["last_break_time"])
+    seeds = [evaluate.EVAL_SEED + k for k in range(50)]
+    t_ref = _oracle_takeoff_times(TAKEOFF, seeds, t_core)
+    cfg = gym.make(TAKEOFF).unwrapped
+    tol = 1e3 * cfg.config["solver"]["rtol"] * cfg.constants["period"]
+    np.testing.assert_allclose(t_core, t_ref, rtol=0, atol=tol)
+    assert r["takeoff_ms_median"] == pytest.approx(1e3 * np.median(t_ref), abs=1e3 * tol)
     assert r["takeoff_ms_median_ci95"][0] <= r["takeoff_ms_median"] <= r["takeoff_ms_median_ci95"][1]
     assert r["takeoff_beats_median"] == pytest.approx(r["takeoff_ms_median"] * 116.0 / 1e3)
     assert r["takeoff_ms_p90"] >= r["takeoff_ms_median"]
