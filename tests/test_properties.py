@@ -309,7 +309,7 @@ def test_extreme_parameters_never_hang_or_nan(task: str, extra: dict) -> None:
 # tests/test_analysis.py pins q = 4.93 (delayed take-off after ~4.4 wingbeats), 1.2668 (q = 6.5)
 # and period 3 at q = 1.013; tests/test_train.py pins the Skim constant gait's 0.259 m/s. Those
 # are regression values (what the core gave); these tests give each an independent reason: the
-# pure-Python oracle written from docs/model.md (tests/oracle.py), or a force balance.
+# pure-Python oracle written from docs/model.md (tests/oracle.py).
 def test_takeoff_times_of_the_pinned_q_values_agree_with_the_oracle() -> None:
     c = skimmer.constants()
     # q = 4.93 is a dynamic take-off: below the static threshold, above the airborne one.
@@ -336,28 +336,43 @@ def test_period_3_at_q_1013_is_a_period_3_orbit_of_the_oracle() -> None:
     assert np.all(ref["attached"]) and not ref["takeoff_times"]
 
 
-def test_skim_constant_gait_speed_agrees_with_the_force_balance() -> None:
-    """The q = 2.5, p = 2 gait's mean speed (0.259 m/s, pinned in tests/test_train.py) is where
-    the mean thrust p·q·m g·(1 − r)/π balances the drags A_x + W_x + C_x (the oracle's
-    formulas): ≈ 0.254 m/s. The speed oscillates within a wingbeat, so only to ~5 %."""
-    from scipy.optimize import brentq  # type: ignore[import-untyped]
-
-    o_m = OracleModel()
-    thrust = 2.0 * 2.5 * o_m.mg * (1 - o_m.r) / math.pi
-    v_bal = brentq(lambda v: o_m.Ax(v) + o_m.kW * v * v + o_m.Cx(v, 2) - thrust, o_m.c, 1.0)
+def test_skim_constant_gait_speed_agrees_with_the_oracle() -> None:
+    """The q = 2.5, p = 2 gait's mean speed x/t over Skim-v1's 200 wingbeats (0.259 m/s, pinned
+    in tests/test_train.py) is the independent oracle's over the same 200 wingbeats from the same
+    start. The env integrates at its rtol: a wingbeat's ẋ is off by about rtol c_min (the ẋ
+    tolerance scale) and over n wingbeats those errors add up, so the bound is n rtol c_min for
+    the env plus the same for the oracle at its rtol (1e-8)."""
     env = gym.make("skimmer/Skim-v1").unwrapped
+    phys = env.config["physics"]
     a = env.action_map.to_action(np.array([2.5]), np.array([2.0]))[0]
-    speeds = []
-    for seed in range(3):
-        env.reset(seed=seed)
-        while True:
-            _, _, term, trunc, info = env.step(a)
-            if term or trunc:
-                break
-        assert info["success"] and info["beat"] == 200
-        speeds.append(info["x"] / info["t"])
-    assert np.mean(speeds) == pytest.approx(v_bal, rel=0.05), (speeds, v_bal)
-    assert np.mean(speeds) == pytest.approx(0.259, abs=0.002)  # the regression value itself
+    _, start = env.reset(seed=0)
+    while True:
+        _, _, term, trunc, info = env.step(a)
+        if term or trunc:
+            break
+    n = info["beat"]
+    assert info["success"] and n == env.config["skim"]["horizon"] and (info["q"], info["p"]) == (2.5, 2.0)
+    rtol_ref = 1e-8
+    # Skim-v1's stroke phase is 0 at every wingbeat boundary (phi = 0 at t = 0), as OracleEnv's.
+    ref = simulate_oracle(
+        2.5,
+        2.0,
+        n,
+        legs=phys["n_legs"],
+        r=phys["r"],
+        f=phys["frequency"],
+        phi=0.0,
+        y0=start["y"],
+        ydot0=start["ydot"],
+        xdot0=start["xdot"],
+        meniscus=phys["meniscus"],
+        wetted=phys["wetted"],
+        rtol=rtol_ref,
+    )
+    assert ref["t"][-1] == pytest.approx(info["t"], rel=1e-15) and not ref["takeoff_times"]
+    tol = n * (env.config["solver"]["rtol"] + rtol_ref) * env.constants["c_min"]
+    assert info["x"] / info["t"] == pytest.approx(ref["x"][-1] / ref["t"][-1], abs=tol)
+    assert info["x"] / info["t"] == pytest.approx(0.259, abs=0.002)  # the regression value itself
 
 
 _FAILING_PROPERTY = """

@@ -133,8 +133,8 @@ def test_skim_metrics_of_best_skimming_constant() -> None:
     r = evaluate.evaluate(SKIM, controllers.make("constant", SKIM, q=2.5, p=2.0), 20)
     assert r["success_rate"] == 1.0 and r["break_rate"] == 0.0
     # Regression value (pinned from an earlier run; README: 0.259 m/s), not a correctness claim;
-    # the independent reason for it (the thrust-drag balance, ≈ 0.254 m/s) is
-    # tests/test_properties.py::test_skim_constant_gait_speed_agrees_with_the_force_balance.
+    # the independent reason for it (the oracle's speed for the same gait and start) is
+    # tests/test_properties.py::test_skim_constant_gait_speed_agrees_with_the_oracle.
     assert r["speed_ms_mean"] == pytest.approx(0.259, abs=0.002)
     assert r["speed_bl_mean"] == pytest.approx(r["speed_ms_mean"] / 6e-3)
     assert r["distance_mm_mean"] == pytest.approx(1e3 * r["speed_ms_mean"] * 200 / 116.0, rel=1e-6)
