@@ -9,12 +9,12 @@
 //! are used, so the file compiles in both crates (`#[path]`-included, hence the `allow`).
 #![allow(dead_code)]
 
-use skimmer::batch::{AutoReset, BatchEnv};
+use skimmer::batch::{AutoReset, BatchEnv, Record};
 use skimmer::env::snapshot::LEN as STATE_LEN;
 use skimmer::env::{observation, Env, EnvSnapshot, Phase, StartState, StepResult, TASKS};
 use skimmer::integrate::SimState;
 use skimmer::model::params::RANGES;
-use skimmer::{AnyTask, Params, TaskConfig};
+use skimmer::{AnyTask, Params, SimError, TaskConfig};
 
 /// Per-wingbeat work caps the targets impose (through the solver keys), so that one input costs
 /// at most a few milliseconds: the budget overrun they provoke is itself a path under test.
@@ -658,10 +658,107 @@ pub fn state_bytes(data: &[u8]) -> Reach {
     reach
 }
 
+/// What a batch of `n` envs must do, composed from `n` single envs (`Env::new` each, env i
+/// seeded `seed + i`) and written from `BatchEnv`'s documentation, not its code: every call is
+/// all or nothing, and every env is reset or stepped by every call that succeeds.
+struct Singles {
+    envs: Vec<Env<AnyTask>>,
+    records: Vec<Record>,
+    mode: AutoReset,
+}
+
+impl Singles {
+    fn new(cfg: &TaskConfig, n: usize, mode: AutoReset) -> Self {
+        let envs = (0..n)
+            .map(|_| Env::new(cfg.clone()).expect("the config of a batch that was made"))
+            .collect();
+        Singles {
+            envs,
+            records: vec![Record::default(); n],
+            mode,
+        }
+    }
+
+    /// Runs `f` on copies of every env; keeps the copies and their records only if every call
+    /// succeeded.
+    fn all_or_nothing(
+        &mut self,
+        f: impl Fn(usize, &mut Env<AnyTask>) -> Result<Record, SimError>,
+    ) -> Result<(), SimError> {
+        let mut envs = self.envs.clone();
+        let records = envs
+            .iter_mut()
+            .enumerate()
+            .map(|(i, env)| f(i, env))
+            .collect::<Result<Vec<_>, _>>()?;
+        (self.envs, self.records) = (envs, records);
+        Ok(())
+    }
+
+    fn reset(&mut self, seed: Option<u64>, starts: Option<&[StartState]>) -> Result<(), SimError> {
+        if starts.is_some_and(|s| s.len() != self.envs.len()) {
+            return Err(SimError::Input("start states: wrong count".into()));
+        }
+        self.all_or_nothing(|i, env| {
+            let start = starts.map_or(StartState::default(), |s| s[i]);
+            let obs = env.reset(seed.map(|s| s.wrapping_add(i as u64)), &start)?;
+            Ok(Record {
+                obs,
+                reset: true,
+                info: env.reset_info(),
+                ..Default::default()
+            })
+        })
+    }
+
+    fn step(&mut self, actions: &[f64]) -> Result<(), SimError> {
+        let refused = |why: &str| Err(SimError::Action(why.into()));
+        if actions.len() != 2 * self.envs.len() || actions.iter().any(|a| !a.is_finite()) {
+            return refused("bad actions");
+        }
+        for env in &self.envs {
+            let ended = env.phase() == Phase::Ended && self.mode != AutoReset::NextStep;
+            if env.phase() == Phase::NeedsReset || ended {
+                return refused("an env that cannot step");
+            }
+        }
+        let mode = self.mode;
+        self.all_or_nothing(|i, env| {
+            if env.phase() == Phase::Ended {
+                // NextStep: this step resets the env instead of stepping it.
+                let obs = env.reset(None, &StartState::default())?;
+                return Ok(Record {
+                    obs,
+                    reset: true,
+                    info: env.reset_info(),
+                    ..Default::default()
+                });
+            }
+            let r = env.step([actions[2 * i], actions[2 * i + 1]])?;
+            let mut rec = Record {
+                obs: r.obs,
+                reward: r.reward,
+                terminated: r.terminated,
+                truncated: r.truncated,
+                info: r.info,
+                ..Default::default()
+            };
+            if mode == AutoReset::SameStep && (r.terminated || r.truncated) {
+                (rec.final_obs, rec.final_info) = (r.obs, r.info);
+                rec.obs = env.reset(None, &StartState::default())?;
+                rec.info = env.reset_info();
+                rec.reset = true;
+            }
+            Ok(rec)
+        })
+    }
+}
+
 /// Batches of 0–8 envs on 1–3 threads (and all cores) in every autoreset mode, with resets
 /// (sometimes with start states, of the right or the wrong count) and steps (sometimes with
 /// the wrong number of action values or a NaN): a refused call changes no env, the records
-/// are finite, and the same calls on one thread give the same records bit for bit.
+/// are finite, and every call gives the records and states of [`Singles`], `n` independent
+/// single envs, bit for bit (so a skipped, doubled or wrongly seeded env is a finding).
 pub fn batch_sizes(data: &[u8]) -> Reach {
     let mut reach = Reach::input();
     let mut b = Bytes::new(data);
@@ -678,27 +775,24 @@ pub fn batch_sizes(data: &[u8]) -> Reach {
     ][usize::from(b.u8()) % 3];
     let horizon = 1 + i64::from(b.u8() % 12);
     let cfg = short_task(task, horizon, &[("max_steps_per_beat", MAX_STEPS)]);
-    let (mut batch, mut one) = match (
-        BatchEnv::new(cfg.clone(), n, threads, mode),
-        BatchEnv::new(cfg, n, Some(1), mode),
-    ) {
-        (Ok(a), Ok(b)) => (a, b),
-        (a, b) => {
-            assert!(n == 0 && a.is_err() && b.is_err(), "n = {n}: {:?}", a.err());
+    let mut batch = match BatchEnv::new(cfg.clone(), n, threads, mode) {
+        Ok(batch) => batch,
+        Err(e) => {
+            assert!(n == 0, "n = {n}: {e:?}");
             reach.configs_err += 1;
             return reach;
         }
     };
+    assert!(n > 0, "a batch of no envs was made");
+    let mut one = Singles::new(&cfg, n, mode);
     reach.configs_ok += 1;
-    let fp = |x: &BatchEnv<AnyTask>| -> Vec<EnvSnapshot> {
-        x.envs().iter().map(Env::snapshot).collect()
-    };
-    let recs = |x: &BatchEnv<AnyTask>| format!("{:?}", x.records());
+    let fp =
+        |envs: &[Env<AnyTask>]| -> Vec<EnvSnapshot> { envs.iter().map(Env::snapshot).collect() };
     for k in 0..MAX_BEATS {
         if b.exhausted() {
             break;
         }
-        let before = fp(&batch);
+        let before = fp(batch.envs());
         let (res_a, res_b) = if k == 0 || b.u8().is_multiple_of(6) {
             let seed = if b.bool() { Some(b.u64()) } else { None };
             let len = if b.u8().is_multiple_of(8) {
@@ -734,22 +828,41 @@ pub fn batch_sizes(data: &[u8]) -> Reach {
             }
             (batch.step(&acts), one.step(&acts))
         };
-        assert_eq!(res_a.is_ok(), res_b.is_ok(), "threads change the outcome");
+        assert_eq!(
+            res_a.is_ok(),
+            res_b.is_ok(),
+            "the batch and single envs differ: {res_a:?}, {res_b:?}"
+        );
         match res_a {
             Ok(()) => {
                 reach.steps_ok += 1;
+                assert_eq!(batch.records().len(), n);
                 for rec in batch.records() {
                     assert!(rec.obs.iter().all(|v| v.is_finite()) && rec.reward.is_finite());
                     reach.budget += u64::from(rec.info.budget_exceeded);
                 }
-                assert_eq!(recs(&batch), recs(&one), "threads change the records");
+                for (i, (a, b)) in batch.records().iter().zip(&one.records).enumerate() {
+                    assert_eq!(
+                        format!("{a:?}"),
+                        format!("{b:?}"),
+                        "env {i}'s record differs"
+                    );
+                }
             }
             Err(_) => {
                 reach.steps_err += 1;
-                assert_eq!(fp(&batch), before, "a refused batch call changed an env");
+                assert_eq!(
+                    fp(batch.envs()),
+                    before,
+                    "a refused batch call changed an env"
+                );
             }
         }
-        assert_eq!(fp(&batch), fp(&one), "threads change the states");
+        assert_eq!(
+            fp(batch.envs()),
+            fp(&one.envs),
+            "the batch's states differ from single envs'"
+        );
     }
     reach
 }
