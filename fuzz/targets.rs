@@ -291,7 +291,7 @@ fn start(b: &mut Bytes, env: &Env<AnyTask>) -> StartState {
 ///   water;
 /// - speeds and displacements within what the non-dissipative forces allow over one period
 ///   (the drags only oppose the motion): |ẋ| grows by at most p·q·g·T, |ẏ| by (q + 1)·g·T +
-///   (F/m)·T, with a slack proportional to rtol;
+///   (F/m)·T, give or take one tolerance unit (rtol times the component's scale);
 /// - (q, p) those of the action (clipped, capped) and the effort and wing energy theirs.
 pub fn check_step(
     env: &Env<AnyTask>,
@@ -376,7 +376,13 @@ pub fn check_step(
         return err("a break of a wetted claw, or one in the future".into());
     }
     let g = m.params.gravity;
-    let slack = 1e3 * env.config().solver.rtol + 1e-9;
+    // The bounds hold for the exact solution, and with room to spare: they take the peak force
+    // over the whole period. The integrator keeps each step's error to about its tolerance
+    // (atol = rtol × the component's scale), so the slack is one such unit, rtol scales, plus
+    // rounding (up to MAX_STEPS steps of values of a few scales: ~1e-11, so 1e-10 scales). The
+    // corpora of tests/fuzz_corpus.rs and the proptests of tests/properties.rs run every step
+    // through this, at every rtol from 1e-12 to 1e-2.
+    let slack = env.config().solver.rtol + 1e-10;
     let ax = i.p * i.q * g;
     let ay = (i.q + 1.0) * g + m.f_max / m.params.mass;
     let [x0, xd0, y0, yd0, _] = before.u;
