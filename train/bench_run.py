@@ -249,6 +249,8 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     t0, c0 = time.perf_counter(), time.process_time()
     algo, env_id, seed = str(spec["algo"]), str(spec["env_id"]), int(spec["seed"])
     seeds = run_seeds(str(spec["algo_name"]), env_id, seed)
+    if algo == "agent":
+        return _agent_record(spec, dict(spec["hyperparameters"]), seeds, t0, c0)
     lib = str(spec.get("lib") or "sb3")
     if lib != "sb3":
         tt.algo_classes(lib)  # a missing library fails the run here, before its work folder is made
@@ -334,6 +336,54 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         "machine": machine(),
         "metrics": _metrics(res),
         "best_checkpoint_metrics": _metrics(best),
+    }
+
+
+def _agent_record(
+    spec: dict[str, Any], hp: dict[str, Any], seeds: dict[str, int], t0: float, c0: float
+) -> dict[str, Any]:
+    """A submitted agent's run (:mod:`train.submission`): its factory trains within the budget on
+    envs of the run's own streams, and the policy it returns is scored as every run's is."""
+    from train.evaluate import evaluate
+    from train.submission import agent_run
+
+    env_id, seed = str(spec["env_id"]), int(spec["seed"])
+    budget = int(float(hp["n_timesteps"]))
+    policy, used = agent_run(str(hp["agent"]), env_id, budget, seeds)
+    t_train = time.perf_counter() - t0
+    episodes = int(spec["eval_episodes"])
+    res = evaluate(env_id, policy, episodes, EVAL_SEED, threads=1)
+    return {
+        "schema": SCHEMA,
+        "kind": "train",
+        "run_id": run_id(str(spec["algo_name"]), env_id, seed),
+        "algo": str(spec["algo_name"]),
+        "sb3_algo": "agent",
+        "lib": "agent",
+        "agent": str(hp["agent"]),
+        "level": env_id,
+        "task": skimmer.task_of(env_id),
+        "seed": seed,
+        "seeds": record_seeds(seeds, max(int(used["envs_made"]), 1)),
+        "suite": spec.get("suite"),
+        "provenance": provenance(env_id, spec),
+        "config": json.loads(json.dumps(hp, default=str)),
+        "budget_steps": budget,
+        "training_steps": int(used["env_steps"]),
+        "validation_steps": 0,  # an agent's own validation is inside its training steps
+        "wall_s": time.perf_counter() - t0,
+        "cpu_s": time.process_time() - c0,
+        "train_wall_s": t_train,
+        "eval_wall_s": time.perf_counter() - t0 - t_train,
+        "eval_protocol": {
+            "episodes": episodes,
+            "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
+            "model": "the policy the agent's factory returned",
+        },
+        "versions": versions(),
+        "machine": machine(),
+        "metrics": _metrics(res),
+        "best_checkpoint_metrics": None,
     }
 
 

@@ -42,6 +42,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import time
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -152,6 +153,16 @@ def load_suite(path: Path) -> dict[str, Any]:
     return data
 
 
+def with_agent(suite: dict[str, Any], spec: str, name: Optional[str] = None) -> dict[str, Any]:
+    """``suite`` with one submitted agent (:mod:`train.submission`) in place of its algorithms:
+    the same levels, seeds, budgets, held-out episodes and references."""
+    from train.submission import load_agent
+
+    load_agent(spec)  # a bad spec fails here, before any job
+    name = name or re.sub(r"[^A-Za-z0-9_.-]", "_", spec.rpartition(":")[2].split(".")[-1])
+    return {**suite, "algorithms": {name: {"algo": "agent", "hyperparameters": {"agent": spec}}}}
+
+
 def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0) -> list[Job]:
     """Every run and reference of ``suite``: training jobs first (longest first), then references.
     ``seed_offset`` shifts every training seed (a re-run with other seeds: seeds K … K + n − 1)."""
@@ -165,7 +176,7 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
     suite_sha = digest(suite)
     for name, entry in dict(suite["algorithms"]).items():
         entry = dict(entry or {})
-        lib = learners.check_lib(str(entry.get("lib") or suite_lib))
+        lib = "agent" if entry.get("algo") == "agent" else learners.check_lib(str(entry.get("lib") or suite_lib))
         lv = [x for x in _levels(entry.get("levels", suite.get("levels"))) if x in levels]
         for env_id in lv:
             hp = resolve_hyperparameters(entry, env_id, budget)
@@ -522,6 +533,13 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
         "(default: the suite's lib, else sb3)",
     )
     ap.add_argument(
+        "--agent",
+        default=None,
+        metavar="MODULE:FACTORY",
+        help="run this agent (train.submission's interface and rules) in place of the suite's algorithms",
+    )
+    ap.add_argument("--agent-name", default=None, help="the agent's name in records (default: the factory's)")
+    ap.add_argument(
         "--verify",
         action="store_true",
         help="after the report, recompute the aggregate from the records (train.bench_verify; always with --quick)",
@@ -548,6 +566,8 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     suite = load_suite(suite_path)
     if args.lib is not None:
         suite["lib"] = args.lib
+    if args.agent is not None:
+        suite = with_agent(suite, args.agent, args.agent_name)
     out = args.out or (RUNS / ("benchmark_quick" if args.quick else "benchmark"))
     try:
         with files.exclusive_lock(out, LOCK):  # two runs on one folder would run (and write) each job twice
@@ -587,7 +607,7 @@ def _suite(args: argparse.Namespace, suite: dict[str, Any], suite_path: Path, ou
     jobs = plan_jobs(suite, out, args.jobs, args.seed_offset)
     if args.only:
         jobs = [j for j in jobs if any(s in j["id"] for s in args.only)]
-    for lib in sorted({str(j["lib"]) for j in jobs if j["kind"] == "train"}):
+    for lib in sorted({str(j["lib"]) for j in jobs if j["kind"] == "train"} - {"agent"}):
         why = learners.unavailable(lib)
         if why:
             raise SystemExit(f"train.benchmark: {why}")
