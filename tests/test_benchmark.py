@@ -97,6 +97,7 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
     assert lvl["runs"] == 2 and lvl["ci95"][0] <= lvl["iqm"] <= lvl["ci95"][1]
     assert set(a["overall"]["ppo"]) >= {"iqm", "median", "mean", "optimality_gap"}
     assert (out / "aggregate.png").exists() and (out / "performance_profile.png").exists()
+    assert (out / "sample_efficiency.png").exists() and a["sample_efficiency"]["skimmer/Takeoff-v1"]["ppo"]["runs"] == 2
     board = (out / "leaderboard.md").read_text()
     assert "| Takeoff-v1 |" in board and "planner" in board and "ppo" in board
     assert "Cost: 6 records; their wall times add up to" in board and "on a quiet machine" in board
@@ -772,3 +773,30 @@ def test_an_agent_past_its_budget_or_its_rules_fails_its_run(
     assert not list((tmp_path / "b" / "runs").glob("*.json"))
     with pytest.raises(ValueError, match="module:factory"):
         benchmark.main(argv + ["--agent", "no_colon"])
+
+
+def test_sample_efficiency_curves_per_level_from_the_learning_curves(tmp_path: Path) -> None:
+    """Issue 22: per level and algorithm, the IQM over runs of the normalized validation return at
+    each evaluation step (only the steps every run reached), with a bootstrap interval; the plot
+    has a panel per level."""
+    from scipy.stats import trim_mean
+
+    from train import bench_stats
+
+    def run(seed: int, rets: list[float], steps: list[int]) -> dict[str, Any]:
+        curve = {"timesteps": steps, "return_mean": rets}
+        return {"algo": "ppo", "level": "L", "seed": seed, "learning_curve": curve}
+
+    rets = [[1.0, 5.0, 9.0], [2.0, 4.0, 8.0], [0.0, 6.0, 10.0], [3.0, 3.0, 7.0]]
+    runs = [run(k, r, [1000, 2000, 3000]) for k, r in enumerate(rets)]
+    runs.append(run(9, [5.0, 5.0], [1000, 2000]))  # stopped early: the 3000-step point is left out
+    runs.append({"algo": "sac", "level": "L", "seed": 0, "learning_curve": None})  # none: no sac curve
+    curves = bench_stats.sample_efficiency(runs, {"L": (0.0, 10.0)}, reps=200)
+    c = curves["L"]["ppo"]
+    assert c["timesteps"] == [1000, 2000] and c["runs"] == 5 and "sac" not in curves["L"]
+    for k in range(2):
+        x = np.array([r[k] for r in rets] + [5.0]) / 10.0
+        assert c["iqm"][k] == pytest.approx(float(trim_mean(x, 0.25)), abs=1e-12)
+        assert c["ci95"][0][k] <= c["iqm"][k] <= c["ci95"][1][k]
+    assert bench_stats._curve_plot(tmp_path, curves) == ["sample_efficiency.png"]
+    assert (tmp_path / "sample_efficiency.png").stat().st_size > 0

@@ -210,6 +210,23 @@ def _validation_steps(path: Path) -> int:
     return int(np.load(path)["ep_lengths"].sum())
 
 
+def _learning_curve(path: Path) -> Optional[dict[str, list[Any]]]:
+    """The EvalCallback's evaluations (validation seeds 1 000 000+, the same episodes each time):
+    env steps, mean return and success rate at each; ``None`` when none ran."""
+    if not path.exists():
+        return None
+    ev = np.load(path)
+    if not len(ev["timesteps"]):
+        return None
+    curve: dict[str, list[Any]] = {
+        "timesteps": [int(t) for t in ev["timesteps"]],
+        "return_mean": [float(x) for x in ev["results"].mean(axis=1)],
+    }
+    if "successes" in ev:
+        curve["success_rate"] = [float(x) for x in np.mean(ev["successes"], axis=1)]
+    return curve
+
+
 def _metrics(res: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in res.items() if k not in EVAL_KEYS_DROPPED}
 
@@ -326,6 +343,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         "eval_wall_s": t_eval,
         "fps": meta.get("fps"),
         "evaluations_during_training": meta.get("evaluations"),
+        "learning_curve": _learning_curve(work / "model" / "evaluations.npz"),
         "eval_protocol": {
             "episodes": episodes,
             "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],

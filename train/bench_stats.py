@@ -152,6 +152,40 @@ def _save(fig: Any, path: Path) -> None:
     plt.close(fig)
 
 
+def _curve_plot(out: Path, curves: dict[str, dict[str, Any]]) -> list[str]:
+    """``sample_efficiency.png``: one panel per level, each algorithm's IQM curve with its band."""
+    if not curves:
+        return []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    levels = list(curves)
+    cols = min(3, len(levels))
+    rows = -(-len(levels) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), squeeze=False)
+    algos = sorted({a for c in curves.values() for a in c})
+    colors = dict(zip(algos, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    for ax, level in zip(axes.flat, levels):
+        for a, c in curves[level].items():
+            t = np.array(c["timesteps"]) / 1e3
+            ax.plot(t, c["iqm"], "o-", ms=3, color=colors[a], label=f"{a} (n={c['runs']})")  # a lone point shows
+            ax.fill_between(t, c["ci95"][0], c["ci95"][1], color=colors[a], alpha=0.2, lw=0)
+        ax.axhline(0, color="grey", lw=0.5)
+        ax.axhline(1, color="grey", lw=0.5, ls="--")
+        ax.set_title(level.split("/")[-1], fontsize=9)
+        ax.set_xlabel("env steps (thousands)")
+        ax.set_ylabel("IQM of normalized validation return\n(0 = random, 1 = planner)", fontsize=8)
+        ax.legend(fontsize=7, loc="lower right")
+    for ax in list(axes.flat)[len(levels) :]:
+        ax.set_visible(False)
+    fig.suptitle("Sample efficiency: validation episodes (seeds 1 000 000+), 95 % CI over runs", fontsize=10)
+    fig.tight_layout()
+    _save(fig, out / "sample_efficiency.png")
+    return ["sample_efficiency.png"]
+
+
 def _plots(
     out: Path,
     overall: dict[str, FloatArray],
@@ -276,6 +310,49 @@ def discrimination(cells: dict[str, dict[str, Any]]) -> Optional[dict[str, Any]]
     }
 
 
+def sample_efficiency(
+    runs: Sequence[dict[str, Any]], norms: dict[str, tuple[float, float]], reps: int = REPS
+) -> dict[str, dict[str, Any]]:
+    """Per level and algorithm, the IQM over runs of the normalized validation return at each
+    evaluation step (the EvalCallback's ``learning_curve`` of the records: its validation episodes,
+    normalized with the level's constants), with a 95 % stratified-bootstrap interval per step.
+    Only the steps every run of the cell evaluated at; cells of fewer than two runs are left out."""
+    out: dict[str, dict[str, Any]] = {}
+    for level in sorted({r["level"] for r in runs if r["level"] in norms}):
+        cells: dict[str, Any] = {}
+        for algo in sorted({r["algo"] for r in runs if r["level"] == level}):
+            curves = [
+                r["learning_curve"]
+                for r in runs
+                if r["algo"] == algo and r["level"] == level and r.get("learning_curve")
+            ]
+            if len(curves) < 2:
+                continue
+            steps = sorted(set.intersection(*(set(c["timesteps"]) for c in curves)))
+            if not steps:
+                continue
+            m = np.array(
+                [[normalize(c["return_mean"][c["timesteps"].index(t)], norms[level]) for t in steps] for c in curves]
+            )
+            est, ci = _interval({algo: m}, lambda x: np.array([metrics_iqm(x[:, k]) for k in range(x.shape[1])]), reps)
+            cells[algo] = {
+                "timesteps": steps,
+                "iqm": [float(v) for v in est[algo]],
+                "ci95": [[float(v) for v in ci[algo][0]], [float(v) for v in ci[algo][1]]],
+                "runs": len(curves),
+            }
+        if cells:
+            out[level] = cells
+    return out
+
+
+def metrics_iqm(x: FloatArray) -> float:
+    """rliable's IQM of the scores ``x`` (all of them)."""
+    from rliable import metrics
+
+    return float(metrics.aggregate_iqm(x))
+
+
 def aggregate(
     runs: Sequence[dict[str, Any]],
     references: Sequence[dict[str, Any]],
@@ -343,10 +420,11 @@ def aggregate(
     if pairs:
         est, ci = _interval(pairs, metrics.probability_of_improvement, reps)  # type: ignore[arg-type]
         poi = {k: {"value": float(np.ravel(est[k])[0]), "ci95": [float(v) for v in np.ravel(ci[k])[:2]]} for k in pairs}
+    curves = sample_efficiency(runs, norms, reps)
     written: list[str] = []
     if out is not None and plots:
         out.mkdir(parents=True, exist_ok=True)
-        written = _plots(out, overall, pairs, per_level, reps)
+        written = _plots(out, overall, pairs, per_level, reps) + _curve_plot(out, curves)
     return {
         "normalization": {lv: {"random": lo, "planner": hi} for lv, (lo, hi) in norms.items()},
         "discrimination": {lv: d for lv, cells in per_level.items() if (d := discrimination(cells)) is not None},
@@ -354,6 +432,7 @@ def aggregate(
         "per_level": per_level,
         "overall": summary,
         "probability_of_improvement": poi,
+        "sample_efficiency": curves,
         "bootstrap": {
             "reps": reps,
             "confidence": 0.95,

@@ -11,7 +11,8 @@ records alone, without :mod:`train.bench_stats`:
   IQM, median (of the levels' mean scores), mean and optimality gap of the runs × levels matrix
   (numpy);
 - the 95 % intervals, by calling rliable's ``get_interval_estimates`` directly with the
-  aggregate's bootstrap settings.
+  aggregate's bootstrap settings;
+- the sample-efficiency curves' IQMs, step by step, from the records' learning curves.
 
     python -m train.bench_verify runs/benchmark_quick      # exit 1, naming each mismatch
 """
@@ -132,6 +133,22 @@ def verify(out: Path) -> list[str]:
             for i, name in enumerate(("iqm", "median", "mean", "optimality_gap")):
                 close(f"overall {a}: {name} interval low", summary[name]["ci95"][0], float(ci[a][0, i]))
                 close(f"overall {a}: {name} interval high", summary[name]["ci95"][1], float(ci[a][1, i]))
+    for level, cells in dict(agg.get("sample_efficiency") or {}).items():
+        for a, c in cells.items():
+            curves = [
+                r["learning_curve"] for r in runs if r["algo"] == a and r["level"] == level and r.get("learning_curve")
+            ]
+            lo, hi = norms[level]
+            for k, t in enumerate(c["timesteps"]):
+                at = [
+                    (cv["return_mean"][cv["timesteps"].index(t)] - lo) / (hi - lo)
+                    for cv in curves
+                    if t in cv["timesteps"]
+                ]
+                if len(at) != c["runs"]:
+                    problems.append(f"{level} {a}: {c['runs']} curves at {t} steps in the aggregate, {len(at)} records")
+                    continue
+                close(f"{level} {a}: sample-efficiency IQM at {t} steps", c["iqm"][k], _iqm(np.array(at)))
     scored = {(r["algo"], r["level"]) for r in runs if r["level"] in norms}
     missing = sorted(f"{lv} {a}" for a, lv in scored if a not in per_level.get(lv, {}))
     problems += [f"{cell}: records, but no score in the aggregate" for cell in missing]
