@@ -145,8 +145,36 @@ fn start() -> impl Strategy<Value = Option<(f64, f64, f64)>> {
     ]
 }
 
+/// In CI (`CI` set), as the Python suite does with hypothesis: the same cases on every run and no
+/// regression file, so a case found once cannot make one machine fail every later run (issue
+/// 24.1); elsewhere fresh random cases on every run, proptest's default.
+fn runner_config() -> ProptestConfig {
+    runner_config_for(std::env::var_os("CI").is_some())
+}
+
+fn runner_config_for(ci: bool) -> ProptestConfig {
+    let mut c = ProptestConfig {
+        cases: 96,
+        ..ProptestConfig::default()
+    };
+    if ci {
+        c.rng_seed = proptest::test_runner::RngSeed::Fixed(20_261_221);
+        c.failure_persistence = None;
+    }
+    c
+}
+
+#[test]
+fn in_ci_the_properties_run_fixed_cases_and_persist_none() {
+    use proptest::test_runner::RngSeed;
+    let ci = runner_config_for(true);
+    assert_eq!(ci.rng_seed, RngSeed::Fixed(20_261_221));
+    assert!(ci.failure_persistence.is_none());
+    assert_eq!(runner_config_for(false).rng_seed, RngSeed::Random);
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(runner_config())]
 
     #[test]
     fn arbitrary_actions_keep_the_state_finite_and_consistent(
