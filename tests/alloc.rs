@@ -1,6 +1,10 @@
 //! "No heap allocation inside a step": a batch step, on 1 thread and on the pool's 2, allocates
-//! nothing once the batch exists (counted by a global allocator; the only test of this binary,
-//! so no other test allocates meanwhile).
+//! nothing once the batch exists, on any thread (counted by a global allocator).
+//!
+//! The binary has no libtest harness (`harness = false` in Cargo.toml): libtest's main thread
+//! allocates as a test starts (4 allocations of 48–608 bytes, seen here), and on a loaded machine
+//! it did so while the steps were being counted, which failed the test about once in six runs
+//! beside a busy core. Here the only threads are this one and the pool's workers.
 
 use skimmer::batch::{AutoReset, BatchEnv};
 use skimmer::TaskConfig;
@@ -27,7 +31,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
+fn main() {
+    a_batch_step_allocates_nothing();
+    println!("alloc: a batch step allocates nothing (takeoff, skim; 1 and 2 threads): ok");
+}
+
 fn a_batch_step_allocates_nothing() {
     for task in ["takeoff", "skim"] {
         for threads in [1, 2] {
