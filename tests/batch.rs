@@ -186,11 +186,14 @@ fn env_i_of_a_batch_is_a_single_env_seeded_s_plus_i() {
                 let want = &trace[k + 1][i];
                 if ended && mode == AutoReset::NextStep {
                     let o = e.reset(None, &StartState::default()).unwrap();
-                    assert!(want.contains("reset=true"), "{task} step {k}: {want}");
-                    assert!(
-                        want.starts_with(&format!("obs={:?} ", bits(&o))),
-                        "{task} env {i} step {k}: NextStep reset obs differs"
-                    );
+                    // The whole record: its obs, the reset flag and the reset info.
+                    let rec = Record {
+                        obs: o,
+                        reset: true,
+                        info: e.reset_info(),
+                        ..Default::default()
+                    };
+                    assert_eq!(want, &fp(&rec), "{task} env {i} step {k}: NextStep reset");
                     ended = false;
                     continue;
                 }
