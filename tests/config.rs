@@ -596,3 +596,34 @@ fn start_ranges_are_checked_at_the_domain_extremes() {
         &["start_y", "sigma x 0.8", "mass x 1.2"],
     );
 }
+
+/// A refused `start_y` says the range it must lie in, in units of H: from 100 H below the water
+/// line to H (100 H wetted), less the rest height (cargo-mutants found every slip of that
+/// arithmetic passing: the refusal itself is checked in metres).
+#[test]
+fn a_refused_start_y_names_its_range_in_units_of_h() {
+    use skimmer::env::environment::Env;
+    for task in ["takeoff", "skim"] {
+        for (meniscus, wetted) in [
+            ("literal", false),
+            ("symmetric", false),
+            ("symmetric", true),
+        ] {
+            let physics = [
+                ("meniscus", toml::Value::from(meniscus)),
+                ("wetted", wetted.into()),
+            ];
+            let m = Env::new(builtin(task, &physics)).unwrap().model().clone();
+            let (h, rest) = (m.h_max, m.rest_height());
+            let top = if wetted { 100.0 * h } else { h };
+            let (lo, hi) = ((-100.0 * h - rest) / h, (top - rest) / h);
+            let mut pairs = physics.to_vec();
+            pairs.push(("start_y", toml::Value::from(vec![-1000.0, 0.0])));
+            builtin_err(
+                task,
+                &pairs,
+                &["start_y", &format!("must lie in [{lo}, {hi}]")],
+            );
+        }
+    }
+}
