@@ -17,7 +17,7 @@ pytest.importorskip("rliable")
 pytest.importorskip("tqdm")
 
 from test_files import hold_lock  # noqa: E402  (pytest puts tests/ on sys.path)
-from train import bench_run, benchmark, provenance  # noqa: E402
+from train import bench_run, benchmark, normalization, provenance  # noqa: E402
 from train.bench_report import END, START  # noqa: E402
 from train.evaluate import evaluate  # noqa: E402
 
@@ -40,6 +40,36 @@ TINY: dict[str, Any] = {
     },
     "planner": {"takeoff": {"horizon": 4, "samples": 16, "iters": 1, "elites": 4}},
 }
+
+
+def constants_file(path: Path, spans: dict[str, tuple[float, float]], normalized: bool = True) -> Path:
+    """A normalization constants file (train.normalization's form) giving each level its
+    (lower, upper), with the level's real fingerprint."""
+    levels = {
+        lv: {
+            "level": lv,
+            "fingerprint": provenance.level_fingerprint(lv),
+            "lower": {"mean": lo, "n": 1000, "half_width": 0.0},
+            "upper": {"mean": hi, "n": 100, "half_width": 0.0},
+            "span": {"value": hi - lo},
+            "normalized": normalized,
+            "raw_because": None if normalized else "too few episodes (made so by the test)",
+        }
+        for lv, (lo, hi) in spans.items()
+    }
+    path.write_text(json.dumps({"schema": "skimmer-normalization/1", "levels": levels}))
+    return path
+
+
+@pytest.fixture(autouse=True)
+def fixed_constants(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Every suite of these tests reads these constants (0 and 20 on both tasks), not the
+    committed file: the tests check the pipeline, not today's constants."""
+    path = constants_file(
+        tmp_path / "normalization.json", {lv: (0.0, 20.0) for lv in ("skimmer/Takeoff-v1", "skimmer/Skim-v1")}
+    )
+    monkeypatch.setattr(normalization, "CONSTANTS", path)
+    return path
 
 
 def _records(out: Path) -> dict[str, dict[str, Any]]:
@@ -89,10 +119,10 @@ def test_tiny_benchmark_records_resume_and_aggregate(tmp_path: Path) -> None:
     assert min(walls) > 0 and sum(walls) <= suite_wall <= elapsed
     planner = json.loads((out / "reference" / "planner__takeoff.json").read_text())
     assert planner["ms_per_decision"] > 0 and planner["planner"]["horizon"] == 4
-    # the aggregate: normalized by random (0) and planner (1), rliable IQM with an interval
+    # the aggregate: normalized by the fixed constants (0 and 20 here), rliable IQM with an interval
     a = json.loads((out / "aggregate.json").read_text())
-    norm = a["normalization"]["skimmer/Takeoff-v1"]
-    assert norm["random"] < norm["planner"]
+    assert a["normalization"]["skimmer/Takeoff-v1"] == {"lower": 0.0, "upper": 20.0}
+    assert a["constants"]["sha256"] and a["not_normalized"] == {} and a["raw"] == {}
     lvl = a["per_level"]["skimmer/Takeoff-v1"]["ppo"]
     assert lvl["runs"] == 2 and lvl["ci95"][0] <= lvl["iqm"] <= lvl["ci95"][1]
     assert set(a["overall"]["ppo"]) >= {"iqm", "median", "mean", "optimality_gap"}
@@ -309,12 +339,13 @@ def _fake_reference(job: dict[str, Any]) -> dict[str, Any]:
 
 
 @pytest.fixture()
-def fake_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> list[str]:
-    """The tiny suite's command line (one job at a time), with every job faked."""
+def fake_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fixed_constants: Path) -> list[str]:
+    """The tiny suite's command line (one job at a time), with every job faked; the suite names
+    the test's constants file (so a subprocess reads it too)."""
     monkeypatch.setattr(benchmark, "train_run", _fake_train)
     monkeypatch.setattr(benchmark, "reference_run", _fake_reference)
     suite = tmp_path / "tiny.yml"
-    suite.write_text(yaml.safe_dump(TINY))
+    suite.write_text(yaml.safe_dump({**TINY, "normalization": str(fixed_constants)}))
     return ["--suite", str(suite), "--out", str(tmp_path / "bench"), "--jobs", "1", "--no-plots", "--reps", "50"]
 
 
@@ -490,28 +521,57 @@ def test_a_failed_run_fails_in_process_too_with_and_without_a_report(
 def test_an_empty_aggregate_fails_and_leaves_the_docs(
     fake_runs: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The planner no better than random: no level is normalized, no score, so nothing measured."""
-    monkeypatch.setattr(
-        benchmark,
-        "reference_run",
-        lambda job: {**_fake_reference(job), "metrics": {**_fake_reference(job)["metrics"], "return_mean": 3.0}},
-    )
+    """References but no training record: no score of any run, so nothing measured."""
     docs = tmp_path / "doc.md"
     docs.write_text(f"# title\n\n{START}\nthe committed leaderboard\n{END}\n")
-    with pytest.raises(SystemExit, match=r"the aggregate of .* is empty: .*Takeoff-v1: planner 3.00 vs random 3.00"):
-        benchmark.main(fake_runs + ["--docs", str(docs)])
+    benchmark.main(fake_runs + ["--no-report"])
+    for p in (tmp_path / "bench" / "runs").glob("*.json"):
+        p.unlink()
+    with pytest.raises(SystemExit, match=r"nothing to report|the aggregate of .* is empty"):
+        benchmark.main(["--report", str(tmp_path / "bench"), "--no-plots", "--reps", "50", "--docs", str(docs)])
     assert "the committed leaderboard" in docs.read_text()
-    with pytest.raises(SystemExit, match="is empty"):
-        benchmark.main(["--report", str(tmp_path / "bench"), "--no-plots", "--reps", "50"])
+
+
+def test_a_level_without_sound_constants_is_reported_in_raw_returns(
+    fake_runs: list[str], tmp_path: Path, fixed_constants: Path
+) -> None:
+    """Issue 22.1: a level whose constants the file does not normalize (too few episodes, a wide
+    interval, a changed fingerprint) is scored in raw returns, with the reason, and stays out of
+    every normalized aggregate; the leaderboard says so."""
+    constants_file(fixed_constants, {"skimmer/Takeoff-v1": (0.0, 20.0)}, normalized=False)
+    benchmark.main(fake_runs)
+    a = json.loads((tmp_path / "bench" / "aggregate.json").read_text())
+    assert a["per_level"] == {} and a["overall"] == {} and a["normalization"] == {}
+    assert a["not_normalized"] == {"skimmer/Takeoff-v1": "too few episodes (made so by the test)"}
+    assert a["raw"]["skimmer/Takeoff-v1"]["ppo"]["returns"] == [10.0, 11.0]  # _fake_train: 10 + seed
+    board = (tmp_path / "bench" / "leaderboard.md").read_text()
+    assert "| *Takeoff-v1* | 10.50 [" in board and "Reported in raw returns" in board
+    # a fingerprint that is not the level's now: the same
+    constants_file(fixed_constants, {"skimmer/Takeoff-v1": (0.0, 20.0)})
+    data = json.loads(fixed_constants.read_text())
+    data["levels"]["skimmer/Takeoff-v1"]["fingerprint"] = "0" * 64
+    fixed_constants.write_text(json.dumps(data))
+    benchmark.main(["--report", str(tmp_path / "bench"), "--no-plots", "--reps", "50"])
+    a = json.loads((tmp_path / "bench" / "aggregate.json").read_text())
+    assert a["not_normalized"]["skimmer/Takeoff-v1"].startswith("the level changed since its constants were made")
+    assert a["per_level"] == {} and "skimmer/Takeoff-v1" in a["raw"]
+
+
+def test_a_level_the_reference_does_not_reach_is_reported_in_raw_returns(
+    fake_runs: list[str], tmp_path: Path, fixed_constants: Path
+) -> None:
+    """Issue 22.1: where every run scores above the upper constant (its IQM interval wholly above
+    1), the ratio would pretend: the level is reported in raw returns and says why."""
+    constants_file(fixed_constants, {"skimmer/Takeoff-v1": (0.0, 5.0)})  # runs return 10 and 11
+    benchmark.main(fake_runs)
+    a = json.loads((tmp_path / "bench" / "aggregate.json").read_text())
+    assert a["not_normalized"] == {"skimmer/Takeoff-v1": "the reference does not reach ppo (IQM interval above 1)"}
+    assert a["per_level"] == {} and a["raw"]["skimmer/Takeoff-v1"]["ppo"]["runs"] == 2
 
 
 # --- the statistics against a hand computation ---------------------------------------------------
 def _run(level: str, seed: int, ret: float) -> dict[str, Any]:
     return {"algo": "a", "level": level, "seed": seed, "metrics": {"return_mean": ret}}
-
-
-def _ref(level: str, algo: str, ret: float) -> dict[str, Any]:
-    return {"algo": algo, "level": level, "metrics": {"return_mean": ret}}
 
 
 def test_normalize_score_matrix_and_the_aggregate_against_a_hand_computation() -> None:
@@ -524,15 +584,12 @@ def test_normalize_score_matrix_and_the_aggregate_against_a_hand_computation() -
     assert bench_stats.normalize(5.0, (0.0, 10.0)) == 0.5
     assert bench_stats.normalize(-4.0, (-4.0, 4.0)) == 0.0 and bench_stats.normalize(8.0, (-4.0, 4.0)) == 1.5
     assert math.isnan(bench_stats.normalize(1.0, (2.0, 2.0)))
-    refs = [
-        _ref("L1", "random", 0.0),
-        _ref("L1", "planner", 10.0),
-        _ref("L2", "random", -4.0),
-        _ref("L2", "planner", 4.0),
-    ]
-    refs.append(_ref("L3", "random", 1.0))
-    refs.append(_ref("L3", "planner", 1.5))  # less than MIN_SPAN above random: not normalized
-    norms = bench_stats.normalizers(refs)
+
+    def level(lo: float, hi: float, why: Any = None) -> dict[str, Any]:
+        return {"lower": {"mean": lo}, "upper": {"mean": hi}, "normalized": why is None, "raw_because": why}
+
+    constants = {"levels": {"L1": level(0.0, 10.0), "L2": level(-4.0, 4.0), "L3": level(1.0, 1.5, "span 0.50 < 1")}}
+    norms = bench_stats.normalizers(constants)
     assert norms == {"L1": (0.0, 10.0), "L2": (-4.0, 4.0)}
     # seeds given out of order: the matrix is sorted by seed
     l1 = {3: 10.0, 0: 2.0, 2: 7.0, 1: 4.0}  # -> 0.2, 0.4, 0.7, 1.0
@@ -546,8 +603,9 @@ def test_normalize_score_matrix_and_the_aggregate_against_a_hand_computation() -
     assert bench_stats.score_matrix(runs, norms, "a", ["L3"]) is None  # not normalized
     assert np.allclose(bench_stats.score_matrix(runs, norms, "a", ["L1"], 2), [[0.2], [0.4]])
 
-    agg = bench_stats.aggregate(runs, refs, reps=200, plots=False)
-    assert agg["not_normalized"] == {"L3": "planner 1.50 vs random 1.00"}
+    agg = bench_stats.aggregate(runs, constants, reps=200, plots=False)
+    assert agg["not_normalized"] == {"L3": "span 0.50 < 1"}
+    assert agg["raw"]["L3"]["a"]["returns"] == [1.2] and agg["raw"]["L3"]["a"]["iqm"] == 1.2
     assert sorted(agg["per_level"]) == ["L1", "L2"]
     # per level: IQM over 4 runs = mean of the middle two (rliable's trim_mean(x, 0.25))
     for level, col, iqm in (("L1", 0, (0.4 + 0.7) / 2), ("L2", 1, (0.5 + 0.75) / 2)):

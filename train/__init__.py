@@ -19,6 +19,7 @@ EvalCallback           ``EVAL_CALLBACK_SEED`` = 1 000 000 + k (same episodes at 
 final evaluation       ``EVAL_SEED`` = 2 000 000 + k (``python -m train.evaluate`` default)
 constant grid search   ``GRID_SEED`` = 3 000 000 + k
 sensitivity            ``SENSITIVITY_SEED`` = 4 000 000 + k
+normalization consts.  ``NORMALIZATION_SEED`` = 5 000 000 + k (``train.normalization``)
 =====================  ===========================================================
 """
 
@@ -36,6 +37,7 @@ EVAL_CALLBACK_SEED = 1_000_000
 EVAL_SEED = 2_000_000
 GRID_SEED = 3_000_000
 SENSITIVITY_SEED = 4_000_000
+NORMALIZATION_SEED = 5_000_000
 
 ENV_IDS = ("skimmer/Takeoff-v1", "skimmer/Skim-v1")
 BODY_LENGTH = 6e-3  # m, G. nymphaeae (the paper: "body length of 6 mm")

@@ -102,11 +102,13 @@ def leaderboard(
     )
     ref_by = {(r["level"], r["algo"]): r for r in refs}
 
+    raw: dict[str, dict[str, Any]] = agg.get("raw", {})
+
     def norm(level: str, ret: float) -> Optional[float]:
         n = norms.get(level)
-        if not n or n["planner"] == n["random"]:
+        if not n or n["upper"] == n["lower"]:
             return None
-        return (ret - n["random"]) / (n["planner"] - n["random"])
+        return (ret - n["lower"]) / (n["upper"] - n["lower"])
 
     lines: list[str] = []
     inv = list(meta.get("invocations", []))
@@ -138,29 +140,35 @@ def leaderboard(
             f"{suite.get('eval_episodes')} held-out episodes per run (seeds 2 000 000+)."
         )
     lines.append("")
+    src = dict(agg.get("constants") or {})
     lines.append(
-        "Normalized score: 0 = the random policy's mean return, 1 = the planner's, per level. Trained: IQM "
-        "over runs [95 % stratified-bootstrap CI] (rliable); references: one evaluation."
+        "Normalized score: per level, 0 = the random policy's and 1 = the exact-state planner's mean return, "
+        f"fixed constants made on their own episodes (`{src.get('path') or 'train/benchmarks/normalization.json'}`, "
+        "seeds 5 000 000+, each span's 95 % interval within ±2 %). Trained: IQM over runs [95 % "
+        "stratified-bootstrap CI] (rliable); references: one evaluation on the held-out episodes. "
+        "Levels in *italics* are not normalized and show raw returns (below: why)."
     )
     lines.append("")
     cols = algos + [r for r in REFERENCES if any(k[1] == r for k in ref_by)]
     matrix = []
     for level in levels:
-        cells = [_short(level)]
+        is_raw = level in raw or level not in norms
+        cells = [f"*{_short(level)}*" if is_raw else _short(level)]
         for c in cols:
             if c in algos:
-                e = per_level.get(level, {}).get(c)
+                e = (raw if is_raw else per_level).get(level, {}).get(c)
                 cells.append(f"{_ci(e['iqm'], e['ci95'])} (n={e['runs']})" if e else "")
             else:
                 r = ref_by.get((level, c))
-                cells.append(_f(norm(level, float(r["metrics"]["return_mean"]))) if r else "")
+                ret = float(r["metrics"]["return_mean"]) if r else None
+                cells.append("" if ret is None else _f(ret) if is_raw else _f(norm(level, ret)))
         matrix.append(cells)
     lines += markdown_table(["level", *cols], matrix)
     nn = dict(agg.get("not_normalized", {}))
     if nn:
         lines.append("")
         lines.append(
-            "Not normalized (the planner does not beat the random policy; out of every aggregate): "
+            "Reported in raw returns (out of every normalized aggregate): "
             + "; ".join(f"{_short(lv)} ({why})" for lv, why in sorted(nn.items()))
             + "."
         )

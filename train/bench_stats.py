@@ -1,10 +1,14 @@
 """Aggregate statistics of a benchmark with ``rliable`` (Agarwal et al., 2021), for ``train.benchmark``.
 
-Scores are **normalized returns**: on each level, 0 = the random policy's mean return and 1 = the
-planner's (:mod:`skimmer.planner`) mean return, both on the held-out episodes; a run's score is its
-mean return over its evaluation episodes, normalized. A level where the planner does not beat the
-random policy by :data:`MIN_SPAN` is not normalized (``not_normalized`` in the JSON) and stays out of
-every aggregate. With ``rliable``:
+Scores are **normalized returns**: on each level, 0 and 1 are the level's fixed normalization
+constants (:mod:`train.normalization`: the random policy's and the exact-state planner's mean
+returns on episodes of their own seeds, stored with their intervals in
+``train/benchmarks/normalization.json``); a run's score is its mean return over its evaluation
+episodes, normalized. The constants are read, never recomputed from the references of a benchmark
+folder. A level the file does not normalize (its constant's interval too wide, its span too small,
+its fingerprint changed), or where an algorithm's IQM interval lies wholly above 1 (no reference
+reaches the agents), is reported in **raw returns** (``raw`` in the JSON, ``not_normalized`` says
+why) and stays out of every normalized aggregate. With ``rliable``:
 
 - per level and algorithm: IQM (interquartile mean over runs) with a stratified-bootstrap 95 %
   interval (``rly.get_interval_estimates``; on one level the bootstrap is over its runs);
@@ -62,31 +66,26 @@ def unusable() -> Optional[str]:
     return None
 
 
-MIN_SPAN = 1.0  # the planner must beat the random policy by this much (return units) to normalize a level
+MIN_SPAN = 1.0  # the upper reference must beat the lower by this much (return units) to normalize a level
 
 
-def normalizers(references: Sequence[dict[str, Any]]) -> dict[str, tuple[float, float]]:
-    """``{level: (random mean return, planner mean return)}`` from the reference records, for the
-    levels where the planner beats the random policy by at least :data:`MIN_SPAN` (elsewhere a
-    normalized score would divide by about zero: :func:`unnormalized`)."""
-    by: dict[tuple[str, str], float] = {(r["level"], r["algo"]): float(r["metrics"]["return_mean"]) for r in references}
-    out: dict[str, tuple[float, float]] = {}
-    for level, algo in by:
-        if algo == "random" and (level, "planner") in by:
-            lo, hi = by[(level, "random")], by[(level, "planner")]
-            if hi - lo >= MIN_SPAN:
-                out[level] = (lo, hi)
-    return out
-
-
-def unnormalized(references: Sequence[dict[str, Any]]) -> dict[str, str]:
-    """The levels with a random and a planner record that :func:`normalizers` leaves out, and why."""
-    by = {(r["level"], r["algo"]): float(r["metrics"]["return_mean"]) for r in references}
-    norms = normalizers(references)
+def normalizers(constants: dict[str, Any]) -> dict[str, tuple[float, float]]:
+    """``{level: (lower, upper)}``: the fixed constants (:mod:`train.normalization`'s file, its
+    ``levels``) of the levels it normalizes."""
     return {
-        level: f"planner {by[(level, 'planner')]:.2f} vs random {by[(level, 'random')]:.2f}"
-        for level, algo in by
-        if algo == "random" and (level, "planner") in by and level not in norms
+        str(lv): (float(c["lower"]["mean"]), float(c["upper"]["mean"]))
+        for lv, c in dict(constants.get("levels") or {}).items()
+        if c.get("normalized")
+    }
+
+
+def unnormalized(constants: dict[str, Any]) -> dict[str, str]:
+    """The levels of the constants file that it does not normalize, and why (their scores are
+    reported in raw returns)."""
+    return {
+        str(lv): str(c.get("raw_because") or "not normalized")
+        for lv, c in dict(constants.get("levels") or {}).items()
+        if not c.get("normalized")
     }
 
 
@@ -280,25 +279,29 @@ SEPARATES_P = 0.05
 MIN_SEPARATION = 0.05
 
 
-def discrimination(cells: dict[str, dict[str, Any]]) -> Optional[dict[str, Any]]:
+def discrimination(
+    cells: dict[str, dict[str, Any]], key: str = "scores", min_separation: float = MIN_SEPARATION
+) -> Optional[dict[str, Any]]:
     """Whether a level tells its algorithms apart: the spread between algorithms (the range of
     their IQMs) against the spread between seeds (the median over algorithms of the standard
     deviation of their runs' scores), and the Kruskal–Wallis test of the algorithms' scores.
     ``separates``: p below :data:`SEPARATES_P` and IQMs at least :data:`MIN_SEPARATION` apart
-    (``why`` says which fails). ``None`` with fewer than two algorithms of two runs each."""
+    (``why`` says which fails). ``None`` with fewer than two algorithms of two runs each. On a level
+    reported in raw returns (``key="returns"``) the spreads are in return units and only the test
+    decides (``min_separation=0``)."""
     from scipy.stats import kruskal  # type: ignore[import-untyped]
 
-    cells = {a: c for a, c in cells.items() if len(c["scores"]) >= 2}
+    cells = {a: c for a, c in cells.items() if len(c[key]) >= 2}
     if len(cells) < 2:
         return None
-    samples = [np.asarray(c["scores"], dtype=np.float64) for c in cells.values()]
+    samples = [np.asarray(c[key], dtype=np.float64) for c in cells.values()]
     iqms = [float(c["iqm"]) for c in cells.values()]
     pooled = np.concatenate(samples)
     p = 1.0 if np.all(pooled == pooled[0]) else float(kruskal(*samples).pvalue)  # all tied: nothing to tell
     spread = max(iqms) - min(iqms)
     why = [
         *([f"Kruskal–Wallis p = {p:.2g} ≥ {SEPARATES_P}"] if p >= SEPARATES_P else []),
-        *([f"IQMs within {spread:.3f} < {MIN_SEPARATION} (saturated)"] if spread < MIN_SEPARATION else []),
+        *([f"IQMs within {spread:.3f} < {min_separation} (saturated)"] if spread < min_separation else []),
     ]
     return {
         "algorithms": sorted(cells),
@@ -353,18 +356,47 @@ def metrics_iqm(x: FloatArray) -> float:
     return float(metrics.aggregate_iqm(x))
 
 
+def raw_returns(runs: Sequence[dict[str, Any]], level: str, reps: int = REPS) -> dict[str, Any]:
+    """Per algorithm on ``level``: the IQM over runs of their mean returns (raw, not normalized)
+    with its 95 % bootstrap interval, the runs and their returns by seed."""
+    from rliable import metrics
+
+    rets: dict[str, FloatArray] = {}
+    for a in sorted({r["algo"] for r in runs if r["level"] == level}):
+        recs = sorted((r for r in runs if r["algo"] == a and r["level"] == level), key=lambda r: int(r["seed"]))
+        rets[a] = np.array([[float(r["metrics"]["return_mean"])] for r in recs])
+    if not rets:
+        return {}
+    est, ci = _interval(rets, lambda x: np.array([metrics.aggregate_iqm(x)]), reps)
+    return {
+        a: {
+            "iqm": float(est[a][0]),
+            "ci95": [float(ci[a][0, 0]), float(ci[a][1, 0])],
+            "runs": int(rets[a].shape[0]),
+            "returns": rets[a][:, 0].tolist(),
+        }
+        for a in rets
+    }
+
+
 def aggregate(
     runs: Sequence[dict[str, Any]],
-    references: Sequence[dict[str, Any]],
+    constants: dict[str, Any],
     out: Optional[Path] = None,
     reps: int = REPS,
     plots: bool = True,
 ) -> dict[str, Any]:
-    """The aggregate JSON (per-level and overall IQMs, probabilities of improvement), plots into ``out``."""
+    """The aggregate JSON (per-level and overall IQMs, probabilities of improvement), plots into
+    ``out``. ``constants``: the fixed normalization constants (:func:`train.normalization.load_constants`).
+
+    A level the constants do not normalize, or where some algorithm's IQM interval lies wholly above
+    1 (no reference reaches the agents there, so a ratio would pretend), is reported in raw returns
+    (``raw``) and stays out of every normalized aggregate; ``not_normalized`` says why."""
     import rliable
     from rliable import metrics
 
-    norms = normalizers(references)
+    norms = normalizers(constants)
+    raw_why = unnormalized(constants)
     algos = sorted({r["algo"] for r in runs})
     levels = sorted({r["level"] for r in runs})
 
@@ -374,12 +406,13 @@ def aggregate(
     per_level: dict[str, dict[str, Any]] = {}
     for level in levels:
         if level not in norms:
+            raw_why.setdefault(level, "no normalization constants for this level")
             continue
         scores = {a: m for a in algos if (m := score_matrix(runs, norms, a, [level])) is not None}
         if not scores:
             continue
         est, ci = _interval(scores, iqm, reps)
-        per_level[level] = {
+        cells = {
             a: {
                 "iqm": float(est[a][0]),
                 "ci95": [float(ci[a][0, 0]), float(ci[a][1, 0])],
@@ -388,6 +421,13 @@ def aggregate(
             }
             for a in scores
         }
+        above = sorted(a for a, c in cells.items() if c["ci95"][0] > 1.0)
+        if above:  # the upper reference does not reach these agents
+            raw_why[level] = f"the reference does not reach {', '.join(above)} (IQM interval above 1)"
+            continue
+        per_level[level] = cells
+    norms = {lv: n for lv, n in norms.items() if lv not in raw_why}
+    raw = {lv: cells for lv in levels if lv in raw_why and (cells := raw_returns(runs, lv, reps))}
     overall: dict[str, FloatArray] = {}
     overall_levels: dict[str, list[str]] = {}
     for a in algos:
@@ -426,10 +466,15 @@ def aggregate(
         out.mkdir(parents=True, exist_ok=True)
         written = _plots(out, overall, pairs, per_level, reps) + _curve_plot(out, curves)
     return {
-        "normalization": {lv: {"random": lo, "planner": hi} for lv, (lo, hi) in norms.items()},
-        "discrimination": {lv: d for lv, cells in per_level.items() if (d := discrimination(cells)) is not None},
-        "not_normalized": unnormalized(references),
+        "normalization": {lv: {"lower": lo, "upper": hi} for lv, (lo, hi) in norms.items()},
+        "constants": {k: constants.get(k) for k in ("path", "sha256", "seed", "target")},
+        "discrimination": {
+            **{lv: d for lv, cells in per_level.items() if (d := discrimination(cells)) is not None},
+            **{lv: d for lv, cells in raw.items() if (d := discrimination(cells, "returns", 0.0)) is not None},
+        },
+        "not_normalized": {lv: raw_why[lv] for lv in sorted(raw_why) if lv in levels},
         "per_level": per_level,
+        "raw": raw,
         "overall": summary,
         "probability_of_improvement": poi,
         "sample_efficiency": curves,

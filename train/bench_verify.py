@@ -5,8 +5,9 @@
 not rliable's) fails instead of printing plausible numbers. Each value is recomputed here from the
 records alone, without :mod:`train.bench_stats`:
 
-- the normalization: the ``random`` and ``planner`` references' mean returns, per level;
-- every run's normalized score, ``(return − random) / (planner − random)``, by seed;
+- the normalization: the fixed constants file the aggregate names (its sha256 checked), per level;
+- every run's normalized score, ``(return − lower) / (upper − lower)``, by seed, and on the levels
+  reported in raw returns the returns and their IQM;
 - the per-level IQM (``scipy.stats.trim_mean``, a quarter cut at each end) and, over the levels,
   IQM, median (of the levels' mean scores), mean and optimality gap of the runs × levels matrix
   (numpy);
@@ -73,7 +74,6 @@ def verify(out: Path) -> list[str]:
     """Every mismatch between ``out/aggregate.json`` and its records (empty: all agree)."""
     agg = json.loads((out / "aggregate.json").read_text())
     runs = [r for r in _records(out / "runs") if r.get("kind") == "train"]
-    refs = {(r["algo"], r["level"]): float(r["metrics"]["return_mean"]) for r in _records(out / "reference")}
     problems: list[str] = []
 
     def close(what: str, got: Any, want: float) -> None:
@@ -81,13 +81,15 @@ def verify(out: Path) -> list[str]:
             problems.append(f"{what}: the aggregate says {got!r}, the records give {want!r}")
 
     norms: dict[str, tuple[float, float]] = {}
+    fixed = _constants(dict(agg.get("constants") or {}), problems)
     for level, n in dict(agg.get("normalization") or {}).items():
-        lo, hi = refs.get(("random", level)), refs.get(("planner", level))
-        if lo is None or hi is None:
-            problems.append(f"normalization of {level}: no random or planner record")
+        c = fixed.get(level)
+        if c is None or not c.get("normalized"):
+            problems.append(f"normalization of {level}: the constants file does not normalize it")
             continue
-        close(f"normalization of {level}: random", n.get("random"), lo)
-        close(f"normalization of {level}: planner", n.get("planner"), hi)
+        lo, hi = float(c["lower"]["mean"]), float(c["upper"]["mean"])
+        close(f"normalization of {level}: lower", n.get("lower"), lo)
+        close(f"normalization of {level}: upper", n.get("upper"), hi)
         norms[level] = (lo, hi)
 
     def scores(algo: str, level: str, n: Optional[int] = None) -> NDArray[np.float64]:
@@ -149,10 +151,43 @@ def verify(out: Path) -> list[str]:
                     problems.append(f"{level} {a}: {c['runs']} curves at {t} steps in the aggregate, {len(at)} records")
                     continue
                 close(f"{level} {a}: sample-efficiency IQM at {t} steps", c["iqm"][k], _iqm(np.array(at)))
-    scored = {(r["algo"], r["level"]) for r in runs if r["level"] in norms}
-    missing = sorted(f"{lv} {a}" for a, lv in scored if a not in per_level.get(lv, {}))
+    raw = dict(agg.get("raw") or {})
+    for level, cells in raw.items():
+        if level in norms:
+            problems.append(f"{level}: both normalized and raw")
+        for a, cell in cells.items():
+            rets = [
+                float(r["metrics"]["return_mean"])
+                for r in sorted(runs, key=lambda r: int(r["seed"]))
+                if r["algo"] == a and r["level"] == level
+            ]
+            if cell.get("returns") != rets:
+                problems.append(f"{level} {a}: raw returns differ from the records'")
+                continue
+            close(f"{level} {a}: raw IQM", cell.get("iqm"), _iqm(np.array(rets)))
+    scored = {(r["algo"], r["level"]) for r in runs}
+    missing = sorted(f"{lv} {a}" for a, lv in scored if a not in per_level.get(lv, {}) and a not in raw.get(lv, {}))
     problems += [f"{cell}: records, but no score in the aggregate" for cell in missing]
     return problems
+
+
+def _constants(src: dict[str, Any], problems: list[str]) -> dict[str, Any]:
+    """The levels of the constants file the aggregate names, read here; a file whose sha256 is not
+    the aggregate's is a mismatch."""
+    import hashlib
+
+    from train import ROOT
+
+    path = Path(str(src.get("path") or ""))
+    path = path if path.is_absolute() else ROOT / path
+    if not src.get("path") or not path.is_file():
+        if src.get("sha256") is not None:
+            problems.append(f"constants: the aggregate names {src.get('path')!r}, which is not there")
+        return {}
+    blob = path.read_bytes()
+    if hashlib.sha256(blob).hexdigest() != src.get("sha256"):
+        problems.append(f"constants: {src['path']} is not the file the aggregate was made with (sha256 differs)")
+    return dict(json.loads(blob).get("levels") or {})
 
 
 def main(argv: Optional[list[str]] = None) -> int:

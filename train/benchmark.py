@@ -33,7 +33,7 @@ Every file is written to a temporary and renamed (:mod:`train.files`), so a reco
 or a leaderboard that exists is complete; a damaged record (empty, truncated, not a JSON object) is
 re-run, and left out of a report, with a warning. A suite run holds a lock on its output folder
 (``.benchmark.lock``): a second run on the same folder is refused. A report with no records
-refuses, and leaves ``--docs`` as it is; so does one whose aggregate is empty (no normalized score).
+refuses, and leaves ``--docs`` as it is; so does one whose aggregate is empty (no score of any run).
 The command exits non-zero when any run failed (after reporting the others) or the aggregate is empty.
 """
 
@@ -53,7 +53,7 @@ from typing import Any, Callable, Optional, Sequence
 import yaml
 
 import skimmer
-from train import ROOT, RUNS, files, learners
+from train import ROOT, RUNS, files, learners, normalization
 from train.bench_run import (
     record_seeds,
     reference_run,
@@ -142,6 +142,7 @@ def load_suite(path: Path) -> dict[str, Any]:
         "references",
         "planner",
         "lib",
+        "normalization",
     }
     bad = sorted(set(data) - known)
     if bad:
@@ -440,6 +441,13 @@ def read_meta(out: Path, set_aside: bool = False) -> dict[str, Any]:
     return {}
 
 
+def constants_path(suite: dict[str, Any]) -> Path:
+    """The normalization constants file a suite names (``normalization:``, relative to the
+    checkout), or :data:`train.normalization.CONSTANTS`."""
+    name = suite.get("normalization")
+    return (ROOT / str(name)) if name else normalization.CONSTANTS
+
+
 def report(
     out: Path, docs: Optional[Path] = None, plots: bool = True, reps: int = 2000, command: Optional[str] = None
 ) -> dict[str, Any]:
@@ -452,14 +460,15 @@ def report(
     if not runs and not refs:
         kept = f"; {docs} is left as it is" if docs is not None else ""
         raise NothingToReport(f"no usable record in {out / 'runs'} or {out / 'reference'}: nothing to report{kept}")
-    agg = bench_stats.aggregate(runs, refs, out, reps=reps, plots=plots)
-    if not agg["per_level"]:
+    meta = read_meta(out)
+    constants = normalization.load_constants(constants_path(dict(meta.get("suite") or {})))
+    agg = bench_stats.aggregate(runs, constants, out, reps=reps, plots=plots)
+    if not agg["per_level"] and not agg["raw"]:
         kept = f"; {docs} is left as it is" if docs is not None else ""
         why = "; ".join(f"{lv}: {w}" for lv, w in sorted(agg["not_normalized"].items())) or (
             f"{len(runs)} training records, {len(refs)} references"
         )
-        raise EmptyAggregate(f"the aggregate of {out} is empty: no normalized score of any training run ({why}){kept}")
-    meta = read_meta(out)
+        raise EmptyAggregate(f"the aggregate of {out} is empty: no score of any training run ({why}){kept}")
     agg["benchmark"] = meta
     files.write_json(out / "aggregate.json", agg, indent=1)
     md = bench_report.leaderboard(runs, refs, agg, meta, command=command)

@@ -1,0 +1,149 @@
+"""The benchmark's fixed normalization constants (train.normalization): their statistics, the
+episodes behind them, the committed file, and seeds that no test episode shares (issue 22.1)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from scipy import stats  # type: ignore[import-untyped]
+
+import skimmer
+from train import EVAL_CALLBACK_SEED, EVAL_SEED, GRID_SEED, SENSITIVITY_SEED, normalization, provenance
+from train.evaluate import evaluate
+
+TAKEOFF = "skimmer/Takeoff-v1"
+
+
+def test_a_mean_interval_is_students_t_and_a_span_combines_both_ends() -> None:
+    x = [1.0, 2.0, 4.0, 7.0]
+    m = normalization.mean_interval(x)
+    half = stats.t.ppf(0.975, 3) * np.std(x, ddof=1) / 2.0  # sqrt(4) = 2
+    assert m["mean"] == 3.5 and m["n"] == 4 and m["sd"] == pytest.approx(np.std(x, ddof=1), rel=1e-15)
+    assert m["half_width"] == pytest.approx(half, rel=1e-12) and m["ci95"] == pytest.approx([3.5 - half, 3.5 + half])
+    assert normalization.mean_interval([2.0]) == {"mean": 2.0, "sd": None, "n": 1, "ci95": None, "half_width": None}
+    assert normalization.mean_interval([])["mean"] is None
+    lo = {"mean": -10.0, "half_width": 0.3}
+    hi = {"mean": 30.0, "half_width": 0.4}
+    s = normalization.span_interval(lo, hi)
+    assert s is not None and s["value"] == 40.0 and s["half_width"] == pytest.approx(0.5, rel=1e-15)
+    assert s["ci95"] == pytest.approx([39.5, 40.5]) and s["relative_half_width"] == pytest.approx(0.5 / 40.0)
+    assert normalization.span_interval(lo, {"mean": 1.0, "half_width": None}) is None
+
+
+def _rec(level: str, rets: list[float], reference: str = "planner") -> dict[str, Any]:
+    return {
+        "level": level,
+        "reference": reference,
+        "settings": {},
+        "seed": normalization.NORMALIZATION_SEED,
+        "fingerprint": "f",
+        "episodes": {"ret": rets, "success": [True] * len(rets), "cpu_s": 1.0},
+    }
+
+
+def test_a_level_is_normalized_only_with_enough_episodes_a_span_and_a_narrow_interval() -> None:
+    rng = np.random.default_rng(0)
+    lower = _rec("L", list(rng.normal(-30.0, 1.0, 1000)), "random")
+    tight = _rec("L", list(rng.normal(16.0, 0.2, 40)))
+    c = normalization.constants(lower, tight)
+    assert c["normalized"] and c["raw_because"] is None and c["span"]["relative_half_width"] < normalization.TARGET
+    assert c["lower"]["seeds"] == [normalization.NORMALIZATION_SEED, normalization.NORMALIZATION_SEED + 999]
+    few = normalization.constants(lower, _rec("L", [16.0] * (normalization.MIN_EPISODES - 1)))
+    assert not few["normalized"] and few["raw_because"].startswith("too few episodes (1000 lower, 19 upper")
+    close = normalization.constants(lower, _rec("L", list(rng.normal(-29.5, 0.1, 40))))
+    assert not close["normalized"] and "beats the lower by 0." in close["raw_because"]
+    wide = normalization.constants(lower, _rec("L", list(rng.normal(16.0, 40.0, 20))))
+    assert not wide["normalized"] and "95 % interval is ±" in wide["raw_because"]
+    assert "(target ±2 %)" in wide["raw_because"]
+
+
+def test_run_draws_its_own_seeds_resumes_and_sets_aside_stale_records(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A tiny run on Takeoff-v1: the random policy's episodes are train.evaluate's on the
+    constants' seed block, the planner's are Planner.episode's; a second run with no budget adds
+    nothing; a record made with other settings is renamed .stale and started afresh."""
+    from skimmer.planner import Planner
+
+    monkeypatch.setattr(normalization, "MIN_EPISODES", 3)
+    monkeypatch.setattr(normalization, "RANDOM_CHUNK", 50)
+    small = {"horizon": 4, "samples": 16, "iters": 1, "elites": 4, "nominal": False, "threads": 1}
+    monkeypatch.setattr(normalization, "reference_settings", lambda env_id: dict(small))
+    out = tmp_path / "norm"
+    c = normalization.run(out, [TAKEOFF], cpu_hours=1.0, target=1.0, chunk={"takeoff": 3})
+    assert c[TAKEOFF]["normalized"], c[TAKEOFF]["raw_because"]
+    low = json.loads((out / "random__takeoff.json").read_text())
+    up = json.loads((out / "planner__takeoff.json").read_text())
+    assert low["fingerprint"] == up["fingerprint"] == provenance.level_fingerprint(TAKEOFF)
+    want = evaluate(TAKEOFF, "random", 50, normalization.NORMALIZATION_SEED, threads=1, per_episode=True)
+    assert low["episodes"]["ret"] == want["per_episode"]["ret"]
+    pl = Planner(TAKEOFF, **small)
+    assert up["episodes"]["ret"] == [pl.episode(normalization.NORMALIZATION_SEED + k)["ret"] for k in range(3)]
+    pl.close()
+    before = (out / "planner__takeoff.json").read_bytes()
+    normalization.run(out, [TAKEOFF], cpu_hours=1.0, target=1.0, chunk={"takeoff": 3})  # met: nothing to add
+    assert (out / "planner__takeoff.json").read_bytes() == before
+    # promote: every registered id gets an entry, the records are copied beside the file
+    dst, recs = tmp_path / "normalization.json", tmp_path / "records"
+    data = normalization.promote(out, dst, recs, target=1.0)
+    assert set(data["levels"]) == {t["id"] for t in skimmer.tasks()}
+    assert data["levels"][TAKEOFF]["normalized"] and not data["levels"]["skimmer/Skim-v1"]["normalized"]
+    assert (recs / "random__takeoff.json").read_bytes() == (out / "random__takeoff.json").read_bytes()
+    loaded = normalization.load_constants(dst)
+    assert loaded["levels"][TAKEOFF]["normalized"] and loaded["sha256"]
+    monkeypatch.setattr(normalization, "reference_settings", lambda env_id: {**small, "horizon": 3})
+    normalization.run(out, [TAKEOFF], cpu_hours=0.0, target=1.0)
+    assert (out / "planner__takeoff.json.stale").read_bytes() == before  # kept, not deleted
+
+
+# --- the committed file ----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def committed() -> dict[str, Any]:
+    path = normalization.CONSTANTS
+    if not path.exists():
+        pytest.fail(f"{path} is missing: python -m train.normalization promote runs/normalization")
+    return dict(json.loads(path.read_text()))
+
+
+def test_the_committed_constants_cover_every_id_and_are_current(committed: dict[str, Any]) -> None:
+    """Every id has an entry, made on the level as it is now (a change of dynamics or spec makes
+    the constants stale: remake them, `python -m train.normalization run` then `promote`)."""
+    assert set(committed["levels"]) == {t["id"] for t in skimmer.tasks()}
+    for lv, c in committed["levels"].items():
+        assert c["fingerprint"] == provenance.level_fingerprint(lv), f"{lv}: its constants are stale"
+
+
+def test_the_committed_constants_recompute_from_their_records(committed: dict[str, Any]) -> None:
+    """Each normalized level's ends and interval come from the committed episode records, and meet
+    the target; the records are the seeds' block, in order."""
+    folder = normalization.ROOT / committed["records"]
+    normalized = 0
+    for lv, c in committed["levels"].items():
+        slug = lv.split("/", 1)[1].rsplit("-v", 1)[0].lower()
+        paths = {r: folder / f"{r}__{slug}.json" for r in ("random", "planner")}
+        if not c["normalized"]:
+            assert c["raw_because"]
+            continue
+        normalized += 1
+        low, up = (json.loads(paths[r].read_text()) for r in ("random", "planner"))
+        assert normalization.constants(low, up, committed["target"]) == c
+        assert c["span"]["relative_half_width"] <= committed["target"] == normalization.TARGET
+        assert c["span"]["value"] >= normalization.MIN_SPAN
+        assert c["upper"]["settings"]["nominal"] is False  # the exact state, on every level
+        assert c["upper"]["mean"] == pytest.approx(float(np.mean(up["episodes"]["ret"])), rel=1e-12)
+    assert normalized >= 2, "the two tasks at least"
+
+
+def test_the_constants_seeds_are_no_other_episodes_seeds(committed: dict[str, Any]) -> None:
+    """The constants' episodes share no seed with the held-out test episodes, the validation
+    episodes, the constant grid, the sensitivity episodes or any training env."""
+    used = [c[end]["seeds"] for c in committed["levels"].values() for end in ("lower", "upper") if c[end]["seeds"]]
+    lo, hi = min(s[0] for s in used), max(s[1] for s in used)
+    assert lo >= normalization.NORMALIZATION_SEED == committed["seed"]
+    for block in (EVAL_CALLBACK_SEED, EVAL_SEED, GRID_SEED, SENSITIVITY_SEED):
+        assert block + 1_000_000 <= lo or block >= hi + 1, block  # each block spans under 10^6 seeds
+    assert hi < 2**62  # the training envs' seeds (train.provenance.run_seeds) lie above
