@@ -108,16 +108,36 @@ def span_interval(lower: dict[str, Any], upper: dict[str, Any]) -> Optional[dict
 
 # --- the references ------------------------------------------------------------------------------
 def reference_settings(env_id: str, suite_path: Path = ROOT / "train" / "benchmarks" / "default.yml") -> dict[str, Any]:
-    """The planner's keyword arguments for ``env_id``: the suite's (common, task, level), from the
-    exact state (``nominal=False``), on one thread."""
+    """The planner's keyword arguments for ``env_id``: the suite's common and task settings, from
+    the exact state (``nominal=False``), on one thread; and the suite's settings for the level only
+    where the exact-state planner draws noise (actuation noise, ripples): there a level's smaller
+    ``samples`` pays for the noise draws per candidate. A sensing-only level's exact state is the
+    nominal task's, so it gets the nominal task's planner, and "1" is the same controller."""
     import yaml
 
     suite = dict(yaml.safe_load(Path(suite_path).read_text()) or {})
     planner = dict(suite.get("planner") or {})
     task = skimmer.task_of(env_id)
-    kw = {**dict(planner.get("common") or {}), **dict(planner.get(task) or {}), **dict(planner.get(env_id) or {})}
+    kw = {**dict(planner.get("common") or {}), **dict(planner.get(task) or {})}
+    if _draws_noise(env_id):
+        kw.update(dict(planner.get(env_id) or {}))
     kw.update({"nominal": False, "threads": 1})
     return kw
+
+
+def _draws_noise(env_id: str) -> bool:
+    """Whether the level's dynamics are stochastic (the planner then scores noise draws)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    config = dict(env.unwrapped.config)  # type: ignore[attr-defined]
+    env.close()
+    act, dist = dict(config.get("actuation", {})), dict(config.get("disturbance", {}))
+    return (
+        float(act.get("q_noise", 0.0)) > 0
+        or float(act.get("p_noise", 0.0)) > 0
+        or float(dist.get("kick_prob", 0.0)) > 0
+    )
 
 
 def _record_path(out: Path, reference: str, env_id: str) -> Path:
