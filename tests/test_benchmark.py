@@ -208,7 +208,9 @@ def _provenance(job: dict[str, Any]) -> dict[str, Any]:
 
 def _seeds(job: dict[str, Any]) -> dict[str, Any]:
     n_envs = int(job["hyperparameters"].get("n_envs", 16))
-    return bench_run.record_seeds(provenance.run_seeds(job["algo_name"], job["env_id"], job["seed"]), n_envs)
+    return bench_run.record_seeds(
+        provenance.run_seeds(job["algo_name"], job["env_id"], job["seed"]), {"n_envs": n_envs}
+    )
 
 
 @pytest.mark.parametrize("suite", ["default", "reduced", "quick", "sbx_agreement"])
@@ -808,7 +810,9 @@ def test_a_submitted_agent_runs_under_the_protocol(tmp_path: Path) -> None:
         assert r["lib"] == "agent" and r["agent"] == "examples.submission_agent:constant_search"
         assert r["training_steps"] == (2048 // (25 * 16)) * 25 * 16 <= r["budget_steps"] == 2048
         assert r["metrics"]["episodes"] == 40 and r["metrics"]["seeds"] == [2_000_000, 2_000_039]
-        assert r["seeds"] == bench_run.record_seeds(provenance.run_seeds("constant_search", r["level"], r["seed"]), 16)
+        assert r["seeds"] == bench_run.record_seeds(
+            provenance.run_seeds("constant_search", r["level"], r["seed"]), {"n_envs": 16}
+        )
     assert "constant_search" in agg["per_level"]["skimmer/Takeoff-v1"]
     assert benchmark.main(argv + agent)["counts"] == {"done": 0, "skipped": 6, "failed": 0}  # resumed
 
@@ -858,3 +862,31 @@ def test_sample_efficiency_curves_per_level_from_the_learning_curves(tmp_path: P
         assert c["ci95"][0][k] <= c["iqm"][k] <= c["ci95"][1][k]
     assert bench_stats._curve_plot(tmp_path, curves) == ["sample_efficiency.png"]
     assert (tmp_path / "sample_efficiency.png").stat().st_size > 0
+
+
+def test_an_aggregate_names_its_constants_and_a_changed_file_fails_the_check(
+    fake_runs: list[str], tmp_path: Path, fixed_constants: Path
+) -> None:
+    """Issue 22.1: the aggregate records which constants file (and its sha256) scaled it;
+    train.bench_verify reads that file, so constants edited after the report are caught."""
+    from train import bench_verify
+
+    benchmark.main(fake_runs)
+    out = tmp_path / "bench"
+    agg = json.loads((out / "aggregate.json").read_text())
+    assert agg["constants"]["path"] == str(fixed_constants) and len(agg["constants"]["sha256"]) == 64
+    assert bench_verify.verify(out) == []
+    data = json.loads(fixed_constants.read_text())
+    data["levels"]["skimmer/Takeoff-v1"]["upper"]["mean"] = 21.0
+    fixed_constants.write_text(json.dumps(data))
+    problems = bench_verify.verify(out)
+    assert any("sha256 differs" in p for p in problems), problems
+    assert any(p.startswith("normalization of skimmer/Takeoff-v1: upper") for p in problems), problems
+
+
+def test_the_committed_v0_aggregate_still_agrees_with_its_records() -> None:
+    """results/benchmark/ predates the fixed constants (its references set the scale): the check
+    reads it the way it was made."""
+    from train import RESULTS, bench_verify
+
+    assert bench_verify.verify(RESULTS / "benchmark") == []

@@ -150,6 +150,12 @@ def _merge(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
     return {**a, **b}
 
 
+def eval_seed(spec: dict[str, Any]) -> int:
+    """The first seed of a job's scored episodes: the suite's ``eval_seed``, by default the held-out
+    test block ``train.EVAL_SEED`` (a tuning suite scores on a block of its own)."""
+    return int(spec.get("eval_seed", EVAL_SEED))
+
+
 def resolve_hyperparameters(entry: dict[str, Any], env_id: str, budget: dict[str, Any]) -> dict[str, Any]:
     """The flat hyperparameters of an algorithm entry of a suite for ``env_id``: the task's config
     file (``config``, ``{task}`` replaced; its section is the nominal task's), then the entry's
@@ -231,8 +237,10 @@ def _metrics(res: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in res.items() if k not in EVAL_KEYS_DROPPED}
 
 
-def record_seeds(seeds: dict[str, int], n_envs: int) -> dict[str, Any]:
-    """A record's ``seeds``: the learner's, and the first and last training env's."""
+def record_seeds(seeds: dict[str, int], hp: dict[str, Any]) -> dict[str, Any]:
+    """A record's ``seeds``: the learner's, and the first and last training env's (``hp``'s
+    ``n_envs``, by default train.train's)."""
+    n_envs = int(hp.get("n_envs", DEFAULT_N_ENVS))
     return {"model": seeds["model_seed"], "envs": [seeds["env_seed"], seeds["env_seed"] + n_envs - 1]}
 
 
@@ -306,11 +314,12 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
     meta = tt.train(env_id, algo, **kw)
     t_train = time.perf_counter() - t0
     episodes = int(spec["eval_episodes"])
+    first = eval_seed(spec)
 
     def held_out(model: Path) -> dict[str, Any]:
         if algo == "recurrent_ppo":
-            return evaluate(env_id, _RecurrentPolicy(model, env_id), episodes, EVAL_SEED, n_envs=episodes, threads=1)
-        return evaluate(env_id, str(model), episodes, EVAL_SEED, threads=1, lib=lib)
+            return evaluate(env_id, _RecurrentPolicy(model, env_id), episodes, first, n_envs=episodes, threads=1)
+        return evaluate(env_id, str(model), episodes, first, threads=1, lib=lib)
 
     # The score is the policy the budget produced; the EvalCallback's pick (chosen on validation
     # episodes whose steps the budget does not count) is reported beside it.
@@ -330,7 +339,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         "level": env_id,
         "task": skimmer.task_of(env_id),
         "seed": seed,
-        "seeds": record_seeds(seeds, int(hp.get("n_envs", DEFAULT_N_ENVS))),
+        "seeds": record_seeds(seeds, hp),
         "suite": spec.get("suite"),
         "provenance": provenance(env_id, spec),
         "config": json.loads(json.dumps(meta.get("hyperparameters", hp), default=str)),
@@ -346,7 +355,7 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         "learning_curve": _learning_curve(work / "model" / "evaluations.npz"),
         "eval_protocol": {
             "episodes": episodes,
-            "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
+            "seeds": [eval_seed(spec), eval_seed(spec) + episodes - 1],
             "model": "final_model.zip (the policy at the end of the budget)",
             "best_checkpoint": "best_model.zip (EvalCallback on seeds 1000000+): best_checkpoint_metrics",
         },
@@ -370,7 +379,7 @@ def _agent_record(
     policy, used = agent_run(str(hp["agent"]), env_id, budget, seeds)
     t_train = time.perf_counter() - t0
     episodes = int(spec["eval_episodes"])
-    res = evaluate(env_id, policy, episodes, EVAL_SEED, threads=1)
+    res = evaluate(env_id, policy, episodes, eval_seed(spec), threads=1)
     return {
         "schema": SCHEMA,
         "kind": "train",
@@ -382,7 +391,7 @@ def _agent_record(
         "level": env_id,
         "task": skimmer.task_of(env_id),
         "seed": seed,
-        "seeds": record_seeds(seeds, max(int(used["envs_made"]), 1)),
+        "seeds": record_seeds(seeds, {"n_envs": max(int(used["envs_made"]), 1)}),
         "suite": spec.get("suite"),
         "provenance": provenance(env_id, spec),
         "config": json.loads(json.dumps(hp, default=str)),
@@ -395,7 +404,7 @@ def _agent_record(
         "eval_wall_s": time.perf_counter() - t0 - t_train,
         "eval_protocol": {
             "episodes": episodes,
-            "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
+            "seeds": [eval_seed(spec), eval_seed(spec) + episodes - 1],
             "model": "the policy the agent's factory returned",
         },
         "versions": versions(),
@@ -419,9 +428,9 @@ def reference_run(spec: dict[str, Any]) -> dict[str, Any]:
         from skimmer.planner import Planner
 
         pl = Planner(env_id, **dict(spec.get("planner") or {}))
-        ep, recs = pl.episodes(episodes, EVAL_SEED)
+        ep, recs = pl.episodes(episodes, eval_seed(spec))
         res = summarize(env_id, ep)
-        res.update({"policy": "planner", "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1]})
+        res.update({"policy": "planner", "seeds": [eval_seed(spec), eval_seed(spec) + episodes - 1]})
         ms = [r["ms_per_decision"] for r in recs]
         extra = {
             "planner": pl.settings(),
@@ -439,10 +448,10 @@ def reference_run(spec: dict[str, Any]) -> dict[str, Any]:
         pol = controllers.Constant(
             b["q"], b["p"], skimmer.action_map(env_id), "constant", f"best constant of {NOMINAL[task]}"
         )
-        res = evaluate(env_id, pol, episodes, EVAL_SEED, threads=1)
+        res = evaluate(env_id, pol, episodes, eval_seed(spec), threads=1)
         extra = {"q": b["q"], "p": b["p"]}
     else:
-        res = evaluate(env_id, name, episodes, EVAL_SEED, threads=1)
+        res = evaluate(env_id, name, episodes, eval_seed(spec), threads=1)
     return {
         "schema": SCHEMA,
         "kind": "reference",

@@ -81,16 +81,27 @@ def verify(out: Path) -> list[str]:
             problems.append(f"{what}: the aggregate says {got!r}, the records give {want!r}")
 
     norms: dict[str, tuple[float, float]] = {}
-    fixed = _constants(dict(agg.get("constants") or {}), problems)
-    for level, n in dict(agg.get("normalization") or {}).items():
-        c = fixed.get(level)
-        if c is None or not c.get("normalized"):
-            problems.append(f"normalization of {level}: the constants file does not normalize it")
-            continue
-        lo, hi = float(c["lower"]["mean"]), float(c["upper"]["mean"])
-        close(f"normalization of {level}: lower", n.get("lower"), lo)
-        close(f"normalization of {level}: upper", n.get("upper"), hi)
-        norms[level] = (lo, hi)
+    if "constants" not in agg:  # an aggregate from before the fixed constants: the references set the scale
+        refs = {(r["algo"], r["level"]): float(r["metrics"]["return_mean"]) for r in _records(out / "reference")}
+        for level, n in dict(agg.get("normalization") or {}).items():
+            lo, hi = refs.get(("random", level)), refs.get(("planner", level))
+            if lo is None or hi is None:
+                problems.append(f"normalization of {level}: no random or planner record")
+                continue
+            close(f"normalization of {level}: random", n.get("random"), lo)
+            close(f"normalization of {level}: planner", n.get("planner"), hi)
+            norms[level] = (lo, hi)
+    else:
+        fixed = _constants(dict(agg["constants"] or {}), problems)
+        for level, n in dict(agg.get("normalization") or {}).items():
+            c = fixed.get(level)
+            if c is None or not c.get("normalized"):
+                problems.append(f"normalization of {level}: the constants file does not normalize it")
+                continue
+            lo, hi = float(c["lower"]["mean"]), float(c["upper"]["mean"])
+            close(f"normalization of {level}: lower", n.get("lower"), lo)
+            close(f"normalization of {level}: upper", n.get("upper"), hi)
+            norms[level] = (lo, hi)
 
     def scores(algo: str, level: str, n: Optional[int] = None) -> NDArray[np.float64]:
         lo, hi = norms[level]

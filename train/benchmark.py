@@ -53,8 +53,9 @@ from typing import Any, Callable, Optional, Sequence
 import yaml
 
 import skimmer
-from train import ROOT, RUNS, files, learners, normalization
+from train import EVAL_SEED, ROOT, RUNS, files, learners, normalization
 from train.bench_run import (
+    eval_seed,
     record_seeds,
     reference_run,
     resolve_hyperparameters,
@@ -64,7 +65,7 @@ from train.bench_run import (
     train_run,
 )
 from train.provenance import digest, level_fingerprint, run_seeds
-from train.train import DEFAULT_N_ENVS
+from train.tuning import tuned_overrides
 
 __all__ = [
     "load_suite",
@@ -143,6 +144,8 @@ def load_suite(path: Path) -> dict[str, Any]:
         "planner",
         "lib",
         "normalization",
+        "eval_seed",
+        "tuned",
     }
     bad = sorted(set(data) - known)
     if bad:
@@ -181,6 +184,12 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
         lv = [x for x in _levels(entry.get("levels", suite.get("levels"))) if x in levels]
         for env_id in lv:
             hp = resolve_hyperparameters(entry, env_id, budget)
+            if suite.get("tuned"):  # the search's winners for the entry's algorithm and task
+                hp.update(
+                    tuned_overrides(
+                        ROOT / str(suite["tuned"]), str(entry.get("tuned_as", name)), skimmer.task_of(env_id)
+                    )
+                )
             for seed in range(seed_offset, seed_offset + per_level.get(env_id, seeds)):
                 rid = run_id(name, env_id, seed)
                 out_jobs.append(
@@ -196,6 +205,7 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
                         "hyperparameters": hp,
                         "work": str(out / "work" / rid),
                         "eval_episodes": int(suite.get("eval_episodes", 1000)),
+                        "eval_seed": int(suite.get("eval_seed", EVAL_SEED)),
                         "threads": threads,
                         "keep_models": True,
                         "suite": suite["name"],
@@ -229,6 +239,7 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
                     "name": name,
                     "env_id": env_id,
                     "episodes": eps,
+                    "eval_seed": int(suite.get("eval_seed", EVAL_SEED)),
                     "planner": kw,
                     "suite": suite["name"],
                     "suite_sha256": suite_sha,
@@ -284,11 +295,14 @@ def stale_reason(job: Job, rec: dict[str, Any]) -> Optional[str]:
         return "no level fingerprint (a record from before records carried one)"
     if have_fp != want_fp:
         return f"the level changed (its spec or dynamics): fingerprint {str(have_fp)[:12]} -> {want_fp[:12]}"
+    have_seeds = _section(rec, "metrics").get("seeds")
+    if isinstance(have_seeds, list) and have_seeds and have_seeds[0] != eval_seed(job):
+        return f"scored episodes changed: seeds from {have_seeds[0]} -> {eval_seed(job)}"
     if job["kind"] == "train":
         if "best_checkpoint_metrics" not in rec:
             return "it scored the best checkpoint, not the final policy (a record from before)"
-        n_envs = int(dict(job["hyperparameters"]).get("n_envs", DEFAULT_N_ENVS))
-        want_seeds = record_seeds(run_seeds(str(job["algo_name"]), str(job["env_id"]), int(job["seed"])), n_envs)
+        seeds = run_seeds(str(job["algo_name"]), str(job["env_id"]), int(job["seed"]))
+        want_seeds = record_seeds(seeds, dict(job["hyperparameters"]))
         if rec.get("seeds") != want_seeds:
             return f"seeds changed: {rec.get('seeds')} -> {want_seeds}"
         want_lib, have_lib = str(job.get("lib") or learners.DEFAULT_LIB), record_lib(rec)

@@ -12,9 +12,9 @@ seeds: 5
 seeds_per_level:
   skimmer/Takeoff-v1: 10
   skimmer/Skim-v1: 10
-budget:                  # env steps per run (per task), unless an algorithm sets its own
-  takeoff: 300000
-  skim: 1000000
+budget:                  # env steps per run (per task), the same for every algorithm (issue 22)
+  takeoff: 100000
+  skim: 200000
 eval_episodes: 1000
 algorithms:
   ppo:
@@ -23,11 +23,9 @@ algorithms:
   sac:
     algo: sac
     config: train/configs/{task}_sac.yml
-    budget: {takeoff: 100000, skim: 200000}      # the SAC configs' budgets (a SAC step costs ~15 PPO steps)
     cost_per_step: 5.0
   td3:
     algo: td3
-    budget: {takeoff: 100000, skim: 200000}
     cost_per_step: 4.0
     hyperparameters:
       policy: MlpPolicy
@@ -59,11 +57,9 @@ algorithms:
           - train.bench_run.GaussianActionNoise: {sigma: 0.1}
   recurrent_ppo:
     algo: recurrent_ppo
+    tuned_as: ppo          # PPO's search winners, where the suite names a tuned file
     levels: [skimmer/Takeoff-Partial-v1, skimmer/Skim-Partial-v1]
     config: train/configs/{task}_ppo.yml
-    # The Takeoff budget on Skim-Partial too: at PPO's 1 M steps an LSTM run costs ~1 200 s of CPU
-    # (7x a PPO step), a quarter of the suite; at 300 000 the suite fits its 3 hours.
-    budget: {takeoff: 300000, skim: 300000}
     cost_per_step: 3.0
     hyperparameters:
       policy: MlpLstmPolicy

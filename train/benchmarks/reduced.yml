@@ -14,9 +14,9 @@ seeds_per_level:
   skimmer/Skim-Partial-v1: 2
   skimmer/Skim-Shaky-v1: 2
   skimmer/Skim-Ripples-v1: 2
-budget:
-  takeoff: 300000
-  skim: 1000000
+budget:                  # env steps per run (per task), the same for every algorithm (the default suite's)
+  takeoff: 100000
+  skim: 200000
 eval_episodes: 1000
 algorithms:
   ppo:
@@ -26,12 +26,10 @@ algorithms:
     algo: sac
     levels: [skimmer/Takeoff-v1, skimmer/Skim-v1]
     config: train/configs/{task}_sac.yml
-    budget: {takeoff: 100000, skim: 200000}
     cost_per_step: 5.0
   td3:
     algo: td3
     levels: [skimmer/Takeoff-v1, skimmer/Skim-v1]
-    budget: {takeoff: 100000, skim: 200000}
     cost_per_step: 4.0
     hyperparameters:
       policy: MlpPolicy

@@ -14,9 +14,9 @@ description: PPO and SAC with sbx-rl (JAX) on Takeoff-v1 and Skim-v1, 10 seeds, 
 lib: sbx
 levels: [skimmer/Takeoff-v1, skimmer/Skim-v1]
 seeds: 10
-budget:
-  takeoff: 300000
-  skim: 1000000
+budget:                  # env steps per run (per task), the same for every algorithm (the default suite's)
+  takeoff: 100000
+  skim: 200000
 eval_episodes: 1000
 algorithms:
   ppo:
@@ -25,7 +25,6 @@ algorithms:
   sac:
     algo: sac
     config: train/configs/{task}_sac.yml
-    budget: {takeoff: 100000, skim: 200000}
     cost_per_step: 5.0
 references:
   names: [random, constant, feedback, planner]
