@@ -12,6 +12,7 @@ the :class:`SkimmerEnv` through ``env.unwrapped`` and update the wrappers that t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import operator
 from collections.abc import Mapping
@@ -35,6 +36,7 @@ __all__ = [
     "get_state",
     "set_state",
     "check_seed",
+    "horizon_of",
     "start_value",
     "start_options",
     "plain_config",
@@ -205,11 +207,24 @@ def check_spec_task(spec: Optional[EnvSpec], task: str) -> None:
         raise ValueError(f"{spec.id!r} is the {fixed!r} task: task={task!r} cannot change it{hint}")
 
 
+def horizon_of(config: Mapping[str, Any]) -> int:
+    """The horizon (wingbeats before truncation) of a resolved task config (``env.config``)."""
+    return int(config[config["task"]]["horizon"])
+
+
 class TaskFixedBySpec:
     """The ``spec`` that ``gymnasium.make`` / ``make_vec`` set on a new env, checked against the
-    env's ``task`` (:func:`check_spec_task`): the single env and the vector env share it."""
+    env's ``task`` (:func:`check_spec_task`), with ``max_episode_steps`` the env's own horizon
+    (the single env and the vector env share it).
+
+    The registry leaves ``max_episode_steps`` None: the env truncates at its ``horizon`` itself
+    (a config key, overridable), and a registered value would make ``gymnasium.make`` wrap every
+    env in a ``TimeLimit`` at that value, which would cut a longer ``horizon=`` short. So the spec
+    of each env made reports the horizon it truncates at, whatever ``horizon=`` was given; a spec
+    that says otherwise is refused (``ValueError``)."""
 
     task: str
+    horizon: int  # set by the env's constructor (:func:`horizon_of` its config)
     _spec: Optional[EnvSpec] = None
 
     @property
@@ -219,6 +234,15 @@ class TaskFixedBySpec:
     @spec.setter
     def spec(self, value: Optional[EnvSpec]) -> None:
         check_spec_task(value, self.task)
+        if value is not None:
+            horizon = self.horizon
+            if value.max_episode_steps is None:
+                value = dataclasses.replace(value, max_episode_steps=horizon)
+            elif value.max_episode_steps != horizon:
+                raise ValueError(
+                    f"{value.id!r}: max_episode_steps={value.max_episode_steps!r} is not the env's horizon "
+                    f"({horizon} wingbeats, where it truncates): pass horizon={value.max_episode_steps!r} to change it"
+                )
         self._spec = value
 
 
@@ -251,6 +275,7 @@ class SkimmerEnv(TaskFixedBySpec, gym.Env[ObsType, ActType]):
         self.task = task
         self.render_mode = render_mode
         self._core = _core.Env(task, plain_config(config), config_path)
+        self.horizon = horizon_of(self.config)
         self.__doc__ = task_spec(task)["doc"]
         self.constants: dict[str, float] = dict(self._core.constants)
         self.observation_space, self.action_space = single_spaces()

@@ -21,6 +21,7 @@ from .env import (
     StateBytes,
     TaskFixedBySpec,
     check_seed,
+    horizon_of,
     plain_config,
     refuse_masked,
     reset_core,
@@ -105,6 +106,8 @@ class SkimmerVectorEnv(TaskFixedBySpec, VectorEnv[NDArray[np.float32], NDArray[n
     ``NEXT_STEP`` (default: an ended env is reset by the next step, whose action it ignores, with
     reward 0) or ``SAME_STEP`` (reset at once; ``info["final_obs"]`` / ``info["final_info"]``
     hold the last observation and info). Config keywords are those of the single env.
+    ``max_episode_steps`` (what ``gymnasium.make_vec`` passes from a spec) must be the horizon,
+    or ``None``: the episodes end at the ``horizon`` config key (``horizon=`` changes it).
     """
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -119,6 +122,7 @@ class SkimmerVectorEnv(TaskFixedBySpec, VectorEnv[NDArray[np.float32], NDArray[n
         autoreset_mode: Union[AutoresetMode, str] = AutoresetMode.NEXT_STEP,
         config_path: Optional[str] = None,
         render_mode: Optional[str] = None,
+        max_episode_steps: Optional[int] = None,
         **config: Any,
     ) -> None:
         if render_mode is not None:
@@ -130,6 +134,13 @@ class SkimmerVectorEnv(TaskFixedBySpec, VectorEnv[NDArray[np.float32], NDArray[n
         # the core checks num_envs and threads (an integer in range: TypeError or ValueError)
         self._batch = _core.BatchEnv(task, num_envs, plain_config(config), config_path, threads, _MODES[mode])
         self.num_envs = self._batch.num_envs
+        self.horizon = horizon_of(self.config)
+        if max_episode_steps is not None and max_episode_steps != self.horizon:
+            # gymnasium.make_vec passes a spec's max_episode_steps to a vector entry point
+            raise ValueError(
+                f"max_episode_steps={max_episode_steps!r} is not the env's horizon ({self.horizon} wingbeats, "
+                f"where it truncates): pass horizon={max_episode_steps!r} to change it"
+            )
         pending = check_seed(seed, self.num_envs)
         self._all = all_true(self.num_envs)  # the mask of keys every env has, every step (read-only)
         self.metadata = {**self.metadata, "autoreset_mode": mode}
