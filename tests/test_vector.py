@@ -512,8 +512,10 @@ def test_sb3_is_a_vec_env_with_the_whole_interface() -> None:
     assert v.get_attr("tag") == [7, 9, 7]
     assert v.get_attr("tag", indices=2) == [7]
     assert v.env_method("state", indices=[1]) == [v.env_method("state")[1]]
-    assert v.env_is_wrapped(Monitor) == [False] * n
-    assert v.env_is_wrapped(Monitor, indices=[0]) == [False]
+    # Monitor: the infos carry its `episode` (test_sb3_infos_are_dummy_vec_envs_of_monitored_envs)
+    assert v.env_is_wrapped(Monitor) == [True] * n
+    assert v.env_is_wrapped(Monitor, indices=[0]) == [True]
+    assert v.env_is_wrapped(gymnasium.wrappers.TimeLimit) == [False] * n
     v.close()
     twin.close()
 
@@ -584,6 +586,81 @@ def test_sb3_same_step_reset_terminal_observation_and_episode() -> None:
                 assert "terminal_observation" not in infos[i] and "episode" not in infos[i]
 
 
+def _dummy_monitored(env_id: str, n: int, seed: int, **kw: Any) -> Any:
+    """What an SB3 user builds by hand: a DummyVecEnv of Monitor-wrapped ``gymnasium.make`` envs,
+    env i seeded ``seed + i``."""
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    ref = DummyVecEnv([lambda: Monitor(gymnasium.make(env_id, **kw)) for _ in range(n)])
+    ref.seed(seed)
+    return ref
+
+
+def _same_info(got: dict[str, Any], want: dict[str, Any], where: str) -> None:
+    assert got.keys() == want.keys(), f"{where}: {sorted(set(got) ^ set(want))}"
+    for k, w in want.items():
+        g = got[k]
+        if k == "episode":
+            # r: the exact sum (Monitor rounds it to 6 decimals); t: wall time, each its own clock
+            assert g.keys() == w.keys() == {"r", "l", "t"}, where
+            assert round(g["r"], 6) == w["r"] and g["l"] == w["l"], (where, g, w)
+            assert isinstance(g["t"], float) and g["t"] >= 0.0
+        elif isinstance(w, np.ndarray):
+            assert g.dtype == w.dtype and g.shape == w.shape, where
+            assert_bits(g, w, f"{where}.{k}")
+        else:
+            assert type(g) is type(w) and same_bits(g, w), f"{where}.{k}: {g!r} != {w!r}"
+
+
+@pytest.mark.parametrize("env_id, horizon", [("skimmer/Takeoff-v1", 5), ("skimmer/Skim-v1", 15)])
+def test_sb3_infos_are_dummy_vec_envs_of_monitored_envs(env_id: str, horizon: int) -> None:
+    """The SB3 VecEnv against DummyVecEnv([Monitor(gymnasium.make(id))] * n), step by step across
+    autoresets (truncations; Skim's meniscus breaks terminate too): the same observations,
+    rewards and dones, and the same infos: reset_infos (22 keys, after each autoreset the new
+    episode's), step infos (22 keys and TimeLimit.truncated), a done env's terminal_observation
+    and episode. Before, reset_infos were empty and step infos carried 10 of the 22 keys."""
+    n, seed = 3, 41
+    ours = skimmer.make_vec(env_id, n, backend="sb3", seed=seed, threads=1, horizon=horizon)
+    ref = _dummy_monitored(env_id, n, seed, horizon=horizon)
+    assert_bits(ours.reset(), ref.reset())
+    for i in range(n):
+        _same_info(ours.reset_infos[i], ref.reset_infos[i], f"reset_infos[{i}]")
+        assert len(ours.reset_infos[i]) == 22
+    ends = {"truncated": 0, "terminated": 0}
+    for k, a in enumerate(random_actions(n, 3 * horizon + 1, seed=6)):
+        obs, rew, done, infos = ours.step(a)
+        robs, rrew, rdone, rinfos = ref.step(a)
+        assert_bits(obs, robs, f"step {k} obs")
+        assert_bits(rew, rrew, f"step {k} rewards")
+        assert_bits(done, rdone, f"step {k} dones")
+        for i in range(n):
+            _same_info(infos[i], rinfos[i], f"step {k} infos[{i}]")
+            _same_info(ours.reset_infos[i], ref.reset_infos[i], f"step {k} reset_infos[{i}]")
+            if done[i]:
+                ends["truncated" if infos[i]["TimeLimit.truncated"] else "terminated"] += 1
+    assert ends["truncated"] > 0 and (env_id.startswith("skimmer/Takeoff") or ends["terminated"] > 0), ends
+    # Monitor's statistics, through env_method as on a DummyVecEnv of Monitors
+    for name in ("get_episode_rewards", "get_episode_lengths", "get_total_steps"):
+        assert ours.env_method(name) == ref.env_method(name), name
+    assert all(
+        len(t) == len(r) for t, r in zip(ours.env_method("get_episode_times"), ref.env_method("get_episode_rewards"))
+    )
+
+
+def test_sb3_without_stable_baselines3_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without SB3 installed the error was a bare ModuleNotFoundError; it names the extra."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # what an absent package raises
+    for name in [m for m in sys.modules if m.startswith("stable_baselines3.")] + ["skimmer.sb3"]:
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    monkeypatch.delattr(skimmer, "sb3", raising=False)
+    with pytest.raises(ModuleNotFoundError, match=r'pip install "skimmer-gym\[sb3\]"') as e:
+        skimmer.make_vec("skimmer/Takeoff-v1", 2, backend="sb3")
+    assert (e.value.name or "").split(".")[0] == "stable_baselines3"
+
+
 def test_sb3_terminations_are_not_time_limits() -> None:
     n = 5
     v = cast(Any, skimmer.make_vec("skimmer/Skim-v1", n, backend="sb3", seed=3, threads=2, horizon=15))
@@ -646,7 +723,9 @@ def test_sb3_wrappers_evaluate_policy_and_ppo() -> None:
 
     torch.set_num_threads(1)
     n, horizon = 2, 6
-    mon = VecMonitor(sb3(n, seed=1, horizon=horizon))
+    # VecMonitor works, and says what it says over Monitor-wrapped envs: its statistics replace theirs
+    with pytest.warns(UserWarning, match="already wrapped with a `Monitor`"):
+        mon = VecMonitor(sb3(n, seed=1, horizon=horizon))
     mon.reset()
     ret = np.zeros(n)
     for k in range(horizon):
@@ -671,11 +750,13 @@ def test_sb3_wrappers_evaluate_policy_and_ppo() -> None:
             return np.zeros((len(obs), 2), np.float32), None
 
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # "not wrapped with a Monitor"
+        warnings.simplefilter("error")  # it warned "not wrapped with a Monitor" on the bare VecEnv
         result = evaluate_policy(Zero(), sb3(n, seed=3, horizon=horizon), n_eval_episodes=4)
     mean, std = cast(tuple[float, float], result)
     assert math.isfinite(mean) and math.isfinite(std) and mean < 0.0
-    result = evaluate_policy(Zero(), VecMonitor(sb3(n, seed=3, horizon=horizon)), n_eval_episodes=4)
+    with pytest.warns(UserWarning, match="already wrapped with a `Monitor`"):
+        vec_monitored = VecMonitor(sb3(n, seed=3, horizon=horizon))
+    result = evaluate_policy(Zero(), vec_monitored, n_eval_episodes=4)
     mean2, _ = cast(tuple[float, float], result)
     assert mean2 == pytest.approx(mean, rel=1e-5)
 

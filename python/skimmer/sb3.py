@@ -1,9 +1,18 @@
 """A stable-baselines3 ``VecEnv`` over one native batch (not a wrapper over DummyVecEnv).
 
-Same-step reset, as SB3 expects: a done env's ``infos[i]`` carries ``terminal_observation``,
-``TimeLimit.truncated`` and ``episode`` (``r``, ``l``, ``t``), so ``VecMonitor``,
-``VecNormalize`` and ``evaluate_policy`` work unchanged. Every observation array returned is
-fresh: SB3 keeps ``_last_obs`` across steps.
+It gives what ``DummyVecEnv([lambda: Monitor(gymnasium.make(env_id)), …])`` gives, from the
+same seeds the same observations, rewards, dones and infos (``tests/test_vector.py`` compares
+them step by step): every step's ``infos[i]`` holds the env's 22 info keys and
+``TimeLimit.truncated``; a done env's also ``terminal_observation`` (and its info is that of the
+step that ended the episode) and Monitor's ``episode`` (``r``, ``l``, ``t``); ``reset_infos[i]``
+is the info of env i's latest reset, the autoresets' included. ``env_is_wrapped(Monitor)`` is
+True, so ``evaluate_policy`` reads the ``episode`` returns without warning; each env view has
+Monitor's ``get_episode_rewards()``, ``get_episode_lengths()``, ``get_episode_times()`` and
+``get_total_steps()`` (through ``env_method``). Two differences, on purpose: ``episode["r"]``
+is the exact sum of the rewards (Monitor rounds it to 6 decimals; its ``get_episode_rewards()``
+does not), and ``episode["t"]`` counts from the VecEnv's creation (Monitor's from each env's),
+in ``time.perf_counter`` seconds. ``VecMonitor``, ``VecNormalize`` and ``evaluate_policy`` work
+unchanged. Every observation array returned is fresh: SB3 keeps ``_last_obs`` across steps.
 
 ``seed()`` and ``set_options()`` follow ``DummyVecEnv``: they apply to the next ``reset()`` only
 (env i seeded ``seed + i``; a dict of options for every env, a list for one env each), and are
@@ -20,25 +29,52 @@ from typing import Any, Optional, Union
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
-from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
+
+try:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
+except ModuleNotFoundError as e:
+    if (e.name or "").split(".", 1)[0] != "stable_baselines3":
+        raise
+    raise ModuleNotFoundError(
+        'skimmer.sb3 (make_vec(..., backend="sb3")) needs stable-baselines3, which is not installed: '
+        'pip install "skimmer-gym[sb3]"',
+        name=e.name,
+    ) from e
 
 from . import _core
 from .env import StateBytes, check_seed, plain_config, refuse_masked, start_options, start_value, state_bytes
-from .vector import as_actions, single_spaces, start_columns, unpack_info
-
-# Per-env info dicts cost Python time per env and step; SB3 reads none of these, so keep the few
-# a user inspects (the full set is in the gymnasium backend's array infos).
-_INFO_KEYS = ("t", "x", "y", "attached", "q", "p", "effort", "breaks", "success", "budget_exceeded")
+from .vector import as_actions, single_spaces, start_columns
 
 
 class EnvView:
-    """What ``env_method`` / ``get_attr`` see for env i of the batch."""
+    """What ``env_method`` / ``get_attr`` see for env i of the batch: its state and config, and
+    Monitor's episode statistics (``get_episode_rewards`` …)."""
 
     def __init__(self, vec: "SkimmerVecEnv", i: int) -> None:
         self._vec = vec
         self._i = i
         self.render_mode: Optional[str] = None
+        self.episode_returns: list[float] = []
+        self.episode_lengths: list[int] = []
+        self.episode_times: list[float] = []
+        self.total_steps = 0
+
+    def get_episode_rewards(self) -> list[float]:
+        """The returns of env i's finished episodes (exact sums), as ``Monitor``'s."""
+        return self.episode_returns
+
+    def get_episode_lengths(self) -> list[int]:
+        return self.episode_lengths
+
+    def get_episode_times(self) -> list[float]:
+        """Seconds from the VecEnv's creation to the end of each episode."""
+        return self.episode_times
+
+    def get_total_steps(self) -> int:
+        """Env i's steps since the VecEnv was made (all episodes)."""
+        return self.total_steps
 
     def state(self) -> dict[str, Any]:
         return dict(self._vec._batch.state(self._i))
@@ -57,20 +93,36 @@ def _fresh_seed() -> int:
     return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(2))
 
 
-def _reset_batch(batch: _core.BatchEnv, seed: Optional[int], options: list[dict[str, float]]) -> NDArray[np.float32]:
+def _reset_batch(
+    batch: _core.BatchEnv, seed: Optional[int], options: list[dict[str, float]]
+) -> tuple[NDArray[np.float32], dict[str, Any]]:
     """``batch.reset(seed, ...)`` with per-env start options (env i: ``options[i]``, any subset of
-    the keys). The core takes whole columns; where some envs give a key and others do not, the
-    others' values are those they draw: a reset draws every start variable whatever is given, so
-    a first reset without options, undone, yields them. On an error the batch is unchanged."""
+    the keys): the observations and the packed infos. The core takes whole columns; where some
+    envs give a key and others do not, the others' values are those they draw: a reset draws
+    every start variable whatever is given, so a first reset without options, undone, yields
+    them. On an error the batch is unchanged."""
     keys = sorted({k for o in options for k in o})
     if all(len(o) == len(keys) for o in options):
-        return batch.reset(seed, **{k: np.array([o[k] for o in options], dtype=np.float64) for k in keys})[0]
+        obs, info = batch.reset(seed, **{k: np.array([o[k] for o in options], dtype=np.float64) for k in keys})
+        return obs, info
     before = batch.get_state()
     batch.reset(seed)
     drawn = [batch.state(i) for i in range(len(options))]
     batch.set_state(before)
     cols = {k: np.array([o.get(k, float(d[k])) for o, d in zip(options, drawn)], dtype=np.float64) for k in keys}
-    return batch.reset(seed, **cols)[0]
+    obs, info = batch.reset(seed, **cols)
+    return obs, info
+
+
+def _info_dicts(packed: dict[str, Any]) -> list[dict[str, Any]]:
+    """The batch's packed infos (one matrix per dtype) as one dict of Python scalars per env: one
+    ``tolist()`` per matrix, then the rows zipped with the keys (no per-env, per-key lookups)."""
+    keys: list[str] = []
+    rows: list[Any] = []
+    for group in ("f64", "i64", "bool"):
+        keys += packed[group + "_keys"]
+        rows.append(zip(*packed[group].tolist()))  # per env: that dtype's values
+    return [dict(zip(keys, f + i + b)) for f, i, b in zip(*rows)]
 
 
 class SkimmerVecEnv(VecEnv):
@@ -110,14 +162,14 @@ class SkimmerVecEnv(VecEnv):
         seed = self._seeds[0]
         if seed is None and not self._reset_once:
             seed = _fresh_seed()
-        obs = _reset_batch(self._batch, seed, self._options)
+        obs, info = _reset_batch(self._batch, seed, self._options)
         # Seeds and options are only used once, as in SB3
         self._reset_seeds()
         self._reset_options()
         self._reset_once = True
         self._ep_ret[:] = 0.0
         self._ep_len[:] = 0
-        self.reset_infos = [{} for _ in range(self.num_envs)]
+        self.reset_infos = _info_dicts(info)
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -162,29 +214,30 @@ class SkimmerVecEnv(VecEnv):
         self._ep_ret += rew
         self._ep_len += 1
         done = term | trunc
-        infos: list[dict[str, Any]] = []
-        # Python scalars per key in one tolist() each (not one .item() per env and key); the
-        # final infos only when some env ended.
-        unpacked = unpack_info(info)
-        cols = {k: unpacked[k].tolist() for k in _INFO_KEYS}
-        final_cols = cols
+        infos = _info_dicts(info)
+        time_limit = (trunc & ~term).tolist()
+        for view in self._views:
+            view.total_steps += 1
         if done.any():
-            unpacked_final = unpack_info(final_info)
-            final_cols = {k: unpacked_final[k].tolist() for k in _INFO_KEYS}
-        for i in range(self.num_envs):
-            # SB3's convention: a done env reports the info of the step that ended its episode.
-            d = {k: v[i] for k, v in (final_cols if done[i] else cols).items()}
-            if done[i]:
+            # SB3's convention: a done env reports the info of the step that ended its episode
+            # (the batch's final info), and its reset's (the batch's info) goes to reset_infos,
+            # as DummyVecEnv's autoreset does.
+            final = _info_dicts(final_info)
+            now = time.perf_counter() - self._t0
+            for i in np.flatnonzero(done).tolist():
+                self.reset_infos[i] = infos[i]
+                d = infos[i] = final[i]
                 d["terminal_observation"] = final_obs[i].copy()
-                d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
-                d["episode"] = {
-                    "r": float(self._ep_ret[i]),
-                    "l": int(self._ep_len[i]),
-                    "t": round(time.perf_counter() - self._t0, 6),
-                }
+                ret, length = float(self._ep_ret[i]), int(self._ep_len[i])
+                d["episode"] = {"r": ret, "l": length, "t": round(now, 6)}
+                view = self._views[i]
+                view.episode_returns.append(ret)
+                view.episode_lengths.append(length)
+                view.episode_times.append(now)
                 self._ep_ret[i] = 0.0
                 self._ep_len[i] = 0
-            infos.append(d)
+        for d, tl in zip(infos, time_limit):
+            d["TimeLimit.truncated"] = tl
         return obs, rew.astype(np.float32), done, infos
 
     def close(self) -> None:
@@ -267,7 +320,10 @@ class SkimmerVecEnv(VecEnv):
         return [getattr(self._views[i], method_name)(*method_args, **method_kwargs) for i in self._get_indices(indices)]
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
-        return [False for _ in self._get_indices(indices)]
+        """True for SB3's ``Monitor`` (and its bases), as for a DummyVecEnv of Monitor-wrapped
+        envs: the infos carry Monitor's ``episode`` and the envs its statistics; False else."""
+        wrapped = isinstance(wrapper_class, type) and issubclass(Monitor, wrapper_class)
+        return [wrapped for _ in self._get_indices(indices)]
 
     def get_images(self) -> Sequence[Optional[np.ndarray]]:
         return [None for _ in range(self.num_envs)]
