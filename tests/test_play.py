@@ -165,6 +165,20 @@ def test_play_a_controller_headless(capsys: pytest.CaptureFixture[str]) -> None:
     assert not pygame.display.get_init()  # closed at the end
 
 
+def test_play_counts_the_episodes_breaks() -> None:
+    """A take-off printed "breaks 0": the last wingbeat's counter, not the episode's."""
+    out = play.play("skimmer/Takeoff-v1", "feedback", episodes=2, seed=5, fps=1000)
+    for s in out:
+        env = gymnasium.make("skimmer/Takeoff-v1")
+        pol = skimmer.controllers.make("feedback", "skimmer/Takeoff-v1")
+        obs, _ = env.reset(seed=s["seed"])
+        breaks = 0
+        for _ in range(s["wingbeats"]):
+            obs, _, _, _, info = env.step(np.asarray(pol(obs[None, :]), dtype=np.float32).reshape(2))
+            breaks += int(info["breaks"])
+        assert s["success"] and s["breaks"] == breaks >= 1
+
+
 def test_play_max_steps_and_keyboard() -> None:
     out = play.play("skimmer/Skim-v1", "keyboard", episodes=3, fps=1000, max_steps=5)
     assert len(out) == 1 and out[0]["wingbeats"] == 5 and not out[0]["done"]

@@ -18,7 +18,7 @@ range (both start at their minimum: no flapping); the gauges in the frame show t
 
 Episode k is reset with ``seed + k`` (``--seed``, default 0), ``--episodes`` of them (default 1);
 ``--max-steps N`` stops after N wingbeats in all (for a quick look, or a headless test with
-``SDL_VIDEODRIVER=dummy``). One line per episode: wingbeats, return, success, meniscus breaks.
+``SDL_VIDEODRIVER=dummy``). One line per episode: wingbeats, return, success, the episode's meniscus breaks.
 """
 
 from __future__ import annotations
@@ -118,7 +118,7 @@ def play(
 ) -> list[dict[str, Any]]:
     """Runs ``episodes`` episodes of ``policy`` in a ``human``-mode env (see the module doc);
     one summary dict per episode played (``seed``, ``wingbeats``, ``return``, ``success``,
-    ``breaks``, ``done``: whether it ended by itself rather than by ``max_steps`` or a quit)."""
+    ``breaks`` (the episode's meniscus breaks), ``done``: whether it ended by itself rather than by ``max_steps`` or a quit)."""
     kw = dict(env_kwargs or {})
     pol = load(policy, env_id, seed=seed, env_kwargs=kw)
     env = gym.make(env_id, render_mode="human", **kw)
@@ -137,7 +137,7 @@ def play(
             if window.quit_requested or (max_steps is not None and total >= max_steps):
                 break
             obs, info = env.reset(seed=seed + k)
-            ret, beats, done = 0.0, 0, False
+            ret, beats, breaks, done = 0.0, 0, 0, False
             while not window.quit_requested and (max_steps is None or total < max_steps):
                 if keyboard is not None:
                     keyboard.handle(window.pop_events())
@@ -145,6 +145,7 @@ def play(
                 obs, reward, terminated, truncated, info = env.step(action)
                 ret += float(reward)
                 beats += 1
+                breaks += int(info["breaks"])  # info["breaks"] counts this wingbeat's only
                 total += 1
                 window.set_caption(
                     f"{env_id}  episode {k + 1}/{episodes}  beat {beats}  "
@@ -158,7 +159,7 @@ def play(
                 "wingbeats": beats,
                 "return": ret,
                 "success": bool(info["success"]),
-                "breaks": int(info["breaks"]),
+                "breaks": breaks,
                 "done": done,
             }
             summaries.append(s)
