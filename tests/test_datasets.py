@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import importlib.metadata
 import os
 import warnings
 from pathlib import Path
@@ -10,6 +12,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 import pytest
+from packaging.requirements import Requirement
 
 import skimmer
 from never_done import NeverDone
@@ -21,6 +24,7 @@ from train import datasets  # noqa: E402  (after the skips: it needs nothing of 
 
 EPISODES = 3
 INFO_KEYS = 22
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture()
@@ -74,7 +78,24 @@ def test_round_trip(root: Path, env_id: str, kind: str) -> None:
         assert ep.infos["beat"].dtype == np.int64 and ep.infos["success"].dtype == np.bool_
     md = loaded.storage.metadata
     assert md["ref_min_score"] == -1.0 and md["ref_max_score"] == 1.0
-    assert md["requirements"] == [f"skimmer-gym=={skimmer.__version__}"]
+    # author: a set of names (Minari's type), the package's authors, not its name
+    assert md["author"] == {"The skimmer developers"}
+    # every requirement resolves on the package index (skimmer-gym is not there: the description
+    # says how to install it) and is met here, so recover_environment() does not warn
+    assert md["requirements"] == ["numpy>=1.23", "gymnasium>=1.0"]
+    for req in map(Requirement, md["requirements"]):
+        assert req.specifier.contains(importlib.metadata.version(req.name))
+    assert "skimmer-gym is not on the package index" in md["description"]
+    assert f"skimmer-gym {skimmer.__version__}" in md["description"]
+    # the algorithm's name holds no path of this machine; the expert's model file is named in the
+    # description by its place in the repository and its hash
+    assert str(ROOT) not in md["algorithm_name"] and "/" not in md["algorithm_name"]
+    assert str(ROOT) not in md["description"]
+    if kind == "expert":
+        assert md["algorithm_name"] == "expert: PPO (stable-baselines3), deterministic"
+        model = ROOT / "results" / f"{task}_ppo" / "best_model.zip"
+        digest = hashlib.sha256(model.read_bytes()).hexdigest()
+        assert f"model results/{task}_ppo/best_model.zip (sha256 {digest})" in md["description"]
 
     # the env comes back: same id and kwargs as a fresh gymnasium.make, and the same dynamics
     env = loaded.recover_environment()
@@ -92,6 +113,27 @@ def test_round_trip(root: Path, env_id: str, kind: str) -> None:
         assert r1[0].tobytes() == r2[0].tobytes() and r1[1:] == r2[1:]
     for ep, m in zip(episodes, meta):
         replay(env, ep, int(m["seed"]))
+
+
+def test_metadata_comes_from_the_package(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """author, code_permalink and requirements are the installed package's; a code URL in
+    pyproject.toml's [project.urls] becomes the permalink."""
+    md = datasets.metadata()
+    assert md == {"author": {"The skimmer developers"}, "code_permalink": None, "requirements": md["requirements"]}
+    assert all(";" not in r for r in md["requirements"])  # markers and extras left out
+    real = importlib.metadata.metadata
+
+    def with_repo(dist: str) -> Any:
+        m = real(dist)
+        m["Project-URL"] = "Repository, https://example.org/skimmer"
+        return m
+
+    monkeypatch.setattr(importlib.metadata, "metadata", with_repo)
+    assert datasets.metadata()["code_permalink"] == "https://example.org/skimmer"
+    outside = tmp_path / "somewhere" / "model.zip"
+    outside.parent.mkdir()
+    outside.write_bytes(b"weights")
+    assert datasets.model_note(outside) == f"model model.zip (sha256 {hashlib.sha256(b'weights').hexdigest()})"
 
 
 def test_config_overrides_travel_with_the_dataset(root: Path) -> None:

@@ -39,6 +39,8 @@ so a failure (a bad ``--expert``, a crash, Ctrl-C) leaves the old dataset as it 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import importlib.metadata
 import json
 import os
 import shutil
@@ -149,11 +151,8 @@ def make_policy(
 
         path = Path(expert) if expert is not None else expert_model(skimmer.task_of(env_id))
         model = ModelPolicy(path, env_id)
-        try:
-            shown = str(path.resolve().relative_to(RESULTS.parent))
-        except ValueError:
-            shown = str(path)
-        return model, f"expert: {type(model.model).__name__} (stable-baselines3) {shown}, deterministic"
+        # the algorithm, not where its file lies on this machine (metadata() names the file)
+        return model, f"expert: {type(model.model).__name__} (stable-baselines3), deterministic"
     if kind == "medium":
         c = controllers.make("feedback", env_id, env_kwargs=env_kwargs)
         return c, f"medium: hand-written feedback controller ({type(c).__name__}, skimmer.controllers)"
@@ -161,6 +160,63 @@ def make_policy(
         c = controllers.make("random", env_id, seed=seed)
         return c, f"random: uniform actions in [-1, 1]^2 (skimmer.controllers.Random, seed {seed})"
     raise ValueError(f"unknown dataset kind {kind!r}; known: {', '.join(KINDS)}")
+
+
+#: the distribution whose metadata gives a dataset's author, code link and requirements
+DIST = "skimmer-gym"
+#: the ``[project.urls]`` labels of pyproject.toml that name the code, in order of preference
+CODE_URL_LABELS = ("Repository", "Source", "Source Code", "Code", "Homepage", "Documentation")
+
+
+def model_note(path: "str | Path") -> str:
+    """What names an expert's model file in a dataset's description: its path in the repository
+    (else its file name alone, not where it lies on this machine) and its sha256."""
+    p = Path(path)
+    try:
+        shown = p.resolve().relative_to(RESULTS.parent.resolve()).as_posix()
+    except ValueError:
+        shown = p.name
+    return f"model {shown} (sha256 {hashlib.sha256(p.read_bytes()).hexdigest()})"
+
+
+def metadata() -> dict[str, Any]:
+    """Minari's ``author``, ``code_permalink`` and ``requirements`` of a dataset, from the
+    installed package's metadata (pyproject.toml's ``authors``, ``[project.urls]`` and
+    ``dependencies``), so that they cannot drift from it:
+
+    - ``author``: the package's authors, a set of names (Minari's type; a str becomes one anyway);
+    - ``code_permalink``: the first of :data:`CODE_URL_LABELS` among the project URLs, or None
+      while pyproject.toml names no code URL (the dataset's description gives the commit);
+    - ``requirements``: the package's own unconditional requirements (numpy, gymnasium), which
+      the package index resolves. ``skimmer-gym`` itself is not there: it is not on the package
+      index (its wheel is built from the repository, ``make wheel``), so ``pip install
+      skimmer-gym==…``, what Minari suggests for a missing requirement, would not resolve; the
+      description says how to install it instead."""
+    from packaging.requirements import Requirement
+
+    md = importlib.metadata.metadata(DIST)
+    authors = {a for a in md.get_all("Author") or [] if a}
+    urls = dict(u.split(",", 1) for u in md.get_all("Project-URL") or [])
+    urls = {k.strip(): v.strip() for k, v in urls.items()}
+    link = next((urls[k] for k in CODE_URL_LABELS if k in urls), None)
+    reqs = [Requirement(r) for r in importlib.metadata.requires(DIST) or []]
+    return {
+        "author": authors,
+        "code_permalink": link,
+        "requirements": [str(r) for r in reqs if r.marker is None],
+    }
+
+
+def provenance_note() -> str:
+    """The package version and the commit that wrote a dataset (for its description)."""
+    from train.provenance import commit
+
+    c = commit()
+    where = "" if c["commit"] is None else f", commit {c['commit']}" + (" with local changes" if c["dirty"] else "")
+    return (
+        f"Written by python -m train.datasets (skimmer-gym {skimmer.__version__}{where}); skimmer-gym is "
+        "not on the package index: build and install its wheel from the repository (README, Install)."
+    )
 
 
 def reference_scores(
@@ -250,7 +306,7 @@ def write_dataset(
 
     it = iter(buffers)
     with warnings.catch_warnings():
-        # no public repository URL or e-mail to give
+        # no e-mail to give; no code URL while pyproject.toml names none (metadata())
         warnings.filterwarnings("ignore", message=r"`(code_permalink|author_email)` is set to None")
         ds = minari.create_dataset_from_buffers(
             dataset_id=did, buffer=list(islice(it, chunk)), env=env, eval_env=env.spec, **metadata
@@ -291,12 +347,13 @@ def collect(
         raise FileExistsError(f"dataset {did} exists at {path} (--force replaces it)")
     # everything that can fail on a bad argument (the expert model, the env kwargs) before any write
     policy, algorithm = make_policy(kind, env_id, seed=seed, env_kwargs=kw, expert=expert)
+    note = model_note(Path(expert) if expert is not None else expert_model(task)) if kind == "expert" else ""
     if ref_scores is None:
         best, _ = make_policy("expert", env_id, env_kwargs=kw, expert=expert)
         ref_scores = reference_scores(env_id, best, env_kwargs=kw)
     _namespaces(task, env_id)
     with _staging(Path(get_dataset_path())) as staging:
-        _record(did, env_id, kw, policy, algorithm, episodes, seed, ref_scores, data_format)
+        _record(did, env_id, kw, policy, algorithm, note, episodes, seed, ref_scores, data_format)
         path.parent.mkdir(parents=True, exist_ok=True)
         files.install(staging / did, path)  # the old dataset goes only now, once the new one is whole
     return minari.load_dataset(did)
@@ -325,32 +382,32 @@ def _record(
     kw: dict[str, Any],
     policy: Policy,
     algorithm: str,
+    note: str,
     episodes: int,
     seed: int,
     ref_scores: tuple[float, float],
     data_format: str,
 ) -> None:
-    """Records and writes the dataset ``did`` under ``$MINARI_DATASETS_PATH``."""
+    """Records and writes the dataset ``did`` under ``$MINARI_DATASETS_PATH`` (``note``: what the
+    description adds to ``algorithm``, e.g. the expert's model file)."""
     env = gym.make(env_id, **kw)
     try:
         buffers = (record_episode(env, policy, seed + k, k) for k in range(episodes))
         desc = (
-            f"{env_id}, {algorithm}. {episodes} episodes, episode k reset with seed {seed} + k "
-            f"(in its metadata). Infos: every info key of the env, at every step and at the reset. "
-            f"Written by python -m train.datasets (skimmer {skimmer.__version__})."
+            f"{env_id}, {algorithm}{', ' + note if note else ''}. {episodes} episodes, episode k reset with seed {seed} + k "
+            f"(in its metadata). Infos: every info key of the env, at every step and at the reset. " + provenance_note()
         )
         write_dataset(
             did,
             buffers,
             env,
             algorithm_name=algorithm,
-            author="skimmer",
             description=desc,
             ref_min_score=ref_scores[0],
             ref_max_score=ref_scores[1],
             num_episodes_average_score=REF_EPISODES,
             data_format=data_format,
-            requirements=[f"skimmer-gym=={skimmer.__version__}"],
+            **metadata(),
         )
     finally:
         env.close()
