@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
+
+import pytest
 
 from skimmer import catalog
 
@@ -14,3 +17,54 @@ def test_the_task_catalog_is_current() -> None:
     assert catalog.spliced(page) == page, "run: python -m skimmer.catalog --write docs/tasks.md"
     for spec in __import__("skimmer").tasks():
         assert f"`{spec['id']}`" in page or f"### {spec['id']}" in page
+
+
+ROOT = DOCS.parent
+
+
+def _python_block(page: str, heading: str) -> str:
+    """The first ```python block after ``heading`` in ``page``."""
+    rest = page[page.index(heading) :]
+    start = rest.index("```python\n") + len("```python\n")
+    return rest[start : rest.index("```\n", start)]
+
+
+def test_the_quick_start_runs_an_episode(capsys: pytest.CaptureFixture[str]) -> None:
+    """The README's quick start, as written, runs a whole episode and steps the vector env; the
+    docs site's home page shows the same block."""
+    code = _python_block((ROOT / "README.md").read_text(), "## Quick start")
+    assert _python_block((DOCS / "index.md").read_text(), "## Quick start") == code
+    scope: dict[str, Any] = {"__name__": "__quick_start__"}
+    exec(compile(code, "README.md: Quick start", "exec"), scope)
+    env, vec = scope["env"], scope["vec"]
+    assert scope["done"] is True  # the while loop ran to the end of the episode
+    info = scope["info"]
+    assert isinstance(info, dict) and "_y" in info  # the vector env's step info
+    assert vec.num_envs == 256 and scope["obs"].shape == (256, 4)
+    assert env.spec.max_episode_steps == 200
+    out = capsys.readouterr().out
+    assert "wingbeats, return" in out and "skimmer/Skim-Ripples-v1" in out
+
+
+def test_the_docs_home_page_has_install_quick_start_and_the_picture() -> None:
+    page = (DOCS / "index.md").read_text()
+    for part in ("## Install", "## Quick start", "](img/takeoff_trajectory.png)", "pip install"):
+        assert part in page, part
+    # the README's opening paragraph, which says in plain words what the agent does
+    readme = (ROOT / "README.md").read_text()
+    opening = readme[readme.index("A [gymnasium]") : readme.index("\n\n", readme.index("A [gymnasium]"))]
+    assert opening in page and "flaps the wings" in opening
+
+
+def test_the_docs_copies_of_result_figures_are_the_results() -> None:
+    """docs/ (the site's root) cannot link results/; its copies must be the same files."""
+    copies = {
+        "img/benchmark_aggregate.png": "results/benchmark/aggregate.png",
+        "img/benchmark_performance_profile.png": "results/benchmark/performance_profile.png",
+        "img/takeoff_trajectory.png": "results/demo/takeoff_trajectory.png",
+    }
+    bench = (DOCS / "benchmark.md").read_text()
+    for copy, source in copies.items():
+        assert (DOCS / copy).read_bytes() == (ROOT / source).read_bytes(), f"cp {source} docs/{copy}"
+    for copy in ("img/benchmark_aggregate.png", "img/benchmark_performance_profile.png"):
+        assert f"]({copy})" in bench
