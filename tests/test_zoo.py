@@ -219,6 +219,32 @@ def test_rl_zoo3_trains_what_train_train_trains_and_loads_for_evaluation(
     )
     assert "Mean reward" in p.stdout or "Episode Reward" in p.stdout, p.stdout[-2000:]
 
+    # rl-zoo3's record_video, by the invocation of docs/training.md (it has no --gym-packages)
+    videos = tmp_path / "videos"
+    cmd = _documented_record_video(algo, env_id, logs, videos)
+    p = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    made = list(videos.glob(f"*{name}*.mp4"))
+    assert len(made) == 1 and made[0].stat().st_size > 0, sorted(videos.iterdir())
+
+
+def _documented_record_video(algo: str, env_id: str, logs: Path, videos: Path) -> list[str]:
+    """The record_video line of docs/training.md, run on this interpreter, for ``algo`` on
+    ``env_id`` with the logs in ``logs``, a short video into ``videos``."""
+    import shlex
+
+    text = (ROOT / "docs" / "training.md").read_text().replace("\\\n", " ")
+    line = next(ln for ln in text.splitlines() if 'runpy.run_module("rl_zoo3.record_video"' in ln)
+    argv = shlex.split(line, comments=True)
+    assert argv[:2] == ["python", "-c"] and "import runpy, skimmer;" in argv[2], argv
+    sub = {"--algo": algo, "--env": env_id, "-f": str(logs), "-n": "30", "-o": str(videos)}
+    out = [sys.executable, *argv[1:3]]
+    rest = argv[3:]
+    for i, a in enumerate(rest):
+        out.append(sub[rest[i - 1]] if i > 0 and rest[i - 1] in sub else a)
+    assert all(k in rest for k in sub), rest
+    return out
+
 
 def test_action_bias_init_leaves_a_trained_model_alone(tmp_path: Path) -> None:
     """Continuing a trained model (rl-zoo3 ``--trained-agent``) keeps its weights: the callback
