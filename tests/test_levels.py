@@ -67,3 +67,15 @@ def test_levels_batch_like_their_single_env(env_id: str) -> None:
                 assert rv[i] == r and bool(ended[i]) == (te or tr), (env_id, i)
             if ended.any():
                 break
+
+
+def test_each_tasks_nominal_id_comes_from_the_registry() -> None:
+    """Issue 25.3: one source for "the nominal env id of a task": the core's registry."""
+    import train
+    from skimmer import planner
+    from train import bench_run
+
+    ids = {t["task"]: t["id"] for t in skimmer.tasks() if not t["level"]}
+    assert skimmer.nominal() == ids == {"takeoff": "skimmer/Takeoff-v1", "skim": "skimmer/Skim-v1"}
+    assert planner.NOMINAL == bench_run.NOMINAL == ids and train.ENV_IDS == tuple(ids.values())
+    assert all(skimmer.task_of(lv) in ids for lv in skimmer.levels())

@@ -360,3 +360,31 @@ def test_config_files_parse() -> None:
         assert {"n_timesteps", "n_envs", "policy"} <= set(hp), path
         train_mod._policy_kwargs(hp.get("policy_kwargs"))
         train_mod._normalize_kwargs(hp.get("normalize"))
+
+
+def test_one_accumulator_counts_every_episode_loop_and_no_break_is_nan() -> None:
+    """Issue 25.3: rollout and the planner's episodes share skimmer.rollout.EpisodeAccumulator;
+    an episode without a break reports last_break_time NaN (the env's −1 is not a time)."""
+    from skimmer.rollout import EpisodeAccumulator
+
+    acc = EpisodeAccumulator(2, [0.0, 1.0])
+    base = {"effort": [1.0, 2.0], "wing_energy": [0.5, 0.25], "t": [0.1, 0.1], "success": [False, False]}
+    acc.add([1.0, -1.0], {**base, "breaks": [0, 1], "x": [0.3, 1.5]}, np.array([True, True]))
+    info = {
+        **base,
+        "breaks": [1, 0],
+        "x": [0.7, 9.0],
+        "last_break_time": [0.05, -1.0],
+        "budget_exceeded": [False, False],
+    }
+    acc.add([2.0, 5.0], info, np.array([True, False]))  # env 1 has ended: not counted
+    a, b = acc.result(0, info), acc.result(1, info)
+    assert (a["ret"], a["length"], a["effort"], a["energy"]) == (3.0, 2, 2.0, 1.0)
+    assert a["broke"] and a["x_before_break"] == 0.3 and a["last_break_time"] == 0.05
+    assert (b["ret"], b["length"], b["effort"]) == (-1.0, 1, 2.0)
+    assert b["broke"] and b["x_before_break"] == 1.0  # its break came in its first wingbeat, from x0
+    assert math.isnan(b["last_break_time"])  # -1 from the env: no time
+    # a take-off policy that never lifts: no break, NaN, x_before_break is the end's x
+    ep = rollout(TAKEOFF, controllers.Constant(0.0, 0.0, skimmer.action_map(TAKEOFF)), 3, seed=5, threads=1)
+    assert not ep.broke.any() and np.isnan(ep.last_break_time).all()
+    np.testing.assert_array_equal(ep.x_before_break, ep.x)

@@ -27,6 +27,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, Callable
 
+from skimmer import nominal as _nominal
 from skimmer import task_of as task_of  # re-exported: the train modules import it from here
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,7 +40,7 @@ GRID_SEED = 3_000_000
 SENSITIVITY_SEED = 4_000_000
 NORMALIZATION_SEED = 5_000_000
 
-ENV_IDS = ("skimmer/Takeoff-v1", "skimmer/Skim-v1")
+ENV_IDS = tuple(_nominal().values())  # the two tasks' own ids, from the core's registry
 BODY_LENGTH = 6e-3  # m, G. nymphaeae (the paper: "body length of 6 mm")
 
 

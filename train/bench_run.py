@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 SCHEMA = "skimmer-benchmark/1"
-NOMINAL = {"takeoff": "skimmer/Takeoff-v1", "skim": "skimmer/Skim-v1"}
+NOMINAL = skimmer.nominal()  # each task's own env id
 EVAL_KEYS_DROPPED = ("per_episode",)
 
 

@@ -40,7 +40,7 @@ __all__ = ["GRID", "TUNED", "TUNING_SEED", "expand", "pick", "tuned_overrides", 
 GRID = ROOT / "train" / "benchmarks" / "tuning.yml"
 TUNED = ROOT / "train" / "benchmarks" / "tuned.yml"
 TUNING_SEED = 6_000_000  # a tuning run's scored episodes: seeds TUNING_SEED + k
-NOMINAL_LEVELS = ["skimmer/Takeoff-v1", "skimmer/Skim-v1"]
+NOMINAL_LEVELS = list(skimmer.nominal().values())  # tuning is per task: on its own id
 SEPARATOR = "__t"  # a trial's algorithm name: <algorithm>__t<k>
 
 

@@ -27,6 +27,7 @@ __all__ = [
     "task_of",
     "tasks",
     "levels",
+    "nominal",
     "env_name",
     "action_map",
     "get_state",
@@ -69,6 +70,12 @@ def task_of(env_id: str) -> str:
 def env_name(env_id: str) -> str:
     """The core's name of a registered env id: its task, or its level (e.g. ``"takeoff-noisy"``)."""
     return str(_spec(env_id)["name"])
+
+
+def nominal() -> dict[str, str]:
+    """Each task's own env id (the one that is not a level): ``{"takeoff": "skimmer/Takeoff-v1",
+    "skim": "skimmer/Skim-v1"}``, in the registry's order."""
+    return {str(t["task"]): i for i, t in _SPECS.items() if not t["level"]}
 
 
 def levels(task: "str | None" = None) -> list[str]:

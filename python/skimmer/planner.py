@@ -70,12 +70,12 @@ import skimmer
 from skimmer import _core
 
 from .cli import call
-from .rollout import Episodes, check_step_cap, step_cap
+from .rollout import EpisodeAccumulator, Episodes, check_step_cap, step_cap
 
 __all__ = ["Planner", "NOMINAL", "PER_EPISODE", "main"]
 
 FloatArray = NDArray[np.float64]
-NOMINAL = {"takeoff": "skimmer/Takeoff-v1", "skim": "skimmer/Skim-v1"}  # the nominal model of each task
+NOMINAL = skimmer.nominal()  # the nominal model of each task
 PER_EPISODE = Episodes.PER_EPISODE  # the same per-episode metrics as the one rollout
 _CORNERS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0], [0.0, 0.0]])
 
@@ -325,40 +325,21 @@ class Planner:
         self.reset(seed=self.seed + int(seed))
         env = gym.make(self.env_id, **self.env_kwargs)
         obs, info = env.reset(seed=int(seed))
-        ret = effort = energy = 0.0
-        length = 0
-        x_prev, x_before = float(info["x"]), math.nan
+        acc = EpisodeAccumulator(1, [info["x"]])
+        one = np.ones(1, dtype=bool)
         cap = step_cap(self.config)
         while True:
-            check_step_cap(self.env_id, length + 1, cap)
+            check_step_cap(self.env_id, int(acc.steps[0]) + 1, cap)
             a = self.act(env, obs)
             obs, rew, term, trunc, info = env.step(a)
-            ret += float(rew)
-            effort += float(info["effort"])
-            energy += float(info["wing_energy"])
-            length += 1
-            if info["breaks"] > 0 and math.isnan(x_before):
-                x_before = x_prev
-            x_prev = float(info["x"])
+            acc.add([float(rew)], {k: [v] for k, v in info.items()}, one)
             if term or trunc:
                 break
         env.close()
         n = self.decisions - d0
-        lb = info["last_break_time"]  # None or negative: no break
-        broke = not math.isnan(x_before)
         return {
             "seed": int(seed),
-            "ret": ret,
-            "length": length,
-            "effort": effort,
-            "energy": energy,
-            "t": float(info["t"]),
-            "x": float(info["x"]),
-            "x_before_break": x_before if broke else float(info["x"]),
-            "last_break_time": math.nan if lb is None or lb < 0 else float(lb),
-            "success": bool(info["success"]),
-            "broke": broke,
-            "budget_exceeded": bool(info["budget_exceeded"]),
+            **acc.result(0, {k: [v] for k, v in info.items()}),
             "decisions": n,
             "fallbacks": self.fallbacks - f0,
             "ms_per_decision": 1e3 * (self.plan_s - p0) / max(n, 1),

@@ -36,6 +36,7 @@ import skimmer
 
 __all__ = [
     "BatchPolicy",
+    "EpisodeAccumulator",
     "Episodes",
     "Trajectory",
     "rollout",
@@ -156,6 +157,49 @@ class Episodes:
         return {k: getattr(self, k) for k in self.PER_EPISODE}
 
 
+class EpisodeAccumulator:
+    """The per-episode accounting of ``n`` envs stepped side by side, for every episode loop
+    (:func:`rollout`, :meth:`skimmer.planner.Planner.episode`): return, length, effort, energy,
+    where the first break came from, and the per-episode values at an episode's end
+    (:attr:`Episodes.PER_EPISODE`). ``x0``: each env's x at the reset."""
+
+    def __init__(self, n: int, x0: ArrayLike) -> None:
+        self.ret, self.effort, self.energy = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.x_prev = np.array(x0, dtype=np.float64).reshape(n)
+        self.x_before = np.full(n, np.nan)  # x at the start of the wingbeat of the first break
+
+    def add(self, rew: ArrayLike, info: Mapping[str, Any], active: NDArray[np.bool_]) -> None:
+        """One step: its rewards and infos (arrays over the envs), counted for the ``active`` envs."""
+        a = active
+        self.ret[a] += np.asarray(rew, dtype=np.float64)[a]
+        self.effort[a] += np.asarray(info["effort"], dtype=np.float64)[a]
+        self.energy[a] += np.asarray(info["wing_energy"], dtype=np.float64)[a]
+        self.steps[a] += 1
+        first_break = a & (np.asarray(info["breaks"]) > 0) & np.isnan(self.x_before)
+        self.x_before[first_break] = self.x_prev[first_break]
+        self.x_prev = np.array(info["x"], dtype=np.float64)
+
+    def result(self, i: int, info: Mapping[str, Any]) -> dict[str, Any]:
+        """Env ``i``'s episode at its end (``info``: the infos of its last step): the values of
+        :attr:`Episodes.PER_EPISODE`. No break: ``last_break_time`` NaN (the env reports −1)."""
+        broke = not math.isnan(float(self.x_before[i]))
+        lb = float(info["last_break_time"][i])
+        return {
+            "ret": float(self.ret[i]),
+            "length": int(self.steps[i]),
+            "effort": float(self.effort[i]),
+            "energy": float(self.energy[i]),
+            "t": float(info["t"][i]),
+            "x": float(info["x"][i]),
+            "x_before_break": float(self.x_before[i]) if broke else float(info["x"][i]),
+            "last_break_time": lb if lb >= 0 else math.nan,
+            "success": bool(info["success"][i]),
+            "broke": broke,
+            "budget_exceeded": bool(info["budget_exceeded"][i]),
+        }
+
+
 STEP_MARGIN = 16  # steps past the env's horizon that an episode loop allows before it gives up
 
 
@@ -215,9 +259,7 @@ def rollout(
     venv = skimmer.make_vec(env_id, n, threads=threads, **env_kwargs)
     constants, config = dict(venv.constants), dict(venv.config)
     cap = step_cap(config)
-    out = {k: np.zeros(episodes) for k in ("ret", "effort", "energy", "t", "x", "x_before_break", "last_break_time")}
-    length = np.zeros(episodes, dtype=np.int64)
-    flags = {k: np.zeros(episodes, dtype=bool) for k in ("success", "broke", "budget_exceeded")}
+    per: dict[str, list[Any]] = {k: [None] * episodes for k in Episodes.PER_EPISODE}
     trajectories: list[Trajectory] = []
     for start in range(0, episodes, n):
         m = min(n, episodes - start)  # envs of this batch that count
@@ -231,21 +273,14 @@ def rollout(
         log: list[tuple[NDArray[Any], NDArray[Any], dict[str, NDArray[Any]]]] = []
         active = np.zeros(n, dtype=bool)
         active[:m] = True
-        ret, effort, energy = np.zeros(n), np.zeros(n), np.zeros(n)
-        steps = np.zeros(n, dtype=np.int64)
-        x_prev = np.asarray(info["x"], dtype=np.float64).copy()
-        x_before = np.full(n, np.nan)
+        acc = EpisodeAccumulator(n, info["x"])
         beats = 0
         while active.any():
             beats += 1
             check_step_cap(env_id, beats, cap)
             act = np.asarray(policy(obs), dtype=np.float64).reshape(n, 2)
             obs, rew, term, trunc, info = venv.step(act)
-            a = active
-            ret[a] += rew[a]
-            effort[a] += info["effort"][a]
-            energy[a] += info["wing_energy"][a]
-            steps[a] += 1
+            acc.add(rew, info, active)
             if record:
                 log.append(
                     (
@@ -254,20 +289,12 @@ def rollout(
                         {k: np.array(v) for k, v in info.items() if not k.startswith("_")},
                     )
                 )
-            first_break = a & (info["breaks"] > 0) & np.isnan(x_before)
-            x_before[first_break] = x_prev[first_break]
-            x_prev = np.asarray(info["x"], dtype=np.float64).copy()
-            done = a & (term | trunc)
+            done = active & (term | trunc)
             for i in np.flatnonzero(done):
-                k = start + i
-                out["ret"][k], out["effort"][k], out["energy"][k], length[k] = ret[i], effort[i], energy[i], steps[i]
-                out["t"][k], out["x"][k] = info["t"][i], info["x"][i]
-                flags["success"][k] = bool(info["success"][i])
-                flags["budget_exceeded"][k] = bool(info["budget_exceeded"][i])
-                out["last_break_time"][k] = info["last_break_time"][i]
-                flags["broke"][k] = not math.isnan(x_before[i])
-                out["x_before_break"][k] = x_before[i] if flags["broke"][k] else info["x"][i]
+                for key, value in acc.result(int(i), info).items():
+                    per[key][start + i] = value
             active &= ~done
+        steps = acc.steps
         for j in range(m if record else 0):
             L = int(steps[j])
             trajectories.append(
@@ -282,9 +309,7 @@ def rollout(
                 )
             )
     venv.close()
-    return Episodes.of(
-        env_id, seed, {**out, **flags, "length": length}, constants, config, trajectories if record else None
-    )
+    return Episodes.of(env_id, seed, per, constants, config, trajectories if record else None)
 
 
 def reintegrate(traj: Trajectory, dense_per_beat: int = 64) -> dict[str, Any]:
