@@ -14,6 +14,9 @@ nav:
   - Performance: performance.md
   - Reliability: reliability.md
   - Architecture: architecture.md
+  - Notes:
+      - Integrator experiments: notes/integrator.md
+      - Benchmark runs: notes/benchmark_runs.md
 validation:
   omitted_files: warn
   absolute_links: warn

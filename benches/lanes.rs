@@ -1,6 +1,6 @@
 //! Is a wingbeat bound by its work or by the latency of its stage chain? (a script, not a test):
 //! `cargo bench --bench lanes`. The same fixed-step DOPRI5 work on 1, 2 and 4 independent
-//! states side by side, stepped by one `dopri5::step`, on one core (docs/physics.md).
+//! states side by side, stepped by one `dopri5::step`, on one core (docs/notes/integrator.md).
 
 use skimmer::Params;
 use std::time::Instant;

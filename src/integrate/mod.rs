@@ -6,7 +6,7 @@
 //! Why not an existing crate: `ode_solvers` has dense output but no event location, and
 //! `differential-equations` locates events but stores solutions on the heap and has no
 //! notion of a mode switch with Filippov sliding; restarting it at every event would cost an
-//! allocation each time. This file is ~400 lines and allocates nothing.
+//! allocation each time. It allocates nothing (`tests/alloc.rs` checks it).
 
 pub mod dopri5;
 mod events;
