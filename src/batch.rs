@@ -11,7 +11,9 @@ use crate::env::snapshot::{EnvSnapshot, Phase};
 use crate::env::task::Task;
 use crate::error::{ConfigError, SimError};
 use crate::pool::{available_threads, Never, Pool, Stop, MAX_THREADS};
+use crate::spread::{Chooser, Way};
 use std::sync::Mutex;
+use std::time::Instant;
 
 /// What happens to an env whose episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,6 +91,10 @@ pub struct BatchEnv<T: Task> {
     /// Successful steps since the batch was built: a caller whose own bookkeeping may have been
     /// cut short (Ctrl-C raised as a step returns) tells from it whether the step happened.
     steps: u64,
+    /// Whether a step spreads over the workers or runs on the calling thread (`crate::spread`).
+    chooser: Chooser,
+    /// The workers that helped with the last step or reset.
+    helpers: usize,
 }
 
 /// The memory one env costs a batch: the env and its record, each twice (the second buffers
@@ -147,6 +153,8 @@ impl<T: Task> BatchEnv<T> {
             pool,
             autoreset,
             steps: 0,
+            chooser: Chooser::default(),
+            helpers: 0,
         })
     }
 
@@ -173,7 +181,13 @@ impl<T: Task> BatchEnv<T> {
     /// The worker threads that helped with the last step or reset (0: the calling thread did
     /// it alone, as it does for a batch of at most one chunk).
     pub fn helpers_of_last_job(&self) -> usize {
-        self.pool.helpers_of_last_job()
+        self.helpers
+    }
+
+    /// The running cost per env of a step on the calling thread alone and of one spread over the
+    /// workers, in nanoseconds (`None` until timed; see `crate::spread`).
+    pub fn step_costs(&self) -> (Option<f64>, Option<f64>) {
+        self.chooser.costs()
     }
 
     /// Successful [`BatchEnv::step`]s since the batch was built.
@@ -224,13 +238,24 @@ impl<T: Task> BatchEnv<T> {
             .max(MIN_CHUNK)
     }
 
-    /// Runs `f` on every (env, record) pair of the staged copies, in parallel chunks (or inline
-    /// on one thread), then swaps the copies in if every call succeeded.
+    /// Runs `f` on every (env, record) pair of the staged copies, in parallel chunks or on the
+    /// calling thread alone (`crate::spread`: a `timed` call, a step, is timed for the choice),
+    /// then swaps the copies in if every call succeeded.
     fn transact(
         &mut self,
+        timed: bool,
         f: impl Fn(usize, &mut Env<T>, &mut Record) -> Result<(), SimError> + Sync,
     ) -> Result<(), SimError> {
         let chunk = self.chunk();
+        let n = self.envs.len();
+        // A choice only where there is one: several threads and several chunks.
+        let choosable = self.threads() > 1 && n > chunk;
+        let way = match (choosable, timed) {
+            (false, _) => Way::Spread,
+            (true, true) => self.chooser.choose(),
+            (true, false) => self.chooser.best(),
+        };
+        let t0 = Instant::now();
         let live = &self.envs;
         // The error of the lowest chunk (the one a sequential loop would meet first), so which
         // thread failed first does not decide what the caller sees.
@@ -249,11 +274,30 @@ impl<T: Task> BatchEnv<T> {
                 }
             }
         };
-        self.pool
-            .for_chunks(&mut self.staged, &mut self.staged_records, chunk, &run)
-            .map_err(SimError::Input)?;
+        match way {
+            Way::Spread => {
+                self.pool
+                    .for_chunks(&mut self.staged, &mut self.staged_records, chunk, &run)
+                    .map_err(SimError::Input)?;
+                self.helpers = self.pool.helpers_of_last_job();
+            }
+            Way::Alone => {
+                let pieces = self.staged.chunks_mut(chunk);
+                for (c, (a, b)) in pieces
+                    .zip(self.staged_records.chunks_mut(chunk))
+                    .enumerate()
+                {
+                    run(c, a, b);
+                }
+                self.helpers = 0;
+            }
+        }
         if let Some((_, e)) = first.into_inner().unwrap_or_else(|p| p.into_inner()) {
             return Err(e);
+        }
+        if choosable && timed {
+            self.chooser
+                .record(way, t0.elapsed().as_nanos() as f64 / n as f64);
         }
         std::mem::swap(&mut self.envs, &mut self.staged);
         std::mem::swap(&mut self.records, &mut self.staged_records);
@@ -277,7 +321,7 @@ impl<T: Task> BatchEnv<T> {
                 )));
             }
         }
-        self.transact(|i, env, rec| {
+        self.transact(false, |i, env, rec| {
             let start = starts.map_or(StartState::default(), |s| s[i]);
             let obs = env.reset(seed.map(|s| s.wrapping_add(i as u64)), &start)?;
             *rec = Record {
@@ -332,7 +376,7 @@ impl<T: Task> BatchEnv<T> {
             }
         }
         let mode = self.autoreset;
-        self.transact(|i, env, rec| {
+        self.transact(true, |i, env, rec| {
             if stop.stop() {
                 return Err(SimError::Interrupted);
             }

@@ -15,6 +15,7 @@ pub mod integrate;
 pub mod model;
 pub mod pool;
 pub mod sim;
+pub mod spread;
 
 #[cfg(feature = "python")]
 mod python;

@@ -635,3 +635,49 @@ fn a_same_step_batch_refuses_an_ended_state_and_takes_a_running_one() {
     b.restore(&running).unwrap();
     assert_eq!(snaps_fp(&b), before, "a running env's state restores");
 }
+
+/// A batch of several chunks on two threads times its first step spread over the workers and
+/// its second on the calling thread alone (`src/spread.rs`), then goes the cheaper way; which way
+/// a step went moves no bit (the steps above are the same for any thread count), and a step on
+/// the calling thread alone had no helper. A batch with no choice (one thread, or one chunk)
+/// times nothing.
+#[test]
+fn a_batch_times_both_ways_of_stepping_before_it_chooses() {
+    let n = 64;
+    let mut b = batch("takeoff", 200, n, 2, AutoReset::NextStep);
+    b.reset(Some(0), None).unwrap();
+    assert_eq!(b.step_costs(), (None, None), "a reset is not timed");
+    b.step(&vec![0.3; 2 * n]).unwrap();
+    let (alone, spread) = b.step_costs();
+    assert!(
+        alone.is_none() && spread.is_some_and(|s| s > 0.0),
+        "{:?}",
+        b.step_costs()
+    );
+    b.step(&vec![0.3; 2 * n]).unwrap();
+    assert_eq!(
+        b.helpers_of_last_job(),
+        0,
+        "the second step runs on the calling thread"
+    );
+    assert!(b.step_costs().0.is_some_and(|a| a > 0.0));
+    let twin = {
+        let mut t = batch("takeoff", 200, n, 1, AutoReset::NextStep);
+        t.reset(Some(0), None).unwrap();
+        for _ in 0..2 {
+            t.step(&vec![0.3; 2 * n]).unwrap();
+        }
+        assert_eq!(
+            t.step_costs(),
+            (None, None),
+            "one thread: no choice, nothing timed"
+        );
+        t
+    };
+    let fps = |x: &BatchEnv<AnyTask>| x.records().iter().map(fp).collect::<Vec<_>>();
+    assert_eq!(fps(&b), fps(&twin));
+    let mut small = batch("takeoff", 200, 8, 2, AutoReset::NextStep);
+    small.reset(Some(0), None).unwrap();
+    small.step(&[0.3; 16]).unwrap();
+    assert_eq!(small.step_costs(), (None, None), "one chunk: no choice");
+}

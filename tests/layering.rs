@@ -1,7 +1,7 @@
 //! The core is one-way: every file of `src/` may use only files listed before it in [`ORDER`]
 //! (so there are no import cycles either), and every file of `src/` is listed.
 //!
-//! The order is the layering `error → model → integrate → pool → exclusive → sim → analysis →
+//! The order is the layering `error → model → integrate → pool → spread → exclusive → sim → analysis →
 //! env → batch → lib (re-exports) → python`, and within a layer the order its files build on each other. A
 //! reference is any `crate::…` or `super::…` path in the file (imports and inline paths), resolved
 //! to the deepest file it names; core files therefore name the defining file, not a re-export.
@@ -24,6 +24,7 @@ const ORDER: &[&str] = &[
     "integrate/mod.rs",
     // the one thread pool, then what runs on it
     "pool.rs",
+    "spread.rs",
     "exclusive.rs",
     "sim.rs",
     "analysis.rs",
