@@ -1,6 +1,6 @@
 """Pictures of trained policies: learning curves, a take-off, the skim speed profile, short MP4s.
 
-    python -m train.plots            # writes runs/*.png, runs/videos/ (python -m train.promote to commit them)
+    python -m train.plots            # writes runs/*.png, *.pdf, runs/videos/ (python -m train.promote to commit them)
 
 Runs and models: each run folder of ``results/`` with an ``evaluations.npz`` (and the models
 ``<task>_ppo/best_model.zip``), where a folder of the same name in ``--out`` (``runs/``), a fresh
@@ -8,34 +8,45 @@ run, takes the committed one's place; ``--runs``, ``--takeoff-model``, ``--skim-
 others. Every episode runs through ``skimmer.rollout`` (recorded), with the env's constants and
 config (legs, frequency, c_min, action limits) read from the env.
 
-- ``learning_curves.png``: EvalCallback's ``evaluations.npz`` of each run (mean return ± std and
-  success rate on the 1 000 000+ seeds against timesteps), with the baselines' mean return on
-  the same seeds as horizontal lines.
-- ``takeoff_trajectory.png``: one Takeoff-v1 episode (seed 2 000 000) of the trained policy, the
-  feedback baseline (resonance pumping) and the best constant action: y(t)/H with the ±H band
-  and the contact state (blue attached, red airborne, dotted lines at meniscus breaks), q and p
-  per wingbeat. The in-wingbeat trajectory is re-integrated with ``skimmer.simulate`` from the
-  env's start state and applied (q, p) schedule (``phi=0``: each env step starts a downstroke;
-  the env's rtol), as ``skimmer.demo`` does; the largest deviation from the env's own states at
-  the wingbeat boundaries is printed.
-- ``skim_speed_profile.png``: one Skim-v1 episode of the trained policy, the feedback baseline
-  and the best constant: ẋ(t) (dense) and the mean speed of each wingbeat against c_min, y/H,
-  and q, p per wingbeat.
+Every figure is written twice: ``<name>.png`` (150 dpi) and ``<name>.pdf`` (vector).
+
+- ``learning_curves``: the EvalCallback's mean return (the same validation episodes, seeds
+  1 000 000+, at every evaluation) against env steps, per task. Each run folder is one training
+  seed (a thin line, named by algorithm and library); the benchmark's records (``--records``,
+  default ``results/benchmark/runs``) add the curves over training seeds: the IQM with its 95 %
+  percentile-bootstrap band where the records keep ``learning_curve``, else each algorithm's last
+  evaluation during training as IQM ± 95 % interval over its seeds. The feedback and best-constant
+  baselines on the same episodes are horizontal lines, their success rates in the legend; a run's
+  success rate is named where it is below 100 %.
+- ``takeoff_trajectory``: for the trained policy, the feedback baseline (resonance pumping) and
+  the best constant action, each policy's **median episode**: of its 101 episodes seeded
+  ``--seed``+ (default 2 000 000), the one whose take-off time is the median (a failure ranks
+  last). y(t)/H on a broken axis (below: the pumping in the ±H band, the dip under −H included;
+  above: the whole climb), the contact state (blue attached, red airborne, dotted lines at
+  meniscus breaks), q and p per wingbeat. The in-wingbeat trajectory is re-integrated with
+  ``skimmer.simulate`` from the env's start state and applied (q, p) schedule (``phi=0``: each
+  env step starts a downstroke; the env's rtol), as ``skimmer.demo`` does; the largest deviation
+  from the env's own states at the wingbeat boundaries is printed.
+- ``skim_speed_profile``: each policy's median Skim-v1 episode by return (of 51): ẋ(t) (dense)
+  and the mean speed of each wingbeat against c_min, y/H, and q, p per wingbeat.
 - ``videos/<run>-episode-0.mp4``: the env's side view (``skimmer.render``, what
-  ``render_mode="rgb_array"`` draws) of the recorded episode, one frame at the reset and one per
-  wingbeat (the stroke phase is 0 at every step), the gauges scaled to the env's action limits;
-  written with moviepy as ``gymnasium.wrappers.RecordVideo`` does.
+  ``render_mode="rgb_array"`` draws) of the episode seeded ``--seed``, one frame at the reset and
+  one per wingbeat (the stroke phase is 0 at every step), at :data:`FPS` for every task, the
+  gauges scaled to the env's action limits; written with moviepy as
+  ``gymnasium.wrappers.RecordVideo`` does.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 from pathlib import Path
 from typing import Any, Callable, Optional
 
 import numpy as np
 
+from skimmer.figures.episode import draw_height, median_seed, save, takeoff_score
 from skimmer.render import render_side_view, state_of
 from skimmer.rollout import Trajectory, reintegrate, rollout
 from train import BODY_LENGTH, EVAL_CALLBACK_SEED, EVAL_SEED, RESULTS, RUNS, task_of
@@ -43,6 +54,8 @@ from train.baselines import make as make_baseline
 from train.evaluate import ModelPolicy
 
 COLORS = {"attached": "tab:blue", "airborne": "tab:red"}
+FPS = 15
+"""Frames (wingbeats) per second of every video: 116 wingbeats are 1 s of flight, about 8 s of video."""
 
 
 def _mpl() -> Any:
@@ -85,73 +98,110 @@ def _env_line(ep: Trajectory) -> str:
     return f"{int(ph['n_legs'])} legs, {float(ph['frequency']):g} Hz"
 
 
-def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
+EXAMPLE_EPISODES = {"takeoff": 101, "skim": 51}
+"""Episodes (seeds ``--seed``+) of each policy whose median one is shown."""
+
+ALGO_NAMES = {"ppo": "PPO (SB3)", "sac": "SAC (SB3)", "td3": "TD3 (SB3)", "rllib_ppo": "PPO (RLlib)"}
+ALGO_NAMES["recurrent_ppo"] = "RecurrentPPO (SB3)"
+ALGO_COLORS = {
+    "PPO (SB3)": "tab:blue",
+    "PPO (RLlib)": "tab:orange",
+    "SAC (SB3)": "tab:green",
+    "TD3 (SB3)": "tab:purple",
+}
+ALGO_COLORS["RecurrentPPO (SB3)"] = "tab:brown"
+
+
+def median_example(env_id: str, policy: Any, seed: int, episodes: int) -> tuple[Trajectory, str]:
+    """The recorded median episode of ``policy`` among ``episodes`` (seeds ``seed``+): by take-off
+    time on Takeoff (a failure ranks last), by return on Skim; and the rule, in words."""
+    ep = rollout(env_id, policy, episodes, seed)
+    if task_of(env_id) == "takeoff":
+        chosen = median_seed(takeoff_score(ep.success, ep.last_break_time), seed)
+        rule = f"median take-off time of {episodes} episodes"
+    else:
+        chosen = median_seed(ep.ret, seed)
+        rule = f"median return of {episodes} episodes"
+    return run_episode(env_id, policy, chosen), rule
+
+
+def _limits(axes: Any, ranges: list[tuple[float, float]]) -> None:
+    lo, hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
+    for a in axes:
+        a.set_ylim(lo, hi)
+
+
+def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> list[Path]:
     plt = _mpl()
     env_id = "skimmer/Takeoff-v1"
     pols = _policies("takeoff", model)
+    n_ep = EXAMPLE_EPISODES["takeoff"]
     fig, axes = plt.subplots(
-        3,
+        4,
         len(pols),
-        figsize=(4.6 * len(pols), 6.5),
-        sharey="row",
-        gridspec_kw={"height_ratios": [3, 1, 1]},
+        figsize=(4.4 * len(pols), 7.2),
+        gridspec_kw={"height_ratios": [1.6, 2, 0.9, 0.9], "hspace": 0.12},
         squeeze=False,
     )
     ep = None
+    lo_r, hi_r = [], []
     for j, (name, pol) in enumerate(pols):
-        ep = run_episode(env_id, pol, seed)
+        ep, rule = median_example(env_id, pol, seed, n_ep)
         tr = reintegrate(ep)
         _report("takeoff", name, ep, tr)
         H, f = ep.constants["H"], ep.constants["frequency"]
         d = tr["dense"]
-        t_ms, y, att = 1e3 * d["t"], d["y"] / H, d["attached"].astype(bool)
-        ax = axes[0, j]
-        ax.axhspan(-1, 1, color="tab:blue", alpha=0.08, label="meniscus band ±H")
-        ax.axhline(0, color="tab:blue", lw=0.6)
-        ax.plot(t_ms, np.where(att, y, np.nan), color=COLORS["attached"], lw=1.1, label="attached")
-        ax.plot(t_ms, np.where(~att, y, np.nan), color=COLORS["airborne"], lw=1.1, label="airborne")
-        for tb in tr["takeoff_times"]:
-            ax.axvline(1e3 * tb, color="tab:red", ls=":", lw=0.8)
+        breaks = 1e3 * np.asarray(tr["takeoff_times"])
+        lo, hi = draw_height(axes[0, j], axes[1, j], 1e3 * d["t"], d["y"] / H, d["attached"], breaks, legend=j == 0)
+        lo_r.append(lo)
+        hi_r.append(hi)
         t_to = float(ep.info["last_break_time"][-1])
         ok = bool(ep.info["success"][-1]) and np.isfinite(t_to)
         res = f"take-off {1e3 * t_to:.1f} ms" if ok else "no take-off"
-        ax.set_title(f"{name}\n{res}, effort {float(np.sum(ep.info['effort'])):.1f}", fontsize=9)
-        ax.set_ylim(-1.5, 10)
-        if j == 0:
-            ax.set_ylabel("claw height y / H")
-            ax.legend(loc="upper left", fontsize=7)
+        axes[0, j].set_title(
+            f"{name}\nseed {ep.seed}: {res}, effort {float(np.sum(ep.info['effort'])):.1f}", fontsize=9
+        )
         tq = 1e3 * np.arange(ep.length + 1) / f
-        axes[1, j].step(tq, np.r_[ep.q, ep.q[-1]], where="post", color="k")
-        axes[2, j].step(tq, np.r_[ep.p, ep.p[-1]], where="post", color="tab:green")
-        axes[2, j].set_xlabel("t (ms)")
+        axes[2, j].step(tq, np.r_[ep.q, ep.q[-1]], where="post", color="k")
+        axes[3, j].step(tq, np.r_[ep.p, ep.p[-1]], where="post", color="tab:green")
+        axes[3, j].set_xlabel("t (ms)")
         for a in axes[:, j]:
             a.set_xlim(0, tq[-1])
+        for a in axes[1:3, j]:
+            a.tick_params(labelbottom=False)
     assert ep is not None
+    _limits(axes[0], hi_r)
+    _limits(axes[1], lo_r)
     lim = ep.config["action"]
-    axes[1, 0].set_ylabel("q = L / mg")
-    axes[2, 0].set_ylabel("p = T / L")
-    axes[1, 0].set_ylim(lim["q_min"] - 0.05 * (lim["q_max"] - lim["q_min"]), lim["q_max"] * 1.05)
-    axes[2, 0].set_ylim(lim["p_min"] - 0.05 * (lim["p_max"] - lim["p_min"]), lim["p_max"] * 1.05)
+    axes[0, 0].set_ylabel("y / H (climb)")
+    axes[1, 0].set_ylabel(f"claw height y / H\n(H = {1e6 * ep.constants['H']:.0f} µm)")
+    axes[2, 0].set_ylabel("q = L / mg")
+    axes[3, 0].set_ylabel("p = T / L")
+    for row, (k0, k1) in ((2, ("q_min", "q_max")), (3, ("p_min", "p_max"))):
+        span = lim[k1] - lim[k0]
+        for a in axes[row]:
+            a.set_ylim(lim[k0] - 0.06 * span, lim[k1] + 0.06 * span)
     fig.suptitle(
-        f"Takeoff-v1, seed {seed} ({_env_line(ep)}; re-integrated with skimmer.simulate; dotted: meniscus breaks)",
+        f"Takeoff-v1 ({_env_line(ep)}): each policy's median episode ({rule}, seeds {seed}+)\n"
+        "re-integrated with skimmer.simulate; dotted: meniscus breaks",
         fontsize=10,
     )
-    fig.tight_layout()
-    path = out / "takeoff_trajectory.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    fig.subplots_adjust(left=0.07, right=0.99, top=0.86, bottom=0.07, wspace=0.22)
+    return save(fig, out / "takeoff_trajectory.png")
 
 
-def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
+def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> list[Path]:
     plt = _mpl()
     env_id = "skimmer/Skim-v1"
     pols = _policies("skim", model)
+    n_ep = EXAMPLE_EPISODES["skim"]
     fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True, gridspec_kw={"height_ratios": [2, 2, 1.2]})
     colors = ["tab:purple", "tab:orange", "tab:gray"]
     c = 0.0
+    rule = ""
+    y_all: list[float] = []
     for (name, pol), col in zip(pols, colors):
-        ep = run_episode(env_id, pol, seed)
+        ep, rule = median_example(env_id, pol, seed, n_ep)
         tr = reintegrate(ep, dense_per_beat=32)
         _report("skim", name, ep, tr)
         c, f, H = ep.constants["c_min"], ep.constants["frequency"], ep.constants["H"]
@@ -161,78 +211,163 @@ def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> Path:
         tb = 1e3 * np.arange(len(x)) / f
         v_beat = np.diff(x) * f
         mean_v = float(ep.info["x"][-1] / ep.info["t"][-1])
-        label = f"{name}: mean {mean_v:.3f} m/s ({mean_v / BODY_LENGTH:.0f} BL/s)" + (
-            "" if bool(ep.info["success"][-1]) else ", breaks"
+        label = f"{name}, seed {ep.seed}: mean {mean_v:.3f} m/s ({mean_v / BODY_LENGTH:.0f} BL/s)" + (
+            "" if bool(ep.info["success"][-1]) else f", breaks at {1e3 * float(ep.info['t'][-1]):.0f} ms"
         )
         axes[0].plot(t_ms, d["xdot"], color=col, lw=0.4, alpha=0.35)
         axes[0].step(tb, np.r_[v_beat, v_beat[-1]], where="post", color=col, lw=1.4, label=label)
         axes[1].plot(t_ms, d["y"] / H, color=col, lw=0.5)
+        y_all += [float(np.min(d["y"] / H)), float(np.max(d["y"] / H))]
         axes[2].step(tb, np.r_[ep.q, ep.q[-1]], where="post", color=col, lw=1.0)
         axes[2].step(tb, np.r_[ep.p, ep.p[-1]], where="post", color=col, lw=1.0, ls="--")
-    axes[0].axhline(c, color="k", ls=":", lw=0.8, label=f"c_min = {c:.2f} m/s")
-    axes[0].set_ylabel("ẋ (m/s); steps: wingbeat mean")
+    axes[0].axhline(c, color="k", ls=":", lw=0.8, label=f"c_min = {c:.2f} m/s (wave drag below)")
+    axes[0].set_ylabel("speed ẋ (m/s)\nsteps: wingbeat mean")
     axes[0].legend(fontsize=7, loc="lower right")
     axes[1].axhspan(-1, 1, color="tab:blue", alpha=0.08)
     axes[1].axhline(1, color="tab:red", lw=0.6, ls="--")
-    axes[1].set_ylabel("y / H (break above +1)")
-    axes[2].set_ylabel("q (solid), p (dashed)")
+    span = max(y_all + [1.0]) - min(y_all + [-1.0])
+    axes[1].set_ylim(min(y_all + [-1.0]) - 0.05 * span, max(y_all + [1.0]) + 0.05 * span)
+    axes[1].set_ylabel("claw height y / H\n(break above +1)")
+    axes[2].set_ylabel("q = L / mg (solid)\np = T / L (dashed)")
     axes[2].set_xlabel("t (ms)")
     fig.suptitle(
-        f"Skim-v1, seed {seed}: speed profile (thin: in-wingbeat ẋ re-integrated with skimmer.simulate)", fontsize=10
+        f"Skim-v1: each policy's median episode ({rule}, seeds {seed}+)\n"
+        "thin: in-wingbeat ẋ re-integrated with skimmer.simulate",
+        fontsize=10,
     )
     fig.tight_layout()
-    path = out / "skim_speed_profile.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, out / "skim_speed_profile.png")
 
 
-def plot_learning_curves(runs: list[Path], out: Path, baseline_episodes: int = 200) -> Optional[Path]:
+def _iqm(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """The interquartile mean along ``axis`` (the mean of the middle 50 %)."""
+    from scipy.stats import trim_mean  # type: ignore[import-untyped]
+
+    return np.asarray(trim_mean(x, 0.25, axis=axis))
+
+
+def seed_band(values: np.ndarray, reps: int = 2000, rng_seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """IQM over training seeds (rows) at each evaluation (columns), and its 95 % percentile
+    bootstrap interval (seeds resampled with replacement)."""
+    v = np.asarray(values, dtype=np.float64)
+    rng = np.random.default_rng(rng_seed)
+    idx = rng.integers(0, v.shape[0], size=(reps, v.shape[0]))
+    boots = _iqm(v[idx], axis=1)  # (reps, evaluations)
+    return _iqm(v, axis=0), np.percentile(boots, 2.5, axis=0), np.percentile(boots, 97.5, axis=0)
+
+
+def benchmark_curves(records: list[dict[str, Any]], task: str) -> dict[str, dict[str, Any]]:
+    """Per algorithm, the benchmark runs of the nominal ``task`` (not its levels): the learning
+    curves over seeds where the records keep them (``learning_curve``), else the last evaluation
+    during training of each seed (``evaluations_during_training``)."""
+    out: dict[str, dict[str, Any]] = {}
+    for r in records:
+        if r.get("task") != task or not re.fullmatch(r"skimmer/(Takeoff|Skim)-v\d+", str(r.get("level", ""))):
+            continue  # another task, or a level of it (skimmer/Takeoff-Noisy-v1)
+        d = out.setdefault(r["algo"], {"curves": [], "last": [], "seeds": [], "levels": set()})
+        d["seeds"].append(int(r["seed"]))
+        d["levels"].add(str(r["level"]))
+        if r.get("learning_curve"):
+            d["curves"].append(r["learning_curve"])
+        last = (r.get("evaluations_during_training") or {}).get("last")
+        if last:
+            d["last"].append((int(last["timesteps"]), float(last["mean_return"])))
+    return out
+
+
+def load_records(folder: Path) -> list[dict[str, Any]]:
+    return [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
+
+
+def _run_label(r: Path) -> tuple[str, str, int]:
+    meta = json.loads((r / "train_meta.json").read_text()) if (r / "train_meta.json").exists() else {}
+    env_id = meta.get("env_id", "skimmer/Takeoff-v1" if "takeoff" in r.name else "skimmer/Skim-v1")
+    algo = str(meta.get("algo", "rllib_ppo" if "rllib" in r.name else r.name.split("_", 1)[-1]))
+    return env_id, ALGO_NAMES.get(algo, algo), int(meta.get("seed", 0))
+
+
+def plot_learning_curves(
+    runs: list[Path], out: Path, records: Optional[list[dict[str, Any]]] = None, reps: int = 2000
+) -> Optional[list[Path]]:
+    """Per task: the EvalCallback's mean return against env steps. Runs (each one training seed,
+    a thin line) and, from the benchmark ``records``, the IQM over training seeds with its 95 %
+    bootstrap band where the records keep curves, else each algorithm's last evaluation during
+    training as IQM ± 95 % interval over its seeds (a point with an error bar). The success rate
+    goes in the legend where it is 100 % at every evaluation, else in a panel below."""
     plt = _mpl()
     runs = [r for r in runs if (r / "evaluations.npz").exists()]
-    if not runs:
+    records = records or []
+    if not runs and not records:
         return None
-    by_task: dict[str, list[Path]] = {}
+    by_task: dict[str, list[tuple[Path, str, int, str]]] = {"takeoff": [], "skim": []}
     for r in runs:
-        meta = json.loads((r / "train_meta.json").read_text()) if (r / "train_meta.json").exists() else {}
-        env_id = meta.get("env_id", "skimmer/Takeoff-v1" if "takeoff" in r.name else "skimmer/Skim-v1")
-        by_task.setdefault(env_id, []).append(r)
-    fig, axes = plt.subplots(
-        2,
-        len(by_task),
-        figsize=(6 * len(by_task), 6.5),
-        sharex="col",
-        squeeze=False,
-        gridspec_kw={"height_ratios": [2, 1]},
-    )
-    for j, (env_id, rs) in enumerate(sorted(by_task.items(), reverse=True)):
-        ax, axs = axes[0, j], axes[1, j]
-        for r in rs:
+        env_id, label, s = _run_label(r)
+        by_task["takeoff" if "Takeoff" in env_id else "skim"].append((r, label, s, env_id))
+    tasks = [t for t in ("takeoff", "skim") if by_task[t] or benchmark_curves(records, t)]
+    fig, axes = plt.subplots(1, len(tasks), figsize=(6.2 * len(tasks), 4.8), squeeze=False)
+    for j, task in enumerate(tasks):
+        ax = axes[0, j]
+        env_id = "skimmer/Takeoff-v1" if task == "takeoff" else "skimmer/Skim-v1"
+        trained_on = sorted({e for *_, e in by_task[task]})
+        all_ok, n_eval = True, 0
+        for r, label, s, _ in by_task[task]:
             ev = np.load(r / "evaluations.npz")
             ts, res = ev["timesteps"], ev["results"]
-            m, s = res.mean(axis=1), res.std(axis=1)
-            (line,) = ax.plot(ts, m, label=r.name, lw=1.5)
-            ax.fill_between(ts, m - s, m + s, color=line.get_color(), alpha=0.15)
-            if "successes" in ev:
-                axs.plot(ts, 100 * np.mean(ev["successes"], axis=1), color=line.get_color(), lw=1.5)
-        n_eval = int(np.load(rs[0] / "evaluations.npz")["results"].shape[1])
+            n_eval = int(res.shape[1])
+            ok = "successes" not in ev or bool(np.all(np.asarray(ev["successes"]) == 1))
+            all_ok &= ok
+            extra = "" if ok else f", success {100 * np.mean(ev['successes'], axis=1).min():.0f}–100 %"
+            ax.plot(
+                ts,
+                res.mean(axis=1),
+                lw=1.3,
+                color=ALGO_COLORS.get(label),
+                label=f"{label}, 1 training seed ({s}){extra}",
+            )
+        for algo, d in sorted(benchmark_curves(records, task).items()):
+            name = ALGO_NAMES.get(algo, algo)
+            trained_on = sorted(set(trained_on) | set(d["levels"]))
+            if len(d["curves"]) >= 2:
+                n = min(len(c["timesteps"]) for c in d["curves"])
+                ts = np.asarray(d["curves"][0]["timesteps"][:n])
+                v = np.array([c["return_mean"][:n] for c in d["curves"]])
+                m, lo, hi = seed_band(v, reps)
+                (line,) = ax.plot(
+                    ts, m, lw=2, color=ALGO_COLORS.get(name), label=f"{name}: IQM of {len(v)} training seeds (95 % CI)"
+                )
+                ax.fill_between(ts, lo, hi, color=line.get_color(), alpha=0.2)
+            elif len(d["last"]) >= 2:
+                t = max(ts_ for ts_, _ in d["last"])
+                v = np.array([[x] for _, x in d["last"]])
+                m, lo, hi = seed_band(v, reps)
+                ax.errorbar(
+                    [t],
+                    m,
+                    yerr=[m - lo, hi - m],
+                    fmt="o",
+                    ms=5,
+                    capsize=4,
+                    color=ALGO_COLORS.get(name),
+                    label=f"benchmark {name}: last evaluation, IQM of {len(v)} seeds (95 % CI)",
+                )
         for name, ls in (("feedback", "--"), ("constant", ":")):
-            ep = rollout(env_id, make_baseline(name, env_id), n_eval, EVAL_CALLBACK_SEED)
-            ax.axhline(ep.ret.mean(), color="k", ls=ls, lw=1, label=f"{name} baseline ({ep.ret.mean():.1f})")
-            axs.axhline(100 * ep.success.mean(), color="k", ls=ls, lw=1)
-        ax.set_title(f"{env_id}: evaluation on seeds {EVAL_CALLBACK_SEED}+ ({n_eval} episodes)", fontsize=10)
-        ax.set_ylabel("mean episode return (± std)")
-        lo = min(float(np.load(r / "evaluations.npz")["results"].mean(axis=1).min()) for r in rs)
-        ax.set_ylim(bottom=min(lo, ax.get_ylim()[0]) if lo < 0 else None)
+            ep = rollout(env_id, make_baseline(name, env_id), n_eval or 200, EVAL_CALLBACK_SEED)
+            what = {"feedback": "resonance pumping" if task == "takeoff" else "damped skimming"}.get(
+                name, "best constant"
+            )
+            rate = f", success {100 * ep.success.mean():.1f} %"
+            ax.axhline(ep.ret.mean(), color="k", ls=ls, lw=1, label=f"{what}: {ep.ret.mean():.1f}{rate}")
+        where = f" (trained on {', '.join(trained_on)})" if trained_on and trained_on != [env_id] else ""
+        ax.set_title(
+            f"{env_id}{where}\nvalidation: the same {n_eval or 200} episodes (seeds {EVAL_CALLBACK_SEED}+)"
+            + ("; every run 100 % success" if all_ok and by_task[task] else ""),
+            fontsize=9,
+        )
+        ax.set_ylabel("mean episode return")
+        ax.set_xlabel("env steps (wingbeats)")
         ax.legend(fontsize=7, loc="lower right")
-        axs.set_ylabel("success %" if task_of(env_id) == "takeoff" else "no break %")
-        axs.set_xlabel("timesteps")
-        axs.set_ylim(min(axs.get_ylim()[0], 90), 101)
     fig.tight_layout()
-    path = out / "learning_curves.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, out / "learning_curves.png")
 
 
 def video_frames(ep: Trajectory, width: int = 480, height: int = 320) -> list[np.ndarray]:
@@ -245,9 +380,10 @@ def video_frames(ep: Trajectory, width: int = 480, height: int = 320) -> list[np
 
 
 def record_video(
-    env_id: str, policy: Callable[[np.ndarray], Any], folder: Path, prefix: str, seed: int = EVAL_SEED, fps: int = 10
+    env_id: str, policy: Callable[[np.ndarray], Any], folder: Path, prefix: str, seed: int = EVAL_SEED, fps: int = FPS
 ) -> list[Path]:
-    """``<folder>/<prefix>-episode-0.mp4``: one recorded episode (seeded ``seed``) as a video."""
+    """``<folder>/<prefix>-episode-0.mp4``: one recorded episode (seeded ``seed``) as a video, one
+    frame per wingbeat at ``fps`` (the same for every task)."""
     from moviepy.video.io.ImageSequenceClip import ImageSequenceClip  # type: ignore[import-untyped]
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -281,7 +417,13 @@ def main(argv: Optional[list[str]] = None) -> None:
         default=None,
         help="run folders with evaluations.npz (default: those of results/, each replaced by <out>/<name>)",
     )
-    ap.add_argument("--seed", type=int, default=EVAL_SEED)
+    ap.add_argument(
+        "--records",
+        type=Path,
+        default=RESULTS / "benchmark" / "runs",
+        help="benchmark records (*.json) for the curves over training seeds (default results/benchmark/runs)",
+    )
+    ap.add_argument("--seed", type=int, default=EVAL_SEED, help="first seed of the episodes whose median is shown")
     ap.add_argument("--no-video", action="store_true")
     args = ap.parse_args(argv)
     import torch
@@ -296,12 +438,16 @@ def main(argv: Optional[list[str]] = None) -> None:
         if args.runs is not None
         else [newest(p.parent.name, out, "evaluations.npz") for p in sorted(RESULTS.glob("*/evaluations.npz"))]
     )
-    written = [plot_learning_curves(runs, out), plot_takeoff(takeoff, out, args.seed), plot_skim(skim, out, args.seed)]
+    records = load_records(args.records) if args.records is not None and args.records.is_dir() else []
+    written: list[Path] = []
+    written += plot_learning_curves(runs, out, records) or []
+    written += plot_takeoff(takeoff, out, args.seed)
+    written += plot_skim(skim, out, args.seed)
     if not args.no_video:
-        for env_id, model, fps in (("skimmer/Takeoff-v1", takeoff, 10), ("skimmer/Skim-v1", skim, 30)):
+        for env_id, model in (("skimmer/Takeoff-v1", takeoff), ("skimmer/Skim-v1", skim)):
             if model.exists():
                 written += record_video(
-                    env_id, ModelPolicy(model, env_id), out / "videos", model.parent.name, args.seed, fps
+                    env_id, ModelPolicy(model, env_id), out / "videos", model.parent.name, args.seed
                 )
     for p in written:
         if p is not None:

@@ -2,8 +2,11 @@
 
 ``python -m skimmer.demo --out runs/demo`` evaluates resonance pumping and constant maximal
 lift on the same held-out seeds, prints a table, runs a grid of constant actions on both tasks,
-writes ``summary.json`` and plots one take-off trajectory (``takeoff_trajectory.png``): y(t)
-with the ±H band and the contact state, and q per wingbeat. Every episode runs through
+writes ``summary.json`` and plots one take-off trajectory (``takeoff_trajectory.png`` and
+``.pdf``): y(t) on a broken axis (the pumping in the ±H band below, the whole climb above) with
+the contact state, and q per wingbeat. The episode shown is the median one: of the evaluated
+resonance-pumping episodes, the one whose take-off time is the median (the lower middle one for
+an even count; a failure ranks last), so the picture shows the usual take-off. Every episode runs through
 ``skimmer.rollout`` (episode k seeded ``seed + k``); the in-wingbeat trajectory is
 re-integrated with ``skimmer.simulate`` from the env's own start state, q schedule and config
 (``skimmer.rollout.reintegrate``; the env starts each wingbeat at stroke phase 0, so ``phi=0``).
@@ -42,40 +45,42 @@ def evaluate(policy: Controller, episodes: int, seed0: int, env_id: str = TAKEOF
     }
 
 
-def plot(example: Trajectory, out: Path) -> Path:
+def plot(example: Trajectory, out: Path, rule: str) -> list[Path]:
+    """``takeoff_trajectory.png`` and ``.pdf``: the example's y/H on a broken axis (the pumping in
+    the meniscus band below, the whole climb above) and q per wingbeat; ``rule`` (how the example
+    was chosen) goes in the title."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .figures.episode import draw_height, save
+
     H, f = example.constants["H"], example.constants["frequency"]
     n = example.length
     tr = reintegrate(example, dense_per_beat=64)
     d = tr["dense"]
-    fig, (ax, axq) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    fig, (ax_hi, ax_lo, axq) = plt.subplots(
+        3, 1, figsize=(8, 6), sharex=True, gridspec_kw={"height_ratios": [1.6, 2, 1], "hspace": 0.08}
+    )
     t_ms = 1e3 * d["t"]
-    ax.axhspan(-1, 1, color="tab:blue", alpha=0.08, label="meniscus band ±H")
-    ax.axhline(0, color="tab:blue", lw=0.8)
-    y = d["y"] / H
-    att = d["attached"].astype(bool)
-    ax.plot(t_ms, np.where(att, y, np.nan), color="tab:blue", lw=1.2, label="attached")
-    ax.plot(t_ms, np.where(~att, y, np.nan), color="tab:red", lw=1.2, label="airborne")
-    for tb in tr["takeoff_times"]:
-        ax.axvline(1e3 * tb, color="tab:red", ls=":", lw=0.8)
-    ax.set_ylim(-1.5, 8)
-    ax.set_ylabel("claw height y / H")
+    draw_height(ax_hi, ax_lo, t_ms, d["y"] / H, d["attached"], 1e3 * np.asarray(tr["takeoff_times"]))
+    ax_lo.set_ylabel("claw height y / H\n(H = %.0f µm)" % (1e6 * H))
+    ax_hi.set_ylabel("y / H (climb)")
     legs = int(example.config["physics"]["n_legs"])
-    ax.set_title(f"Takeoff-v1, resonance pumping ({legs} legs, {f:g} Hz): meniscus breaks (dotted)")
-    ax.legend(loc="upper left", fontsize=8)
+    t_to = float(example.info["last_break_time"][-1])
+    ax_hi.set_title(
+        f"Takeoff-v1, resonance pumping ({legs} legs, {f:g} Hz): take-off at {1e3 * t_to:.1f} ms "
+        f"(dotted: meniscus breaks)\nseed {example.seed}: {rule}",
+        fontsize=9,
+    )
     tq = 1e3 * np.arange(n + 1) / f
     axq.step(tq, np.r_[example.q, example.q[-1]], where="post", color="k")
-    axq.set_ylabel("q = L / mg")
+    axq.set_ylabel("lift q = L / mg")
     axq.set_xlabel("t (ms)")
-    fig.tight_layout()
-    path = out / "takeoff_trajectory.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    axq.set_xlim(0, tq[-1])
+    fig.subplots_adjust(left=0.11, right=0.98, top=0.9, bottom=0.09)
+    return save(fig, out / "takeoff_trajectory.png")
 
 
 def _q_max(am: ActionMap) -> float:
@@ -125,12 +130,18 @@ def main(argv: list[str] | None = None) -> None:
         r = evaluate(Constant(q, p_skim, am_skim), args.episodes // 2, args.seed, SKIM)
         skim[q] = {k: v for k, v in r.items() if k not in ("median_takeoff_ms", "median_takeoff_beats")}
         print(f"{q:6.2f} {r['success_rate']:8.1%} {r['mean_speed']:17.3f}")
-    example = rollout(TAKEOFF, pumping, 1, args.seed, record=True).trajectories
+    from .figures.episode import median_seed, takeoff_score
+
+    eps = rollout(TAKEOFF, pumping, args.episodes, args.seed)
+    seed = median_seed(takeoff_score(eps.success, eps.last_break_time), args.seed)
+    rule = f"the median take-off time of the {args.episodes} episodes above"
+    example = rollout(TAKEOFF, pumping, 1, seed, record=True).trajectories
     assert example is not None
-    path = plot(example[0], args.out)
+    path = plot(example[0], args.out, rule)[0]
     summary: dict[str, Any] = dict(results)
     summary["takeoff_constant_grid"] = grid
     summary["skim_constant_grid"] = skim
+    summary["example"] = {"seed": seed, "rule": rule}
     summary["wall_seconds"] = time.perf_counter() - t0
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"wrote {path} and {args.out / 'summary.json'} ({summary['wall_seconds']:.1f} s)")
