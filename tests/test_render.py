@@ -104,16 +104,37 @@ def test_stroke_phase_changes_wing() -> None:
     assert not np.array_equal(down, up)
 
 
-def test_airborne_high_clamps() -> None:
-    high = render_side_view(make_state(y=5e-3, ydot=0.5, attached=False))
-    higher = render_side_view(make_state(y=5e-2, ydot=0.5, attached=False))
-    check_frame(high)
-    # Both are clamped to the same top-edge pose (same picture).
-    assert np.array_equal(high, higher)
-    # The clamp arrow (saturated red) is drawn near the top edge.
-    top = high[:30].astype(int)
-    red = (top[..., 0] > 180) & (top[..., 1] < 80) & (top[..., 2] < 80)
-    assert red.any()
+def _beetle_rows(img: NDArray[np.uint8]) -> NDArray[np.intp]:
+    """Rows holding the beetle's dark-brown body colour."""
+    px = img.astype(int)
+    body = (abs(px[..., 0] - 58) < 6) & (abs(px[..., 1] - 40) < 6) & (abs(px[..., 2] - 24) < 6)
+    return np.flatnonzero(body.sum(axis=1) > 20)
+
+
+def test_the_camera_keeps_a_high_beetle_in_frame_over_a_fixed_water_line() -> None:
+    low = render_side_view(make_state(y=1.2 * H, ydot=0.5, attached=False))
+    for y in (5e-3, 5e-2, 1.0):
+        high = render_side_view(make_state(y=y, ydot=0.5, attached=False))
+        check_frame(high)
+        rows = _beetle_rows(high)
+        assert rows.size and rows.min() > 0  # the whole body is in the frame, below its top edge
+        # the water line stays at its row (the undisturbed surface, 55 % of the height)
+        assert np.array_equal(high[200:], low[200:]) or np.abs(high[200:].astype(int) - low[200:]).mean() < 10
+    # the readout differs: the height is written, not hidden by a clamp
+    assert not np.array_equal(
+        render_side_view(make_state(y=5e-3, attached=False)), render_side_view(make_state(y=5e-2, attached=False))
+    )
+
+
+def test_the_gauges_and_readouts_are_labelled() -> None:
+    from skimmer.render.text import _GLYPHS, draw_text
+
+    img = np.zeros((20, 60, 3), dtype=np.uint8)
+    draw_text(img, 1, 1, "q=L/mg 0-4", 1.0, (255, 255, 255))
+    assert img.any() and set("q=L/mg 0-4t.sHpyT") <= set(_GLYPHS)
+    a = render_side_view(make_state(t=0.0123))
+    b = render_side_view(make_state(t=0.0456))
+    assert not np.array_equal(a[38:54, 380:], b[38:54, 380:])  # "t=12.3ms" vs "t=45.6ms"
 
 
 @pytest.mark.parametrize(

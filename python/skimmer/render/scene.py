@@ -5,6 +5,7 @@ See :mod:`skimmer.render` for what is drawn and how it scales.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -15,6 +16,7 @@ from numpy.typing import NDArray
 
 from .draw import Color, FloatArray, Image, arrow, dashed_hline, fill_ellipse, fill_rect, rect_outline, thick_line
 from .state import RenderState, default_constants
+from .text import draw_text, text_size
 
 __all__ = ["render_side_view", "blank_frame"]
 
@@ -58,6 +60,8 @@ _GAUGE_BG: Color = (250, 250, 250)
 _GAUGE_FRAME: Color = (30, 30, 30)
 _GAUGE_Q: Color = (40, 165, 60)
 _GAUGE_P: Color = (235, 140, 30)
+_TEXT: Color = (20, 20, 30)
+_TEXT_BACK: Color = (250, 250, 250)
 
 
 @dataclass(frozen=True)
@@ -234,10 +238,15 @@ def _water_scene(lay: _Layout, surface: FloatArray, x_mod: float) -> Image:
     return img
 
 
-def _draw_band(img: Image, lay: _Layout) -> None:
-    half_band = 0.5 * _BAND_FRAC * lay.height  # = H in pixels
+def _draw_band(img: Image, lay: _Layout, H: float = math.nan) -> None:
+    """The dashed ±H lines (at the layout's vertical scale), labelled where they are apart."""
+    h_val = _finite(H, 0.0)
+    half_band = lay.v_px_per_m * h_val if h_val > 0.0 else 0.5 * _BAND_FRAC * lay.height  # = H in pixels
     for row in (lay.water_row - half_band, lay.water_row + half_band):
         dashed_hline(img, row, 0.0, float(lay.width), 8.0 * lay.k, 6.0 * lay.k, 1.2 * lay.k, _BAND, 0.85)
+    if half_band > 9.0 * lay.k:
+        for row, label in ((lay.water_row - half_band, "+H"), (lay.water_row + half_band, "-H")):
+            draw_text(img, 4.0 * lay.k, row - 12.0 * lay.k, label, lay.k, _BAND, _TEXT_BACK)
 
 
 def _draw_beetle(img: Image, lay: _Layout, claw_row: float, attached: bool, stroke_phase: float) -> tuple[float, float]:
@@ -305,10 +314,17 @@ def _draw_gauges(img: Image, lay: _Layout, q: float, p: float, q_full: float, p_
         if i == 0 and q_full >= 1.0:  # q = 1 (lift = weight) reference tick
             yq = y1 - bar_h / q_full
             fill_rect(img, x0 - 3 * k, yq - 0.5 * frame, x0 + bar_w, yq + 0.5 * frame, _GAUGE_FRAME)
+        tw, _ = text_size("q", k)
+        draw_text(img, x0 + 0.5 * bar_w - 0.5 * tw, y1 + 3.0 * k, "qp"[i], k, _TEXT, _TEXT_BACK)
+    # What the bars are, and their full scales.
+    x_text = pad + 2 * bar_w + gap + 6.0 * k
+    for j, line in enumerate((f"q=L/mg 0-{q_full:g}", f"p=T/L 0-{p_full:g}")):
+        draw_text(img, x_text, pad + 1.0 * k + j * 13.0 * k, line, k, _TEXT, _TEXT_BACK)
 
 
-def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float) -> None:
-    """Text-free time/phase indicator in the top-right corner."""
+def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float, y_over_h: float) -> None:
+    """The stroke-phase clock in the top-right corner, a bar filling over each 100 ms, and the
+    time (ms) and the claw height (y/H) written below them."""
     k = lay.k
     r = 10.0 * k
     cx, cy = lay.width - 8.0 * k - r, 8.0 * k + r
@@ -326,6 +342,10 @@ def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float) -> None
     y0 = cy + r + 5.0 * k
     fill_rect(img, x0, y0, x0 + bw, y0 + 5.0 * k, _GAUGE_BG, 0.75)
     fill_rect(img, x0, y0, x0 + frac * bw, y0 + 5.0 * k, _GAUGE_FRAME)
+    lines = (f"t={1e3 * min(max(t, 0.0), 1e6):.1f}ms", f"y={min(max(y_over_h, -1e4), 1e4):.1f}H")
+    for j, line in enumerate(lines):
+        tw, _ = text_size(line, k)
+        draw_text(img, lay.width - 8.0 * k - tw, y0 + 9.0 * k + j * 13.0 * k, line, k, _TEXT, _TEXT_BACK)
 
 
 # --------------------------------------------------------------------------
@@ -347,11 +367,13 @@ def render_side_view(state: RenderState, width: int = 480, height: int = 320) ->
     """Render ``state`` as a ``(height, width, 3)`` uint8 RGB side view.
 
     Non-finite inputs are tolerated (NaN -> neutral default, ±inf -> clamped).
-    When the claw is above (below) the drawable range the beetle is drawn at the
-    top (bottom) edge with a red arrow pointing off-screen.
+    When the claw is higher than the frame shows at the band's scale, the vertical
+    scale shrinks so that the beetle stays in frame over the fixed water line; below
+    the frame it is drawn at the bottom edge with a red arrow pointing off-screen.
     """
     w, h = _check_size(width, height)
     lay = _layout(w, h, state.H)
+    lay_h = _BAND_FRAC * h / (2.0 * lay.v_px_per_m)  # the H the layout uses (a fallback for a bad one)
     k = lay.k
 
     y = _finite(state.y, 0.0)
@@ -365,27 +387,31 @@ def render_side_view(state: RenderState, width: int = 480, height: int = 320) ->
     t = _finite(state.t, 0.0)
     attached = bool(state.attached)
 
-    # Claw row, clamped so that the whole body stays in frame at the top.
-    raw_row = lay.water_row - max(min(y * lay.v_px_per_m, 1e9), -1e9)
+    # The camera: the water line stays at its row; while the claw is higher than the frame shows
+    # at the band's scale, the vertical scale shrinks so the beetle stays in frame (the ±H lines
+    # close in on the water line, the readout gives y/H). Below, the claw is clamped at the edge.
     top_row = 4.0 * k + 2.0 * _BODY_RY * k + _LEG_LEN * k
     bottom_row = h - 4.0 * k
+    headroom = 0.9 * (lay.water_row - top_row)
+    lift_px = y * lay.v_px_per_m
+    if headroom > 0.0 and lift_px > headroom:
+        lay = dataclasses.replace(lay, v_px_per_m=lay.v_px_per_m * headroom / min(lift_px, 1e300))
+        lift_px = headroom
+    raw_row = lay.water_row - max(min(lift_px, 1e9), -1e9)
     claw_row = min(max(raw_row, top_row), max(bottom_row, top_row))
-    clamped_up = raw_row < top_row
-    clamped_down = raw_row > bottom_row and not clamped_up
+    clamped_down = raw_row > bottom_row
 
     x_mod = math.fmod(x, _TEXTURE_PERIOD_M)  # exact; texture is periodic in x
     surface = _surface_row(lay, claw_row, r_claw, attached)
     img = _water_scene(lay, surface, x_mod)
-    _draw_band(img, lay)
+    _draw_band(img, lay, lay_h)
     _, body_cy = _draw_beetle(img, lay, claw_row, attached, phase)
     _draw_velocity_arrow(img, lay, body_cy, ydot)
 
-    arrow_x = lay.claw_col - _BODY_RX * k - 22.0 * k
-    if clamped_up:
-        arrow(img, arrow_x, 26.0 * k, 2.0 * k, 3.0 * k, 10.0 * k, _CLAMP_ARROW)
-    elif clamped_down:
+    if clamped_down:
+        arrow_x = lay.claw_col - _BODY_RX * k - 22.0 * k
         arrow(img, arrow_x, h - 26.0 * k, h - 2.0 * k, 3.0 * k, 10.0 * k, _CLAMP_ARROW)
 
     _draw_gauges(img, lay, q, p, _full_scale(state.q_max, _GAUGE_Q_FULL), _full_scale(state.p_max, _GAUGE_P_FULL))
-    _draw_clock(img, lay, t, phase)
+    _draw_clock(img, lay, t, phase, y / lay_h)
     return img
