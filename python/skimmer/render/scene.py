@@ -245,8 +245,12 @@ def _draw_band(img: Image, lay: _Layout, H: float = math.nan) -> None:
     for row in (lay.water_row - half_band, lay.water_row + half_band):
         dashed_hline(img, row, 0.0, float(lay.width), 8.0 * lay.k, 6.0 * lay.k, 1.2 * lay.k, _BAND, 0.85)
     if half_band > 9.0 * lay.k:
-        for row, label in ((lay.water_row - half_band, "+H"), (lay.water_row + half_band, "-H")):
-            draw_text(img, 4.0 * lay.k, row - 12.0 * lay.k, label, lay.k, _BAND, _TEXT_BACK)
+        th = text_size("H", lay.k)[1]  # inside the band: clear of the gauges above it
+        for row, label in (
+            (lay.water_row - half_band + 3.0 * lay.k, "+H"),
+            (lay.water_row + half_band - th - 3.0 * lay.k, "-H"),
+        ):
+            draw_text(img, 4.0 * lay.k, row, label, lay.k, _BAND, _TEXT_BACK)
 
 
 def _draw_beetle(img: Image, lay: _Layout, claw_row: float, attached: bool, stroke_phase: float) -> tuple[float, float]:
@@ -299,6 +303,11 @@ def _full_scale(value: Optional[float], default: float) -> float:
     return v if 0.0 < v < 1e30 else default
 
 
+def _line_step(k: float) -> float:
+    """Rows from one text line to the next (the font's height and a gap, at least 13 k)."""
+    return max(13.0 * k, text_size("H", k)[1] + 3.0)
+
+
 def _draw_gauges(img: Image, lay: _Layout, q: float, p: float, q_full: float, p_full: float) -> None:
     """The q and p bars, full at ``q_full`` and ``p_full``; a tick at q = 1 (lift = weight)."""
     k = lay.k
@@ -319,7 +328,7 @@ def _draw_gauges(img: Image, lay: _Layout, q: float, p: float, q_full: float, p_
     # What the bars are, and their full scales.
     x_text = pad + 2 * bar_w + gap + 6.0 * k
     for j, line in enumerate((f"q=L/mg 0-{q_full:g}", f"p=T/L 0-{p_full:g}")):
-        draw_text(img, x_text, pad + 1.0 * k + j * 13.0 * k, line, k, _TEXT, _TEXT_BACK)
+        draw_text(img, x_text, pad + 1.0 * k + j * _line_step(k), line, k, _TEXT, _TEXT_BACK)
 
 
 def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float, y_over_h: float) -> None:
@@ -345,7 +354,7 @@ def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float, y_over_
     lines = (f"t={1e3 * min(max(t, 0.0), 1e6):.1f}ms", f"y={min(max(y_over_h, -1e4), 1e4):.1f}H")
     for j, line in enumerate(lines):
         tw, _ = text_size(line, k)
-        draw_text(img, lay.width - 8.0 * k - tw, y0 + 9.0 * k + j * 13.0 * k, line, k, _TEXT, _TEXT_BACK)
+        draw_text(img, lay.width - 8.0 * k - tw, y0 + 9.0 * k + j * _line_step(k), line, k, _TEXT, _TEXT_BACK)
 
 
 # --------------------------------------------------------------------------
