@@ -7,6 +7,7 @@ from typing import Any
 
 import pytest
 
+import skimmer
 from skimmer import catalog
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -17,6 +18,29 @@ def test_the_task_catalog_is_current() -> None:
     assert catalog.spliced(page) == page, "run: python -m skimmer.catalog --write docs/tasks.md"
     for spec in __import__("skimmer").tasks():
         assert f"`{spec['id']}`" in page or f"### {spec['id']}" in page
+
+
+def test_the_env_cards_carry_the_registry_and_the_configs() -> None:
+    """Each task's card: the header (spaces, import line, max episode steps, reward threshold),
+    the per-index tables, every config key with its resolved default, its GIF, the history."""
+    import gymnasium as gym
+
+    page = (DOCS / "tasks.md").read_text()
+    for spec in (dict(s) for s in skimmer.tasks() if not dict(s)["level"]):
+        card = page.split(f"### {spec['id']}\n", 1)[1].split("\n### ", 1)[0]
+        env = gym.make(str(spec["id"]))
+        assert f"| Action space | `{env.action_space}` |" in card
+        assert f"| Observation space | `{env.observation_space}` |" in card
+        assert f'gymnasium.make("{spec["id"]}")' in card
+        assert f"| Max episode steps | {env.spec.max_episode_steps} wingbeats" in card
+        assert "| Reward threshold | None: " in card and env.spec.reward_threshold is None
+        for section, keys in env.unwrapped.config.items():
+            for key, value in keys.items() if isinstance(keys, dict) else ():
+                assert f"| `{section}.{key}` | " in card, f"{section}.{key}"
+        gif = card.split("](img/cards/", 1)[1].split(")", 1)[0]
+        assert (DOCS / "img" / "cards" / gif).stat().st_size < 300_000
+        env.close()
+    assert "### Version history" in page and "| `skimmer/Takeoff-v0` | v0 |" in page
 
 
 ROOT = DOCS.parent
