@@ -4,6 +4,7 @@ episodes behind them, the committed file, and seeds that no test episode shares 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -62,7 +63,7 @@ def test_a_level_is_normalized_only_with_enough_episodes_a_span_and_a_narrow_int
 
 
 def test_run_draws_its_own_seeds_resumes_and_sets_aside_stale_records(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """A tiny run on Takeoff-v1: the random policy's episodes are train.evaluate's on the
     constants' seed block, the planner's are Planner.episode's; a second run with no budget adds
@@ -74,7 +75,11 @@ def test_run_draws_its_own_seeds_resumes_and_sets_aside_stale_records(
     small = {"horizon": 4, "samples": 16, "iters": 1, "elites": 4, "nominal": False, "threads": 1}
     monkeypatch.setattr(normalization, "reference_settings", lambda env_id: dict(small))
     out = tmp_path / "norm"
+    import time
+
+    c0 = time.process_time()
     c = normalization.run(out, [TAKEOFF], cpu_hours=1.0, target=1.0, chunk={"takeoff": 3})
+    spent = time.process_time() - c0
     assert c[TAKEOFF]["normalized"], c[TAKEOFF]["raw_because"]
     low = json.loads((out / "random__takeoff.json").read_text())
     up = json.loads((out / "planner__takeoff.json").read_text())
@@ -82,8 +87,16 @@ def test_run_draws_its_own_seeds_resumes_and_sets_aside_stale_records(
     want = evaluate(TAKEOFF, "random", 50, normalization.NORMALIZATION_SEED, threads=1, per_episode=True)
     assert low["episodes"]["ret"] == want["per_episode"]["ret"]
     pl = Planner(TAKEOFF, **small)
-    assert up["episodes"]["ret"] == [pl.episode(normalization.NORMALIZATION_SEED + k)["ret"] for k in range(3)]
+    mine = [pl.episode(normalization.NORMALIZATION_SEED + k) for k in range(3)]
     pl.close()
+    assert up["episodes"]["ret"] == [e["ret"] for e in mine]
+    assert up["episodes"]["success"] == [e["success"] for e in mine] and up["episodes"]["fallbacks"] == 0
+    assert low["episodes"]["success"] == [bool(x) for x in want["per_episode"]["success"]]
+    # CPU time: positive, and no more than the process used while the run ran
+    assert 0 < up["episodes"]["cpu_s"] <= spent and 0 < low["episodes"]["cpu_s"] <= spent
+    assert low["commit"] == up["commit"] == provenance.commit() and low["settings"] == {"policy": "random"}
+    assert c[TAKEOFF]["upper"]["success_rate"] == float(np.mean(up["episodes"]["success"]))
+    assert c[TAKEOFF]["upper"]["cpu_s"] == up["episodes"]["cpu_s"]
     before = (out / "planner__takeoff.json").read_bytes()
     normalization.run(out, [TAKEOFF], cpu_hours=1.0, target=1.0, chunk={"takeoff": 3})  # met: nothing to add
     assert (out / "planner__takeoff.json").read_bytes() == before
@@ -98,6 +111,37 @@ def test_run_draws_its_own_seeds_resumes_and_sets_aside_stale_records(
     monkeypatch.setattr(normalization, "reference_settings", lambda env_id: {**small, "horizon": 3})
     normalization.run(out, [TAKEOFF], cpu_hours=0.0, target=1.0)
     assert (out / "planner__takeoff.json.stale").read_bytes() == before  # kept, not deleted
+    said = capsys.readouterr().out
+    assert (
+        "planner__takeoff.json: made for another level, fingerprint or settings; set aside as planner__takeoff.json.stale"
+        in said
+    )
+
+
+def test_the_cheapest_level_to_finish_runs_first() -> None:
+    """The scheduler's estimate of what a level still costs: the minimum's episodes at their
+    measured (or, before any, the task's guessed) cost; past it, the episodes the target needs
+    beyond those run, at their mean cost; 0 once met; inf where it cannot be met."""
+    lo = {"mean": -30.0, "half_width": 0.01}
+    none = _rec(TAKEOFF, [])
+    assert normalization._cost_left(none, lo, 0.02) == normalization.MIN_EPISODES * normalization.PRIOR_CPU_S["takeoff"]
+    skim = _rec("skimmer/Skim-v1", [])
+    assert normalization._cost_left(skim, lo, 0.02) == normalization.MIN_EPISODES * normalization.PRIOR_CPU_S["skim"]
+    part = _rec(TAKEOFF, [16.0, 16.2])  # cpu_s 1.0 for both: 0.5 s each
+    assert normalization._cost_left(part, lo, 0.02) == (normalization.MIN_EPISODES - 2) * 0.5
+    rets = [16.0 + 0.5 * ((-1) ** k) for k in range(40)]
+    rec = _rec(TAKEOFF, rets)
+    rec["episodes"]["cpu_s"] = 40.0  # 1 s each
+    hi = normalization.mean_interval(rets)
+    span = hi["mean"] - lo["mean"]
+    for target in (0.001, 0.002):  # a tight target: more episodes needed
+        need = 40 * hi["half_width"] ** 2 / ((target * span) ** 2 - lo["half_width"] ** 2)
+        assert normalization._cost_left(rec, lo, target) == pytest.approx(max(need - 40, 0.0) * 1.0, rel=1e-12)
+    assert normalization._cost_left(rec, lo, 0.02) == 0.0  # met
+    assert (
+        normalization._cost_left(rec, {"mean": -30.0, "half_width": 100.0}, 0.02) == math.inf
+    )  # the lower end alone is too wide
+    assert normalization._cost_left(rec, {"mean": 15.9, "half_width": 0.1}, 0.02) == math.inf  # no span
 
 
 # --- the committed file ----------------------------------------------------------------------------
