@@ -127,23 +127,30 @@ def plot(data: dict[str, Any], path: Path) -> None:
 
     fig, axs = plt.subplots(1, len(data["cases"]), figsize=(4.2 * len(data["cases"]), 3.8), sharey=True)
     for ax, case in zip(np.atleast_1d(axs), data["cases"]):
-        for name, rows in case["solvers"].items():
+        for k, (name, rows) in enumerate(case["solvers"].items()):
             x = [r["seconds_per_wingbeat"] * 1e6 for r in rows]
             y = [max(r["error"], 1e-16) for r in rows]
             ax.loglog(x, y, "o-", label=name, ms=4)
+            if k:  # the rtol labels on the first line only: the lines lie close, their labels overlapped
+                continue
             for r, xi, yi in zip(rows, x, y):
                 if r["rtol"] in (1e-4, 1e-6, 1e-8, 1e-10, 1e-12):
-                    ax.annotate(f"{r['rtol']:.0e}", (xi, yi), fontsize=6, textcoords="offset points", xytext=(3, 3))
+                    ax.annotate(f"{r['rtol']:.0e}", (xi, yi), fontsize=6, textcoords="offset points", xytext=(-26, -3))
+        lo = min(r["seconds_per_wingbeat"] * 1e6 for rows in case["solvers"].values() for r in rows)
+        ax.set_xlim(left=lo / 2.5)  # room for the labels left of the first points
         ax.set_title(f"q = {case['q']} ({'periodic' if case['q'] < 1 else 'chaotic belt'})", fontsize=10)
         ax.set_xlabel("µs per wingbeat (one core)")
         ax.grid(True, which="both", alpha=0.3)
     np.atleast_1d(axs)[0].set_ylabel(f"max scaled error over {BEATS} wingbeats")
     np.atleast_1d(axs)[0].legend(fontsize=7)
     fig.suptitle(
-        "work-precision: error vs cost (labels: rtol); reference: scipy DOP853 oracle at rtol 1e-13", fontsize=9
+        "work-precision: error vs cost (labels: the first line's rtol); reference: scipy DOP853 oracle at rtol 1e-13",
+        fontsize=9,
     )
     fig.tight_layout()
     fig.savefig(path, dpi=130)
+    fig.savefig(path.with_suffix(".pdf"))
+    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -153,8 +160,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--baseline-python", help="a Python whose skimmer is another build, for a second core line")
     ap.add_argument("--label", default="skimmer", help="this build's line")
     ap.add_argument("--baseline-label", default="skimmer (session-start build)", help="the other build's line")
+    ap.add_argument("--replot", action="store_true", help="only redraw OUT/work_precision.json's figure")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.replot:
+        done: dict[str, Any] = json.loads((args.out / "work_precision.json").read_text())
+        plot(done, args.out / "work_precision.png")
+        return done
     c = skimmer.constants()
     y0 = -0.5 * c["H"]
     qs = QS[1:2] if args.quick else QS
