@@ -153,11 +153,11 @@ def fig_takeoff_maps(ctx: Context, out: Path) -> None:
             which = (
                 "first meniscus break"
                 if kind == "first_break"
-                else f"T_to (last break ≤ {horizon:g} s, then airborne ≥ {margin} wingbeats)"
+                else f"T_to (last break ≤ {horizon:g} s,\nthen airborne ≥ {margin} wingbeats)"
             )
             ax.set_title(f"Fig {_FIG_REF[legs][param]}: {legs} legs, {which}", fontsize=10)
     assert mesh is not None
-    fig.subplots_adjust(left=0.05, right=0.88, top=0.95, bottom=0.04, hspace=0.3, wspace=0.22)
+    fig.subplots_adjust(left=0.05, right=0.88, top=0.95, bottom=0.04, hspace=0.38, wspace=0.22)
     cb = fig.colorbar(mesh, cax=fig.add_axes((0.905, 0.3, 0.015, 0.4)))
     cb.set_label(
         f"take-off time (ms); grey: none within {horizon:g} s (T_to: or not airborne {margin} wingbeats later)"
