@@ -118,6 +118,29 @@ def test_run_draws_its_own_seeds_resumes_and_sets_aside_stale_records(
     )
 
 
+def test_a_budget_of_one_chunk_runs_one_chunk_of_the_cheapest_level(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No CPU budget: nothing runs. A budget smaller than a chunk: the lower ends (one chunk each),
+    then one chunk of the upper end of the level that costs least to finish, ties by id (here the
+    two levels cost the same guess, and "skimmer/Takeoff-Weak-v1" sorts first)."""
+    monkeypatch.setattr(normalization, "MIN_EPISODES", 3)
+    monkeypatch.setattr(normalization, "RANDOM_CHUNK", 50)
+    small = {"horizon": 4, "samples": 16, "iters": 1, "elites": 4, "nominal": False, "threads": 1}
+    monkeypatch.setattr(normalization, "reference_settings", lambda env_id: dict(small))
+    weak = "skimmer/Takeoff-Weak-v1"
+    out = tmp_path / "norm"
+    normalization.run(out, [TAKEOFF, weak], cpu_hours=0.0, target=1.0, chunk={"takeoff": 2})
+    assert sorted(p.name for p in out.glob("*.json")) == []
+    normalization.run(out, [TAKEOFF, weak], cpu_hours=1e-7, target=1.0, chunk={"takeoff": 2})
+    names = sorted(p.name for p in out.glob("*.json"))
+    assert names == ["planner__takeoff-weak.json", "random__takeoff-weak.json", "random__takeoff.json"]
+    up = json.loads((out / "planner__takeoff-weak.json").read_text())
+    assert len(up["episodes"]["ret"]) == 2  # one chunk
+    for r in ("random__takeoff.json", "random__takeoff-weak.json"):
+        assert len(json.loads((out / r).read_text())["episodes"]["ret"]) == 50
+
+
 def test_the_cheapest_level_to_finish_runs_first() -> None:
     """The scheduler's estimate of what a level still costs: the minimum's episodes at their
     measured (or, before any, the task's guessed) cost; past it, the episodes the target needs
@@ -154,11 +177,13 @@ def committed() -> dict[str, Any]:
 
 
 def test_the_committed_constants_cover_every_id_and_are_current(committed: dict[str, Any]) -> None:
-    """Every id has an entry, made on the level as it is now (a change of dynamics or spec makes
-    the constants stale: remake them, `python -m train.normalization run` then `promote`)."""
+    """Every id has an entry, made on the level as it is now and with the suite's planner settings
+    now (a change of dynamics, spec or settings makes the constants stale: remake them,
+    `python -m train.normalization run` then `promote`)."""
     assert set(committed["levels"]) == {t["id"] for t in skimmer.tasks()}
     for lv, c in committed["levels"].items():
         assert c["fingerprint"] == provenance.level_fingerprint(lv), f"{lv}: its constants are stale"
+        assert c["upper"]["settings"] == normalization.reference_settings(lv), f"{lv}: made with other planner settings"
 
 
 def test_the_committed_constants_recompute_from_their_records(committed: dict[str, Any]) -> None:

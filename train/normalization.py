@@ -287,12 +287,12 @@ def run(
     out.mkdir(parents=True, exist_ok=True)
     chunk = {"takeoff": 10, "skim": 1, **(chunk or {})}
     budget = cpu_hours * 3600.0
-    c0 = time.process_time()
     recs: dict[str, dict[str, dict[str, Any]]] = {}
     for env_id in levels:
         lower = _load(_record_path(out, "random", env_id), _fresh(env_id, "random", {"policy": "random"}))
         upper = _load(_record_path(out, "planner", env_id), _fresh(env_id, "planner", reference_settings(env_id)))
         recs[env_id] = {"random": lower, "planner": upper}
+    c0 = time.process_time()  # the budget is the episodes': reading the records is not counted
     while time.process_time() - c0 < budget:
         for env_id in levels:  # the lower end first: cheap, and what the upper needs depends on it
             lower, lo = recs[env_id]["random"], _stats(recs[env_id]["random"])
