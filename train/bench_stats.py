@@ -359,23 +359,28 @@ def metrics_iqm(x: FloatArray) -> float:
 def raw_returns(runs: Sequence[dict[str, Any]], level: str, reps: int = REPS) -> dict[str, Any]:
     """Per algorithm on ``level``: the IQM over runs of their mean returns (raw, not normalized)
     with its 95 % bootstrap interval, the runs and their returns by seed."""
-    from rliable import metrics
 
     rets: dict[str, FloatArray] = {}
     for a in sorted({r["algo"] for r in runs if r["level"] == level}):
         recs = sorted((r for r in runs if r["algo"] == a and r["level"] == level), key=lambda r: int(r["seed"]))
         rets[a] = np.array([[float(r["metrics"]["return_mean"])] for r in recs])
-    if not rets:
-        return {}
-    est, ci = _interval(rets, lambda x: np.array([metrics.aggregate_iqm(x)]), reps)
+    return _iqm_cells(rets, "returns", reps) if rets else {}
+
+
+def _iqm_cells(columns: dict[str, FloatArray], key: str, reps: int) -> dict[str, dict[str, Any]]:
+    """Per algorithm, from its (runs × 1) matrix: rliable's IQM with its 95 % stratified-bootstrap
+    interval, the run count and the values themselves (under ``key``)."""
+    from rliable import metrics
+
+    est, ci = _interval(columns, lambda x: np.array([metrics.aggregate_iqm(x)]), reps)
     return {
         a: {
             "iqm": float(est[a][0]),
             "ci95": [float(ci[a][0, 0]), float(ci[a][1, 0])],
-            "runs": int(rets[a].shape[0]),
-            "returns": rets[a][:, 0].tolist(),
+            "runs": int(m.shape[0]),
+            key: m[:, 0].tolist(),
         }
-        for a in rets
+        for a, m in columns.items()
     }
 
 
@@ -400,9 +405,6 @@ def aggregate(
     algos = sorted({r["algo"] for r in runs})
     levels = sorted({r["level"] for r in runs})
 
-    def iqm(x: FloatArray) -> FloatArray:
-        return np.array([metrics.aggregate_iqm(x)])
-
     per_level: dict[str, dict[str, Any]] = {}
     for level in levels:
         if level not in norms:
@@ -411,16 +413,7 @@ def aggregate(
         scores = {a: m for a in algos if (m := score_matrix(runs, norms, a, [level])) is not None}
         if not scores:
             continue
-        est, ci = _interval(scores, iqm, reps)
-        cells = {
-            a: {
-                "iqm": float(est[a][0]),
-                "ci95": [float(ci[a][0, 0]), float(ci[a][1, 0])],
-                "runs": int(scores[a].shape[0]),
-                "scores": scores[a][:, 0].tolist(),
-            }
-            for a in scores
-        }
+        cells = _iqm_cells(scores, "scores", reps)
         above = sorted(a for a, c in cells.items() if c["ci95"][0] > 1.0)
         if above:  # the upper reference does not reach these agents
             raw_why[level] = f"the reference does not reach {', '.join(above)} (IQM interval above 1)"
