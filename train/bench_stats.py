@@ -143,12 +143,23 @@ def _interval(
 
 
 def _save(fig: Any, path: Path) -> None:
-    """Writes the figure as PNG through a temporary (a killed report leaves no half image), closes it."""
+    """Writes the figure as PNG and, beside it, PDF, each through a temporary (a killed report
+    leaves no half image); closes it."""
     import matplotlib.pyplot as plt
 
     with files.writing(path, "wb") as f:
-        fig.savefig(f, format="png", dpi=110, bbox_inches="tight")
+        fig.savefig(f, format="png", dpi=150, bbox_inches="tight")
+    with files.writing(path.with_suffix(".pdf"), "wb") as f:
+        fig.savefig(f, format="pdf", bbox_inches="tight")
     plt.close(fig)
+
+
+#: how the figures name the suites' algorithms
+DISPLAY = {"ppo": "PPO", "sac": "SAC", "td3": "TD3", "recurrent_ppo": "RecurrentPPO"}
+
+
+def _name(algo: str) -> str:
+    return DISPLAY.get(algo, algo)
 
 
 def _curve_plot(out: Path, curves: dict[str, dict[str, Any]]) -> list[str]:
@@ -203,15 +214,22 @@ def _plots(
     algos = sorted(overall)
     if algos:
         est, ci = _interval(overall, _four, reps)
-        fig, _ = plot_utils.plot_interval_estimates(
+        fig, axes = plot_utils.plot_interval_estimates(
             est,
             ci,
             metric_names=["IQM", "Median", "Mean", "Optimality gap"],
             algorithms=algos,
             xlabel="normalized score",
             row_height=0.6,  # rliable's 0.37 puts the x label on the tick labels at 4 algorithms
-            xlabel_y_coordinate=-0.3,
+            # the label's height is a fraction of the figure's, which grows with the algorithms
+            xlabel_y_coordinate=-0.15 - 0.6 / len(algos),
         )
+        for i, ax in enumerate(np.atleast_1d(axes)):  # every interval inside its axis, with a margin
+            lo = min(float(ci[a][0, i]) for a in algos)
+            hi = max(float(ci[a][1, i]) for a in algos)
+            pad = 0.08 * max(hi - lo, 0.02)
+            ax.set_xlim(lo - pad, hi + pad)
+        np.atleast_1d(axes)[0].set_yticklabels([_name(a) for a in algos])
         _save(fig, out / "aggregate.png")
         written.append("aggregate.png")
         tau = np.linspace(-0.5, 1.5, 81)
@@ -230,7 +248,7 @@ def _plots(
         )
         from matplotlib.lines import Line2D
 
-        ax.legend([Line2D([0], [0], color=colors[a]) for a in algos], algos, loc="lower left")
+        ax.legend([Line2D([0], [0], color=colors[a]) for a in algos], [_name(a) for a in algos], loc="lower left")
         _save(fig, out / "performance_profile.png")
         written.append("performance_profile.png")
     if pairs:
