@@ -216,3 +216,28 @@ def test_the_constants_seeds_are_no_other_episodes_seeds(committed: dict[str, An
     for block in (EVAL_CALLBACK_SEED, EVAL_SEED, GRID_SEED, SENSITIVITY_SEED):
         assert block + 1_000_000 <= lo or block >= hi + 1, block  # each block spans under 10^6 seeds
     assert hi < 2**62  # the training envs' seeds (train.provenance.run_seeds) lie above
+
+
+def test_the_normalization_rule_at_its_boundaries() -> None:
+    """Exactly MIN_EPISODES episodes, a span of exactly MIN_SPAN, an interval of exactly the
+    target: each is enough. Two episodes give a spread; a span of 1 is a span."""
+    two = normalization.mean_interval([1.0, 3.0])
+    assert two["n"] == 2 and two["sd"] == pytest.approx(math.sqrt(2.0)) and two["half_width"] is not None
+    one = normalization.span_interval({"mean": 0.0, "half_width": 0.03}, {"mean": 1.0, "half_width": 0.04})
+    assert one is not None and one["relative_half_width"] == pytest.approx(0.05)
+    n = normalization.MIN_EPISODES
+    lower = _rec("L", [-1.0, 1.0] * (n // 2), "random")  # mean 0
+    upper = _rec("L", [normalization.MIN_SPAN] * n)  # the span: exactly MIN_SPAN
+    c = normalization.constants(lower, upper, target=1.0)
+    assert c["normalized"], c["raw_because"]  # n = MIN_EPISODES both, span = MIN_SPAN exactly
+    assert c["span"]["value"] == normalization.MIN_SPAN
+    rel = c["span"]["relative_half_width"]
+    assert normalization.constants(lower, upper, target=rel)["normalized"]  # at the target exactly
+    wide = normalization.constants(lower, upper, target=rel * 0.999)
+    assert wide["raw_because"] == (
+        f"the span's 95 % interval is ±{100 * rel:.1f} % of the span after {n} upper episodes (target ±{100 * rel * 0.999:g} %)"
+    )
+    short = normalization.constants(_rec("L", [-1.0, 1.0] * (n // 2 - 1) + [0.0], "random"), upper, target=1.0)
+    assert short["raw_because"].startswith(f"too few episodes ({n - 1} lower, {n} upper")
+    assert c["lower"]["seeds"] == [normalization.NORMALIZATION_SEED, normalization.NORMALIZATION_SEED + n - 1]
+    assert c["upper"]["success_rate"] == 1.0
