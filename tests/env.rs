@@ -475,6 +475,7 @@ fn budget_exceeded_step_reports_no_events_of_the_discarded_trajectory() {
         r.info.budget_exceeded,
         "budget not exceeded: pick a smaller budget"
     );
+    assert_eq!(r.info.failure, skimmer::env::Failure::Budget);
     // The state was rolled back...
     assert_eq!(r.info.t, 0.0);
     assert!(r.info.attached);
@@ -1047,4 +1048,57 @@ fn unseeded_resets_continue_the_stream() {
         fresh.reset(None, &StartState::default()).unwrap();
         assert_ne!(fresh.state().u, first, "{task}");
     }
+}
+
+/// Issue 25.4: `budget_exceeded` means any integrator failure; `failure` says which, as a number
+/// of the info table (0 when the wingbeat was integrated). Errors that are not the integrator
+/// failing (an interrupt, bad input) are not failures: the step stays an error.
+#[test]
+fn an_integrator_failure_names_its_reason() {
+    use skimmer::env::info::{Getter, FIELDS};
+    use skimmer::env::Failure;
+
+    let cases = [
+        (
+            SimError::Budget {
+                t: 0.0,
+                what: "steps",
+            },
+            Some(Failure::Budget),
+        ),
+        (
+            SimError::StepUnderflow { t: 0.0, h: 1e-20 },
+            Some(Failure::StepUnderflow),
+        ),
+        (SimError::NonFinite { t: 0.0 }, Some(Failure::NonFinite)),
+        (SimError::Interrupted, None),
+        (SimError::Input("x".into()), None),
+    ];
+    for (e, want) in cases {
+        assert_eq!(Failure::of(&e), want, "{e}");
+    }
+    let numbers = [
+        Failure::None,
+        Failure::Budget,
+        Failure::StepUnderflow,
+        Failure::NonFinite,
+    ]
+    .map(|f| f as i64);
+    assert_eq!(numbers, [0, 1, 2, 3]);
+    let field = FIELDS
+        .iter()
+        .find(|f| f.key == "failure")
+        .expect("an info key");
+    let info = skimmer::env::StepInfo {
+        failure: Failure::StepUnderflow,
+        ..Default::default()
+    };
+    match field.get {
+        Getter::I64(get) => assert_eq!(get(&info), 2),
+        _ => panic!("failure is an integer"),
+    }
+    let mut e = env_with("takeoff", &[]);
+    e.reset(Some(0), &StartState::default()).unwrap();
+    let r = e.step([0.3, 0.3]).unwrap();
+    assert_eq!(r.info.failure, Failure::None);
 }

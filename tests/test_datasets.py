@@ -23,7 +23,7 @@ pytest.importorskip("h5py")  # Minari's default (HDF5) storage
 from train import datasets  # noqa: E402  (after the skips: it needs nothing of minari at import)
 
 EPISODES = 3
-INFO_KEYS = 22
+INFO_KEYS = 23
 ROOT = Path(__file__).resolve().parents[1]
 
 

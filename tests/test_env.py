@@ -43,6 +43,7 @@ INFO_KEYS = {
     "rhs_evals",
     "events",
     "steps",
+    "failure",
 }
 STATE_KEYS = {"t", "x", "xdot", "y", "ydot", "attached"}
 
@@ -233,8 +234,12 @@ def test_integrator_budget_truncates(tmp_path: Path) -> None:
     env.reset(seed=0)
     _, _, term, trunc, info = env.step(SKIM_ACTION)
     assert (term, trunc, info["budget_exceeded"], info["success"]) == (False, True, True, False)
+    assert info["failure"] == 1  # the step budget; 0 on a wingbeat that was integrated
     with pytest.raises(RuntimeError):
         env.step(SKIM_ACTION)
+    env = make("skimmer/Skim-v1")
+    env.reset(seed=0)
+    assert env.step(SKIM_ACTION)[4]["failure"] == 0
 
 
 def test_solver_keys_shown_in_config_can_be_overridden() -> None:

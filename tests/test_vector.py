@@ -617,16 +617,16 @@ def _same_info(got: dict[str, Any], want: dict[str, Any], where: str) -> None:
 def test_sb3_infos_are_dummy_vec_envs_of_monitored_envs(env_id: str, horizon: int) -> None:
     """The SB3 VecEnv against DummyVecEnv([Monitor(gymnasium.make(id))] * n), step by step across
     autoresets (truncations; Skim's meniscus breaks terminate too): the same observations,
-    rewards and dones, and the same infos: reset_infos (22 keys, after each autoreset the new
-    episode's), step infos (22 keys and TimeLimit.truncated), a done env's terminal_observation
-    and episode. Before, reset_infos were empty and step infos carried 10 of the 22 keys."""
+    rewards and dones, and the same infos: reset_infos (23 keys, after each autoreset the new
+    episode's), step infos (23 keys and TimeLimit.truncated), a done env's terminal_observation
+    and episode. Before, reset_infos were empty and step infos carried 10 of the 22 keys of then."""
     n, seed = 3, 41
     ours = skimmer.make_vec(env_id, n, backend="sb3", seed=seed, threads=1, horizon=horizon)
     ref = _dummy_monitored(env_id, n, seed, horizon=horizon)
     assert_bits(ours.reset(), ref.reset())
     for i in range(n):
         _same_info(ours.reset_infos[i], ref.reset_infos[i], f"reset_infos[{i}]")
-        assert len(ours.reset_infos[i]) == 22
+        assert len(ours.reset_infos[i]) == 23
     ends = {"truncated": 0, "terminated": 0}
     for k, a in enumerate(random_actions(n, 3 * horizon + 1, seed=6)):
         obs, rew, done, infos = ours.step(a)

@@ -2,7 +2,7 @@
 
 It gives what ``DummyVecEnv([lambda: Monitor(gymnasium.make(env_id)), …])`` gives, from the
 same seeds the same observations, rewards, dones and infos (``tests/test_vector.py`` compares
-them step by step): every step's ``infos[i]`` holds the env's 22 info keys and
+them step by step): every step's ``infos[i]`` holds the env's 23 info keys and
 ``TimeLimit.truncated``; a done env's also ``terminal_observation`` (and its info is that of the
 step that ended the episode) and Monitor's ``episode`` (``r``, ``l``, ``t``); ``reset_infos[i]``
 is the info of env i's latest reset, the autoresets' included. ``env_is_wrapped(Monitor)`` is

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::env::config::TaskConfig;
 use crate::env::config::MAX_P;
-use crate::env::info::{StepInfo, NO_EVENT_YET};
+use crate::env::info::{Failure, StepInfo, NO_EVENT_YET};
 use crate::env::obs::{observation, OBS_DIM, OBS_LIMIT};
 use crate::env::reach::{normal_max, Reach};
 pub use crate::env::reach::{START_SPEED_LIMIT, START_X_LIMIT_M, START_Y_LIMIT_H};
@@ -383,18 +383,16 @@ impl<T: Task> Env<T> {
             wing_energy: effort * m.weight * period * m.params.wingtip_speed,
             ..Default::default()
         };
-        let budget_exceeded = match result {
+        // Any integrator failure ends the episode as truncated: the env stays usable and no NaN
+        // leaves it. Other errors (an interrupt) leave the step as an error.
+        let failure = match result {
             Ok(stats) => {
                 info.stats = stats;
-                false
+                Failure::None
             }
-            // Any integrator failure ends the episode as truncated: the env stays usable and
-            // no NaN leaves it.
-            Err(SimError::Budget { .. })
-            | Err(SimError::StepUnderflow { .. })
-            | Err(SimError::NonFinite { .. }) => true,
-            Err(e) => return Err(e),
+            Err(e) => Failure::of(&e).ok_or(e)?,
         };
+        let budget_exceeded = failure != Failure::None;
         self.beat += 1;
         if budget_exceeded {
             // Keep the last good state and forget what the discarded run saw; truncate.
@@ -447,6 +445,7 @@ impl<T: Task> Env<T> {
         info.airborne_time = airborne_time;
         info.success = success;
         info.budget_exceeded = budget_exceeded;
+        info.failure = failure;
         info.beat = self.beat;
         let measured = self.measure();
         let obs = if self.cfg.sensing.obs_delay > 0 {

@@ -1,6 +1,7 @@
 //! Everything a step reports besides observation and reward, and the one table of its fields
 //! that both bindings (single env and batch) emit, so both give the same keys and types.
 
+use crate::error::SimError;
 use crate::integrate::{SimState, Stats};
 use crate::model::state::{X, XDOT, Y, YDOT};
 
@@ -8,6 +9,35 @@ use crate::model::state::{X, XDOT, Y, YDOT};
 /// number, not NaN or None: infos then compare equal across identical runs (gymnasium's env
 /// checker), keep one type at every step (Minari), and fit a float array (the batch).
 pub const NO_EVENT_YET: f64 = -1.0;
+
+/// Why the integrator failed on a wingbeat (`info["failure"]`, a number): the wingbeat is then
+/// discarded, the state kept as before it, the episode truncated, and `budget_exceeded` set.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[repr(i64)]
+pub enum Failure {
+    /// The wingbeat was integrated.
+    #[default]
+    None = 0,
+    /// The step or event budget of a wingbeat was spent.
+    Budget = 1,
+    /// The step size fell below its floor.
+    StepUnderflow = 2,
+    /// The state became non-finite.
+    NonFinite = 3,
+}
+
+impl Failure {
+    /// The failure an integration error is, `None` for an error that is not the integrator's
+    /// failing (an interrupt, bad input): those leave the step as an error.
+    pub fn of(e: &SimError) -> Option<Failure> {
+        match e {
+            SimError::Budget { .. } => Some(Failure::Budget),
+            SimError::StepUnderflow { .. } => Some(Failure::StepUnderflow),
+            SimError::NonFinite { .. } => Some(Failure::NonFinite),
+            _ => None,
+        }
+    }
+}
 
 /// Everything a step reports besides observation and reward (SI units).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -39,7 +69,10 @@ pub struct StepInfo {
     pub success: bool,
     /// The integrator failed (step or event budget exceeded, step-size underflow, non-finite
     /// state): the wingbeat is discarded, the state kept as before it, the episode truncated.
+    /// `failure` says which.
     pub budget_exceeded: bool,
+    /// Why the integrator failed, [`Failure::None`] when it did not.
+    pub failure: Failure,
     /// Wingbeats taken in this episode.
     pub beat: u64,
     /// Integrator work in this wingbeat.
@@ -101,8 +134,8 @@ macro_rules! field {
 
 /// Every info key, in order. `last_break_time` / `last_reattach_time` are [`NO_EVENT_YET`]
 /// (−1) before the first event; `steps` counts step attempts (accepted + rejected), `rhs_evals` and `events`
-/// the integrator's work in the wingbeat.
-pub const FIELDS: [Field; 22] = [
+/// the integrator's work in the wingbeat; `failure` is [`Failure`]'s number (0: none).
+pub const FIELDS: [Field; 23] = [
     field!(F64 t),
     field!(F64 x),
     field!(F64 xdot),
@@ -125,4 +158,5 @@ pub const FIELDS: [Field; 22] = [
     field!(I64 "rhs_evals" => |s| s.stats.rhs_evals as i64),
     field!(I64 "events" => |s| s.stats.events as i64),
     field!(I64 "steps" => |s| (s.stats.steps + s.stats.rejected) as i64),
+    field!(I64 "failure" => |s| s.failure as i64),
 ];

@@ -24,7 +24,7 @@ use config::TaskConfig;
 use task::{BeatSummary, Outcome, StartRanges, Task, TaskDef};
 
 pub use environment::{Env, StartState, StepResult};
-pub use info::{StepInfo, FIELDS};
+pub use info::{Failure, StepInfo, FIELDS};
 pub use obs::{observation, OBS_DIM, OBS_LIMIT};
 pub use snapshot::{EnvSnapshot, Phase};
 
