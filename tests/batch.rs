@@ -647,12 +647,17 @@ fn a_batch_times_both_ways_of_stepping_before_it_chooses() {
     let mut b = batch("takeoff", 200, n, 2, AutoReset::NextStep);
     b.reset(Some(0), None).unwrap();
     assert_eq!(b.step_costs(), (None, None), "a reset is not timed");
+    let t0 = std::time::Instant::now();
     b.step(&vec![0.3; 2 * n]).unwrap();
+    let outside = t0.elapsed().as_nanos() as f64 / n as f64; // ns per env, timed around the step
     let (alone, spread) = b.step_costs();
+    assert!(alone.is_none(), "{:?}", b.step_costs());
+    // The cost is per env and timed inside the step: at most what the step took per env seen
+    // from outside, and at least what an env step takes on any machine (tens of evaluations).
+    let spread = spread.expect("timed");
     assert!(
-        alone.is_none() && spread.is_some_and(|s| s > 0.0),
-        "{:?}",
-        b.step_costs()
+        (100.0..=outside).contains(&spread),
+        "{spread} ns per env, {outside} outside"
     );
     b.step(&vec![0.3; 2 * n]).unwrap();
     assert_eq!(

@@ -50,3 +50,14 @@ fn a_cost_that_is_not_a_time_is_ignored() {
     assert_eq!(c.costs(), (None, None));
     assert_eq!(c.best(), Way::Spread);
 }
+
+#[test]
+fn a_tie_goes_to_the_workers() {
+    // Equal costs: spread (the way a batch starts with, and the one that scales with cores).
+    let mut c = Chooser::default();
+    c.record(Way::Spread, 50.0);
+    c.record(Way::Alone, 50.0);
+    assert_eq!(c.best(), Way::Spread);
+    c.choose(); // step 1 of the count: not a probe
+    assert_eq!(c.choose(), Way::Spread);
+}
