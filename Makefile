@@ -84,7 +84,7 @@ demo: build
 
 # The hand-written controllers alone (no learning): table + trajectory plot in runs/demo/.
 baseline-demo: build
-	$(PY) -m skimmer.demo --out runs/demo
+	$(PY) -m skimmer.tools.demo --out runs/demo
 
 train: build
 	$(PY) -m train.train --env skimmer/Takeoff-v1 --algo ppo --out runs/takeoff_ppo
@@ -114,7 +114,7 @@ pytest-rllib: build $(RLLIB_VENV)/.built
 test: lock-check build lint cargo-test pytest pytest-rllib wheel-test bench-quick
 
 # The benchmark's quick suite: PPO and SAC x 2 seeds on Takeoff-v1 and Skim-v1, small budgets,
-# the references, rliable aggregation, checked against the records (train.bench_verify). Its
+# the references, rliable aggregation, checked against the records (train.benchmark.verify). Its
 # folder is this target's scratch, emptied first: --quick trains every run afresh.
 .PHONY: bench-quick
 bench-quick: build
@@ -156,7 +156,7 @@ rllib-train: build $(RLLIB_VENV)/.built
 bench: build
 	cargo bench --locked --bench core
 	$(PY) benches/python_env.py
-	$(PY) -m skimmer.bench --json runs/bench/bench.json
+	$(PY) benches/throughput.py --json runs/bench/bench.json
 	$(PY) benches/work_precision.py --out runs/bench
 
 # Lint what ships: Rust (fmt, clippy with and without the binding), Python (ruff format and

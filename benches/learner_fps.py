@@ -6,7 +6,7 @@ configs' hyperparameters, on the native SB3 VecEnv (a script, not a test).
 
 One worker process per (library, algorithm), all pinned to the same core (``taskset -c CORE``) and
 each on one thread: the native env on 1 thread, torch on 1 thread, XLA with
-``--xla_cpu_multi_thread_eigen=false`` (:func:`train.learners.xla_single_thread`, set before jax is
+``--xla_cpu_multi_thread_eigen=false`` (:func:`skimmer.learners.xla_single_thread`, set before jax is
 imported). A worker builds its model as ``python -m train.train --lib <lib>`` does (the config
 file's hyperparameters, VecNormalize, ``ActionBiasInit``; no EvalCallback and no checkpoints:
 the learner alone), then warms up with ``model.learn`` long enough to include updates (PPO: 2
@@ -47,29 +47,32 @@ SEGMENT = {"ppo": 4 * 2048, "sac": 128 * 16}
 def _build(lib: str, algo: str) -> tuple[Any, dict[str, Any], list[Any]]:
     """The model ``python -m train.train --lib lib --algo algo`` builds (without its EvalCallback)."""
     sys.path.insert(0, str(ROOT))
-    from train import learners
+    from skimmer import learners
 
     if lib == "sbx":
         learners.xla_single_thread()  # before jax is imported
         os.environ.setdefault("JAX_PLATFORMS", "cpu")
     import torch
 
+    from train import hyperparameters
     from train import train as tt
 
     torch.set_num_threads(1)
-    hp = tt.load_config(tt.default_config_path(ENV_ID, algo), ENV_ID)
-    for k in tt.TRAIN_KEYS:
+    hp = hyperparameters.load_config(hyperparameters.default_config_path(ENV_ID, algo), ENV_ID)
+    for k in hyperparameters.TRAIN_KEYS:
         hp.pop(k, None)
     hp.pop("n_timesteps")
     n_envs = int(hp.pop("n_envs"))
     policy = hp.pop("policy")
-    normalize = tt._normalize_kwargs(hp.pop("normalize", None))
+    normalize = hyperparameters.normalize_kwargs(hp.pop("normalize", None))
     if normalize is not None and "gamma" in hp:
         normalize["gamma"] = hp["gamma"]
     env_kwargs = dict(hp.pop("env_kwargs", None) or {})
-    callbacks = [tt._object_by_name(n)(**kw) for n, kw in tt._callback_entries(hp.pop("callback", None))]
-    hp["policy_kwargs"] = tt._policy_kwargs(hp.get("policy_kwargs"), lib)
-    hp = {k: tt._parse_value(v) for k, v in hp.items()}
+    callbacks = [
+        hyperparameters.object_by_name(n)(**kw) for n, kw in hyperparameters.callback_entries(hp.pop("callback", None))
+    ]
+    hp["policy_kwargs"] = hyperparameters.policy_kwargs(hp.get("policy_kwargs"), lib)
+    hp = {k: hyperparameters.parse_value(v) for k, v in hp.items()}
     env = tt.make_env(ENV_ID, n_envs, 0, threads=1, env_kwargs=env_kwargs, normalize=normalize, training=True)
     model = tt.algo_classes(lib)[algo](policy, env, seed=0, device="cpu", verbose=0, **hp)
     return model, hp, callbacks
@@ -84,7 +87,7 @@ def worker(lib: str, algo: str) -> None:
     else:
         warm = int(hp["learning_starts"]) + 32 * model.n_envs
     model.learn(warm, callback=callbacks)
-    from train.learners import lib_versions
+    from skimmer.learners import lib_versions
 
     ready = {
         "ready": True,

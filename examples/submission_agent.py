@@ -1,4 +1,4 @@
-"""A benchmark submission that follows ``train.submission``'s interface and rules.
+"""A benchmark submission that follows ``train.benchmark.submission``'s interface and rules.
 
     python -m train.benchmark --quick --agent examples.submission_agent:constant_search --out runs/agent_quick
 

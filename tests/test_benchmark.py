@@ -17,8 +17,13 @@ pytest.importorskip("rliable")
 pytest.importorskip("tqdm")
 
 from test_files import hold_lock  # noqa: E402  (pytest puts tests/ on sys.path)
-from train import bench_run, benchmark, normalization, provenance  # noqa: E402
-from train.bench_report import END, START  # noqa: E402
+from train import benchmark, provenance  # noqa: E402
+from train.benchmark import (
+    jobs,  # noqa: E402
+    normalization,  # noqa: E402
+)
+from train.benchmark import run as bench_run  # noqa: E402
+from train.benchmark.leaderboard import END, START  # noqa: E402
 from train.evaluate import evaluate  # noqa: E402
 
 TINY: dict[str, Any] = {
@@ -43,7 +48,7 @@ TINY: dict[str, Any] = {
 
 
 def constants_file(path: Path, spans: dict[str, tuple[float, float]], normalized: bool = True) -> Path:
-    """A normalization constants file (train.normalization's form) giving each level its
+    """A normalization constants file (train.benchmark.normalization's form) giving each level its
     (lower, upper), with the level's real fingerprint."""
     levels = {
         lv: {
@@ -344,8 +349,8 @@ def _fake_reference(job: dict[str, Any]) -> dict[str, Any]:
 def fake_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fixed_constants: Path) -> list[str]:
     """The tiny suite's command line (one job at a time), with every job faked; the suite names
     the test's constants file (so a subprocess reads it too)."""
-    monkeypatch.setattr(benchmark, "train_run", _fake_train)
-    monkeypatch.setattr(benchmark, "reference_run", _fake_reference)
+    monkeypatch.setattr(jobs, "train_run", _fake_train)
+    monkeypatch.setattr(jobs, "reference_run", _fake_reference)
     suite = tmp_path / "tiny.yml"
     suite.write_text(yaml.safe_dump({**TINY, "normalization": str(fixed_constants)}))
     return ["--suite", str(suite), "--out", str(tmp_path / "bench"), "--jobs", "1", "--no-plots", "--reps", "50"]
@@ -466,17 +471,16 @@ _FAILING_SUITE = """
 import runpy, sys
 sys.path[:0] = [sys.argv[1], sys.argv[2]]  # tests/ and the repository root
 import test_benchmark as tb
-from train import bench_run
+from train.benchmark import jobs
 
 def failing(job):
     if job["seed"] == 1:
         raise RuntimeError("injected failure")
     return tb._fake_train(job)
 
-bench_run.train_run, bench_run.reference_run = failing, tb._fake_reference
+jobs.train_run, jobs.reference_run = failing, tb._fake_reference
 sys.argv = ["train.benchmark", *sys.argv[3:]]
-sys.modules.pop("train.benchmark")  # imported by test_benchmark: run a fresh copy as __main__
-runpy.run_module("train.benchmark", run_name="__main__")
+runpy.run_module("train.benchmark", run_name="__main__")  # the package's __main__
 """
 
 
@@ -511,12 +515,12 @@ def test_a_failed_run_fails_in_process_too_with_and_without_a_report(
             raise RuntimeError("injected failure")
         return _fake_train(job)
 
-    monkeypatch.setattr(benchmark, "train_run", failing)
+    monkeypatch.setattr(jobs, "train_run", failing)
     for extra in (["--no-report"], []):
         with pytest.raises(SystemExit, match=r"train.benchmark: 1 of 6 runs failed") as e:
             benchmark.main(fake_runs + extra)
         assert e.value.code != 0
-    monkeypatch.setattr(benchmark, "train_run", _fake_train)  # the retry runs the failed one only
+    monkeypatch.setattr(jobs, "train_run", _fake_train)  # the retry runs the failed one only
     assert benchmark.main(fake_runs)["counts"] == {"done": 1, "skipped": 5, "failed": 0}
 
 
@@ -581,7 +585,7 @@ def test_normalize_score_matrix_and_the_aggregate_against_a_hand_computation() -
     normalized scores by hand, and IQM, median, mean and optimality gap of them."""
     from scipy.stats import trim_mean  # type: ignore[import-untyped]
 
-    from train import bench_stats
+    from train.benchmark import stats as bench_stats
 
     assert bench_stats.normalize(5.0, (0.0, 10.0)) == 0.5
     assert bench_stats.normalize(-4.0, (-4.0, 4.0)) == 0.0 and bench_stats.normalize(8.0, (-4.0, 4.0)) == 1.5
@@ -630,7 +634,7 @@ def test_normalize_score_matrix_and_the_aggregate_against_a_hand_computation() -
         assert lo <= o[k]["value"] <= hi, k
 
 
-# --- the aggregate, recomputed from the records (train.bench_verify) ----------------------------
+# --- the aggregate, recomputed from the records (train.benchmark.verify) ----------------------------
 def _skewed_train(job: dict[str, Any]) -> dict[str, Any]:
     """A faked run whose return grows with the square of its seed: an IQM unlike the mean."""
     rec = _fake_train(job)
@@ -641,7 +645,7 @@ def _skewed_train(job: dict[str, Any]) -> dict[str, Any]:
 def _broken(monkeypatch: pytest.MonkeyPatch, how: str) -> None:
     from rliable import metrics
 
-    from train import bench_stats
+    from train.benchmark import stats as bench_stats
 
     if how == "normalization shifted by -1":
         normalize = bench_stats.normalize
@@ -654,8 +658,10 @@ def _broken(monkeypatch: pytest.MonkeyPatch, how: str) -> None:
             bench_stats, "score_matrix", lambda *a: (lambda m: m if m is None else m[1:])(score_matrix(*a))
         )
     elif how == "the median of all scores":
-        four = bench_stats._four
-        monkeypatch.setattr(bench_stats, "_four", lambda x: np.concatenate([four(x)[:1], [np.median(x)], four(x)[2:]]))
+        four = bench_stats.four_aggregates
+        monkeypatch.setattr(
+            bench_stats, "four_aggregates", lambda x: np.concatenate([four(x)[:1], [np.median(x)], four(x)[2:]])
+        )
 
 
 BROKEN = ["normalization shifted by -1", "IQM replaced by the mean", "a run dropped", "the median of all scores"]
@@ -668,13 +674,13 @@ def test_the_aggregate_is_checked_against_its_records(
     """Issue 22.6 / 24: an aggregate that a broken bench_stats wrote (the mutations the audit found
     passing every test, and two more) disagrees with the records recomputed without bench_stats
     (scipy's trim_mean, numpy, rliable's interval estimates called directly); a sound one agrees."""
-    from train import bench_verify
+    from train.benchmark import verify as bench_verify
 
     suite = {**TINY, "seeds": 6, "levels": ["skimmer/Takeoff-v1", "skimmer/Skim-v1"]}
     path = tmp_path / "six.yml"
     path.write_text(yaml.safe_dump(suite))
-    monkeypatch.setattr(benchmark, "train_run", _skewed_train)
-    monkeypatch.setattr(benchmark, "reference_run", _fake_reference)
+    monkeypatch.setattr(jobs, "train_run", _skewed_train)
+    monkeypatch.setattr(jobs, "reference_run", _fake_reference)
     if how is not None:
         _broken(monkeypatch, how)
     out = tmp_path / "bench"
@@ -729,7 +735,8 @@ def test_a_level_says_whether_it_separates_its_algorithms() -> None:
     """Issue 22.5: each level reports the spread between algorithms against the spread between
     seeds; one that does not separate them (a Kruskal–Wallis p of 0.05 or more, or IQMs within
     0.05 of each other: saturated) says so."""
-    from train import bench_report, bench_stats
+    from train.benchmark import leaderboard as bench_report
+    from train.benchmark import stats as bench_stats
 
     apart = bench_stats.discrimination(_cells(a=[0.1, 0.2, 0.15, 0.12, 0.18], b=[0.9, 0.95, 0.92, 0.97, 0.91]))
     assert apart is not None and apart["separates"] and apart["why"] is None
@@ -778,7 +785,7 @@ def test_a_run_is_scored_by_its_final_policy(tmp_path: Path, monkeypatch: pytest
     assert rec["validation_steps"] == 45 and rec["training_steps"] == 2048
 
 
-# --- a submitted agent (train.submission) -------------------------------------------------------
+# --- a submitted agent (train.benchmark.submission) -------------------------------------------------------
 def _overspending_agent(env_id: str, *, make_env: Any, budget: int, seed: int) -> Any:
     venv = make_env(4)
     venv.reset()
@@ -794,7 +801,7 @@ def _peeking_agent(env_id: str, *, make_env: Any, budget: int, seed: int) -> Any
 
 
 def test_a_submitted_agent_runs_under_the_protocol(tmp_path: Path) -> None:
-    """Issue 22: ``--agent module:factory`` runs any agent with train.submission's interface on
+    """Issue 22: ``--agent module:factory`` runs any agent with train.benchmark.submission's interface on
     the suite's levels, seeds, budget, held-out episodes and references, in place of the suite's
     algorithms; its records are scored and resumed like every run's."""
     suite = tmp_path / "tiny.yml"
@@ -843,7 +850,7 @@ def test_sample_efficiency_curves_per_level_from_the_learning_curves(tmp_path: P
     has a panel per level."""
     from scipy.stats import trim_mean
 
-    from train import bench_stats
+    from train.benchmark import stats as bench_stats
 
     def run(seed: int, rets: list[float], steps: list[int]) -> dict[str, Any]:
         curve = {"timesteps": steps, "return_mean": rets}
@@ -860,7 +867,9 @@ def test_sample_efficiency_curves_per_level_from_the_learning_curves(tmp_path: P
         x = np.array([r[k] for r in rets] + [5.0]) / 10.0
         assert c["iqm"][k] == pytest.approx(float(trim_mean(x, 0.25)), abs=1e-12)
         assert c["ci95"][0][k] <= c["iqm"][k] <= c["ci95"][1][k]
-    assert bench_stats._curve_plot(tmp_path, curves) == ["sample_efficiency.png"]
+    from train.benchmark import aggregate_plots
+
+    assert aggregate_plots.curve_plot(tmp_path, curves) == ["sample_efficiency.png"]
     assert (tmp_path / "sample_efficiency.png").stat().st_size > 0
 
 
@@ -868,8 +877,8 @@ def test_an_aggregate_names_its_constants_and_a_changed_file_fails_the_check(
     fake_runs: list[str], tmp_path: Path, fixed_constants: Path
 ) -> None:
     """Issue 22.1: the aggregate records which constants file (and its sha256) scaled it;
-    train.bench_verify reads that file, so constants edited after the report are caught."""
-    from train import bench_verify
+    train.benchmark.verify reads that file, so constants edited after the report are caught."""
+    from train.benchmark import verify as bench_verify
 
     benchmark.main(fake_runs)
     out = tmp_path / "bench"
@@ -887,6 +896,17 @@ def test_an_aggregate_names_its_constants_and_a_changed_file_fails_the_check(
 def test_the_committed_v0_aggregate_still_agrees_with_its_records() -> None:
     """results/benchmark/ predates the fixed constants (its references set the scale): the check
     reads it the way it was made."""
-    from train import RESULTS, bench_verify
+    from train import RESULTS
+    from train.benchmark import verify as bench_verify
 
     assert bench_verify.verify(RESULTS / "benchmark") == []
+
+
+def test_the_front_doors_names_are_not_module_names() -> None:
+    """``from train.benchmark import X`` must give the module X where one exists: a front-door
+    name equal to a module's would shadow it until something imported the module first."""
+    import pkgutil
+
+    modules = {m.name for m in pkgutil.iter_modules(benchmark.__path__)}
+    assert modules and not set(benchmark.__all__) & modules
+    assert all(getattr(benchmark, name) is not None for name in benchmark.__all__)

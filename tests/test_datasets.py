@@ -20,7 +20,7 @@ from never_done import NeverDone
 minari = pytest.importorskip("minari")
 pytest.importorskip("h5py")  # Minari's default (HDF5) storage
 
-from train import datasets  # noqa: E402  (after the skips: it needs nothing of minari at import)
+from train import dataset_metadata, datasets  # noqa: E402  (after the skips: it needs nothing of minari at import)
 
 EPISODES = 3
 INFO_KEYS = 23
@@ -118,7 +118,7 @@ def test_round_trip(root: Path, env_id: str, kind: str) -> None:
 def test_metadata_comes_from_the_package(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     """author, code_permalink and requirements are the installed package's; a code URL in
     pyproject.toml's [project.urls] becomes the permalink."""
-    md = datasets.metadata()
+    md = dataset_metadata.metadata()
     assert md == {"author": {"The skimmer developers"}, "code_permalink": None, "requirements": md["requirements"]}
     assert all(";" not in r for r in md["requirements"])  # markers and extras left out
     real = importlib.metadata.metadata
@@ -129,11 +129,11 @@ def test_metadata_comes_from_the_package(monkeypatch: pytest.MonkeyPatch, tmp_pa
         return m
 
     monkeypatch.setattr(importlib.metadata, "metadata", with_repo)
-    assert datasets.metadata()["code_permalink"] == "https://example.org/skimmer"
+    assert dataset_metadata.metadata()["code_permalink"] == "https://example.org/skimmer"
     outside = tmp_path / "somewhere" / "model.zip"
     outside.parent.mkdir()
     outside.write_bytes(b"weights")
-    assert datasets.model_note(outside) == f"model model.zip (sha256 {hashlib.sha256(b'weights').hexdigest()})"
+    assert dataset_metadata.model_note(outside) == f"model model.zip (sha256 {hashlib.sha256(b'weights').hexdigest()})"
 
 
 def test_config_overrides_travel_with_the_dataset(root: Path) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from skimmer import demo
+from skimmer.tools import demo
 
 
 def test_demo_writes_summary_and_plot(tmp_path: Path) -> None:

@@ -8,14 +8,14 @@ from typing import Any
 import pytest
 
 import skimmer
-from skimmer import catalog
+from skimmer.tools import catalog
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
 def test_the_task_catalog_is_current() -> None:
     page = (DOCS / "tasks.md").read_text()
-    assert catalog.spliced(page) == page, "run: python -m skimmer.catalog --write docs/tasks.md"
+    assert catalog.spliced(page) == page, "run: python -m skimmer.tools.catalog --write docs/tasks.md"
     for spec in __import__("skimmer").tasks():
         assert f"`{spec['id']}`" in page or f"### {spec['id']}" in page
 

@@ -72,10 +72,8 @@ def test_levels_batch_like_their_single_env(env_id: str) -> None:
 def test_each_tasks_nominal_id_comes_from_the_registry() -> None:
     """Issue 25.3: one source for "the nominal env id of a task": the core's registry."""
     import train
-    from skimmer import planner
-    from train import bench_run
 
     ids = {t["task"]: t["id"] for t in skimmer.tasks() if not t["level"]}
     assert skimmer.nominal() == ids == {"takeoff": "skimmer/Takeoff-v1", "skim": "skimmer/Skim-v1"}
-    assert planner.NOMINAL == bench_run.NOMINAL == ids and train.ENV_IDS == tuple(ids.values())
+    assert train.ENV_IDS == tuple(ids.values())
     assert all(skimmer.task_of(lv) in ids for lv in skimmer.levels())

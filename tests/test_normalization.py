@@ -1,4 +1,4 @@
-"""The benchmark's fixed normalization constants (train.normalization): their statistics, the
+"""The benchmark's fixed normalization constants (train.benchmark.normalization): their statistics, the
 episodes behind them, the committed file, and seeds that no test episode shares (issue 22.1)."""
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ import pytest
 from scipy import stats  # type: ignore[import-untyped]
 
 import skimmer
-from train import EVAL_CALLBACK_SEED, EVAL_SEED, GRID_SEED, SENSITIVITY_SEED, normalization, provenance
+from train import EVAL_CALLBACK_SEED, EVAL_SEED, GRID_SEED, SENSITIVITY_SEED, provenance
+from train.benchmark import normalization
 from train.evaluate import evaluate
 
 TAKEOFF = "skimmer/Takeoff-v1"
@@ -68,7 +69,7 @@ def test_run_draws_its_own_seeds_resumes_and_sets_aside_stale_records(
     """A tiny run on Takeoff-v1: the random policy's episodes are train.evaluate's on the
     constants' seed block, the planner's are Planner.episode's; a second run with no budget adds
     nothing; a record made with other settings is renamed .stale and started afresh."""
-    from skimmer.planner import Planner
+    from skimmer.tools.planner import Planner
 
     monkeypatch.setattr(normalization, "MIN_EPISODES", 3)
     monkeypatch.setattr(normalization, "RANDOM_CHUNK", 50)
@@ -172,14 +173,14 @@ def test_the_cheapest_level_to_finish_runs_first() -> None:
 def committed() -> dict[str, Any]:
     path = normalization.CONSTANTS
     if not path.exists():
-        pytest.fail(f"{path} is missing: python -m train.normalization promote runs/normalization")
+        pytest.fail(f"{path} is missing: python -m train.benchmark.normalization promote runs/normalization")
     return dict(json.loads(path.read_text()))
 
 
 def test_the_committed_constants_cover_every_id_and_are_current(committed: dict[str, Any]) -> None:
     """Every id has an entry, made on the level as it is now and with the suite's planner settings
     now (a change of dynamics, spec or settings makes the constants stale: remake them,
-    `python -m train.normalization run` then `promote`)."""
+    `python -m train.benchmark.normalization run` then `promote`)."""
     assert set(committed["levels"]) == {t["id"] for t in skimmer.tasks()}
     for lv, c in committed["levels"].items():
         assert c["fingerprint"] == provenance.level_fingerprint(lv), f"{lv}: its constants are stale"

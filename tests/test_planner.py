@@ -1,4 +1,4 @@
-"""The planning reference (skimmer.planner): better than the baselines on a tiny budget, deterministic."""
+"""The planning reference (skimmer.tools.planner): better than the baselines on a tiny budget, deterministic."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 import skimmer
 from never_done import NeverDone
 from skimmer import controllers
-from skimmer.planner import Planner, _with_stream
 from skimmer.rollout import rollout
+from skimmer.tools.planner import Planner, _with_stream
 
 # The state bytes' layout (src/env/snapshot.rs, "SKS3"): the ChaCha8 stream word (u64) follows
 # magic, fingerprint, 7 f64, mode/fast, beat, phase, two f64 and the 32-byte seed.
@@ -109,8 +109,10 @@ class _NeverDoneVec:
 
 def test_a_rollout_whose_batch_never_ends_raises_naming_the_env_and_the_cap(monkeypatch: pytest.MonkeyPatch) -> None:
     const = controllers.Constant(2.5, 1.0, skimmer.action_map("skimmer/Skim-v1"))
+    import skimmer.rollout as rollout_module
+
     make_vec = skimmer.make_vec
-    monkeypatch.setattr(skimmer, "make_vec", lambda *a, **k: _NeverDoneVec(make_vec(*a, **k)))
+    monkeypatch.setattr(rollout_module, "make_vec", lambda *a, **k: _NeverDoneVec(make_vec(*a, **k)))
     with pytest.raises(RuntimeError, match=r"skimmer/Skim-v1: an episode ran 27 steps .* cap of 26"):
         rollout("skimmer/Skim-v1", const, episodes=3, seed=0, env_kwargs={"horizon": 10})
 

@@ -1,4 +1,4 @@
-"""render_mode="human" (skimmer.render.window) and python -m skimmer.play, headless (SDL's dummy video driver)."""
+"""render_mode="human" (skimmer.render.window) and python -m skimmer.tools.play, headless (SDL's dummy video driver)."""
 
 from __future__ import annotations
 
@@ -18,8 +18,8 @@ import pytest
 from gymnasium.error import DependencyNotInstalled
 
 import skimmer
-from skimmer import play
 from skimmer.controllers import resonance_pumping
+from skimmer.tools import play
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 pygame = pytest.importorskip("pygame")  # importing it opens nothing: the display starts with the first window
@@ -197,7 +197,7 @@ def test_module_runs(tmp_path: Path) -> None:
         [
             sys.executable,
             "-m",
-            "skimmer.play",
+            "skimmer.tools.play",
             "--env",
             "skimmer/Skim-v1",
             "--policy",
@@ -218,13 +218,18 @@ def test_module_runs(tmp_path: Path) -> None:
 
 
 def test_load_without_the_train_package(monkeypatch: pytest.MonkeyPatch) -> None:
-    """An installed skimmer (no repository): controllers and the keyboard still load, models do not."""
+    """An installed skimmer (no repository): the keyboard, controllers, a constant action spelled
+    out and saved models all load; the *best* constant (the benchmark's grid search) is refused."""
     monkeypatch.setitem(sys.modules, "train", None)
     monkeypatch.setitem(sys.modules, "train.evaluate", None)
     c = play.load("damped_skim", "skimmer/Skim-v1")
     assert getattr(c, "name", "") == "damped_skim"
     assert isinstance(play.load("keyboard", "skimmer/Skim-v1"), play.KeyboardPolicy)
-    with pytest.raises(ValueError, match="train package"):
-        play.load(str(ROOT / "results" / "skim_ppo" / "best_model.zip"), "skimmer/Skim-v1")
-    with pytest.raises(ValueError, match="train package"):
+    model = play.load(str(ROOT / "results" / "skim_ppo" / "best_model.zip"), "skimmer/Skim-v1")
+    assert "PPO" in getattr(model, "description", "")
+    const = play.load("constant:2.5,2", "skimmer/Skim-v1")
+    np.testing.assert_allclose(const(np.zeros((3, 4), np.float32)), np.tile([0.25, 1.0], (3, 1)))
+    with pytest.raises(ValueError, match="constant:q,p"):
         play.load("constant", "skimmer/Skim-v1")
+    with pytest.raises(ValueError, match="constant:q,p"):
+        play.load("constant:2.5", "skimmer/Skim-v1")

@@ -12,9 +12,10 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from skimmer import controllers, demo  # noqa: E402
+from skimmer import controllers  # noqa: E402
 from skimmer.figures.episode import draw_height, median_seed, takeoff_score  # noqa: E402
 from skimmer.rollout import rollout  # noqa: E402
+from skimmer.tools import demo  # noqa: E402
 
 TAKEOFF = "skimmer/Takeoff-v1"
 
@@ -64,14 +65,14 @@ def _records() -> list[dict[str, Any]]:
 
 def test_learning_curves_over_training_seeds(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("scipy")
-    from train import plots
+    from train import learning_curves
 
-    monkeypatch.setattr(plots, "make_baseline", lambda name, env_id: controllers.make("feedback", env_id))
-    curves = plots.benchmark_curves(_records(), "takeoff")
+    monkeypatch.setattr(learning_curves, "make_baseline", lambda name, env_id: controllers.make("feedback", env_id))
+    curves = learning_curves.benchmark_curves(_records(), "takeoff")
     assert sorted(curves) == ["ppo", "sac"] and len(curves["ppo"]["curves"]) == 4  # not the level
-    m, lo, hi = plots.seed_band(np.array([[1.0, 2.0], [1.0, 2.0], [1.0, 2.0]]), reps=50)
+    m, lo, hi = learning_curves.seed_band(np.array([[1.0, 2.0], [1.0, 2.0], [1.0, 2.0]]), reps=50)
     assert np.allclose(m, [1, 2]) and np.allclose(lo, m) and np.allclose(hi, m)
-    paths = plots.plot_learning_curves([], tmp_path, _records(), reps=50)
+    paths = learning_curves.plot_learning_curves([], tmp_path, _records(), reps=50)
     assert paths is not None and sorted(p.name for p in paths) == ["learning_curves.pdf", "learning_curves.png"]
     assert all(p.stat().st_size > 1000 for p in paths)
 

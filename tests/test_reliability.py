@@ -139,7 +139,7 @@ def test_rust_panic_becomes_runtime_error_and_env_stays_usable() -> None:
 
 
 def test_short_soak_has_no_nan_and_no_panic() -> None:
-    from skimmer.soak import soak
+    from skimmer.tools.soak import soak
 
     s = soak(40_000, n_envs=64, seed=3, max_seconds=120)
     assert s["wingbeats"] >= 40_000 and not s["timed_out"]
@@ -164,15 +164,17 @@ class _Wrapped:
 
 
 def _patched_make_vec(monkeypatch: pytest.MonkeyPatch, step: Any) -> None:
+    import skimmer.tools.soak as soak_module
+
     real_make_vec = skimmer.make_vec
-    monkeypatch.setattr(skimmer, "make_vec", lambda *a, **k: _Wrapped(real_make_vec(*a, **k), step))
+    monkeypatch.setattr(soak_module, "make_vec", lambda *a, **k: _Wrapped(real_make_vec(*a, **k), step))
 
 
 def test_soak_fails_fast_on_a_systematic_runtime_error(monkeypatch: pytest.MonkeyPatch) -> None:
     """It used to re-draw the starts and retry forever; now 3 errors in a row abort it."""
     import time
 
-    from skimmer.soak import soak
+    from skimmer.tools.soak import soak
 
     def broken(real: Any, a: Any) -> Any:
         raise RuntimeError("internal error: always")
@@ -184,7 +186,7 @@ def test_soak_fails_fast_on_a_systematic_runtime_error(monkeypatch: pytest.Monke
     assert s["aborted"] and "3 consecutive" in s["aborted"] and "always" in s["aborted"]
     assert s["panics"] == 3 and not s["ok"] and s["wingbeats"] == 0
     with pytest.raises(SystemExit):  # the command exits 1
-        from skimmer import soak as soak_mod
+        from skimmer.tools import soak as soak_mod
 
         soak_mod.main(["--wingbeats", "1000", "--n-envs", "4"])
 
@@ -192,7 +194,7 @@ def test_soak_fails_fast_on_a_systematic_runtime_error(monkeypatch: pytest.Monke
 def test_soak_stops_at_its_time_budget(monkeypatch: pytest.MonkeyPatch) -> None:
     import time
 
-    from skimmer.soak import soak
+    from skimmer.tools.soak import soak
 
     def slow(real: Any, a: Any) -> Any:
         time.sleep(0.02)
@@ -211,7 +213,7 @@ def test_soak_catches_what_a_clipped_observation_hides(monkeypatch: pytest.Monke
     """The observation clips ±inf to ±100 and so hides an infinite state: the soak must check the
     unclipped state of the infos (finite, on the time grid, within the force bounds, a possible
     contact state)."""
-    from skimmer.soak import soak
+    from skimmer.tools.soak import soak
 
     def step(real: Any, a: Any) -> Any:
         obs, rew, term, trunc, info = real.step(a)

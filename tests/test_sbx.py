@@ -22,7 +22,11 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: `train` package
 
-from train import evaluate, learners  # noqa: E402
+from skimmer import learners  # noqa: E402
+from train import (
+    evaluate,  # noqa: E402
+    hyperparameters,  # noqa: E402
+)
 from train import train as train_mod  # noqa: E402
 
 TAKEOFF, SKIM = "skimmer/Takeoff-v1", "skimmer/Skim-v1"
@@ -128,11 +132,11 @@ def test_lib_of_model_tells_sb3_from_sbx_zips(tmp_path: Path) -> None:
 def test_policy_kwargs_nn_is_the_library_s() -> None:
     import torch.nn
 
-    assert train_mod._policy_kwargs("dict(activation_fn=nn.ReLU)")["activation_fn"] is torch.nn.ReLU
+    assert hyperparameters.policy_kwargs("dict(activation_fn=nn.ReLU)")["activation_fn"] is torch.nn.ReLU
     pytest.importorskip("flax")
     import flax.linen
 
-    assert train_mod._policy_kwargs("dict(activation_fn=nn.relu)", "sbx")["activation_fn"] is flax.linen.relu
+    assert hyperparameters.policy_kwargs("dict(activation_fn=nn.relu)", "sbx")["activation_fn"] is flax.linen.relu
 
 
 @pytest.mark.filterwarnings("ignore:jax.s CPU backend was made")
@@ -178,7 +182,7 @@ def test_unknown_libraries_are_refused(tmp_path: Path) -> None:
     with pytest.raises(SystemExit):
         train_mod.main(["--lib", "jax"])
     with pytest.raises(ValueError, match="unknown algo 'tqc' for --lib sb3"):
-        train_mod.train(TAKEOFF, "tqc", config=train_mod.default_config_path(TAKEOFF, "ppo"), out=tmp_path / "y")
+        train_mod.train(TAKEOFF, "tqc", config=hyperparameters.default_config_path(TAKEOFF, "ppo"), out=tmp_path / "y")
 
 
 # --- the benchmark -----------------------------------------------------------------------------

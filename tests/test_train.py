@@ -18,7 +18,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository r
 import skimmer  # noqa: E402,F401
 from skimmer import controllers  # noqa: E402
 from skimmer.rollout import perturbed_starts, reintegrate, rollout  # noqa: E402
-from train import baselines, evaluate, plots, promote, sensitivity  # noqa: E402
+from train import (  # noqa: E402
+    baselines,
+    evaluate,
+    hyperparameters,  # noqa: E402
+    plots,
+    promote,
+    sensitivity,
+)
 from train import train as train_mod  # noqa: E402
 
 TAKEOFF, SKIM = "skimmer/Takeoff-v1", "skimmer/Skim-v1"
@@ -356,10 +363,10 @@ def test_config_files_parse() -> None:
         if "rllib" in path.name:  # RLlib configs: tests/test_rllib.py
             continue
         env_id = TAKEOFF if path.name.startswith("takeoff") else SKIM
-        hp = train_mod.load_config(path, env_id)
+        hp = hyperparameters.load_config(path, env_id)
         assert {"n_timesteps", "n_envs", "policy"} <= set(hp), path
-        train_mod._policy_kwargs(hp.get("policy_kwargs"))
-        train_mod._normalize_kwargs(hp.get("normalize"))
+        hyperparameters.policy_kwargs(hp.get("policy_kwargs"))
+        hyperparameters.normalize_kwargs(hp.get("normalize"))
 
 
 def test_one_accumulator_counts_every_episode_loop_and_no_break_is_nan() -> None:

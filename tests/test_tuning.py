@@ -1,4 +1,4 @@
-"""The benchmark's hyperparameter search (train.tuning, issue 22.2): the same search budget for every
+"""The benchmark's hyperparameter search (train.benchmark.tuning, issue 22.2): the same search budget for every
 algorithm, per task on the nominal ids, scored off the test seeds, and winners a suite can use."""
 
 from __future__ import annotations
@@ -13,7 +13,11 @@ import yaml
 pytest.importorskip("rliable")
 pytest.importorskip("tqdm")
 
-from train import EVAL_SEED, benchmark, tuning  # noqa: E402
+from train import (
+    EVAL_SEED,  # noqa: E402
+    benchmark,  # noqa: E402
+)
+from train.benchmark import tuning  # noqa: E402
 
 
 def test_the_grid_gives_every_algorithm_the_same_trials_and_the_suites_budget() -> None:

@@ -334,13 +334,20 @@ def test_installed_wheel_makes_checks_steps_pickles_and_simulates(venv: Venv) ->
 # imports from it and ``skimmer`` from the wheel). Every extra of pyproject.toml has an entry.
 EXTRA_IMPORTS = {
     "sb3": ("skimmer.sb3", "train.train", "train.evaluate"),
-    "plot": ("skimmer.figures", "skimmer.demo", "matplotlib.pyplot", "moviepy"),
+    "plot": ("skimmer.figures", "skimmer.tools.demo", "matplotlib.pyplot", "moviepy"),
     "rllib": ("skimmer.rllib", "train.rllib_train", "ray.rllib", "train.evaluate"),
     "test": ("pytest", "pytest_timeout", "hypothesis", "scipy.integrate", "pygame", "minari", "yaml"),
     "human": ("pygame", "skimmer.render.window"),
     "minari": ("train.datasets", "minari", "h5py", "train.evaluate"),
     "zoo": ("rl_zoo3.train", "rl_zoo3.enjoy", "train.evaluate", "skimmer.sb3"),
-    "bench": ("train.benchmark", "train.bench_stats", "train.bench_run", "rliable.library", "sb3_contrib", "tqdm"),
+    "bench": (
+        "train.benchmark",
+        "train.benchmark.stats",
+        "train.benchmark.run",
+        "rliable.library",
+        "sb3_contrib",
+        "tqdm",
+    ),
     # --lib sbx of train.train / train.evaluate (and benches/learner_fps.py): sbx-rl's JAX stack and SB3
     "sbx": (
         "sbx",
@@ -349,7 +356,7 @@ EXTRA_IMPORTS = {
         "flax.linen",
         "optax",
         "tensorflow_probability.substrates.jax",
-        "train.learners",
+        "skimmer.learners",
         "train.train",
         "train.evaluate",
         "skimmer.sb3",

@@ -27,7 +27,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the repository root: `train` package
 
-from train import evaluate  # noqa: E402
+from train import evaluate, hyperparameters  # noqa: E402
 from train import train as train_mod  # noqa: E402
 
 HAVE_ZOO = importlib.util.find_spec("rl_zoo3") is not None
@@ -37,7 +37,7 @@ needs_zoo = pytest.mark.skipif(
 )
 
 TAKEOFF, SKIM = "skimmer/Takeoff-v1", "skimmer/Skim-v1"
-CONFIGS = sorted(p for p in train_mod.CONFIG_DIR.glob("*.yml") if "rllib" not in p.name)
+CONFIGS = sorted(p for p in hyperparameters.CONFIG_DIR.glob("*.yml") if "rllib" not in p.name)
 # the hyperparameters rl-zoo3's ExperimentManager takes out before the algorithm's constructor
 ZOO_KEYS = {
     "n_timesteps",
@@ -78,17 +78,17 @@ def test_config_sections_are_rl_zoo3_hyperparameters(path: Path) -> None:
 
     algo = path.stem.split("_")[-1]
     data = yaml.safe_load(path.read_text())
-    assert set(data) == {_env_id(path), train_mod.TRAIN_SECTION}, set(data)
+    assert set(data) == {_env_id(path), hyperparameters.TRAIN_SECTION}, set(data)
     section = data[_env_id(path)]
     ctor = set(inspect.signature(zoo.ALGOS[algo].__init__).parameters)
     assert set(section) - ZOO_KEYS <= ctor, sorted(set(section) - ZOO_KEYS - ctor)
-    assert set(data[train_mod.TRAIN_SECTION]) <= set(train_mod.TRAIN_KEYS)
+    assert set(data[hyperparameters.TRAIN_SECTION]) <= set(hyperparameters.TRAIN_KEYS)
     callbacks = get_callback_list(section)
     assert [type(c).__name__ for c in callbacks] == ["ActionBiasInit"]
     assert isinstance(callbacks[0], BaseCallback) and len(callbacks[0].bias) == 2
     assert (
         callbacks[0].bias
-        == train_mod.load_config(path, _env_id(path))["callback"][0][train_mod.ACTION_BIAS_INIT]["bias"]
+        == hyperparameters.load_config(path, _env_id(path))["callback"][0][hyperparameters.ACTION_BIAS_INIT]["bias"]
     )
 
 
@@ -123,7 +123,7 @@ def test_rl_zoo3_trains_what_train_train_trains_and_loads_for_evaluation(
     tmp_path: Path, env_id: str, algo: str, steps: int, small: dict[str, Any]
 ) -> None:
     _zoo()
-    config = train_mod.default_config_path(env_id, algo)
+    config = hyperparameters.default_config_path(env_id, algo)
     logs = tmp_path / "logs"
     _run_zoo(
         "train",
@@ -271,18 +271,20 @@ def test_action_bias_init_leaves_a_trained_model_alone(tmp_path: Path) -> None:
 def test_train_train_reads_both_sections(tmp_path: Path) -> None:
     """load_config: the env id's section plus the train.train one (unknown keys there are an
     error); split_config undoes it; the old ``action_bias_init`` key becomes the callback's bias."""
-    hp = train_mod.load_config(train_mod.default_config_path(TAKEOFF, "ppo"), TAKEOFF)
+    hp = hyperparameters.load_config(hyperparameters.default_config_path(TAKEOFF, "ppo"), TAKEOFF)
     assert hp["eval_freq"] == 20000 and hp["threads"] == 2 and hp["n_envs"] == 32
-    assert hp["callback"] == [{train_mod.ACTION_BIAS_INIT: {"bias": [1.0, -1.0]}}]
-    zoo_hp, train_hp = train_mod.split_config(hp)
-    assert set(train_hp) == set(train_mod.TRAIN_KEYS) and not set(zoo_hp) & set(train_mod.TRAIN_KEYS)
+    assert hp["callback"] == [{hyperparameters.ACTION_BIAS_INIT: {"bias": [1.0, -1.0]}}]
+    zoo_hp, train_hp = hyperparameters.split_config(hp)
+    assert set(train_hp) == set(hyperparameters.TRAIN_KEYS) and not set(zoo_hp) & set(hyperparameters.TRAIN_KEYS)
     bad = tmp_path / "bad.yml"
     bad.write_text("skimmer/Takeoff-v1:\n  n_timesteps: 10\ntrain.train:\n  eval_frq: 5\n")
     with pytest.raises(ValueError, match="eval_frq"):
-        train_mod.load_config(bad, TAKEOFF)
+        hyperparameters.load_config(bad, TAKEOFF)
     other = {"stable_baselines3.common.callbacks.StopTrainingOnMaxEpisodes": {"max_episodes": 3}}
-    got = train_mod._with_action_bias([{train_mod.ACTION_BIAS_INIT: {"bias": [0.0, 0.0]}}, other], [0.5, -1.0])
-    assert got == [{train_mod.ACTION_BIAS_INIT: {"bias": [0.5, -1.0]}}, other]
-    assert train_mod._callback_entries("a.B") == [("a.B", {})]
+    got = hyperparameters.with_action_bias(
+        [{hyperparameters.ACTION_BIAS_INIT: {"bias": [0.0, 0.0]}}, other], [0.5, -1.0]
+    )
+    assert got == [{hyperparameters.ACTION_BIAS_INIT: {"bias": [0.5, -1.0]}}, other]
+    assert hyperparameters.callback_entries("a.B") == [("a.B", {})]
     with pytest.raises(ValueError, match="callback"):
-        train_mod._callback_entries([{"a.B": {}, "c.D": {}}])
+        hyperparameters.callback_entries([{"a.B": {}, "c.D": {}}])

@@ -1,7 +1,7 @@
 """Training and evaluation of policies for ``skimmer/Takeoff-v1`` and ``skimmer/Skim-v1``.
 
 - ``python -m train.train``      SB3 PPO / SAC on the native SB3 VecEnv, configs in ``train/configs/``
-  (``--lib sbx``: sbx-rl's JAX implementations, ``train.learners``)
+  (``--lib sbx``: sbx-rl's JAX implementations, ``skimmer.learners``)
 - ``python -m train.evaluate``   batched evaluation of a saved model or a controller, JSON out
 - ``python -m train.baselines``  grid search of the best constant action (``runs/baselines.json``)
 - ``python -m train.sensitivity`` the same metrics under perturbed starts and parameters
@@ -19,7 +19,7 @@ EvalCallback           ``EVAL_CALLBACK_SEED`` = 1 000 000 + k (same episodes at 
 final evaluation       ``EVAL_SEED`` = 2 000 000 + k (``python -m train.evaluate`` default)
 constant grid search   ``GRID_SEED`` = 3 000 000 + k
 sensitivity            ``SENSITIVITY_SEED`` = 4 000 000 + k
-normalization consts.  ``NORMALIZATION_SEED`` = 5 000 000 + k (``train.normalization``)
+normalization consts.  ``NORMALIZATION_SEED`` = 5 000 000 + k (``train.benchmark.normalization``)
 =====================  ===========================================================
 """
 
@@ -65,3 +65,13 @@ def markdown_table(head: Sequence[str], rows: Iterable[Sequence[Any]], right_fro
 
 def _row(cells: Sequence[Any]) -> str:
     return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def pyplot() -> Any:
+    """``matplotlib.pyplot`` on the Agg backend (files only: no display is needed or opened)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt

@@ -11,7 +11,7 @@ checkpoint folder (``python -m train.rllib_train``; needs ``ray[rllib]``; determ
 Gaussian mean). Every policy runs the same episodes through the same loop,
 ``skimmer.rollout.rollout``. A saved model is loaded with the library that trained it: ``--lib
 sb3|sbx``, else the ``lib`` of the ``train_meta.json`` beside it, else the module of the policy
-class in the zip (an sbx-rl model's is ``sbx.*``; :func:`train.learners.lib_of_model`), else sb3.
+class in the zip (an sbx-rl model's is ``sbx.*``; :func:`skimmer.learners.lib_of_model`), else sb3.
 
 **Episodes.** Episode k (k = 0 … K−1) starts from ``reset(seed=S + k)``, S = ``--seed``
 (default 2 000 000, disjoint from the training seeds 0 … n_envs−1, the EvalCallback's
@@ -41,7 +41,7 @@ import argparse
 import json
 import time
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -49,6 +49,7 @@ from scipy import stats  # type: ignore[import-untyped]
 
 from skimmer import controllers
 from skimmer.cli import add_env_kwargs, call
+from skimmer.policy import BatchPolicy, ModelPolicy, load
 from skimmer.rollout import Episodes, rollout
 from train import BODY_LENGTH, EVAL_SEED, baselines, markdown_table, task_of
 
@@ -65,7 +66,6 @@ __all__ = [
     "main",
 ]  # rollout: re-exported from skimmer.rollout
 
-BatchPolicy = Callable[[NDArray[np.float32]], NDArray[np.floating[Any]]]
 CONFIDENCE = 0.95
 N_BOOT = 2000
 
@@ -194,66 +194,6 @@ def evaluate(
 
 
 # --- policies ---------------------------------------------------------------------------------
-class ModelPolicy:
-    """A saved SB3 or sbx-rl model as a batch policy (deterministic), with its VecNormalize obs stats.
-
-    ``lib``: the library that saved it (``sb3``, ``sbx``); None: the ``lib`` of the
-    ``train_meta.json`` beside it, else the zip's policy class (:func:`train.learners.lib_of_model`)."""
-
-    def __init__(self, path: "str | Path", env_id: str, device: str = "cpu", lib: Optional[str] = None) -> None:
-        from train import learners
-        from train.train import algo_classes
-
-        path = Path(path)
-        if not path.exists() and path.with_suffix(".zip").exists():
-            path = path.with_suffix(".zip")
-        self.name = str(path)
-        meta = path.parent / "train_meta.json"
-        saved: dict[str, Any] = json.loads(meta.read_text()) if meta.exists() else {}
-        algo = saved.get("algo")
-        self.lib = learners.check_lib(lib or saved.get("lib") or learners.lib_of_model(path) or learners.DEFAULT_LIB)
-        algos = algo_classes(self.lib)
-        classes = [algos[algo]] if algo in algos else list(algos.values())
-        err: Optional[Exception] = None
-        self.model: Any = None
-        for cls in classes:
-            try:
-                self.model = cls.load(str(path), device=device)
-                break
-            except Exception as e:  # wrong algorithm class: try the next
-                err = e
-        if self.model is None:
-            raise ValueError(f"cannot load {path} as any of {[c.__name__ for c in classes]}: {err}")
-        self.obs_rms = None
-        self.clip_obs = 10.0
-        self.epsilon = 1e-8
-        for cand in (path.with_name(path.stem + "_vecnormalize.pkl"), path.parent / "vecnormalize.pkl"):
-            if cand.exists():
-                import pickle
-
-                with open(cand, "rb") as fh:
-                    vn = pickle.load(fh)
-                if getattr(vn, "norm_obs", False):
-                    self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
-                self.vecnormalize = str(cand)
-                break
-        self.description = f"{type(self.model).__name__} ({self.lib}) model {path}" + (
-            f" (obs normalized by {self.vecnormalize})" if self.obs_rms is not None else ""
-        )
-
-    def normalize(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        if self.obs_rms is None:
-            return obs
-        o = (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon)
-        clipped: NDArray[np.float32] = np.clip(o, -self.clip_obs, self.clip_obs).astype(np.float32)
-        return clipped
-
-    def __call__(self, obs: NDArray[np.float32]) -> NDArray[np.floating[Any]]:
-        act, _ = self.model.predict(self.normalize(obs), deterministic=True)
-        out: NDArray[np.floating[Any]] = np.asarray(act)
-        return out
-
-
 def load_policy(
     policy: str,
     env_id: str,
@@ -261,20 +201,11 @@ def load_policy(
     env_kwargs: Optional[dict[str, Any]] = None,
     lib: Optional[str] = None,
 ) -> BatchPolicy:
-    """A controller by name (for the env ``env_id`` under ``env_kwargs``), or a saved model by path
-    (``lib``: its learner library, None: detected, see :class:`ModelPolicy`)."""
-    if policy in controllers.NAMES:  # "constant" is the best constant action (train.baselines)
+    """:func:`skimmer.policy.load`, with ``constant`` the best constant action (train.baselines)."""
+    if policy == "constant":
         made: BatchPolicy = baselines.make(policy, env_id, seed=seed, env_kwargs=env_kwargs)
         return made
-    if Path(policy).is_dir():  # an RLlib checkpoint (python -m train.rllib_train), needs ray[rllib]
-        from skimmer import rllib
-
-        if not rllib.is_checkpoint(policy):
-            raise ValueError(f"{policy} is a folder but not an RLlib checkpoint (no rllib_checkpoint.json)")
-        return rllib.load_policy(policy)
-    if Path(policy).exists() or Path(policy + ".zip").exists():
-        return ModelPolicy(policy, env_id, lib=lib)
-    raise ValueError(f"--policy must be one of {', '.join(controllers.NAMES)} or a model path, got {policy!r}")
+    return load(policy, env_id, seed=seed, env_kwargs=env_kwargs, lib=lib)
 
 
 # --- table ------------------------------------------------------------------------------------
@@ -345,8 +276,8 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     )
     ap.add_argument("--json", type=Path, default=None, help="write the results (a list if several policies)")
     ap.add_argument("--per-episode", action="store_true", help="add per-episode arrays to the JSON")
-    from train.learners import LibraryMissing, xla_single_thread
-    from train.train import add_lib
+    from skimmer.learners import LibraryMissing, xla_single_thread
+    from train.flags import add_lib
 
     add_lib(ap, None, "learner library of the saved models: sb3 or sbx (default: from train_meta.json or the zip)")
     args = ap.parse_args(argv)

@@ -39,7 +39,7 @@ def run_seeds(algo: str, env_id: str, seed: int) -> dict[str, int]:
     below 2**32, as ``set_random_seed`` needs) and ``env_seed`` (training env i is seeded
     ``env_seed + i``), from ``SeedSequence(seed, spawn_key=(algorithm, level))``. The level is
     named without its version, so a re-versioned level keeps its runs' seeds."""
-    from train.bench_run import slug
+    from train.benchmark.run import slug
 
     key = (zlib.crc32(algo.encode()), zlib.crc32(slug(env_id).encode()))
     words = [int(w) for w in np.random.SeedSequence(int(seed), spawn_key=key).generate_state(3, np.uint32)]

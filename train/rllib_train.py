@@ -55,7 +55,7 @@ import yaml
 
 import skimmer.rllib as srl
 from skimmer.cli import call
-from train import EVAL_CALLBACK_SEED, task_of
+from train import EVAL_CALLBACK_SEED, flags, hyperparameters, task_of
 from train import train as sft
 from train.train import _load_avg
 
@@ -111,7 +111,7 @@ def _check_keys(hp: dict[str, Any], where: str) -> None:
 
 def load_config(path: Path, env_id: str) -> dict[str, Any]:
     """The hyperparameters for ``env_id`` (unknown keys are an error, naming the key)."""
-    hp = sft.load_config(path, env_id)
+    hp = hyperparameters.load_config(path, env_id)
     _check_keys(hp, f"{path}, section {env_id!r}")
     return hp
 
@@ -394,16 +394,16 @@ def _save(algo: Any, path: Path) -> None:
 def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", default="skimmer/Takeoff-v1")
-    sft.add_run_arguments(ap, "train/configs/<task>_rllib_ppo.yml", "results/<task>_rllib_ppo")
+    flags.add_run_arguments(ap, "train/configs/<task>_rllib_ppo.yml", "results/<task>_rllib_ppo")
     ap.add_argument("--iterations", type=int, default=None, help="stop after this many training iterations")
     ap.add_argument("--num-env-runners", type=int, default=None, help="override num_env_runners")
     ap.add_argument("--address", default=None, help="Ray cluster address ('auto', 'HOST:6379'); default: local")
     ap.add_argument("--num-cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
-    sft.add_hp(ap)
+    flags.add_hp(ap)
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--verbose", action="store_true", help="print every iteration")
     args = ap.parse_args(argv)
-    overrides = sft.hp_overrides(args.hp)
+    overrides = flags.hp_overrides(args.hp)
     if args.num_env_runners is not None:
         overrides["num_env_runners"] = args.num_env_runners
     return call(

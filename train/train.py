@@ -4,12 +4,12 @@
     python -m train.train --env skimmer/Skim-v1 --algo sac --out runs/skim_sac_s1 --seed 1
     python -m train.train --env skimmer/Takeoff-v1 --algo ppo --lib sbx   # sbx-rl's JAX PPO -> runs/takeoff_ppo_sbx
 
-``--lib`` picks the learner library (:mod:`train.learners`): ``sb3`` (stable-baselines3, the default
+``--lib`` picks the learner library (:mod:`skimmer.learners`): ``sb3`` (stable-baselines3, the default
 and the reference) or ``sbx`` (sbx-rl, the same algorithms in JAX with the SB3 API;
 ``pip install "skimmer-gym[sbx]"``). Both read the same config files and run the same callbacks
 (:class:`skimmer.sb3.ActionBiasInit` sets sbx's flax parameters too), envs and evaluations; a
 ``policy_kwargs`` string's ``nn`` is ``torch.nn`` for sb3 and ``flax.linen`` for sbx. With sbx,
-``torch_threads: 1`` (the default) also puts XLA on one thread (:func:`train.learners.xla_single_thread`).
+``torch_threads: 1`` (the default) also puts XLA on one thread (:func:`skimmer.learners.xla_single_thread`).
 
 The same files train with rl-zoo3 (``python -m rl_zoo3.train --algo ppo --env skimmer/Takeoff-v1
 --gym-packages skimmer -conf train/configs/takeoff_ppo.yml``; README: "Training"), and give the
@@ -53,170 +53,44 @@ last and best evaluation; ``train.evaluate`` reads the library from it). With ``
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import os
 import platform
 import sys
 import time
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
 import numpy as np
 import yaml
 
 import skimmer
+from skimmer import learners
 from skimmer.cli import call
-from train import EVAL_CALLBACK_SEED, RUNS, lazy_attributes, learners, task_of
-from train.learners import DEFAULT_LIB, LIBS
-
-CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+from skimmer.learners import DEFAULT_LIB
+from train import EVAL_CALLBACK_SEED, RUNS, lazy_attributes, task_of
+from train.flags import add_hp, add_lib, add_run_arguments, hp_overrides
+from train.hyperparameters import (
+    TRAIN_DEFAULTS,
+    TRAIN_KEYS,
+    TRAIN_SECTION,
+    callback_entries,
+    default_config_path,
+    load_config,
+    normalize_kwargs,
+    object_by_name,
+    parse_value,
+    policy_kwargs,
+    split_config,
+    with_action_bias,
+)
 
 
 def algo_classes(lib: str = DEFAULT_LIB) -> dict[str, Any]:
     """``lib``'s algorithms: sb3 ``{"ppo": PPO, "sac": SAC, "td3": TD3, "a2c": A2C}``, sbx ``{"ppo",
-    "sac", "td3", "tqc", "crossq"}`` (imported on call; :class:`train.learners.LibraryMissing` when
+    "sac", "td3", "tqc", "crossq"}`` (imported on call; :class:`skimmer.learners.LibraryMissing` when
     ``lib`` is not installed)."""
     return learners.algo_classes(lib)
-
-
-# --- config -----------------------------------------------------------------------------------
-def default_config_path(env_id: str, algo: str) -> Path:
-    return CONFIG_DIR / f"{task_of(env_id)}_{algo}.yml"
-
-
-# The section of a config file that only train.train reads (rl-zoo3 reads the env id's section).
-TRAIN_SECTION = "train.train"
-TRAIN_KEYS = ("eval_freq", "n_eval_episodes", "checkpoint_freq", "threads", "torch_threads")
-# train.train's defaults for them (rl-zoo3's are its command-line defaults)
-TRAIN_DEFAULTS: dict[str, Any] = {
-    "eval_freq": 20_000,
-    "n_eval_episodes": 200,
-    "checkpoint_freq": 100_000,
-    "threads": None,
-    "torch_threads": 1,
-}
-
-
-def load_config(path: Path, env_id: str) -> dict[str, Any]:
-    """The hyperparameters for ``env_id`` in an rl-zoo3 YAML file: its section, plus the
-    ``train.train`` section's keys (:data:`TRAIN_KEYS`), in one flat dict."""
-    data = yaml.safe_load(Path(path).read_text())
-    if env_id not in data:
-        raise ValueError(f"{path} has no section {env_id!r} (has: {', '.join(data)})")
-    hp = dict(data[env_id])
-    extras = dict(data.get(TRAIN_SECTION) or {})
-    unknown = sorted(set(extras) - set(TRAIN_KEYS))
-    if unknown:
-        raise ValueError(
-            f"{path}, section {TRAIN_SECTION!r}: unknown key(s) {unknown} (known: {', '.join(TRAIN_KEYS)})"
-        )
-    hp.update(extras)
-    return hp
-
-
-def split_config(hp: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """``(rl-zoo3 section, train.train section)`` of a flat config (the inverse of :func:`load_config`)."""
-    return ({k: v for k, v in hp.items() if k not in TRAIN_KEYS}, {k: v for k, v in hp.items() if k in TRAIN_KEYS})
-
-
-def linear_schedule(initial: float) -> Callable[[float], float]:
-    def f(progress_remaining: float) -> float:
-        return progress_remaining * initial
-
-    return f
-
-
-def _parse_value(v: Any) -> Any:
-    if isinstance(v, str) and v.startswith("lin_"):
-        return linear_schedule(float(v[4:]))
-    return v
-
-
-def _policy_kwargs(v: Any, lib: str = DEFAULT_LIB) -> dict[str, Any]:
-    """A config's ``policy_kwargs`` (a dict, or rl-zoo3's ``dict(...)`` string, ``nn`` = ``torch.nn``
-    for sb3, ``flax.linen`` for sbx)."""
-    if v is None:
-        return {}
-    if isinstance(v, str):
-        nn = importlib.import_module("flax.linen" if lib == "sbx" else "torch.nn")
-        return dict(eval(v, {"__builtins__": {}}, {"dict": dict, "nn": nn, "list": list}))  # rl-zoo3 convention
-    return dict(v)
-
-
-def _normalize_kwargs(v: Any) -> Optional[dict[str, Any]]:
-    if v in (None, False):
-        return None
-    if v is True:
-        return {}
-    if isinstance(v, str):
-        return dict(eval(v, {"__builtins__": {}}, {"dict": dict}))
-    return dict(v)
-
-
-def _callback_entries(v: Any) -> list[tuple[str, dict[str, Any]]]:
-    """rl-zoo3's ``callback`` value as ``[(dotted name, kwargs), …]``."""
-    if v is None:
-        return []
-    out: list[tuple[str, dict[str, Any]]] = []
-    for item in v if isinstance(v, list) else [v]:
-        if isinstance(item, str):
-            out.append((item, {}))
-        elif isinstance(item, dict) and len(item) == 1:
-            name, kw = next(iter(item.items()))
-            out.append((str(name), dict(kw or {})))
-        else:
-            raise ValueError(f"callback entries are 'module.Class' or {{'module.Class': {{kwargs}}}}, got {item!r}")
-    return out
-
-
-def _object_by_name(name: str) -> Any:
-    """``module.attr`` (rl-zoo3's ``get_class_by_name``)."""
-    module, _, attr = name.rpartition(".")
-    if not module:
-        raise ValueError(f"callback {name!r} is not a dotted name (module.Class)")
-    return getattr(importlib.import_module(module), attr)
-
-
-def _with_action_bias(callbacks: Any, bias: Any) -> list[Any]:
-    """The ``callback`` entries with :class:`ActionBiasInit`'s bias set to ``bias`` (added if absent)."""
-    entries = [(n, kw) for n, kw in _callback_entries(callbacks) if n not in ACTION_BIAS_INIT_NAMES]
-    return [{name: kw} for name, kw in [(ACTION_BIAS_INIT, {"bias": list(bias)}), *entries]]
-
-
-# --- the flags train.train and train.rllib_train share -----------------------------------------
-def add_run_arguments(ap: argparse.ArgumentParser, config: str, out: str) -> None:
-    """``--config``, ``--out``, ``--seed`` and ``--timesteps`` (``config``, ``out``: their defaults, for the help)."""
-    ap.add_argument("--config", type=Path, default=None, help=f"YAML (default {config})")
-    ap.add_argument("--out", type=Path, default=None, help=f"output folder (default {out})")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
-
-
-def add_lib(ap: argparse.ArgumentParser, default: Optional[str] = DEFAULT_LIB, help: Optional[str] = None) -> None:
-    """``--lib sb3|sbx``: the learner library (:mod:`train.learners`)."""
-    ap.add_argument(
-        "--lib",
-        choices=LIBS,
-        default=default,
-        help=help or "learner library: sb3 (stable-baselines3, the reference; default) or sbx (sbx-rl, JAX)",
-    )
-
-
-def add_hp(ap: argparse.ArgumentParser) -> None:
-    """``--hp KEY=VALUE …``: config overrides (read with :func:`hp_overrides`)."""
-    ap.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override config keys (YAML values)")
-
-
-def hp_overrides(items: list[str]) -> dict[str, Any]:
-    """``--hp``'s ``KEY=VALUE`` items as a dict of YAML values."""
-    hp: dict[str, Any] = {}
-    for kv in items:
-        if "=" not in kv:
-            raise ValueError(f"--hp expects KEY=VALUE, got {kv!r}")
-        k, v = kv.split("=", 1)
-        hp[k] = yaml.safe_load(v)
-    return hp
 
 
 # --- env wrappers and callbacks ---------------------------------------------------------------
@@ -288,11 +162,6 @@ def make_env(
 
 #: training envs where a config names no ``n_envs``
 DEFAULT_N_ENVS = 16
-
-# rl-zoo3's callback name for the initial mean action; the class lives in the package, so the
-# configs train with only the wheel installed. Older configs name it train.train.ActionBiasInit.
-ACTION_BIAS_INIT = "skimmer.sb3.ActionBiasInit"
-ACTION_BIAS_INIT_NAMES = (ACTION_BIAS_INIT, "train.train.ActionBiasInit")
 
 
 def _action_bias_init_class() -> type:
@@ -377,7 +246,7 @@ def train(
     """Trains and saves; returns the ``train_meta.json`` contents. ``seed`` seeds the learner
     (torch, numpy, the algorithm) and, unless ``env_seed`` is given, the training envs (env i:
     ``env_seed + i``, as rl-zoo3 seeds them). ``lib``: the learner library (``sb3`` or ``sbx``,
-    :mod:`train.learners`)."""
+    :mod:`skimmer.learners`)."""
     learners.check_lib(lib)
     t_start = time.perf_counter()
     load_start = _load_avg()
@@ -387,13 +256,13 @@ def train(
     if timesteps is not None:
         hp["n_timesteps"] = int(timesteps)
     if "action_bias_init" in hp:  # the key of older configs and of --hp: ActionBiasInit's bias
-        hp["callback"] = _with_action_bias(hp.get("callback"), hp.pop("action_bias_init"))
+        hp["callback"] = with_action_bias(hp.get("callback"), hp.pop("action_bias_init"))
     resolved = dict(hp)
     extras = {**TRAIN_DEFAULTS, **{k: hp.pop(k) for k in TRAIN_KEYS if k in hp}}
     n_timesteps = int(float(hp.pop("n_timesteps")))
     n_envs = int(hp.pop("n_envs", DEFAULT_N_ENVS))
     policy = hp.pop("policy", "MlpPolicy")
-    normalize = _normalize_kwargs(hp.pop("normalize", None))
+    normalize = normalize_kwargs(hp.pop("normalize", None))
     if normalize is not None and "gamma" in hp:  # VecNormalize's discount is the algorithm's (as in rl-zoo3)
         normalize["gamma"] = hp["gamma"]
     env_kwargs = dict(hp.pop("env_kwargs", None) or {})
@@ -415,11 +284,11 @@ def train(
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.utils import set_random_seed
 
-    config_callbacks = [_object_by_name(name)(**kw) for name, kw in _callback_entries(hp.pop("callback", None))]
+    config_callbacks = [object_by_name(name)(**kw) for name, kw in callback_entries(hp.pop("callback", None))]
     if "policy_kwargs" in hp:
-        hp["policy_kwargs"] = _policy_kwargs(hp["policy_kwargs"], lib)
+        hp["policy_kwargs"] = policy_kwargs(hp["policy_kwargs"], lib)
     for k in list(hp):
-        hp[k] = _parse_value(hp[k])
+        hp[k] = parse_value(hp[k])
     suffix = "" if lib == DEFAULT_LIB else f"_{lib}"
     out = Path(out) if out is not None else RUNS / f"{task_of(env_id)}_{algo}{suffix}"
     out.mkdir(parents=True, exist_ok=True)

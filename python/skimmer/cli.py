@@ -1,4 +1,4 @@
-"""What the ``python -m`` commands share (``skimmer.play``, ``skimmer.planner``, ``train.*``): the
+"""What the ``python -m`` commands share (``skimmer.tools.play``, ``skimmer.tools.planner``, ``train.*``): the
 ``--env-kwargs`` flag, and calling the function a command wraps with its parsed options."""
 
 from __future__ import annotations

@@ -44,10 +44,10 @@ from typing import Any, Callable, Optional, Protocol, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-import skimmer
-
-from .env import ActType as Action
-from .env import ObsType as Obs
+from ._adapter import ActType as Action
+from ._adapter import ObsType as Obs
+from .make import action_map as action_map_of
+from .registry import task_of
 
 __all__ = [
     "ActionMap",
@@ -172,7 +172,7 @@ def _constant(env_id: str, am: Callable[[], ActionMap], seed: int, kw: dict[str,
 
 
 def _task(env_id: str, defined: Union[tuple[str, ...], dict[str, Any]], name: str) -> str:
-    task = skimmer.task_of(env_id)
+    task = task_of(env_id)
     if task not in defined:
         raise ValueError(f"the {name} controller is defined for the tasks {', '.join(defined)}, not {task!r}")
     return task
@@ -222,12 +222,12 @@ def make(
     env it will run on); ``params`` are the controller's own (``q``, ``p`` for ``constant``;
     ``q_down``, ``q_up``, ``p`` for ``damped_skim``).
     """
-    skimmer.task_of(env_id)  # ValueError for an unknown env id
+    task_of(env_id)  # ValueError for an unknown env id
     if name not in REGISTRY:
         raise ValueError(f"unknown controller {name!r}; known: {', '.join(NAMES)}")
 
     def am() -> ActionMap:
-        return action_map if action_map is not None else skimmer.action_map(env_id, **(env_kwargs or {}))
+        return action_map if action_map is not None else action_map_of(env_id, **(env_kwargs or {}))
 
     kw = dict(params)
     made = REGISTRY[name](env_id, am, seed, kw)

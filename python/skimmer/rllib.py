@@ -34,7 +34,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-import skimmer
+from .make import make_vec
+from .registry import task_of
 
 __all__ = [
     "EnvCreator",
@@ -76,7 +77,7 @@ class EnvCreator:
     """
 
     def __init__(self, env_id: str) -> None:
-        skimmer.task_of(env_id)  # a registered id, or ValueError
+        task_of(env_id)  # a registered id, or ValueError
         self.env_id = env_id
 
     def __call__(self, env_config: Optional[dict[str, Any]] = None) -> Any:
@@ -85,7 +86,7 @@ class EnvCreator:
         threads = cfg.pop("threads", None)
         if num_envs is None:
             return gym.make(self.env_id, **cfg)
-        return WorkerSeeds(skimmer.make_vec(self.env_id, int(num_envs), threads=threads, **cfg))
+        return WorkerSeeds(make_vec(self.env_id, int(num_envs), threads=threads, **cfg))
 
     def __repr__(self) -> str:
         return f"EnvCreator({self.env_id!r})"
@@ -103,7 +104,7 @@ def on_environment_created(*, env_runner: Any, **kwargs: Any) -> None:
 
 def registered_name(env_id: str) -> str:
     """The Ray-registry name :func:`configure` gives ``env_id``'s creator (``skimmer-native/Takeoff-v1``)."""
-    skimmer.task_of(env_id)  # a registered id, or ValueError
+    task_of(env_id)  # a registered id, or ValueError
     return "skimmer-native/" + env_id.split("/", 1)[1]
 
 

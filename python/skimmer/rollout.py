@@ -32,7 +32,8 @@ from typing import Any, Callable, Optional, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-import skimmer
+from .make import make_vec
+from .simulate import simulate
 
 __all__ = [
     "BatchPolicy",
@@ -159,7 +160,7 @@ class Episodes:
 
 class EpisodeAccumulator:
     """The per-episode accounting of ``n`` envs stepped side by side, for every episode loop
-    (:func:`rollout`, :meth:`skimmer.planner.Planner.episode`): return, length, effort, energy,
+    (:func:`rollout`, :meth:`skimmer.tools.planner.Planner.episode`): return, length, effort, energy,
     where the first break came from, and the per-episode values at an episode's end
     (:attr:`Episodes.PER_EPISODE`). ``x0``: each env's x at the reset."""
 
@@ -256,7 +257,7 @@ def rollout(
     """
     env_kwargs = dict(env_kwargs or {})
     n = max(1, min(n_envs, episodes))
-    venv = skimmer.make_vec(env_id, n, threads=threads, **env_kwargs)
+    venv = make_vec(env_id, n, threads=threads, **env_kwargs)
     constants, config = dict(venv.constants), dict(venv.config)
     cap = step_cap(config)
     per: dict[str, list[Any]] = {k: [None] * episodes for k in Episodes.PER_EPISODE}
@@ -336,14 +337,14 @@ def reintegrate(traj: Trajectory, dense_per_beat: int = 64) -> dict[str, Any]:
     H = traj.constants["H"]
     q, p, n = traj.q, traj.p, traj.length
     y_env = np.asarray(traj.info["y"], dtype=np.float64)
-    tr = skimmer.simulate(q, p, n, y0=s["y"], ydot0=s["ydot"], xdot0=s["xdot"], x0=s["x"], **kw)
+    tr = simulate(q, p, n, y0=s["y"], ydot0=s["ydot"], xdot0=s["xdot"], x0=s["x"], **kw)
     tr["max_dev_H"] = float(np.max(np.abs(tr["y"][1:] - y_env)) / H)
     tr["piecewise"] = False
     starts = traj.states()[:-1]
     if tr["max_dev_H"] > 1e-3 and all(bool(st["attached"]) for st in starts):
         f = float(ph["frequency"])
         parts = [
-            skimmer.simulate(q[k], p[k], 1, y0=st["y"], ydot0=st["ydot"], xdot0=st["xdot"], x0=st["x"], **kw)
+            simulate(q[k], p[k], 1, y0=st["y"], ydot0=st["ydot"], xdot0=st["xdot"], x0=st["x"], **kw)
             for k, st in enumerate(starts)
         ]
         last = len(parts) - 1  # drop each wingbeat's end sample (the next one's start) but the last's

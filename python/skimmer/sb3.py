@@ -44,8 +44,18 @@ except ModuleNotFoundError as e:
     ) from e
 
 from . import _core
-from .env import StateBytes, check_seed, plain_config, refuse_masked, start_options, start_value, state_bytes
-from .vector import as_actions, single_spaces, start_columns
+from ._adapter import (
+    StateBytes,
+    as_actions,
+    check_seed,
+    plain_config,
+    refuse_masked,
+    single_spaces,
+    start_columns,
+    start_options,
+    start_value,
+    state_bytes,
+)
 
 
 class EnvView:

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _core
-from .env import refuse_masked
+from ._adapter import refuse_masked
 
 
 def _schedule(name: str, v: ArrayLike, n: int) -> np.ndarray:

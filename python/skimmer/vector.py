@@ -7,7 +7,7 @@ seeded ``s + i``; results are bit-identical for any thread count.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any, Optional, Union
 
 import numpy as np
@@ -17,20 +17,20 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from . import _core
-from .env import (
+from ._adapter import (
     StateBytes,
     TaskFixedBySpec,
+    as_actions,
     check_seed,
     horizon_of,
     plain_config,
-    refuse_masked,
     reset_core,
     single_spaces,
-    start_options,
+    start_columns,
     state_bytes,
 )
 
-__all__ = ["SkimmerVectorEnv", "single_spaces", "start_columns", "as_actions", "unpack_info", "with_masks"]
+__all__ = ["SkimmerVectorEnv", "unpack_info", "with_masks"]
 
 _MODES = {
     AutoresetMode.NEXT_STEP: "next_step",
@@ -38,37 +38,6 @@ _MODES = {
     AutoresetMode.DISABLED: "disabled",
 }
 _MODE_OF_NAME = {v: k for k, v in _MODES.items()}
-
-
-def start_columns(options: Optional[Mapping[str, Any]], n: int) -> dict[str, NDArray[np.float64]]:
-    """Reset options (finite numbers: scalars, or one value per env, of y, ydot, xdot, x in SI) as
-    per-env columns; ``ValueError`` naming the option otherwise (as the single env's checks)."""
-    cols: dict[str, NDArray[np.float64]] = {}
-    for k, v in start_options(options).items():
-        refuse_masked(f"reset option {k!r}", v)
-        try:
-            a = np.asarray(v)
-        except Exception:  # pragma: no cover - ragged or exotic values
-            a = np.asarray(None, dtype=object)
-        if a.dtype.kind not in "iuf":
-            raise ValueError(f"reset option {k!r} must be finite numbers, got {v!r}")
-        if a.shape not in ((), (n,)):
-            raise ValueError(f"reset option {k!r} must be a number or one per env ({n}), got shape {a.shape}")
-        col = np.broadcast_to(a.astype(np.float64), (n,)).copy()
-        if not np.all(np.isfinite(col)):
-            raise ValueError(f"reset option {k!r} must be finite, got {v!r}")
-        cols[k] = col
-    return cols
-
-
-def as_actions(actions: Any, n: int) -> NDArray[np.float64]:
-    refuse_masked("actions", actions)
-    a = np.asarray(actions)
-    if a.dtype.kind not in "fiub":
-        raise ValueError(f"actions must be numeric, got dtype {a.dtype}")
-    if a.shape != (n, 2):
-        raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
-    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 _MASK_KEYS: dict[str, str] = {}

@@ -49,12 +49,12 @@ algorithms:
         n_eval_episodes: 200
         callback:
           - train.train.ActionBiasInit: {bias: [0.95, -0.95]}
-          - train.bench_run.GaussianActionNoise: {sigma: 0.1}
+          - train.benchmark.run.GaussianActionNoise: {sigma: 0.1}
       skim:
         eval_freq: 20000
         callback:
           - train.train.ActionBiasInit: {bias: [0.25, 0.95]}
-          - train.bench_run.GaussianActionNoise: {sigma: 0.1}
+          - train.benchmark.run.GaussianActionNoise: {sigma: 0.1}
   recurrent_ppo:
     algo: recurrent_ppo
     tuned_as: ppo          # PPO's search winners, where the suite names a tuned file
@@ -69,7 +69,7 @@ references:
   episodes:
     baselines: 1000        # the same held-out episodes as the runs
     planner: {takeoff: 20, skim: 4}   # the first of them (the planner costs ~0.1 s per decision)
-planner:                 # skimmer.planner.Planner's settings, per task, then per level
+planner:                 # skimmer.tools.planner.Planner's settings, per task, then per level
   takeoff: {horizon: 8, samples: 128, iters: 3, elites: 16}
   skim: {horizon: 16, samples: 256, iters: 3, elites: 16, risk: min}
   # 4 noise draws per candidate on these (actuation noise, ripples, observation noise): 64 x 4 envs

@@ -53,12 +53,12 @@ algorithms:
         n_eval_episodes: 200
         callback:
           - train.train.ActionBiasInit: {bias: [0.95, -0.95]}
-          - train.bench_run.GaussianActionNoise: {sigma: 0.1}
+          - train.benchmark.run.GaussianActionNoise: {sigma: 0.1}
       skim:
         eval_freq: 20000
         callback:
           - train.train.ActionBiasInit: {bias: [0.25, 0.95]}
-          - train.bench_run.GaussianActionNoise: {sigma: 0.1}
+          - train.benchmark.run.GaussianActionNoise: {sigma: 0.1}
   recurrent_ppo:              # the default suite's, on Takeoff-Partial only (about 3.5 min per run here)
     algo: recurrent_ppo
     levels: [skimmer/Takeoff-Partial-v1]
@@ -72,7 +72,7 @@ references:
   episodes:
     baselines: 1000
     planner: {takeoff: 20, skim: 4}
-planner:                 # skimmer.planner.Planner's settings, per task, then per level
+planner:                 # skimmer.tools.planner.Planner's settings, per task, then per level
   takeoff: {horizon: 8, samples: 128, iters: 3, elites: 16}
   skim: {horizon: 16, samples: 256, iters: 3, elites: 16, risk: min}
   # 4 noise draws per candidate on these (actuation noise, ripples, observation noise): 64 x 4 envs

@@ -1,4 +1,4 @@
-# The benchmark's hyperparameter search (python -m train.tuning run; see train/tuning.py).
+# The benchmark's hyperparameter search (python -m train.benchmark.tuning run; see train/benchmark/tuning.py).
 # Per algorithm and task, never per level: each trial is the default suite's algorithm entry with
 # the values below, trained with the default suite's env-step budget (the same for every
 # algorithm) on the task's nominal id, `seeds` times, and scored by its final policy on

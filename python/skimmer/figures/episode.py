@@ -1,4 +1,4 @@
-"""What the episode pictures share (``skimmer.demo``'s take-off, ``train.plots``): the median
+"""What the episode pictures share (``skimmer.tools.demo``'s take-off, ``train.plots``): the median
 episode's seed, the claw height on a broken axis, and saving a figure as PNG and PDF.
 
 - :func:`median_seed`: the example episode of a policy is its median one, by a stated score

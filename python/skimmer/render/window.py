@@ -6,7 +6,7 @@ opens, as in gymnasium's classic-control envs. A :class:`Window` opens on its fi
 waits so that frames come at ``fps``; :meth:`Window.close` closes it. Closing the window by hand
 (or Esc) sets :attr:`Window.quit_requested`; later frames are then dropped (no window, no wait).
 Key presses are kept (the last :data:`MAX_EVENTS`) for :meth:`Window.pop_events`
-(``python -m skimmer.play --policy keyboard``). Headless (tests, CI): ``SDL_VIDEODRIVER=dummy``.
+(``python -m skimmer.tools.play --policy keyboard``). Headless (tests, CI): ``SDL_VIDEODRIVER=dummy``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Where an SB3 PPO run's time goes: cProfile of a short :func:`train.train.train` run.
 
-    python -m train.bench_profile --env skimmer/Takeoff-v1 --timesteps 61440 --json runs/profile_ppo.json
+    python -m train.benchmark.profiling --env skimmer/Takeoff-v1 --timesteps 61440 --json runs/profile_ppo.json
 
 The run is the task's PPO config (train/configs/<task>_ppo.yml) cut to ``--timesteps``, evaluations
 (EvalCallback) included as in a real run. The profile's time is split into:
@@ -90,7 +90,7 @@ def split(st: pstats.Stats, total: float) -> dict[str, float]:
 
 
 def profile_run(env_id: str, timesteps: int, out: Path, compare: bool = False) -> dict[str, Any]:
-    from train.bench_run import machine, versions
+    from train.benchmark.run import machine, versions
     from train.train import train
 
     kw: dict[str, Any] = {"timesteps": timesteps, "progress": False, "verbose": 0, "overrides": {"checkpoint_freq": 0}}

@@ -1,17 +1,16 @@
 """Watch a policy fly an env live, or fly it yourself with the keyboard.
 
-    python -m skimmer.play --env skimmer/Takeoff-v1 --policy results/takeoff_ppo/best_model.zip
-    python -m skimmer.play --env skimmer/Skim-v1 --policy feedback --episodes 3 --fps 60
-    python -m skimmer.play --env skimmer/Takeoff-v1 --policy keyboard
+    python -m skimmer.tools.play --env skimmer/Takeoff-v1 --policy results/takeoff_ppo/best_model.zip
+    python -m skimmer.tools.play --env skimmer/Skim-v1 --policy feedback --episodes 3 --fps 60
+    python -m skimmer.tools.play --env skimmer/Takeoff-v1 --policy keyboard
 
 The env runs with ``render_mode="human"`` (a pygame window, ``pip install "skimmer-gym[human]"``):
 one frame per wingbeat at ``--fps`` (default the env's ``metadata["render_fps"]``, 30; the beetle
 beats 116 times a second, so 30 fps is about 4x slow motion; a high ``--fps`` runs as fast as it goes).
 
-``--policy`` is ``keyboard``, a controller name (:mod:`skimmer.controllers`; ``constant`` is the
-best constant action), a saved SB3 model (``.zip``, with its VecNormalize statistics) or an
-RLlib checkpoint folder; models load through ``train.evaluate.load_policy`` (the repository's
-``train`` package, so run from the repository root). **Keyboard**: Up / Down raise / lower the
+``--policy`` is ``keyboard`` or what :func:`skimmer.policy.load` takes: a controller name
+(:mod:`skimmer.controllers`; ``constant:q,p`` for a constant action), a saved SB3 or sbx-rl model
+(``.zip``, with its VecNormalize statistics) or an RLlib checkpoint folder. **Keyboard**: Up / Down raise / lower the
 lift amplitude q by 1/16 of its range, Right / Left the thrust-to-lift ratio p by 1/10 of its
 range (both start at their minimum: no flapping); the gauges in the frame show the applied
 (q, p). Esc or closing the window quits.
@@ -31,12 +30,12 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-import skimmer
-
-from . import controllers
-from .cli import add_env_kwargs, call
-from .env import SkimmerEnv
-from .render.window import import_pygame
+from .. import controllers
+from ..cli import add_env_kwargs, call
+from ..env import SkimmerEnv
+from ..policy import load as load_policy
+from ..registry import tasks
+from ..render.window import import_pygame
 
 __all__ = ["KeyboardPolicy", "load", "play", "main"]
 
@@ -80,7 +79,7 @@ class KeyboardPolicy:
 
 
 def load(policy: str, env_id: str, seed: int = 0, env_kwargs: Optional[dict[str, Any]] = None) -> Policy:
-    """The policy ``policy`` for ``env_id`` (``keyboard``, a controller name or a model path)."""
+    """The policy ``policy`` for ``env_id``: ``keyboard``, or what :func:`skimmer.policy.load` takes."""
     kw = dict(env_kwargs or {})
     if policy == "keyboard":
         env = gym.make(env_id, **kw)
@@ -90,17 +89,6 @@ def load(policy: str, env_id: str, seed: int = 0, env_kwargs: Optional[dict[str,
             return KeyboardPolicy(base.action_map, base.config["action"])
         finally:
             env.close()
-    try:
-        from train.evaluate import load_policy
-    except ModuleNotFoundError as e:  # an installed skimmer without the repository's train package: controllers
-        if e.name not in ("train", "train.evaluate"):
-            raise
-        if policy in controllers.NAMES and policy != "constant":
-            return controllers.make(policy, env_id, seed=seed, env_kwargs=kw)
-        raise ValueError(
-            f"--policy {policy!r} needs the repository's train package (run from the repository "
-            f"root); without it: keyboard or one of {', '.join(controllers.NAMES)} but constant"
-        ) from None
     loaded: Policy = load_policy(policy, env_id, seed=seed, env_kwargs=kw)
     return loaded
 
@@ -174,7 +162,7 @@ def play(
 
 def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--env", default="skimmer/Takeoff-v1", choices=[t["id"] for t in skimmer.tasks()])
+    ap.add_argument("--env", default="skimmer/Takeoff-v1", choices=[t["id"] for t in tasks()])
     ap.add_argument(
         "--policy", default="feedback", help=f"keyboard, a controller ({', '.join(controllers.NAMES)}) or a model path"
     )

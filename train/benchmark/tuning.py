@@ -1,8 +1,8 @@
 """The benchmark's hyperparameter search: per algorithm and task, the same written grid size for
 every algorithm, on training and tuning seeds only.
 
-    python -m train.tuning run --out runs/tuning --jobs 2      # the trials (resumes, as a benchmark)
-    python -m train.tuning pick runs/tuning                    # the winners -> train/benchmarks/tuned.yml
+    python -m train.benchmark.tuning run --out runs/tuning --jobs 2      # the trials (resumes, as a benchmark)
+    python -m train.benchmark.tuning pick runs/tuning                    # the winners -> train/benchmarks/tuned.yml
 
 The grid (:data:`GRID`, ``train/benchmarks/tuning.yml``) gives, for each algorithm, a few values of
 a few hyperparameters; their product is the algorithm's trials, and every algorithm has the same
@@ -115,8 +115,8 @@ def pick(folder: Path, grid_path: Path = GRID) -> dict[str, Any]:
             out.setdefault(algo, {})[task] = dict(best["values"])
             table.setdefault(algo, {})[task] = rows
     data = {
-        "doc": "train/tuning.py (module doc): the winners of the search of train/benchmarks/tuning.yml",
-        "command": "python -m train.tuning run --out runs/tuning; python -m train.tuning pick runs/tuning",
+        "doc": "train/benchmark/tuning.py (module doc): the winners of the search of train/benchmarks/tuning.yml",
+        "command": "python -m train.benchmark.tuning run --out runs/tuning; python -m train.benchmark.tuning pick runs/tuning",
         "criterion": "the highest mean over seeds of the final policy's mean return on the tuning episodes",
         "seeds": seeds,
         "eval_seed": int(grid.get("eval_seed", TUNING_SEED)),
@@ -131,7 +131,7 @@ def tuned_overrides(path: Path, algo: str, task: str) -> dict[str, Any]:
     search did not cover the algorithm)."""
     if not Path(path).is_file():
         raise ValueError(
-            f"the suite names the tuned file {path}, which is not there: python -m train.tuning run, then pick"
+            f"the suite names the tuned file {path}, which is not there: python -m train.benchmark.tuning run, then pick"
         )
     data = _load(path)
     return dict(dict(dict(data.get("tuned") or {}).get(algo) or {}).get(task) or {})
@@ -164,7 +164,8 @@ def main(argv: Optional[list[str]] = None) -> int:
         data = pick(args.folder, args.grid)
         write_text(
             args.to,
-            "# Made by python -m train.tuning pick: do not edit by hand.\n" + yaml.safe_dump(data, sort_keys=False),
+            "# Made by python -m train.benchmark.tuning pick: do not edit by hand.\n"
+            + yaml.safe_dump(data, sort_keys=False),
         )
         for algo, tasks in data["tuned"].items():
             print(f"{algo}: " + "; ".join(f"{t}: {v}" for t, v in tasks.items()))

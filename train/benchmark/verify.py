@@ -3,7 +3,7 @@
 ``train.benchmark --quick`` (and ``make test``) ends with this check, so that a broken aggregation
 (a normalization shifted, an IQM replaced by a mean, a score matrix that drops a run, an interval
 not rliable's) fails instead of printing plausible numbers. Each value is recomputed here from the
-records alone, without :mod:`train.bench_stats`:
+records alone, without :mod:`train.benchmark.stats`:
 
 - the normalization: the fixed constants file the aggregate names (its sha256 checked), per level;
 - every run's normalized score, ``(return − lower) / (upper − lower)``, by seed, and on the levels
@@ -15,7 +15,7 @@ records alone, without :mod:`train.bench_stats`:
   aggregate's bootstrap settings;
 - the sample-efficiency curves' IQMs, step by step, from the records' learning curves.
 
-    python -m train.bench_verify runs/benchmark_quick      # exit 1, naming each mismatch
+    python -m train.benchmark.verify runs/benchmark_quick      # exit 1, naming each mismatch
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ __all__ = ["verify", "main"]
 
 #: how far a recomputed value may lie from the aggregate's (the same arithmetic in another order)
 TOL = 1e-9
-#: the bootstrap's random state that ``train.bench_stats`` documents (``SEED``)
+#: the bootstrap's random state that ``train.benchmark.stats`` documents (``SEED``)
 BOOTSTRAP_SEED = 0
 
 

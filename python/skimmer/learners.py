@@ -1,4 +1,5 @@
-"""The learner libraries of ``train.train``, ``train.evaluate`` and ``train.benchmark`` (``--lib``).
+"""The learner libraries that train and load models: the ``--lib`` of ``train.train``,
+``train.evaluate`` and ``train.benchmark``, and what :class:`skimmer.policy.ModelPolicy` loads.
 
 - ``sb3``: stable-baselines3 (torch), the default and the reference implementation: every committed
   model and the benchmark's leaderboard are SB3's;
@@ -50,7 +51,7 @@ __all__ = [
 
 LIBS = ("sb3", "sbx")
 DEFAULT_LIB = "sb3"
-# what each library offers train.train (sb3-contrib's recurrent_ppo: train.bench_run.register_recurrent)
+# what each library offers train.train (sb3-contrib's recurrent_ppo: train.benchmark.run.register_recurrent)
 ALGOS: dict[str, tuple[str, ...]] = {
     "sb3": ("ppo", "sac", "td3", "a2c"),
     "sbx": ("ppo", "sac", "td3", "tqc", "crossq"),

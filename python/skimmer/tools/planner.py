@@ -1,9 +1,9 @@
 """A planning reference: model-predictive control with the simulator itself (cross-entropy method).
 
-    from skimmer.planner import Planner
+    from skimmer.tools.planner import Planner
     pl = Planner("skimmer/Skim-v1", horizon=12, samples=128, iters=3, seed=0)
     pl.episode(2_000_000)                      # one held-out episode: return, success, speed, cost …
-    python -m skimmer.planner --env skimmer/Skim-v1 --episodes 4
+    python -m skimmer.tools.planner --env skimmer/Skim-v1 --episodes 4
 
 **What it does.** Before every wingbeat it plans the next ``horizon`` wingbeats' actions (``a_q``,
 ``a_p`` in the action space ``[-1, 1]²``) by the cross-entropy method: ``iters`` rounds of
@@ -66,16 +66,16 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-import skimmer
-from skimmer import _core
+from .. import _core, registry
+from ..cli import call
+from ..env import get_state
+from ..make import make_vec
+from ..registry import task_of
+from ..rollout import EpisodeAccumulator, Episodes, check_step_cap, step_cap
 
-from .cli import call
-from .rollout import EpisodeAccumulator, Episodes, check_step_cap, step_cap
-
-__all__ = ["Planner", "NOMINAL", "PER_EPISODE", "main"]
+__all__ = ["Planner", "PER_EPISODE", "main"]
 
 FloatArray = NDArray[np.float64]
-NOMINAL = skimmer.nominal()  # the nominal model of each task
 PER_EPISODE = Episodes.PER_EPISODE  # the same per-episode metrics as the one rollout
 _CORNERS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0], [0.0, 0.0]])
 
@@ -127,7 +127,7 @@ class Planner:
         if horizon < 1 or samples < 2 or iters < 1 or not 1 <= elites <= samples:
             raise ValueError("need horizon >= 1, samples >= 2, iters >= 1 and 1 <= elites <= samples")
         self.env_id = env_id
-        self.task = skimmer.task_of(env_id)
+        self.task = task_of(env_id)
         self.horizon, self.samples, self.iters, self.elites = int(horizon), int(samples), int(iters), int(elites)
         self.init_std, self.min_std, self.smoothing = float(init_std), float(min_std), float(smoothing)
         self.const_frac = float(const_frac)
@@ -146,7 +146,7 @@ class Planner:
             if nominal is None
             else bool(nominal)
         )
-        self.plan_id = NOMINAL[self.task] if self.nominal else env_id
+        self.plan_id = registry.nominal()[self.task] if self.nominal else env_id
         self.obs_noise = float(sensing.get("obs_noise", 0.0)) if self.nominal else 0.0
         act, dist = dict(self.config.get("actuation", {})), dict(self.config.get("disturbance", {}))
         noisy = float(act.get("q_noise", 0.0)) > 0 or float(act.get("p_noise", 0.0)) > 0
@@ -161,9 +161,9 @@ class Planner:
         self.task_horizon = int(dict(self.config.get(self.task, {})).get("horizon", 200))
         plan_kwargs = {} if self.nominal else self.env_kwargs
         n = self.samples * self.noise_samples
-        self._vec = skimmer.make_vec(self.plan_id, n, seed=0, threads=threads, **plan_kwargs)  # samples x draws
+        self._vec = make_vec(self.plan_id, n, seed=0, threads=threads, **plan_kwargs)  # samples x draws
         self._vec.reset(seed=0)
-        self._est = skimmer.make_vec(self.plan_id, 1, seed=0, threads=1, **plan_kwargs) if self.nominal else None
+        self._est = make_vec(self.plan_id, 1, seed=0, threads=1, **plan_kwargs) if self.nominal else None
         if self._est is not None:
             self._est.reset(seed=0)
         tk = dict(self.config.get("takeoff", {}))
@@ -305,7 +305,7 @@ class Planner:
         """The action for ``env`` (a skimmer env, wrapped or not, of this planner's env id and config)
         now; ``obs`` (its last observation) is needed on the nominal-model levels."""
         if not self.nominal:
-            return self.plan(skimmer.get_state(env)).astype(np.float32)
+            return self.plan(get_state(env)).astype(np.float32)
         if obs is None:
             raise ValueError(f"the planner plans from the observation on {self.env_id}: pass obs=")
         start = self._estimate(obs)

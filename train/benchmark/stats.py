@@ -1,7 +1,7 @@
 """Aggregate statistics of a benchmark with ``rliable`` (Agarwal et al., 2021), for ``train.benchmark``.
 
 Scores are **normalized returns**: on each level, 0 and 1 are the level's fixed normalization
-constants (:mod:`train.normalization`: the random policy's and the exact-state planner's mean
+constants (:mod:`train.benchmark.normalization`: the random policy's and the exact-state planner's mean
 returns on episodes of their own seeds, stored with their intervals in
 ``train/benchmarks/normalization.json``); a run's score is its mean return over its evaluation
 episodes, normalized. The constants are read, never recomputed from the references of a benchmark
@@ -22,8 +22,9 @@ why) and stays out of every normalized aggregate. With ``rliable``:
   against the spread between seeds, and a Kruskal–Wallis test; a level that does not separate its
   algorithms says so in the leaderboard.
 
-Plots (PNG) go into the output folder: ``aggregate.png``, ``performance_profile.png``,
-``probability_of_improvement.png``, ``per_level_iqm.png``.
+Plots (PNG and PDF, :mod:`train.benchmark.aggregate_plots`) go into the output folder:
+``aggregate.png``, ``performance_profile.png``, ``probability_of_improvement.png``,
+``per_level_iqm.png``, ``sample_efficiency.png``.
 """
 
 from __future__ import annotations
@@ -35,8 +36,6 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
-
-from train import files
 
 __all__ = [
     "normalizers",
@@ -70,7 +69,7 @@ MIN_SPAN = 1.0  # the upper reference must beat the lower by this much (return u
 
 
 def normalizers(constants: dict[str, Any]) -> dict[str, tuple[float, float]]:
-    """``{level: (lower, upper)}``: the fixed constants (:mod:`train.normalization`'s file, its
+    """``{level: (lower, upper)}``: the fixed constants (:mod:`train.benchmark.normalization`'s file, its
     ``levels``) of the levels it normalizes."""
     return {
         str(lv): (float(c["lower"]["mean"]), float(c["upper"]["mean"]))
@@ -114,7 +113,7 @@ def score_matrix(
     return np.stack(cols, axis=1)
 
 
-def _four(x: FloatArray) -> FloatArray:
+def four_aggregates(x: FloatArray) -> FloatArray:
     """IQM, median, mean and optimality gap (rliable's aggregates) of a runs × levels matrix."""
     from rliable import metrics
 
@@ -128,7 +127,7 @@ def _four(x: FloatArray) -> FloatArray:
     )
 
 
-def _interval(
+def interval_estimates(
     scores: dict[str, FloatArray], fn: Callable[[FloatArray], FloatArray], reps: int
 ) -> tuple[dict[str, FloatArray], dict[str, FloatArray]]:
     from rliable import library as rly
@@ -140,154 +139,6 @@ def _interval(
             scores, fn, reps=reps, confidence_interval_size=0.95, random_state=np.random.RandomState(SEED)
         )
     return dict(est), dict(ci)
-
-
-def _save(fig: Any, path: Path) -> None:
-    """Writes the figure as PNG and, beside it, PDF, each through a temporary (a killed report
-    leaves no half image); closes it."""
-    import matplotlib.pyplot as plt
-
-    with files.writing(path, "wb") as f:
-        fig.savefig(f, format="png", dpi=150, bbox_inches="tight")
-    with files.writing(path.with_suffix(".pdf"), "wb") as f:
-        fig.savefig(f, format="pdf", bbox_inches="tight")
-    plt.close(fig)
-
-
-#: how the figures name the suites' algorithms
-DISPLAY = {"ppo": "PPO", "sac": "SAC", "td3": "TD3", "recurrent_ppo": "RecurrentPPO"}
-
-
-def _name(algo: str) -> str:
-    return DISPLAY.get(algo, algo)
-
-
-def _curve_plot(out: Path, curves: dict[str, dict[str, Any]]) -> list[str]:
-    """``sample_efficiency.png``: one panel per level, each algorithm's IQM curve with its band."""
-    if not curves:
-        return []
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    levels = list(curves)
-    cols = min(3, len(levels))
-    rows = -(-len(levels) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), squeeze=False)
-    algos = sorted({a for c in curves.values() for a in c})
-    colors = dict(zip(algos, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
-    for ax, level in zip(axes.flat, levels):
-        for a, c in curves[level].items():
-            t = np.array(c["timesteps"]) / 1e3
-            ax.plot(t, c["iqm"], "o-", ms=3, color=colors[a], label=f"{a} (n={c['runs']})")  # a lone point shows
-            ax.fill_between(t, c["ci95"][0], c["ci95"][1], color=colors[a], alpha=0.2, lw=0)
-        ax.axhline(0, color="grey", lw=0.5)
-        ax.axhline(1, color="grey", lw=0.5, ls="--")
-        ax.set_title(level.split("/")[-1], fontsize=9)
-        ax.set_xlabel("env steps (thousands)")
-        ax.set_ylabel("IQM of normalized validation return\n(0 = random, 1 = planner)", fontsize=8)
-        ax.legend(fontsize=7, loc="lower right")
-    for ax in list(axes.flat)[len(levels) :]:
-        ax.set_visible(False)
-    fig.suptitle("Sample efficiency: validation episodes (seeds 1 000 000+), 95 % CI over runs", fontsize=10)
-    fig.tight_layout()
-    _save(fig, out / "sample_efficiency.png")
-    return ["sample_efficiency.png"]
-
-
-def _plots(
-    out: Path,
-    overall: dict[str, FloatArray],
-    pairs: dict[str, tuple[FloatArray, FloatArray]],
-    per_level: dict[str, dict[str, Any]],
-    reps: int,
-) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from rliable import library as rly
-    from rliable import metrics, plot_utils
-
-    written: list[str] = []
-    algos = sorted(overall)
-    if algos:
-        est, ci = _interval(overall, _four, reps)
-        fig, axes = plot_utils.plot_interval_estimates(
-            est,
-            ci,
-            metric_names=["IQM", "Median", "Mean", "Optimality gap"],
-            algorithms=algos,
-            xlabel="normalized score",
-            row_height=0.6,  # rliable's 0.37 puts the x label on the tick labels at 4 algorithms
-            # the label's height is a fraction of the figure's, which grows with the algorithms
-            xlabel_y_coordinate=-0.15 - 0.6 / len(algos),
-        )
-        for i, ax in enumerate(np.atleast_1d(axes)):  # every interval inside its axis, with a margin
-            lo = min(float(ci[a][0, i]) for a in algos)
-            hi = max(float(ci[a][1, i]) for a in algos)
-            pad = 0.08 * max(hi - lo, 0.02)
-            ax.set_xlim(lo - pad, hi + pad)
-        np.atleast_1d(axes)[0].set_yticklabels([_name(a) for a in algos])
-        _save(fig, out / "aggregate.png")
-        written.append("aggregate.png")
-        tau = np.linspace(-0.5, 1.5, 81)
-        np.random.seed(SEED)  # create_performance_profile takes no random state
-        prof, prof_ci = rly.create_performance_profile(overall, tau, reps=reps)
-        fig, ax = plt.subplots(figsize=(6.4, 4.0))
-        colors = dict(zip(algos, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
-        plot_utils.plot_performance_profiles(
-            prof,
-            tau,
-            performance_profile_cis=prof_ci,
-            ax=ax,
-            colors=colors,
-            xlabel=r"normalized score $\tau$",
-            ylabel=r"fraction of runs with score > $\tau$",
-        )
-        from matplotlib.lines import Line2D
-
-        ax.legend([Line2D([0], [0], color=colors[a]) for a in algos], [_name(a) for a in algos], loc="lower left")
-        _save(fig, out / "performance_profile.png")
-        written.append("performance_profile.png")
-    if pairs:
-        est, ci = _interval({k: v for k, v in pairs.items()}, metrics.probability_of_improvement, reps)  # type: ignore
-        ax = plot_utils.plot_probability_of_improvement(est, ci, pair_separator=" vs ")
-        fig = ax.get_figure()
-        _save(fig, out / "probability_of_improvement.png")
-        written.append("probability_of_improvement.png")
-    if per_level:
-        levels = sorted(per_level)
-        algos_l = sorted({a for v in per_level.values() for a in v})
-        fig, ax = plt.subplots(figsize=(7.0, 0.35 * len(levels) * max(1, len(algos_l)) + 1.0))
-        y = 0.0
-        ticks, labels = [], []
-        for level in levels:
-            for j, a in enumerate(algos_l):
-                if a not in per_level[level]:
-                    continue
-                e = per_level[level][a]
-                ax.errorbar(
-                    [e["iqm"]],
-                    [y],
-                    xerr=[[e["iqm"] - e["ci95"][0]], [e["ci95"][1] - e["iqm"]]],
-                    fmt="o",
-                    color=f"C{j}",
-                    label=a if level == levels[0] else None,
-                )
-                ticks.append(y)
-                labels.append(f"{level.split('/')[-1]} {a}")
-                y += 1
-            y += 0.5
-        ax.axvline(0, color="grey", lw=0.5)
-        ax.axvline(1, color="grey", lw=0.5, ls="--")
-        ax.set_yticks(ticks, labels, fontsize=7)
-        ax.invert_yaxis()
-        ax.set_xlabel("IQM of normalized score (0 = random, 1 = planner), 95 % CI")
-        _save(fig, out / "per_level_iqm.png")
-        written.append("per_level_iqm.png")
-    return written
 
 
 #: below this Kruskal–Wallis p-value a level separates its algorithms from their seeds' spread
@@ -355,7 +206,9 @@ def sample_efficiency(
             m = np.array(
                 [[normalize(c["return_mean"][c["timesteps"].index(t)], norms[level]) for t in steps] for c in curves]
             )
-            est, ci = _interval({algo: m}, lambda x: np.array([metrics_iqm(x[:, k]) for k in range(x.shape[1])]), reps)
+            est, ci = interval_estimates(
+                {algo: m}, lambda x: np.array([metrics_iqm(x[:, k]) for k in range(x.shape[1])]), reps
+            )
             cells[algo] = {
                 "timesteps": steps,
                 "iqm": [float(v) for v in est[algo]],
@@ -390,7 +243,7 @@ def _iqm_cells(columns: dict[str, FloatArray], key: str, reps: int) -> dict[str,
     interval, the run count and the values themselves (under ``key``)."""
     from rliable import metrics
 
-    est, ci = _interval(columns, lambda x: np.array([metrics.aggregate_iqm(x)]), reps)
+    est, ci = interval_estimates(columns, lambda x: np.array([metrics.aggregate_iqm(x)]), reps)
     return {
         a: {
             "iqm": float(est[a][0]),
@@ -410,7 +263,7 @@ def aggregate(
     plots: bool = True,
 ) -> dict[str, Any]:
     """The aggregate JSON (per-level and overall IQMs, probabilities of improvement), plots into
-    ``out``. ``constants``: the fixed normalization constants (:func:`train.normalization.load_constants`).
+    ``out``. ``constants``: the fixed normalization constants (:func:`train.benchmark.normalization.load_constants`).
 
     A level the constants do not normalize, or where some algorithm's IQM interval lies wholly above
     1 (no reference reaches the agents there, so a ratio would pretend), is reported in raw returns
@@ -451,7 +304,7 @@ def aggregate(
             overall[a], overall_levels[a] = m, lv
     summary: dict[str, Any] = {}
     if overall:
-        est, ci = _interval(overall, _four, reps)
+        est, ci = interval_estimates(overall, four_aggregates, reps)
         for a in overall:
             summary[a] = {
                 name: {"value": float(est[a][i]), "ci95": [float(ci[a][0, i]), float(ci[a][1, i])]}
@@ -469,13 +322,15 @@ def aggregate(
             pairs[f"{a} vs {b}"] = (xa, xb)
     poi: dict[str, Any] = {}
     if pairs:
-        est, ci = _interval(pairs, metrics.probability_of_improvement, reps)  # type: ignore[arg-type]
+        est, ci = interval_estimates(pairs, metrics.probability_of_improvement, reps)  # type: ignore[arg-type]
         poi = {k: {"value": float(np.ravel(est[k])[0]), "ci95": [float(v) for v in np.ravel(ci[k])[:2]]} for k in pairs}
     curves = sample_efficiency(runs, norms, reps)
     written: list[str] = []
     if out is not None and plots:
         out.mkdir(parents=True, exist_ok=True)
-        written = _plots(out, overall, pairs, per_level, reps) + _curve_plot(out, curves)
+        from train.benchmark import aggregate_plots
+
+        written = aggregate_plots.plots(out, overall, pairs, per_level, reps) + aggregate_plots.curve_plot(out, curves)
     return {
         "normalization": {lv: {"lower": lo, "upper": hi} for lv, (lo, hi) in norms.items()},
         "constants": {k: constants.get(k) for k in ("path", "sha256", "seed", "target")},

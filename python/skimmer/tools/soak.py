@@ -1,4 +1,4 @@
-"""Soak test: ``python -m skimmer.soak [--wingbeats N] [--n-envs N] [--max-seconds S] [--json OUT]``.
+"""Soak test: ``python -m skimmer.tools.soak [--wingbeats N] [--n-envs N] [--max-seconds S] [--json OUT]``.
 
 Random actions (mostly inside [-1, 1], some out of range, which are clipped) over the native
 batched env with adversarial starts (anywhere in [-1.2 H, H], |ẏ| up to 3·2πfH, ẋ up to
@@ -17,7 +17,7 @@ non-dissipative forces allow over one period (|ẋ| by p·q·g·T, |ẏ| by (q +
 whose height moved further than that speed allows (so |y| stays bounded while attached).
 Also counted: non-finite observations or rewards, RuntimeErrors (Rust panics surface as
 these), and integrator-budget truncations. ``ok`` is true when none of the failures occurred;
-``python -m skimmer.soak`` exits with status 1 otherwise. A script, not a test (CI runs a
+``python -m skimmer.tools.soak`` exits with status 1 otherwise. A script, not a test (CI runs a
 short version in tests/test_reliability.py).
 """
 
@@ -31,8 +31,8 @@ from typing import Any, Optional
 
 import numpy as np
 
-import skimmer
-from skimmer import _core
+from .. import _core
+from ..make import make_vec
 
 STATE_KEYS = ("t", "x", "xdot", "y", "ydot")
 BLOCK = 50  # wingbeats per adversarial start (then re-drawn)
@@ -142,7 +142,7 @@ def soak(
         return False
 
     for k, env_id in enumerate(tasks):
-        v = skimmer.make_vec(env_id, n_envs, threads=threads, autoreset_mode="same_step")
+        v = make_vec(env_id, n_envs, threads=threads, autoreset_mode="same_step")
         c = dict(v.constants)
         H, V, C = c["H"], c["ydot_scale"], c["c_min"]
         g = float(v.config["physics"]["gravity"])

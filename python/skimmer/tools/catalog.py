@@ -1,6 +1,6 @@
 """The catalog of registered tasks and levels, as Markdown env cards, from the core's registry.
 
-``python -m skimmer.catalog [--write docs/tasks.md] [--gifs docs/img/cards]`` renders one card per
+``python -m skimmer.tools.catalog [--write docs/tasks.md] [--gifs docs/img/cards]`` renders one card per
 task: a GIF of an episode (made by the renderer, ``--gifs``), a header table (action and
 observation spaces, the import line, max episode steps = the horizon, the reward threshold and
 why it is None, the version), per-index observation and action tables (min, max, unit), the
@@ -20,9 +20,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import _core
+from .. import _core
 
-BEGIN = "<!-- BEGIN GENERATED: python -m skimmer.catalog --write docs/tasks.md -->"
+BEGIN = "<!-- BEGIN GENERATED: python -m skimmer.tools.catalog --write docs/tasks.md -->"
 END = "<!-- END GENERATED -->"
 
 
@@ -40,7 +40,7 @@ def _level_changes(config: str) -> list[str]:
     return out
 
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 """The checkout (``envs/``, ``src/``, ``CHANGELOG.md``); an installed package has none of them,
 and its cards leave out what only they give (meanings from the Rust docs, the version history)."""
 
@@ -238,9 +238,9 @@ def write_gifs(folder: Path, width: int = 240, height: int = 160, fps: int = 15,
     ``beats`` wingbeats, one frame a wingbeat (the renderer's side view, ``width`` x ``height``)."""
     from PIL import Image
 
-    from .controllers import make
-    from .render import render_side_view, state_of
-    from .rollout import rollout
+    from ..controllers import make
+    from ..render import render_side_view, state_of
+    from ..rollout import rollout
 
     folder.mkdir(parents=True, exist_ok=True)
     out = []

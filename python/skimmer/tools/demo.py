@@ -1,6 +1,6 @@
 """The hand-written controllers fly ``skimmer/Takeoff-v1`` and ``skimmer/Skim-v1`` (no learning).
 
-``python -m skimmer.demo --out runs/demo`` evaluates resonance pumping and constant maximal
+``python -m skimmer.tools.demo --out runs/demo`` evaluates resonance pumping and constant maximal
 lift on the same held-out seeds, prints a table, runs a grid of constant actions on both tasks,
 writes ``summary.json`` and plots one take-off trajectory (``takeoff_trajectory.png`` and
 ``.pdf``): y(t) on a broken axis (the pumping in the ±H band below, the whole climb above) with
@@ -23,10 +23,9 @@ from typing import Any
 
 import numpy as np
 
-import skimmer
-
-from .controllers import ActionMap, Constant, Controller, make
-from .rollout import Trajectory, reintegrate, rollout
+from ..controllers import ActionMap, Constant, Controller, make
+from ..make import action_map
+from ..rollout import Trajectory, reintegrate, rollout
 
 TAKEOFF, SKIM = "skimmer/Takeoff-v1", "skimmer/Skim-v1"
 
@@ -54,7 +53,7 @@ def plot(example: Trajectory, out: Path, rule: str) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .figures.episode import draw_height, save
+    from ..figures.episode import draw_height, save
 
     H, f = example.constants["H"], example.constants["frequency"]
     n = example.length
@@ -98,7 +97,7 @@ def main(argv: list[str] | None = None) -> None:
     args.out.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
-    am_takeoff, am_skim = skimmer.action_map(TAKEOFF), skimmer.action_map(SKIM)
+    am_takeoff, am_skim = action_map(TAKEOFF), action_map(SKIM)
     p0 = float(am_takeoff.to_qp(np.array([-1.0, -1.0]))[1])  # p_min: thrust only costs on Takeoff-v1
     p_skim = float(am_skim.to_qp(np.array([-1.0, 1.0]))[1])  # p_max: the most thrust per lift
     pumping = make("resonance_pumping", TAKEOFF)
@@ -130,7 +129,7 @@ def main(argv: list[str] | None = None) -> None:
         r = evaluate(Constant(q, p_skim, am_skim), args.episodes // 2, args.seed, SKIM)
         skim[q] = {k: v for k, v in r.items() if k not in ("median_takeoff_ms", "median_takeoff_beats")}
         print(f"{q:6.2f} {r['success_rate']:8.1%} {r['mean_speed']:17.3f}")
-    from .figures.episode import median_seed, takeoff_score
+    from ..figures.episode import median_seed, takeoff_score
 
     eps = rollout(TAKEOFF, pumping, args.episodes, args.seed)
     seed = median_seed(takeoff_score(eps.success, eps.last_break_time), args.seed)

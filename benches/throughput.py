@@ -1,4 +1,4 @@
-"""Throughput and accuracy benchmark: ``python -m skimmer.bench [--quick] [--json OUT]``.
+"""Throughput and accuracy benchmark: ``python benches/throughput.py [--quick] [--json OUT]``.
 
 Same task (Skim-v1, 4 legs), same tolerance (the task default, rtol 1e-6), same constant action
 (q = 2.5, p = 1: the chaotic belt, no take-off) for every implementation; wingbeat-steps/s:
@@ -45,11 +45,8 @@ def timed(fn: Callable[[], int], min_seconds: float) -> float:
             return n / dt
 
 
-def bench_oracle(min_s: float) -> float | None:
-    root = Path(__file__).resolve().parents[2] / "tests"
-    if not (root / "oracle.py").exists():
-        return None
-    sys.path.insert(0, str(root))
+def bench_oracle(min_s: float) -> float:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from oracle import OracleEnv  # type: ignore[import-not-found]
 
     c = skimmer.constants()

@@ -1,8 +1,8 @@
 """The benchmark's fixed normalization constants: each level's 0 and 1, with their own intervals.
 
-    python -m train.normalization run --out runs/normalization --cpu-hours 2     # episodes (resumes)
-    python -m train.normalization status runs/normalization                      # where each level stands
-    python -m train.normalization promote runs/normalization                     # the constants file
+    python -m train.benchmark.normalization run --out runs/normalization --cpu-hours 2     # episodes (resumes)
+    python -m train.benchmark.normalization status runs/normalization                      # where each level stands
+    python -m train.benchmark.normalization promote runs/normalization                     # the constants file
 
 A level's normalized score is ``(return − lower) / (upper − lower)``. Both ends are mean returns of
 a reference policy over episodes of the level seeded ``NORMALIZATION_SEED + k`` (disjoint from the
@@ -10,7 +10,7 @@ held-out test episodes, the validation episodes, the training envs and every oth
 :mod:`train`), so no constant has seen a test seed:
 
 - **lower** (0): the uniform random policy (``skimmer.controllers.Random``).
-- **upper** (1): the planner (:mod:`skimmer.planner`, the default suite's settings for the level)
+- **upper** (1): the planner (:mod:`skimmer.tools.planner`, the default suite's settings for the level)
   from the env's **exact state**: the true present state, the episode's drawn domain factors, the last
   commanded q, on every level. It is causal: it never sees the future noise (its candidates meet fresh
   draws of the actuation noise and the ripples, several per candidate on those levels, and the
@@ -31,7 +31,7 @@ records beside it into ``results/normalization/``: the file says how each consta
 policy, its settings, the seeds, the episodes, the CPU time) and whether the level is normalized. A
 level is normalized when its span is at least :data:`MIN_SPAN` return units and its interval meets the
 target; otherwise it is reported in raw returns, and the file says why. The benchmark
-(:mod:`train.bench_stats`) reads the constants from the file and never recomputes them; a constant
+(:mod:`train.benchmark.stats`) reads the constants from the file and never recomputes them; a constant
 made on a level whose fingerprint has changed since is not used (the level then reports raw returns
 until the constants are made again).
 """
@@ -141,7 +141,7 @@ def _draws_noise(env_id: str) -> bool:
 
 
 def _record_path(out: Path, reference: str, env_id: str) -> Path:
-    from train.bench_run import slug
+    from train.benchmark.run import slug
 
     return out / f"{reference}__{slug(env_id)}.json"
 
@@ -195,7 +195,7 @@ def _random_chunk(rec: dict[str, Any], n: int) -> None:
 
 
 def _planner_chunk(rec: dict[str, Any], n: int) -> None:
-    from skimmer.planner import Planner
+    from skimmer.tools.planner import Planner
 
     t0 = time.process_time()
     start = len(rec["episodes"]["ret"])
@@ -353,8 +353,8 @@ def promote(
             tmp.replace(records / p.name)
     data = {
         "schema": SCHEMA,
-        "doc": "train/normalization.py (module doc): how each constant was obtained",
-        "command": "python -m train.normalization run --out runs/normalization; python -m train.normalization promote runs/normalization",
+        "doc": "train/benchmark/normalization.py (module doc): how each constant was obtained",
+        "command": "python -m train.benchmark.normalization run --out runs/normalization; python -m train.benchmark.normalization promote runs/normalization",
         "seed": NORMALIZATION_SEED,
         "target": target,
         "min_span": MIN_SPAN,

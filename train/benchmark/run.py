@@ -6,11 +6,11 @@ every level of a task), then evaluates its ``final_model.zip`` (the score) and i
 ``best_model.zip`` (the EvalCallback's pick, reported beside it) with
 :func:`train.evaluate.evaluate` (``episodes`` held-out episodes seeded ``train.EVAL_SEED + k``). A *reference* is a policy that is
 not trained: ``random``, ``constant`` (the nominal task's best constant, ``results/baselines.json``,
-applied to each of its levels), ``feedback`` and ``planner`` (:mod:`skimmer.planner`, on the first
+applied to each of its levels), ``feedback`` and ``planner`` (:mod:`skimmer.tools.planner`, on the first
 ``episodes`` of the same held-out seeds). Each returns one JSON-ready record.
 
 A training run's learner library (``spec["lib"]``: ``sb3``, the default, or ``sbx``;
-:mod:`train.learners`) is named in its record (``lib``, and its versions), and is part of what decides
+:mod:`skimmer.learners`) is named in its record (``lib``, and its versions), and is part of what decides
 whether a record is still current (``train.benchmark.stale_reason``).
 """
 
@@ -37,19 +37,16 @@ from train.train import DEFAULT_N_ENVS
 
 __all__ = [
     "SCHEMA",
-    "NOMINAL",
     "slug",
     "run_id",
     "resolve_hyperparameters",
     "train_run",
-    "reference_run",
     "versions",
     "machine",
     "register_recurrent",
 ]
 
 SCHEMA = "skimmer-benchmark/1"
-NOMINAL = skimmer.nominal()  # each task's own env id
 EVAL_KEYS_DROPPED = ("per_episode",)
 
 
@@ -77,7 +74,7 @@ def versions(lib: str = "sb3") -> dict[str, Optional[str]]:
         except ImportError:  # pragma: no cover - optional
             out[mod] = None
     if lib != "sb3":
-        from train.learners import lib_versions
+        from skimmer.learners import lib_versions
 
         out.update({k.replace("-", "_"): v for k, v in lib_versions(lib).items() if k != "stable-baselines3"})
     return out
@@ -122,7 +119,7 @@ def _noise_class() -> type:
     class GaussianActionNoise(BaseCallback):  # type: ignore[misc, unused-ignore]
         """Gaussian exploration noise of standard deviation ``sigma`` (action units) for TD3 / DDPG,
         as an rl-zoo3 ``callback`` entry (rl-zoo3's ``noise_type: normal`` is read by its command
-        line, not by the algorithm): ``- train.bench_run.GaussianActionNoise: {sigma: 0.1}``."""
+        line, not by the algorithm): ``- train.benchmark.run.GaussianActionNoise: {sigma: 0.1}``."""
 
         def __init__(self, sigma: float = 0.1, verbose: int = 0) -> None:
             super().__init__(verbose)
@@ -161,14 +158,14 @@ def resolve_hyperparameters(entry: dict[str, Any], env_id: str, budget: dict[str
     file (``config``, ``{task}`` replaced; its section is the nominal task's), then the entry's
     ``hyperparameters`` (keys ``takeoff:`` / ``skim:`` apply to that task only), then the budget
     (``n_timesteps``: the entry's ``budget``, else the suite's, per task)."""
-    from train.train import load_config
+    from train.hyperparameters import load_config
 
     task = skimmer.task_of(env_id)
     hp: dict[str, Any] = {}
     if entry.get("config"):
-        hp = load_config(ROOT / str(entry["config"]).format(task=task), NOMINAL[task])
+        hp = load_config(ROOT / str(entry["config"]).format(task=task), skimmer.nominal()[task])
     extra = dict(entry.get("hyperparameters") or {})
-    common = {k: v for k, v in extra.items() if k not in NOMINAL}
+    common = {k: v for k, v in extra.items() if k not in skimmer.nominal()}
     hp = _merge(_merge(hp, common), dict(extra.get(task) or {}))
     steps = dict(entry.get("budget") or {}).get(task, budget.get(task))
     if steps is not None:
@@ -233,7 +230,7 @@ def _learning_curve(path: Path) -> Optional[dict[str, list[Any]]]:
     return curve
 
 
-def _metrics(res: dict[str, Any]) -> dict[str, Any]:
+def metrics_of(res: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in res.items() if k not in EVAL_KEYS_DROPPED}
 
 
@@ -361,18 +358,18 @@ def train_run(spec: dict[str, Any]) -> dict[str, Any]:
         },
         "versions": versions(lib),
         "machine": machine(),
-        "metrics": _metrics(res),
-        "best_checkpoint_metrics": _metrics(best),
+        "metrics": metrics_of(res),
+        "best_checkpoint_metrics": metrics_of(best),
     }
 
 
 def _agent_record(
     spec: dict[str, Any], hp: dict[str, Any], seeds: dict[str, int], t0: float, c0: float
 ) -> dict[str, Any]:
-    """A submitted agent's run (:mod:`train.submission`): its factory trains within the budget on
+    """A submitted agent's run (:mod:`train.benchmark.submission`): its factory trains within the budget on
     envs of the run's own streams, and the policy it returns is scored as every run's is."""
+    from train.benchmark.submission import agent_run
     from train.evaluate import evaluate
-    from train.submission import agent_run
 
     env_id, seed = str(spec["env_id"]), int(spec["seed"])
     budget = int(float(hp["n_timesteps"]))
@@ -409,63 +406,6 @@ def _agent_record(
         },
         "versions": versions(),
         "machine": machine(),
-        "metrics": _metrics(res),
+        "metrics": metrics_of(res),
         "best_checkpoint_metrics": None,
-    }
-
-
-def reference_run(spec: dict[str, Any]) -> dict[str, Any]:
-    """Evaluates a reference policy (``name``: random, constant, feedback, planner) on ``env_id``.
-    ``spec``: ``name``, ``env_id``, ``episodes``, ``planner`` (Planner keyword arguments), ``suite``."""
-    from train import baselines
-    from train.evaluate import evaluate, summarize
-
-    t0, c0 = time.perf_counter(), time.process_time()
-    name, env_id, episodes = str(spec["name"]), str(spec["env_id"]), int(spec["episodes"])
-    task = skimmer.task_of(env_id)
-    extra: dict[str, Any] = {}
-    if name == "planner":
-        from skimmer.planner import Planner
-
-        pl = Planner(env_id, **dict(spec.get("planner") or {}))
-        ep, recs = pl.episodes(episodes, eval_seed(spec))
-        res = summarize(env_id, ep)
-        res.update({"policy": "planner", "seeds": [eval_seed(spec), eval_seed(spec) + episodes - 1]})
-        ms = [r["ms_per_decision"] for r in recs]
-        extra = {
-            "planner": pl.settings(),
-            "ms_per_decision": float(np.mean(ms)),
-            "s_per_episode": float(np.mean([r["wall_s"] for r in recs])),
-            "decisions_per_episode": float(np.mean([r["decisions"] for r in recs])),
-            "fallbacks": int(sum(r["fallbacks"] for r in recs)),
-            "per_episode_return": [r["ret"] for r in recs],
-        }
-        pl.close()
-    elif name == "constant":  # the nominal task's best constant on every level of the task
-        b = baselines.best_constant(NOMINAL[task])
-        from skimmer import controllers
-
-        pol = controllers.Constant(
-            b["q"], b["p"], skimmer.action_map(env_id), "constant", f"best constant of {NOMINAL[task]}"
-        )
-        res = evaluate(env_id, pol, episodes, eval_seed(spec), threads=1)
-        extra = {"q": b["q"], "p": b["p"]}
-    else:
-        res = evaluate(env_id, name, episodes, eval_seed(spec), threads=1)
-    return {
-        "schema": SCHEMA,
-        "kind": "reference",
-        "run_id": f"{name}__{slug(env_id)}",
-        "algo": name,
-        "level": env_id,
-        "task": task,
-        "seed": None,
-        "suite": spec.get("suite"),
-        "provenance": provenance(env_id, spec),
-        "wall_s": time.perf_counter() - t0,
-        "cpu_s": time.process_time() - c0,
-        "versions": versions(),
-        "machine": machine(),
-        "metrics": _metrics(res),
-        **extra,
     }

@@ -1,0 +1,5 @@
+"""``python -m train.benchmark``."""
+
+from train.benchmark.cli import main
+
+main()
