@@ -242,3 +242,14 @@ def test_the_normalization_rule_at_its_boundaries() -> None:
     assert short["raw_because"].startswith(f"too few episodes ({n - 1} lower, {n} upper")
     assert c["lower"]["seeds"] == [normalization.NORMALIZATION_SEED, normalization.NORMALIZATION_SEED + n - 1]
     assert c["upper"]["success_rate"] == 1.0
+
+
+def test_status_names_every_level_even_one_with_no_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A level whose planner has not started yet is listed too (it used to be left out)."""
+    import skimmer
+
+    assert normalization.main(["status", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    ids = [t["id"] for t in skimmer.tasks()]
+    assert len(lines) == len(ids) and all(any(ln.startswith(i + " ") for ln in lines) for i in ids)
+    assert all(ln.endswith("no random and planner episodes yet") for ln in lines)

@@ -396,8 +396,14 @@ def load_constants(path: Path = CONSTANTS, check_fingerprints: bool = True) -> d
 
 
 def _status(folder: Path, target: float) -> None:
-    for lv, r in sorted(_records(folder).items()):
-        if {"random", "planner"} <= set(r):
+    """One line per registered level: its constants so far, or which reference has no episode yet."""
+    recs = _records(folder)
+    for lv in sorted(set(recs) | {t["id"] for t in skimmer.tasks()}):
+        r = recs.get(lv, {})
+        if not {"random", "planner"} <= set(r):
+            missing = " and ".join(k for k in ("random", "planner") if k not in r)
+            print(f"{lv:34s} no {missing} episodes yet")
+        else:
             c = constants(r["random"], r["planner"], target)
             lo, hi, span = c["lower"], c["upper"], c["span"]
             rel = f"±{100 * span['relative_half_width']:.1f} %" if span else "—"
