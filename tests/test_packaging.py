@@ -124,3 +124,35 @@ def test_license_file_is_mit_and_named_by_the_metadata() -> None:
     assert PYPROJECT["project"]["license"] == "MIT" and PYPROJECT["project"]["license-files"] == ["LICENSE"]
     assert (ROOT / "LICENSE").read_text().startswith("MIT License")
     assert PYPROJECT["project"]["name"] == "skimmer-gym"
+
+
+def _requirement_names(reqs: list[str]) -> list[str]:
+    return [re.split(r"[<>=!~\[; ]", r, maxsplit=1)[0] for r in reqs]
+
+
+def _normal(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def test_the_docs_lists_of_extras_and_packages_are_pyprojects() -> None:
+    """Issue 25.5: the README's list of extras, docs/training.md's table of them (each row's
+    packages) and the Makefile's ``--extra`` flags come from pyproject.toml and cannot drift."""
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    readme = (ROOT / "README.md").read_text()
+    listed = re.search(r"# extras: ([a-z0-9, ]+)", readme)
+    assert listed is not None, "README's install line lists the extras"
+    assert sorted(x.strip() for x in listed.group(1).split(",")) == sorted(extras)
+    rows = {
+        m.group(1): _normal(m.group(2))
+        for m in re.finditer(
+            r"^\| `skimmer-gym\[([a-z0-9]+)\]` \|[^|]*\| ([^|]+) \|$", (ROOT / "docs" / "training.md").read_text(), re.M
+        )
+    }
+    assert sorted(rows) == sorted(extras), "docs/training.md has one row per extra"
+    for extra, reqs in extras.items():
+        missing = [n for n in _requirement_names(reqs) if _normal(n) not in rows[extra]]
+        assert not missing, f"docs/training.md's row of [{extra}] does not name {missing} (pyproject.toml's)"
+    flags = set(re.findall(r"--extra ([a-z0-9]+)", MAKEFILE)) | set(re.findall(r"--no-extra ([a-z0-9]+)", MAKEFILE))
+    assert flags and flags <= set(extras), (
+        f"the Makefile names extras pyproject.toml lacks: {sorted(flags - set(extras))}"
+    )

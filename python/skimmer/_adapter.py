@@ -241,3 +241,23 @@ def as_actions(actions: Any, n: int) -> NDArray[np.float64]:
     if a.shape != (n, 2):
         raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
     return np.ascontiguousarray(a, dtype=np.float64)
+
+
+INFO_GROUPS = ("f64", "i64", "bool")
+"""The batch's packed infos: per dtype, ``<group>_keys`` (names) and ``<group>`` (a keys × envs matrix)."""
+
+
+def unpack_info(packed: dict[str, Any]) -> dict[str, NDArray[Any]]:
+    """The batch's packed infos as one row view per key (all envs): the gymnasium vector layout."""
+    return {k: row for group in INFO_GROUPS for k, row in zip(packed[group + "_keys"], packed[group])}
+
+
+def info_dicts(packed: dict[str, Any]) -> list[dict[str, Any]]:
+    """The batch's packed infos as one dict of Python scalars per env (SB3's layout): one
+    ``tolist()`` per matrix, then the rows zipped with the keys (no per-env, per-key lookups)."""
+    keys: list[str] = []
+    rows: list[Any] = []
+    for group in INFO_GROUPS:
+        keys += packed[group + "_keys"]
+        rows.append(zip(*packed[group].tolist()))  # per env: that dtype's values
+    return [dict(zip(keys, f + i + b)) for f, i, b in zip(*rows)]

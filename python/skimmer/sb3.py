@@ -48,6 +48,7 @@ from ._adapter import (
     StateBytes,
     as_actions,
     check_seed,
+    info_dicts,
     plain_config,
     refuse_masked,
     single_spaces,
@@ -69,7 +70,6 @@ class EnvView:
         self.episode_returns: list[float] = []
         self.episode_lengths: list[int] = []
         self.episode_times: list[float] = []
-        self.total_steps = 0
 
     def get_episode_rewards(self) -> list[float]:
         """The returns of env i's finished episodes (exact sums), as ``Monitor``'s."""
@@ -83,8 +83,9 @@ class EnvView:
         return self.episode_times
 
     def get_total_steps(self) -> int:
-        """Env i's steps since the VecEnv was made (all episodes)."""
-        return self.total_steps
+        """Env i's steps since the VecEnv was made (all episodes): every env steps at every
+        ``step``, so it is the VecEnv's own count."""
+        return self._vec._steps
 
     def state(self) -> dict[str, Any]:
         return dict(self._vec._batch.state(self._i))
@@ -124,17 +125,6 @@ def _reset_batch(
     return obs, info
 
 
-def _info_dicts(packed: dict[str, Any]) -> list[dict[str, Any]]:
-    """The batch's packed infos (one matrix per dtype) as one dict of Python scalars per env: one
-    ``tolist()`` per matrix, then the rows zipped with the keys (no per-env, per-key lookups)."""
-    keys: list[str] = []
-    rows: list[Any] = []
-    for group in ("f64", "i64", "bool"):
-        keys += packed[group + "_keys"]
-        rows.append(zip(*packed[group].tolist()))  # per env: that dtype's values
-    return [dict(zip(keys, f + i + b)) for f, i, b in zip(*rows)]
-
-
 class SkimmerVecEnv(VecEnv):
     """``n_envs`` envs of ``task`` stepped in Rust on ``threads`` workers (``None``: all cores)."""
 
@@ -164,6 +154,7 @@ class SkimmerVecEnv(VecEnv):
         self._ep_ret = np.zeros(self.num_envs)
         self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
         self._t0 = time.perf_counter()
+        self._steps = 0  # step() calls since the VecEnv was made (each env's Monitor total_steps)
         self._fresh_states = self.get_state()  # the states of never-reset envs
         self._reset_once = False  # False until the envs' streams are seeded (first reset or a restore)
 
@@ -179,7 +170,7 @@ class SkimmerVecEnv(VecEnv):
         self._reset_once = True
         self._ep_ret[:] = 0.0
         self._ep_len[:] = 0
-        self.reset_infos = _info_dicts(info)
+        self.reset_infos = info_dicts(info)
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -224,15 +215,14 @@ class SkimmerVecEnv(VecEnv):
         self._ep_ret += rew
         self._ep_len += 1
         done = term | trunc
-        infos = _info_dicts(info)
+        infos = info_dicts(info)
         time_limit = (trunc & ~term).tolist()
-        for view in self._views:
-            view.total_steps += 1
+        self._steps += 1
         if done.any():
             # SB3's convention: a done env reports the info of the step that ended its episode
             # (the batch's final info), and its reset's (the batch's info) goes to reset_infos,
             # as DummyVecEnv's autoreset does.
-            final = _info_dicts(final_info)
+            final = info_dicts(final_info)
             now = time.perf_counter() - self._t0
             for i in np.flatnonzero(done).tolist():
                 self.reset_infos[i] = infos[i]

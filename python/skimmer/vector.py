@@ -28,9 +28,10 @@ from ._adapter import (
     single_spaces,
     start_columns,
     state_bytes,
+    unpack_info,
 )
 
-__all__ = ["SkimmerVectorEnv", "unpack_info", "with_masks"]
+__all__ = ["SkimmerVectorEnv", "with_masks"]
 
 _MODES = {
     AutoresetMode.NEXT_STEP: "next_step",
@@ -60,11 +61,6 @@ def all_true(n: int) -> NDArray[np.bool_]:
     m = np.ones(n, dtype=bool)
     m.flags.writeable = False
     return m
-
-
-def unpack_info(packed: dict[str, Any]) -> dict[str, NDArray[Any]]:
-    """The batch's packed infos (one array per dtype) as one row view per key."""
-    return {k: row for group in ("f64", "i64", "bool") for k, row in zip(packed[group + "_keys"], packed[group])}
 
 
 class SkimmerVectorEnv(TaskFixedBySpec, VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):

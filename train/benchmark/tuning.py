@@ -23,6 +23,7 @@ trains each algorithm with its task's winning values (:func:`tuned_overrides`).
 from __future__ import annotations
 
 import argparse
+import copy
 import itertools
 import json
 from pathlib import Path
@@ -75,8 +76,8 @@ def expand(grid_path: Path = GRID) -> dict[str, Any]:
     for algo, points in trials(grid).items():
         entry = dict(base["algorithms"][algo])
         for k, point in enumerate(points):
-            hp = json.loads(json.dumps(dict(entry.get("hyperparameters") or {})))
-            for task in ("takeoff", "skim"):  # the task sections override common keys: put the values in each
+            hp = copy.deepcopy(dict(entry.get("hyperparameters") or {}))
+            for task in skimmer.nominal():  # the task sections override common keys: put the values in each
                 hp[task] = {**dict(hp.get(task) or {}), **point}
             algos[f"{algo}{SEPARATOR}{k}"] = {**entry, "hyperparameters": hp, "levels": list(NOMINAL_LEVELS)}
     return {
