@@ -214,3 +214,34 @@ def test_gauges_scale_to_the_action_limits() -> None:
     bars = full[10:75, 8:40].astype(int)  # both bars full: no gauge background left inside them
     assert not ((bars[..., 0] > 240) & (bars[..., 1] > 240) & (bars[..., 2] > 240)).any()
     assert np.array_equal(render_side_view(make_state(q_max=None, p_max=None)), render_side_view(make_state()))
+
+
+@pytest.mark.parametrize("size", [(240, 160), (480, 320)])
+def test_the_beetle_never_passes_under_the_gauges_or_readouts(
+    size: tuple[int, int], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue 26: climbing, the beetle passed under the gauges' label box. The beetle's pixels (a
+    frame with it less one without it) and the overlays' (gauges, labels, clock, readouts: a frame
+    with them less one without) are apart at every height, stroke phase and frame size drawn."""
+    from skimmer.render import scene
+
+    real_beetle, real_gauges, real_clock = scene._draw_beetle, scene._draw_gauges, scene._draw_clock
+
+    def frame(state: RenderState, beetle: bool, overlays: bool) -> NDArray[np.uint8]:
+        with monkeypatch.context() as m:
+            if not beetle:
+                m.setattr(scene, "_draw_beetle", lambda img, lay, claw_row, *a: (lay.claw_col, claw_row))
+            if not overlays:
+                m.setattr(scene, "_draw_gauges", lambda *a: None)
+                m.setattr(scene, "_draw_clock", lambda *a: None)
+            return render_side_view(state, *size)
+
+    assert (scene._draw_beetle, scene._draw_gauges, scene._draw_clock) == (real_beetle, real_gauges, real_clock)
+    for y in (-0.9 * H, 0.3 * H, 5.0 * H, 30.0 * H, 130.0 * H, 1.0):
+        for phase in (0.0, 0.5 * math.pi, 1.5 * math.pi):
+            st = make_state(y=y, stroke_phase=phase, attached=y < 0.5 * H, ydot=0.0)
+            bare = frame(st, beetle=False, overlays=False)
+            beetle = np.any(frame(st, beetle=True, overlays=False) != bare, axis=-1)
+            overlays = np.any(frame(st, beetle=False, overlays=True) != bare, axis=-1)
+            assert beetle.any() and overlays.any()
+            assert not np.any(beetle & overlays), f"y = {y / H:.1f} H, phase {phase:.2f}: the beetle under an overlay"

@@ -245,12 +245,12 @@ def _draw_band(img: Image, lay: _Layout, H: float = math.nan) -> None:
     for row in (lay.water_row - half_band, lay.water_row + half_band):
         dashed_hline(img, row, 0.0, float(lay.width), 8.0 * lay.k, 6.0 * lay.k, 1.2 * lay.k, _BAND, 0.85)
     if half_band > 9.0 * lay.k:
-        th = text_size("H", lay.k)[1]  # inside the band: clear of the gauges above it
+        tw, th = text_size("+H", lay.k)  # inside the band, at the right edge: clear of the gauges' labels
         for row, label in (
             (lay.water_row - half_band + 3.0 * lay.k, "+H"),
             (lay.water_row + half_band - th - 3.0 * lay.k, "-H"),
         ):
-            draw_text(img, 4.0 * lay.k, row, label, lay.k, _BAND, _TEXT_BACK)
+            draw_text(img, lay.width - tw - 4.0 * lay.k, row, label, lay.k, _BAND, _TEXT_BACK)
 
 
 def _draw_beetle(img: Image, lay: _Layout, claw_row: float, attached: bool, stroke_phase: float) -> tuple[float, float]:
@@ -325,10 +325,10 @@ def _draw_gauges(img: Image, lay: _Layout, q: float, p: float, q_full: float, p_
             fill_rect(img, x0 - 3 * k, yq - 0.5 * frame, x0 + bar_w, yq + 0.5 * frame, _GAUGE_FRAME)
         tw, _ = text_size("q", k)
         draw_text(img, x0 + 0.5 * bar_w - 0.5 * tw, y1 + 3.0 * k, "qp"[i], k, _TEXT, _TEXT_BACK)
-    # What the bars are, and their full scales.
-    x_text = pad + 2 * bar_w + gap + 6.0 * k
+    # What the bars are, and their full scales: under the bars' letters, in the frame's left
+    # margin, where the beetle (centred, its wing pointing back) does not pass as it climbs.
     for j, line in enumerate((f"q=L/mg 0-{q_full:g}", f"p=T/L 0-{p_full:g}")):
-        draw_text(img, x_text, pad + 1.0 * k + j * _line_step(k), line, k, _TEXT, _TEXT_BACK)
+        draw_text(img, pad, pad + bar_h + 3.0 * k + (j + 1) * _line_step(k), line, k, _TEXT, _TEXT_BACK)
 
 
 def _draw_clock(img: Image, lay: _Layout, t: float, stroke_phase: float, y_over_h: float) -> None:
