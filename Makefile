@@ -109,7 +109,8 @@ pytest: build
 
 # The RLlib smoke test (one training iteration) and the env / vector-env tests under RLlib's gymnasium.
 pytest-rllib: build $(RLLIB_VENV)/.built
-	SKIMMER_REQUIRE_RLLIB=1 $(RLLIB_PY) -m pytest tests/test_rllib.py tests/test_vector.py tests/test_env.py
+	SKIMMER_REQUIRE_RLLIB=1 $(RLLIB_PY) -m pytest tests/test_rllib.py tests/test_vector_*.py tests/test_simulate_batch.py \
+	  tests/test_env_*.py
 
 test: lock-check build lint cargo-test pytest pytest-rllib wheel-test bench-quick
 

@@ -17,7 +17,7 @@ trap 'kill $spin' EXIT
 for i in $(seq 1 "$n"); do
   t0=$(date +%s)
   cargo test --locked -q > "$out/cargo_$i.log" 2>&1; rc1=$?
-  .venv/bin/python -m pytest -q -p no:cacheprovider tests/test_properties.py tests/test_limits.py \
-    tests/test_hardening.py tests/test_reliability.py > "$out/pytest_$i.log" 2>&1; rc2=$?
+  .venv/bin/python -m pytest -q -p no:cacheprovider tests/test_properties.py tests/test_limits_*.py \
+    tests/test_hardening_*.py tests/test_reliability.py > "$out/pytest_$i.log" 2>&1; rc2=$?
   echo "run $i cargo=$rc1 pytest=$rc2 $(( $(date +%s) - t0 )) s" >> "$out/summary.txt"
 done

@@ -6,6 +6,7 @@ import atexit
 import os
 import shutil
 import tempfile
+from pathlib import Path
 from typing import Any, Iterator
 
 import pytest
@@ -53,3 +54,35 @@ def ray_session() -> Iterator[Any]:
         yield ray
     finally:
         ray.shutdown()
+
+
+# --- the benchmark tests' fixtures (tests/test_benchmark_*.py; helpers in tests/benchmark_helpers.py)
+@pytest.fixture()
+def fixed_constants(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Every suite of these tests reads these constants (0 and 20 on both tasks), not the
+    committed file: the tests check the pipeline, not today's constants. Every benchmark test
+    takes it (each of those files' ``pytestmark``)."""
+    from benchmark_helpers import constants_file
+    from train.benchmark import normalization
+
+    path = constants_file(
+        tmp_path / "normalization.json", {lv: (0.0, 20.0) for lv in ("skimmer/Takeoff-v1", "skimmer/Skim-v1")}
+    )
+    monkeypatch.setattr(normalization, "CONSTANTS", path)
+    return path
+
+
+@pytest.fixture()
+def fake_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fixed_constants: Path) -> list[str]:
+    """The tiny suite's command line (one job at a time), with every job faked; the suite names
+    the test's constants file (so a subprocess reads it too)."""
+    import yaml
+
+    from benchmark_helpers import TINY, _fake_reference, _fake_train
+    from train.benchmark import jobs
+
+    monkeypatch.setattr(jobs, "train_run", _fake_train)
+    monkeypatch.setattr(jobs, "reference_run", _fake_reference)
+    suite = tmp_path / "tiny.yml"
+    suite.write_text(yaml.safe_dump({**TINY, "normalization": str(fixed_constants)}))
+    return ["--suite", str(suite), "--out", str(tmp_path / "bench"), "--jobs", "1", "--no-plots", "--reps", "50"]

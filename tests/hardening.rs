@@ -1,5 +1,5 @@
 //! Inputs that used to hang, abort, jam a batch or restore an impossible state (the core's side
-//! of the reliability guarantees; the Python side is tests/test_limits.py).
+//! of the reliability guarantees; the Python side is tests/test_limits_*.py).
 
 use skimmer::batch::{AutoReset, BatchEnv, MAX_ENVS};
 use skimmer::env::{Env, EnvSnapshot, Phase, StartState};
