@@ -1,7 +1,7 @@
 """A stable-baselines3 ``VecEnv`` over one native batch (not a wrapper over DummyVecEnv).
 
 It gives what ``DummyVecEnv([lambda: Monitor(gymnasium.make(env_id)), …])`` gives, from the
-same seeds the same observations, rewards, dones and infos (``tests/test_vector.py`` compares
+same seeds the same observations, rewards, dones and infos (``tests/test_vector_sb3.py`` compares
 them step by step): every step's ``infos[i]`` holds the env's 23 info keys and
 ``TimeLimit.truncated``; a done env's also ``terminal_observation`` (and its info is that of the
 step that ended the episode) and Monitor's ``episode`` (``r``, ``l``, ``t``); ``reset_infos[i]``

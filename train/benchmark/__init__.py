@@ -46,7 +46,7 @@ The package, one module a step: :mod:`~train.benchmark.suite` (the YAML, the job
 normalization constants), :mod:`~train.benchmark.tuning` (the hyperparameter search),
 :mod:`~train.benchmark.submission` (an outside agent's run), :mod:`~train.benchmark.profiling`
 (where a run's time goes) and :mod:`~train.benchmark.cli` (the command line). The names below are
-the front door's; none is also a module's name (``tests/test_benchmark.py`` checks it).
+the front door's; none is also a module's name (``tests/test_benchmark_slice.py`` checks it).
 """
 
 from __future__ import annotations
