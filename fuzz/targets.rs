@@ -14,7 +14,7 @@ use skimmer::env::snapshot::LEN as STATE_LEN;
 use skimmer::env::{observation, Env, EnvSnapshot, Phase, StartState, StepResult, TASKS};
 use skimmer::integrate::SimState;
 use skimmer::model::params::RANGES;
-use skimmer::{AnyTask, Params, SimError, TaskConfig};
+use skimmer::{Params, SimError, TaskConfig};
 
 /// Per-wingbeat work caps the targets impose (through the solver keys), so that one input costs
 /// at most a few milliseconds: the budget overrun they provoke is itself a path under test.
@@ -265,7 +265,7 @@ pub fn action(b: &mut Bytes) -> [f64; 2] {
 }
 
 /// A start state: each component unset, in a physical range or any bit pattern.
-fn start(b: &mut Bytes, env: &Env<AnyTask>) -> StartState {
+fn start(b: &mut Bytes, env: &Env) -> StartState {
     let m = env.model();
     let (h, vs, c) = (m.h_max, m.ydot_scale(), m.params.c_min);
     let pick = |b: &mut Bytes, lo: f64, hi: f64| match b.u8() % 8 {
@@ -294,7 +294,7 @@ fn start(b: &mut Bytes, env: &Env<AnyTask>) -> StartState {
 ///   (F/m)·T, give or take one tolerance unit (rtol times the component's scale);
 /// - (q, p) those of the action (clipped, capped) and the effort and wing energy theirs.
 pub fn check_step(
-    env: &Env<AnyTask>,
+    env: &Env,
     before: &SimState,
     action: [f64; 2],
     r: &StepResult,
@@ -424,7 +424,7 @@ fn short_task(task: &str, horizon: i64, caps: &[(&str, u64)]) -> TaskConfig {
 /// [`check_step`] (a failure is reported with `context`), a refused one must change nothing.
 /// Returns the accepted step's result.
 fn checked_step(
-    env: &mut Env<AnyTask>,
+    env: &mut Env,
     a: [f64; 2],
     reach: &mut Reach,
     context: std::fmt::Arguments,
@@ -668,7 +668,7 @@ pub fn state_bytes(data: &[u8]) -> Reach {
 /// seeded `seed + i`) and written from `BatchEnv`'s documentation, not its code: every call is
 /// all or nothing, and every env is reset or stepped by every call that succeeds.
 struct Singles {
-    envs: Vec<Env<AnyTask>>,
+    envs: Vec<Env>,
     records: Vec<Record>,
     mode: AutoReset,
 }
@@ -689,7 +689,7 @@ impl Singles {
     /// succeeded.
     fn all_or_nothing(
         &mut self,
-        f: impl Fn(usize, &mut Env<AnyTask>) -> Result<Record, SimError>,
+        f: impl Fn(usize, &mut Env) -> Result<Record, SimError>,
     ) -> Result<(), SimError> {
         let mut envs = self.envs.clone();
         let records = envs
@@ -792,8 +792,7 @@ pub fn batch_sizes(data: &[u8]) -> Reach {
     assert!(n > 0, "a batch of no envs was made");
     let mut one = Singles::new(&cfg, n, mode);
     reach.configs_ok += 1;
-    let fp =
-        |envs: &[Env<AnyTask>]| -> Vec<EnvSnapshot> { envs.iter().map(Env::snapshot).collect() };
+    let fp = |envs: &[Env]| -> Vec<EnvSnapshot> { envs.iter().map(Env::snapshot).collect() };
     for k in 0..MAX_BEATS {
         if b.exhausted() {
             break;

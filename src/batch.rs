@@ -8,7 +8,6 @@ use crate::env::environment::{Env, StartState};
 use crate::env::info::StepInfo;
 use crate::env::obs::OBS_DIM;
 use crate::env::snapshot::{EnvSnapshot, Phase};
-use crate::env::task::Task;
 use crate::error::{ConfigError, SimError};
 use crate::pool::{available_threads, Never, Pool, Stop, MAX_THREADS};
 use crate::spread::{Chooser, Way};
@@ -78,13 +77,13 @@ const CHUNKS_PER_THREAD: usize = 16;
 const MIN_CHUNK: usize = 8;
 
 /// A batch of envs.
-pub struct BatchEnv<T: Task> {
-    envs: Vec<Env<T>>,
+pub struct BatchEnv {
+    envs: Vec<Env>,
     records: Vec<Record>,
     /// Second buffers of the same length: a step or reset writes here and swaps them in only if
     /// every env succeeded, so a failure leaves the whole batch as it was (and costs no
     /// allocation).
-    staged: Vec<Env<T>>,
+    staged: Vec<Env>,
     staged_records: Vec<Record>,
     pool: Pool,
     autoreset: AutoReset,
@@ -99,8 +98,8 @@ pub struct BatchEnv<T: Task> {
 
 /// The memory one env costs a batch: the env and its record, each twice (the second buffers
 /// that make a step all or nothing). Heap memory: none (no field of an env allocates).
-pub fn bytes_per_env<T: Task>() -> usize {
-    2 * (std::mem::size_of::<Env<T>>() + std::mem::size_of::<Record>())
+pub fn bytes_per_env() -> usize {
+    2 * (std::mem::size_of::<Env>() + std::mem::size_of::<Record>())
 }
 
 /// A vector of `n` copies of `v`, or an error (not an abort) when memory runs out.
@@ -117,10 +116,10 @@ fn filled<V: Clone>(what: &str, n: usize, v: V) -> Result<Vec<V>, ConfigError> {
     Ok(out)
 }
 
-impl<T: Task> BatchEnv<T> {
+impl BatchEnv {
     /// `n` envs of `cfg` on `threads` workers (`None`: all available cores).
     pub fn new(
-        cfg: TaskConfig<T>,
+        cfg: TaskConfig,
         n: usize,
         threads: Option<usize>,
         autoreset: AutoReset,
@@ -170,7 +169,7 @@ impl<T: Task> BatchEnv<T> {
     pub fn autoreset(&self) -> AutoReset {
         self.autoreset
     }
-    pub fn envs(&self) -> &[Env<T>] {
+    pub fn envs(&self) -> &[Env] {
         &self.envs
     }
     /// The pieces a step or reset is split into (1: the calling thread does it alone).
@@ -244,7 +243,7 @@ impl<T: Task> BatchEnv<T> {
     fn transact(
         &mut self,
         timed: bool,
-        f: impl Fn(usize, &mut Env<T>, &mut Record) -> Result<(), SimError> + Sync,
+        f: impl Fn(usize, &mut Env, &mut Record) -> Result<(), SimError> + Sync,
     ) -> Result<(), SimError> {
         let chunk = self.chunk();
         let n = self.envs.len();
@@ -261,7 +260,7 @@ impl<T: Task> BatchEnv<T> {
         // thread failed first does not decide what the caller sees.
         let first: Mutex<Option<(usize, SimError)>> = Mutex::new(None);
         // Each thread copies its chunk's envs into the staging buffer, then steps the copies.
-        let run = |c: usize, staged: &mut [Env<T>], recs: &mut [Record]| {
+        let run = |c: usize, staged: &mut [Env], recs: &mut [Record]| {
             let lo = c * chunk;
             staged.clone_from_slice(&live[lo..lo + staged.len()]);
             for (j, (env, rec)) in staged.iter_mut().zip(recs.iter_mut()).enumerate() {
@@ -388,8 +387,8 @@ impl<T: Task> BatchEnv<T> {
     }
 }
 
-fn step_one<T: Task>(
-    env: &mut Env<T>,
+fn step_one(
+    env: &mut Env,
     action: [f64; 2],
     mode: AutoReset,
     stop: &dyn Stop,

@@ -21,11 +21,8 @@ pub mod spread;
 mod python;
 
 pub use env::config::ActionLimits;
+pub use env::config::TaskConfig;
 pub use env::{AnyTask, TASKS};
-
-/// A config of any registered task, chosen at run time by its `task = "…"`
-/// ([`env::config::TaskConfig`] is generic over the task).
-pub type TaskConfig = env::config::TaskConfig<AnyTask>;
 pub use error::{ConfigError, SimError};
 pub use integrate::{SimState, SolverOptions};
 pub use model::forces::Model;

@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use skimmer::batch::{AutoReset, BatchEnv, Record};
 use skimmer::env::{Env, EnvSnapshot, Phase, StartState, StepResult, OBS_DIM};
-use skimmer::{AnyTask, SimError, TaskConfig};
+use skimmer::{SimError, TaskConfig};
 
 const STEPS: usize = 100;
 const SEED: u64 = 20_240_611;
@@ -18,16 +18,16 @@ fn cfg(task: &str, horizon: i64) -> TaskConfig {
     TaskConfig::builtin(task, &over).unwrap()
 }
 
-fn batch(task: &str, horizon: i64, n: usize, threads: usize, mode: AutoReset) -> BatchEnv<AnyTask> {
+fn batch(task: &str, horizon: i64, n: usize, threads: usize, mode: AutoReset) -> BatchEnv {
     BatchEnv::new(cfg(task, horizon), n, Some(threads), mode).unwrap()
 }
 
-fn single(task: &str, horizon: i64) -> Env<AnyTask> {
+fn single(task: &str, horizon: i64) -> Env {
     Env::new(cfg(task, horizon)).unwrap()
 }
 
 /// The single env that env `i` of a batch reset with `SEED` must equal: reset with `SEED + i`.
-fn twin(task: &str, horizon: i64, i: usize) -> Env<AnyTask> {
+fn twin(task: &str, horizon: i64, i: usize) -> Env {
     let mut e = single(task, horizon);
     e.reset(Some(SEED + i as u64), &StartState::default())
         .unwrap();
@@ -41,7 +41,7 @@ fn batch_and_twins(
     n: usize,
     threads: usize,
     mode: AutoReset,
-) -> (BatchEnv<AnyTask>, Vec<Env<AnyTask>>) {
+) -> (BatchEnv, Vec<Env>) {
     let mut b = batch(task, horizon, n, threads, mode);
     b.reset(Some(SEED), None).unwrap();
     (b, (0..n).map(|i| twin(task, horizon, i)).collect())
@@ -90,18 +90,18 @@ fn fp_step(r: &StepResult) -> String {
     })
 }
 
-fn snaps(b: &BatchEnv<AnyTask>) -> Vec<EnvSnapshot> {
+fn snaps(b: &BatchEnv) -> Vec<EnvSnapshot> {
     b.envs().iter().map(Env::snapshot).collect()
 }
 
 /// Debug of snapshots: bit-exact, NaN-safe.
-fn snaps_fp(b: &BatchEnv<AnyTask>) -> String {
+fn snaps_fp(b: &BatchEnv) -> String {
     format!("{:?}", snaps(b))
 }
 
 /// Resets `b` with `seed` and runs the action stream; returns per-step fingerprints of every
 /// env (outer: step, inner: env) and the final snapshots.
-fn run(b: &mut BatchEnv<AnyTask>, seed: u64, actions: &[Vec<f64>]) -> (Vec<Vec<String>>, String) {
+fn run(b: &mut BatchEnv, seed: u64, actions: &[Vec<f64>]) -> (Vec<Vec<String>>, String) {
     b.reset(Some(seed), None).unwrap();
     let mut out = vec![b.records().iter().map(fp).collect()];
     for a in actions {
@@ -493,14 +493,13 @@ fn failed_reset_keeps_the_records() {
 #[test]
 fn an_env_costs_a_batch_under_3_kib() {
     use skimmer::batch::{BatchEnv, Record};
-    let per_env = skimmer::batch::bytes_per_env::<skimmer::AnyTask>();
+    let per_env = skimmer::batch::bytes_per_env();
     assert_eq!(
         per_env,
-        2 * (std::mem::size_of::<skimmer::env::Env<skimmer::AnyTask>>()
-            + std::mem::size_of::<Record>())
+        2 * (std::mem::size_of::<skimmer::env::Env>() + std::mem::size_of::<Record>())
     );
     assert!(per_env <= 3 * 1024, "{per_env} bytes per env");
-    let _ = BatchEnv::<skimmer::AnyTask>::new; // the type it is about
+    let _ = BatchEnv::new; // the type it is about
 }
 
 /// A batch of at most one chunk's worth of envs (8) runs on the calling thread alone:
@@ -679,7 +678,7 @@ fn a_batch_times_both_ways_of_stepping_before_it_chooses() {
         );
         t
     };
-    let fps = |x: &BatchEnv<AnyTask>| x.records().iter().map(fp).collect::<Vec<_>>();
+    let fps = |x: &BatchEnv| x.records().iter().map(fp).collect::<Vec<_>>();
     assert_eq!(fps(&b), fps(&twin));
     let mut small = batch("takeoff", 200, 8, 2, AutoReset::NextStep);
     small.reset(Some(0), None).unwrap();

@@ -2,10 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use skimmer::env::config;
-use skimmer::env::skim::Skim;
-use skimmer::env::takeoff::Takeoff;
-use skimmer::env::task::{Task, TaskDef};
+use skimmer::env::task::Task;
+use skimmer::env::tasks::skim::Skim;
+use skimmer::env::tasks::takeoff::Takeoff;
 use skimmer::{AnyTask, ConfigError, Meniscus, Params, SolverOptions, TaskConfig};
 
 const TAKEOFF_TOML: &str = Takeoff::TOML;
@@ -507,10 +506,11 @@ fn solver_keys_with_defaults_can_be_overridden() {
 }
 
 #[test]
-fn a_concrete_task_config_reads_only_its_own_task() {
-    let t = config::TaskConfig::<Takeoff>::from_toml_str(Takeoff::TOML, &none()).unwrap();
-    assert_eq!(t.task.horizon, 200);
-    let e = config::TaskConfig::<Takeoff>::from_toml_str(Skim::TOML, &none()).unwrap_err();
+fn a_task_reads_only_its_own_section() {
+    let t = takeoff(TaskConfig::from_toml_str(Takeoff::TOML, &none()).unwrap());
+    assert_eq!(t.horizon, 200);
+    let section = toml::Value::Table(toml::Table::new());
+    let e = skimmer::env::task::parse::<Takeoff>("skim", section).unwrap_err();
     assert_mentions(&e, &["skim", "takeoff"]);
     // A file of another task under the registry's loader, and an extra section, are errors.
     let path = repo().join("envs/skim.toml");

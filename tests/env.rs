@@ -7,11 +7,11 @@ use skimmer::model::contact::{Level, Mode};
 use skimmer::model::state::{Wing, WORK};
 use skimmer::{AnyTask, SimError, TaskConfig};
 
-fn env(task: &str) -> Env<AnyTask> {
+fn env(task: &str) -> Env {
     Env::new(TaskConfig::builtin(task, &toml::Table::new()).unwrap()).unwrap()
 }
 
-fn env_with(task: &str, pairs: &[(&str, toml::Value)]) -> Env<AnyTask> {
+fn env_with(task: &str, pairs: &[(&str, toml::Value)]) -> Env {
     let over: toml::Table = pairs
         .iter()
         .map(|(k, v)| (k.to_string(), v.clone()))
@@ -40,7 +40,7 @@ fn fingerprint(r: &StepResult) -> String {
 }
 
 /// Runs up to `n` steps of `action_at`, stopping at the episode's end.
-fn episode(e: &mut Env<AnyTask>, n: usize) -> Vec<String> {
+fn episode(e: &mut Env, n: usize) -> Vec<String> {
     let mut out = Vec::new();
     for k in 0..n {
         let r = e.step(action_at(k)).unwrap();
@@ -54,7 +54,7 @@ fn episode(e: &mut Env<AnyTask>, n: usize) -> Vec<String> {
 
 /// Starts an episode (seed 0) attached at `y` H above the water line, rising at `ydot` 2πfH;
 /// the rest of the start is drawn as usual.
-fn reset_rising(e: &mut Env<AnyTask>, y: f64, ydot: f64) {
+fn reset_rising(e: &mut Env, y: f64, ydot: f64) {
     let (h, vs) = (e.model().h_max, e.model().ydot_scale());
     let start = StartState {
         y: Some(y * h),
@@ -439,7 +439,7 @@ fn snapshot_restore_replays_bit_for_bit() {
             e.step(action_at(k)).unwrap();
         }
         let snap = e.snapshot();
-        let run = |e: &mut Env<AnyTask>| -> Vec<String> {
+        let run = |e: &mut Env| -> Vec<String> {
             (10..40)
                 .map_while(|k| {
                     let r = e.step(action_at(k)).ok()?;
@@ -533,14 +533,14 @@ mod snapshot_bytes {
 // wingbeat, sliding and capture on y = 0, and the force cap inside the shipped tasks.
 
 /// The Takeoff section of a takeoff env's config.
-fn takeoff_section(e: &Env<AnyTask>) -> skimmer::env::takeoff::Takeoff {
+fn takeoff_section(e: &Env) -> skimmer::env::tasks::takeoff::Takeoff {
     match &e.config().task {
         AnyTask::Takeoff(t) => t.clone(),
         other => panic!("not a takeoff env: {other:?}"),
     }
 }
 
-fn skim_section(e: &Env<AnyTask>) -> skimmer::env::skim::Skim {
+fn skim_section(e: &Env) -> skimmer::env::tasks::skim::Skim {
     match &e.config().task {
         AnyTask::Skim(t) => t.clone(),
         other => panic!("not a skim env: {other:?}"),
@@ -804,7 +804,7 @@ fn re_landing_inside_an_episode_resets_the_airborne_time() {
 fn success_and_break_on_the_horizons_last_wingbeat_terminate() {
     // Takeoff: find the wingbeat k of the feedback rule's take-off, then make it the last one.
     let mut e = env("takeoff");
-    let run = |e: &mut Env<AnyTask>| -> Vec<StepResult> {
+    let run = |e: &mut Env| -> Vec<StepResult> {
         let mut obs = e.reset(Some(3), &StartState::default()).unwrap();
         let mut out = Vec::new();
         loop {
@@ -838,7 +838,7 @@ fn success_and_break_on_the_horizons_last_wingbeat_terminate() {
     // Skim: full lift breaks the meniscus at some wingbeat k; as the last wingbeat it still
     // terminates with the penalty, and is no success (the survival task's success needs the
     // horizon reached without termination).
-    let break_run = |e: &mut Env<AnyTask>| -> Vec<StepResult> {
+    let break_run = |e: &mut Env| -> Vec<StepResult> {
         e.reset(Some(1), &StartState::default()).unwrap();
         let mut out = Vec::new();
         loop {
@@ -872,7 +872,7 @@ fn success_and_break_on_the_horizons_last_wingbeat_terminate() {
 
 /// A takeoff env whose menisci are strong enough (σ = 1 N/m: F·sech(H/R) = 1.39 m g) that with
 /// no lift the claw can rest on y = 0: a_below = +0.39 g, a_above = −2.39 g push into it.
-fn strong_meniscus_env(capture_speed: Option<f64>) -> Env<AnyTask> {
+fn strong_meniscus_env(capture_speed: Option<f64>) -> Env {
     let mut pairs = vec![("sigma", 1.0.into()), ("rtol", 1e-9.into())];
     if let Some(c) = capture_speed {
         pairs.push(("capture_speed", c.into()));
@@ -881,7 +881,7 @@ fn strong_meniscus_env(capture_speed: Option<f64>) -> Env<AnyTask> {
 }
 
 /// Starts at y = 0 moving down at `v`, steps one wingbeat without lift; the final mode.
-fn arrival_at_zero(e: &mut Env<AnyTask>, v: f64) -> Mode {
+fn arrival_at_zero(e: &mut Env, v: f64) -> Mode {
     e.reset(
         Some(0),
         &StartState {
@@ -950,7 +950,7 @@ fn capture_speed_decides_between_sliding_on_zero_and_crossing() {
 
 #[test]
 fn force_cap_inside_the_shipped_tasks() {
-    let linear = |e: &Env<AnyTask>, a: [f64; 2]| {
+    let linear = |e: &Env, a: [f64; 2]| {
         let l = &e.config().action;
         let u = a.map(|v| 0.5 * (v.clamp(-1.0, 1.0) + 1.0));
         (

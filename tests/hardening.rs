@@ -20,7 +20,7 @@ fn cfg(task: &str, pairs: &[(&str, toml::Value)]) -> TaskConfig {
     TaskConfig::builtin(task, &over(pairs)).unwrap()
 }
 
-fn running_env(task: &str) -> Env<skimmer::AnyTask> {
+fn running_env(task: &str) -> Env {
     let mut e = Env::new(cfg(task, &[])).unwrap();
     e.reset(Some(3), &StartState::default()).unwrap();
     for _ in 0..5 {
@@ -30,7 +30,7 @@ fn running_env(task: &str) -> Env<skimmer::AnyTask> {
 }
 
 #[track_caller]
-fn rejects(e: &Env<skimmer::AnyTask>, s: &EnvSnapshot, needle: &str) {
+fn rejects(e: &Env, s: &EnvSnapshot, needle: &str) {
     let err = e.check_snapshot(s).unwrap_err().to_string();
     assert!(err.contains(needle), "`{err}` does not mention `{needle}`");
     // The round trip through bytes is rejected the same way.
@@ -202,7 +202,7 @@ fn foreign_and_impossible_states_are_refused() {
     rejects(&e, &s, "xdot");
 }
 
-fn running_env_with(task: &str, pairs: &[(&str, toml::Value)]) -> Env<skimmer::AnyTask> {
+fn running_env_with(task: &str, pairs: &[(&str, toml::Value)]) -> Env {
     let mut e = Env::new(cfg(task, pairs)).unwrap();
     e.reset(Some(3), &StartState::default()).unwrap();
     e.step([0.4, 0.1]).unwrap();
@@ -430,7 +430,7 @@ fn states_of_every_level_restore() {
 fn levels_load() {
     for spec in skimmer::env::env_specs() {
         let cfg = TaskConfig::load(spec.name, None, &toml::Table::new()).unwrap();
-        assert_eq!(skimmer::env::task::Task::name(&cfg.task), spec.task.name);
+        assert_eq!(cfg.task.name(), spec.task.name);
     }
 }
 
@@ -530,9 +530,8 @@ fn a_batch_step_stops_when_asked_and_changes_no_env() {
             BatchEnv::new(cfg("takeoff", &[]), 16, Some(threads), AutoReset::NextStep).unwrap();
         b.reset(Some(1), None).unwrap();
         b.step(&[0.5; 32]).unwrap();
-        let snaps = |b: &BatchEnv<skimmer::AnyTask>| -> Vec<EnvSnapshot> {
-            b.envs().iter().map(|e| e.snapshot()).collect()
-        };
+        let snaps =
+            |b: &BatchEnv| -> Vec<EnvSnapshot> { b.envs().iter().map(|e| e.snapshot()).collect() };
         let before = snaps(&b);
         let records = format!("{:?}", b.records());
         let stop = StopAfter::new(9);

@@ -28,9 +28,10 @@ const ORDER: &[&str] = &[
     "exclusive.rs",
     "sim.rs",
     "analysis.rs",
-    // env: the Task trait → tasks → config → env pieces → the env → the registry
+    // env: the Task trait → the tasks → their registry → config → env pieces → the env → levels
     "env/task.rs",
-    // (task files: any file of src/env/ implementing TaskDef ranks here without being listed)
+    // (task files: every file of src/env/tasks/ but its mod.rs ranks here without being listed)
+    "env/tasks/mod.rs",
     "env/variation.rs",
     "env/config.rs",
     "env/obs.rs",
@@ -157,12 +158,9 @@ fn every_file_uses_only_earlier_layers() {
     let mut files = Vec::new();
     rust_files(&src(), &mut files);
     let listed: BTreeSet<&str> = ORDER.iter().copied().collect();
-    // A task file (one that implements TaskDef) takes its place right after env/task.rs by
-    // itself, so adding a task needs no line here.
-    let is_task = |f: &str| {
-        f.starts_with("env/")
-            && std::fs::read_to_string(src().join(f)).is_ok_and(|t| t.contains("impl TaskDef for"))
-    };
+    // A task file takes its place right after env/task.rs by itself, so adding a task needs no
+    // line here.
+    let is_task = |f: &str| f.starts_with("env/tasks/") && f != "env/tasks/mod.rs";
     for f in &files {
         assert!(
             listed.contains(f.as_str()) || is_task(f),

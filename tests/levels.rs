@@ -1,9 +1,8 @@
 //! Benchmark levels: each loads, its variation does what it says and nothing else, and its
 //! states replay exactly.
 
-use skimmer::env::task::Task;
 use skimmer::env::{env_spec, env_specs, Env, EnvSnapshot, StartState, LEVELS};
-use skimmer::{AnyTask, TaskConfig};
+use skimmer::TaskConfig;
 
 fn load(name: &str, pairs: &[(&str, toml::Value)]) -> TaskConfig {
     let over: toml::Table = pairs
@@ -14,7 +13,7 @@ fn load(name: &str, pairs: &[(&str, toml::Value)]) -> TaskConfig {
 }
 
 fn run(
-    env: &mut Env<AnyTask>,
+    env: &mut Env,
     seed: u64,
     beats: usize,
     action: impl Fn(usize) -> [f64; 2],

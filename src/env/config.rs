@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-use crate::env::task::Task;
+use crate::env::tasks::AnyTask;
 use crate::env::variation::{Actuation, Disturbance, Domain, Sensing};
 use crate::error::{ConfigError, SimError};
 use crate::integrate::SolverOptions;
@@ -107,11 +107,11 @@ impl ActionLimits {
 
 /// A whole task configuration: the physics, the solver, the action limits and the task's section.
 #[derive(Debug, Clone, PartialEq)]
-pub struct TaskConfig<T: Task> {
+pub struct TaskConfig {
     pub physics: Params,
     pub solver: SolverOptions,
     pub action: ActionLimits,
-    pub task: T,
+    pub task: AnyTask,
     /// What a benchmark level varies (all off by default; docs/tasks.md).
     pub sensing: Sensing,
     pub actuation: Actuation,
@@ -163,7 +163,7 @@ fn fill_defaults<T: serde::Serialize>(
 /// The largest task file read (1 MiB; the built-in ones are a few kilobytes).
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 
-impl<T: Task> TaskConfig<T> {
+impl TaskConfig {
     /// Parses a task file's text, applies `overrides` (keys `key` or `section.key`), validates.
     pub fn from_toml_str(text: &str, overrides: &toml::Table) -> Result<Self, ConfigError> {
         let mut root: toml::Table = text.parse().map_err(ConfigError::parse)?;
@@ -227,7 +227,7 @@ impl<T: Task> TaskConfig<T> {
             physics,
             solver,
             action,
-            task: T::parse(&task_section, section)?,
+            task: AnyTask::parse(&task_section, section)?,
             sensing,
             actuation,
             disturbance,

@@ -13,7 +13,7 @@ use crate::env::obs::{observation, OBS_DIM, OBS_LIMIT};
 use crate::env::reach::{normal_max, Reach};
 pub use crate::env::reach::{START_SPEED_LIMIT, START_X_LIMIT_M, START_Y_LIMIT_H};
 use crate::env::snapshot::{EnvSnapshot, Phase};
-use crate::env::task::{BeatSummary, Task};
+use crate::env::task::{BeatSummary, Scales};
 use crate::env::variation::{normal, Domain};
 use crate::error::{ConfigError, SimError};
 use crate::integrate::{advance, Observer, SimState};
@@ -85,8 +85,8 @@ impl Observer for BeatEvents<'_> {
 
 /// One skimmer environment.
 #[derive(Debug, Clone)]
-pub struct Env<T: Task> {
-    cfg: TaskConfig<T>,
+pub struct Env {
+    cfg: TaskConfig,
     model: Model,
     sim: SimState,
     rng: ChaCha8Rng,
@@ -114,8 +114,8 @@ pub fn fingerprint(text: &str) -> u64 {
 /// How far from its region (in units of H) a stored height may lie and still count as in it.
 const REGION_SLACK: f64 = 1e-6;
 
-impl<T: Task> Env<T> {
-    pub fn new(cfg: TaskConfig<T>) -> Result<Self, ConfigError> {
+impl Env {
+    pub fn new(cfg: TaskConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
         let model = Model::new(cfg.physics.clone());
         let mut env = Env {
@@ -147,7 +147,7 @@ impl<T: Task> Env<T> {
         Ok(env)
     }
 
-    pub fn config(&self) -> &TaskConfig<T> {
+    pub fn config(&self) -> &TaskConfig {
         &self.cfg
     }
     pub fn model(&self) -> &Model {
@@ -411,13 +411,23 @@ impl<T: Task> Env<T> {
             (false, Some(tb)) => self.sim.t - tb,
             _ => 0.0,
         };
+        let s = &self.sim;
         let summary = BeatSummary {
+            x: s.u[X],
+            xdot: s.u[XDOT],
+            y: s.u[Y],
+            ydot: s.u[YDOT],
+            attached: s.attached(),
+            scales: Scales {
+                h: m.h_max,
+                ydot: m.ydot_scale(),
+                c_min: m.params.c_min,
+                period,
+            },
             effort,
-            dx: self.sim.u[X] - before.u[X],
-            dx_scale: m.params.c_min * period,
+            dx: s.u[X] - before.u[X],
             broke: ev.breaks > 0,
             airborne_time,
-            period,
         };
         let task = &self.cfg.task;
         let outcome = task.outcome(&summary);

@@ -18,7 +18,7 @@ use super::env::{load_config, PyActionMap};
 use super::errors::{config_err, guard, lock, lock_anew, sim_err};
 use super::interrupt::{detach, SignalStop};
 use crate::batch::{AutoReset, BatchEnv, Record};
-use crate::env::{AnyTask, EnvSnapshot, StartState};
+use crate::env::{EnvSnapshot, StartState};
 use crate::exclusive::{Exclusive, Held};
 use crate::TaskConfig;
 
@@ -46,7 +46,7 @@ pub struct PyBatchEnv {
 }
 
 struct Live {
-    inner: BatchEnv<AnyTask>,
+    inner: BatchEnv,
     /// The actions of the step being taken, copied out of the caller's array before the GIL is
     /// released (another Python thread could write that array meanwhile); reused, so a step
     /// allocates nothing for it.
@@ -132,7 +132,7 @@ pub(crate) fn optional_column(
 }
 
 /// Every env's state as bytes (see `Env.get_state`).
-fn states<'py>(py: Python<'py>, batch: &BatchEnv<AnyTask>) -> Vec<Bound<'py, PyBytes>> {
+fn states<'py>(py: Python<'py>, batch: &BatchEnv) -> Vec<Bound<'py, PyBytes>> {
     batch
         .envs()
         .iter()
@@ -362,7 +362,7 @@ impl PyBatchEnv {
 }
 
 /// The tuple a batch step returns, from the batch's current records.
-fn step_tuple<'py>(py: Python<'py>, batch: &BatchEnv<AnyTask>) -> PyResult<BatchStep<'py>> {
+fn step_tuple<'py>(py: Python<'py>, batch: &BatchEnv) -> PyResult<BatchStep<'py>> {
     let recs = batch.records();
     let same_step = batch.autoreset() == AutoReset::SameStep;
     let final_obs = if same_step {

@@ -10,7 +10,6 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use crate::env::config::TaskConfig;
 use crate::env::info::{Getter, StepInfo, FIELDS};
-use crate::env::task::Task;
 use crate::env::OBS_DIM;
 use crate::{Model, SimState};
 
@@ -102,10 +101,7 @@ pub(crate) fn to_python<'py, S: serde::Serialize>(
 }
 
 /// A task config as nested Python dicts.
-pub(crate) fn config_dict<'py, T: Task>(
-    py: Python<'py>,
-    cfg: &TaskConfig<T>,
-) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn config_dict<'py>(py: Python<'py>, cfg: &TaskConfig) -> PyResult<Bound<'py, PyAny>> {
     from_toml(py, &toml::Value::Table(cfg.to_table()))
 }
 

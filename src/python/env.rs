@@ -13,7 +13,7 @@ use super::convert::{
 };
 use super::errors::{config_err, guard, lock, lock_anew, sim_err};
 use super::interrupt::{detach, SignalStop};
-use crate::env::{AnyTask, Env, EnvSnapshot, StartState};
+use crate::env::{Env, EnvSnapshot, StartState};
 use crate::exclusive::Exclusive;
 use crate::{ActionLimits, TaskConfig};
 
@@ -44,7 +44,7 @@ pub(crate) struct PyEnv {
     /// The resolved config, which no call changes (read without the lock).
     config: TaskConfig,
     /// The env; one call at a time (see `crate::exclusive`).
-    env: Exclusive<Env<AnyTask>>,
+    env: Exclusive<Env>,
 }
 
 const ENV: &str = "Env";
@@ -58,7 +58,7 @@ impl PyEnv {
     }
 
     /// The env for a call that sets its whole state (see `lock_anew`).
-    fn lock_anew(&self) -> PyResult<crate::exclusive::Held<'_, Env<AnyTask>>> {
+    fn lock_anew(&self) -> PyResult<crate::exclusive::Held<'_, Env>> {
         lock_anew(&self.env, ENV, || {
             Env::new(self.config.clone()).map_err(config_err)
         })

@@ -1,23 +1,77 @@
 //! `skimmer/Takeoff-v1`: leave the water and stay airborne, quickly and cheaply.
 
-use crate::env::task::{check_non_negative, task_section, BeatSummary, Outcome, TaskDef, MAX_HORIZON};
+use serde::{Deserialize, Serialize};
+
+use crate::env::task::{
+    check_non_negative, Aggregate, BeatSummary, Metric, Outcome, Range, StartRanges, Task,
+    MAX_HORIZON, RETURN,
+};
 use crate::error::ConfigError;
 
-task_section! {
-    /// `[takeoff]`: leave the water and stay airborne.
-    pub struct Takeoff {
-        /// Airborne wingbeats after the last meniscus break that make a take-off.
-        pub success_beats: u64,
-        pub success_bonus: f64,
-        pub beat_cost: f64,
-        pub energy_cost: f64,
-    }
+/// `[takeoff]`: leave the water and stay airborne. The keys' meanings are in envs/takeoff.toml.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Takeoff {
+    pub horizon: u64,
+    /// Airborne wingbeats after the last meniscus break that make a take-off.
+    pub success_beats: u64,
+    pub success_bonus: f64,
+    pub beat_cost: f64,
+    pub energy_cost: f64,
+    pub start_y: Range,
+    pub start_ydot: Range,
+    pub start_xdot: Range,
 }
 
-impl TaskDef for Takeoff {
+/// The time of the take-off: the last meniscus break of a successful episode.
+const TAKEOFF_TIME: Metric = Metric::new(
+    "takeoff_ms_median",
+    "last_break_time",
+    Aggregate::Median,
+    "ms",
+    "time to take-off (the last meniscus break), median over the successful episodes",
+)
+.over_successes()
+.scaled(None, 1e3);
+
+const TAKEOFF_BEATS: Metric = Metric::new(
+    "takeoff_beats_median",
+    "last_break_time",
+    Aggregate::Median,
+    "wingbeats",
+    "wingbeats to take-off (the last meniscus break), median over the successful episodes",
+)
+.over_successes()
+.scaled(Some("period"), 1.0);
+
+impl Task for Takeoff {
     const NAME: &'static str = "takeoff";
     const ID: &'static str = "skimmer/Takeoff-v1";
-    const TOML: &'static str = include_str!("../../envs/takeoff.toml");
+    const TOML: &'static str = include_str!("../../../envs/takeoff.toml");
+    const METRICS: &'static [Metric] = &[
+        Metric::new(
+            "success_rate",
+            "success",
+            Aggregate::Rate,
+            "",
+            "episodes that took off: airborne for success_beats wingbeats after the last break",
+        ),
+        TAKEOFF_TIME.headline(),
+        Metric {
+            name: "takeoff_ms_p90",
+            aggregate: Aggregate::P90,
+            meaning: "time to take-off, 90th percentile over the successful episodes",
+            ..TAKEOFF_TIME
+        },
+        TAKEOFF_BEATS,
+        Metric {
+            name: "takeoff_beats_p90",
+            aggregate: Aggregate::P90,
+            meaning: "wingbeats to take-off, 90th percentile over the successful episodes",
+            ..TAKEOFF_BEATS
+        },
+        RETURN,
+    ];
     const DOC: &'static str = "\
 skimmer/Takeoff-v1: leave the water quickly and cheaply, from any start near rest.
 
@@ -42,6 +96,13 @@ Episode end: terminated on success = airborne for success_beats (20) wingbeats a
 meniscus break with no re-landing; truncated after horizon (200) wingbeats or if the integrator
 exceeds its budget (info[\"budget_exceeded\"]).";
 
+    fn horizon(&self) -> u64 {
+        self.horizon
+    }
+    fn start(&self) -> StartRanges {
+        StartRanges::of(self.start_y, self.start_ydot, self.start_xdot)
+    }
+
     fn validate_keys(&self) -> Result<(), ConfigError> {
         if self.success_beats == 0 || self.success_beats > MAX_HORIZON {
             return Err(ConfigError::invalid(
@@ -56,7 +117,7 @@ exceeds its budget (info[\"budget_exceeded\"]).";
     }
 
     fn outcome(&self, b: &BeatSummary) -> Outcome {
-        let success = b.airborne_time >= (self.success_beats as f64 - 1e-9) * b.period;
+        let success = b.airborne_time >= (self.success_beats as f64 - 1e-9) * b.scales.period;
         let mut reward = -self.beat_cost - self.energy_cost * b.effort;
         if success {
             reward += self.success_bonus;
