@@ -8,7 +8,7 @@ use skimmer::env::task::{
     self, arguments, Aggregate, BeatSummary, Metric, Outcome, Range, Scales, StartRanges, Task,
     EPISODE_VALUES, METRIC_SCALES, RETURN,
 };
-use skimmer::env::TASKS;
+use skimmer::env::{env_spec, env_specs, TASKS};
 use skimmer::{ConfigError, Model, Params, TaskConfig};
 
 #[test]
@@ -58,6 +58,35 @@ fn every_key_of_a_task_section_has_its_meaning() {
             assert!(!a.meaning.is_empty(), "{}.{} has no meaning", t.name, a.key);
         }
     }
+}
+
+#[test]
+fn an_env_argument_defaults_are_its_own_a_level_changes_included() {
+    let mut specs = env_specs();
+    // No level changes a task key yet: one that does.
+    let mut level = env_spec("takeoff-noisy").unwrap();
+    level
+        .changes
+        .insert("takeoff.horizon".into(), toml::Value::Integer(50));
+    specs.push(level);
+    let mut changed = 0;
+    for spec in specs {
+        let args = spec.arguments().unwrap();
+        assert_eq!(args.len(), arguments(spec.task.toml, spec.task.name).len());
+        let plain = TaskConfig::builtin(spec.task.name, &toml::Table::new()).unwrap();
+        let plain = plain.to_table()[spec.task.name].clone();
+        for (a, default) in &args {
+            let key = format!("{}.{}", spec.task.name, a.key);
+            match spec.changes.get(&key) {
+                Some(v) => {
+                    assert_eq!(default, v, "{} {key}", spec.name);
+                    changed += 1;
+                }
+                None => assert_eq!(default, &plain[&a.key], "{} {key}", spec.name),
+            }
+        }
+    }
+    assert_eq!(changed, 1);
 }
 
 #[test]

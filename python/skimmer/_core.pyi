@@ -32,6 +32,7 @@ __all__ = [
     "drag_forces",
     "__version__",
     "OBS_LIMIT",
+    "EPISODE_VALUES",
 ]
 
 __version__: str
@@ -39,6 +40,10 @@ __version__: str
 
 OBS_LIMIT: float
 """The scaled ``y``, ``ẏ`` and ``ẋ`` of an observation are clipped to ``±OBS_LIMIT``."""
+
+EPISODE_VALUES: dict[str, str]
+"""The per-episode values a task's metric can summarise (``tasks()[i]["metrics"][j]["of"]``),
+each with how it is computed from the steps' infos."""
 
 _Action = Union[NDArray[np.float64], NDArray[np.float32], Sequence[SupportsFloat]]
 """A length-2 action: a 1-D float64/float32 array or any sequence of two numbers."""
@@ -152,8 +157,18 @@ def simulate(
 def defaults() -> dict[str, dict[str, Any]]:
     """The core's defaults: ``{"physics": envs/beetle.toml, "simulate": envs/simulate.toml}``."""
 
-def tasks() -> list[dict[str, str]]:
-    """The task registry: per task ``name``, ``id`` (gymnasium id), ``doc`` and ``config`` (TOML)."""
+def tasks() -> list[dict[str, Any]]:
+    """The task registry, one dict per task and level: ``name``, ``id`` (gymnasium id), ``task``,
+    ``level`` (bool), ``doc``, ``config`` (TOML), ``metrics`` and ``arguments``.
+
+    ``metrics``: what an evaluation reports, dicts of ``name`` (the result's key), ``of`` (a key
+    of :data:`EPISODE_VALUES`), ``over`` (``"all"`` or ``"successes"``), ``aggregate``
+    (``"mean"``, ``"rate"``, ``"median"`` or ``"p90"``), ``per`` (``None`` or a key of the env's
+    ``constants`` each value is divided by), ``factor`` (then multiplied by), ``unit``,
+    ``headline`` (exactly one per task: the number a summary across tasks shows) and ``meaning``.
+
+    ``arguments``: the keys of the task's section, dicts of ``key``, ``default`` (this env's) and
+    ``meaning``."""
 
 def constants(params: Optional[_Overrides] = None) -> dict[str, float]:
     """The model constants of a parameter set (``params``: overrides of envs/beetle.toml)."""

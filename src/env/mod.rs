@@ -18,6 +18,7 @@ pub mod variation;
 use std::path::Path;
 
 use crate::env::config::TaskConfig;
+use crate::env::task::{arguments, Argument};
 use crate::error::ConfigError;
 
 pub use environment::{Env, StartState, StepResult};
@@ -126,6 +127,30 @@ impl EnvSpec {
                 self.task.doc, self.id, self.description
             )
         }
+    }
+}
+
+impl EnvSpec {
+    /// The Arguments table of this env: every key of its task's section with its default here
+    /// (the task's, or the level's where the level changes it) and its meaning (the comment on
+    /// its line of `envs/<task>.toml`).
+    pub fn arguments(&self) -> Result<Vec<(Argument, toml::Value)>, ConfigError> {
+        let cfg = TaskConfig::from_toml_str(self.task.toml, &self.changes)?;
+        let mut table = cfg.to_table();
+        let section = match table.remove(self.task.name) {
+            Some(toml::Value::Table(t)) => t,
+            _ => toml::Table::new(),
+        };
+        arguments(self.task.toml, self.task.name)
+            .into_iter()
+            .map(|a| match section.get(&a.key) {
+                Some(v) => Ok((a, v.clone())),
+                None => Err(ConfigError::Parse(format!(
+                    "[{}] has no key {:?} (a comment line that looks like a key?)",
+                    self.task.name, a.key
+                ))),
+            })
+            .collect()
     }
 }
 

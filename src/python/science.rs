@@ -9,10 +9,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::batch::optional_column;
-use super::convert::{dict_to_table, model_constants, to_python};
+use super::convert::{dict_to_table, from_toml, model_constants, to_python};
 use super::errors::{config_err, sim_err};
 use super::interrupt::interruptible;
-use crate::env::{env_specs, task_info, LEVELS};
+use crate::env::task::{Metric, EPISODE_VALUES};
+use crate::env::{env_specs, task_info, EnvSpec, LEVELS};
 use crate::model::forces::{air_drag, capillary_wave_drag, water_drag};
 use crate::sim::{
     check_size, simulate_batch as core_simulate_batch, simulate_until, Row, Samples, SimDefaults,
@@ -128,9 +129,42 @@ fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// A task's metrics as dicts of their fields (`per`: None or a key of `constants`).
+fn metric_list<'py>(py: Python<'py>, metrics: &[Metric]) -> PyResult<Bound<'py, PyList>> {
+    let l = PyList::empty(py);
+    for m in metrics {
+        let d = PyDict::new(py);
+        d.set_item("name", m.name)?;
+        d.set_item("of", m.of)?;
+        d.set_item("over", m.over.name())?;
+        d.set_item("aggregate", m.aggregate.name())?;
+        d.set_item("per", m.per)?;
+        d.set_item("factor", m.factor)?;
+        d.set_item("unit", m.unit)?;
+        d.set_item("headline", m.headline)?;
+        d.set_item("meaning", m.meaning)?;
+        l.append(d)?;
+    }
+    Ok(l)
+}
+
+/// An env's Arguments table: dicts of `key`, `default` and `meaning`.
+fn argument_list<'py>(py: Python<'py>, spec: &EnvSpec) -> PyResult<Bound<'py, PyList>> {
+    let l = PyList::empty(py);
+    for (a, default) in spec.arguments().map_err(config_err)? {
+        let d = PyDict::new(py);
+        d.set_item("key", &a.key)?;
+        d.set_item("default", from_toml(py, &default)?)?;
+        d.set_item("meaning", &a.meaning)?;
+        l.append(d)?;
+    }
+    Ok(l)
+}
+
 /// The registered tasks and levels: a list of dicts with `name`, `id`, `task` (the task's name:
-/// itself, or the one a level varies), `level` (bool), `doc` and `config` (the task's built-in
-/// file, or the level's file of changes).
+/// itself, or the one a level varies), `level` (bool), `doc`, `config` (the task's built-in
+/// file, or the level's file of changes), `metrics` (what an evaluation reports) and
+/// `arguments` (the keys of the task's section with this env's defaults and their meanings).
 #[pyfunction]
 fn tasks<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     let l = PyList::empty(py);
@@ -143,6 +177,8 @@ fn tasks<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         d.set_item("level", level.is_some())?;
         d.set_item("doc", spec.doc())?;
         d.set_item("config", level.map_or(spec.task.toml, |lv| lv.toml))?;
+        d.set_item("metrics", metric_list(py, spec.task.metrics)?)?;
+        d.set_item("arguments", argument_list(py, &spec)?)?;
         l.append(d)?;
     }
     Ok(l)
@@ -184,6 +220,11 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tasks, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_config, m)?)?;
     m.add_function(wrap_pyfunction!(drag_forces, m)?)?;
+    let values = PyDict::new(m.py());
+    for (name, meaning) in EPISODE_VALUES {
+        values.set_item(name, meaning)?;
+    }
+    m.add("EPISODE_VALUES", values)?;
     Ok(())
 }
 
