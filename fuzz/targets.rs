@@ -9,9 +9,13 @@
 //! are used, so the file compiles in both crates (`#[path]`-included, hence the `allow`).
 #![allow(dead_code)]
 
+use std::sync::OnceLock;
+
 use skimmer::batch::{AutoReset, BatchEnv, Record};
+use skimmer::env::reach::{wing_force_max, Reach as StateBounds};
 use skimmer::env::snapshot::LEN as STATE_LEN;
-use skimmer::env::{observation, Env, EnvSnapshot, Phase, StartState, StepResult, TASKS};
+use skimmer::env::task::{BeatSummary, Scales, MAX_REWARD_WEIGHT};
+use skimmer::env::{observation, AnyTask, Env, EnvSnapshot, Phase, StartState, StepResult, TASKS};
 use skimmer::integrate::SimState;
 use skimmer::model::params::RANGES;
 use skimmer::{Params, SimError, TaskConfig};
@@ -406,6 +410,69 @@ pub fn check_step(
     Ok(())
 }
 
+/// Every registered task twice: at its built-in config, and with every float key of its
+/// section at the largest reward weight a config accepts (where that config is valid).
+fn judges() -> &'static [AnyTask] {
+    static JUDGES: OnceLock<Vec<AnyTask>> = OnceLock::new();
+    JUDGES.get_or_init(|| {
+        let mut out = Vec::new();
+        for t in TASKS {
+            let cfg = TaskConfig::builtin(t.name, &toml::Table::new()).expect("a built-in config");
+            let mut heavy = toml::Table::new();
+            if let Some(toml::Value::Table(section)) = cfg.to_table().get(t.name) {
+                for (k, v) in section {
+                    if v.is_float() {
+                        heavy.insert(format!("{}.{k}", t.name), float(MAX_REWARD_WEIGHT));
+                    }
+                }
+            }
+            out.push(cfg.task);
+            if let Ok(cfg) = TaskConfig::builtin(t.name, &heavy) {
+                out.push(cfg.task);
+            }
+        }
+        out
+    })
+}
+
+/// The rule every task keeps (src/env/task.rs): a reward is finite for every restorable state.
+/// The env's state, as the end of a wingbeat with the largest effort its actions allow, a
+/// break or none, and the whole x as the wingbeat's distance, is judged by every registered
+/// task ([`judges`]).
+pub fn check_rewards_finite(env: &Env) -> Result<(), String> {
+    let (m, s) = (env.model(), env.state());
+    let effort = wing_force_max(&env.config().action) * (1.0 + m.params.r) / std::f64::consts::PI;
+    for task in judges() {
+        for broke in [false, true] {
+            let beat = BeatSummary {
+                x: s.u[0],
+                xdot: s.u[1],
+                y: s.u[2],
+                ydot: s.u[3],
+                attached: s.attached(),
+                scales: Scales {
+                    h: m.h_max,
+                    ydot: m.ydot_scale(),
+                    c_min: m.params.c_min,
+                    period: m.period(),
+                },
+                effort,
+                dx: s.u[0],
+                broke,
+                airborne_time: s.t,
+            };
+            let reward = task.outcome(&beat).reward;
+            if !reward.is_finite() {
+                return Err(format!(
+                    "task {} gives the reward {reward} at the restorable state {s:?}",
+                    task.name()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn task_of(b: &mut Bytes) -> &'static str {
     TASKS[usize::from(b.u8()) % TASKS.len()].name
 }
@@ -606,9 +673,23 @@ pub fn state_bytes(data: &[u8]) -> Reach {
                 at::PREV_Q,
             ];
             if b.bool() {
-                let at = f64_fields[usize::from(b.u8()) % f64_fields.len()];
+                let i = usize::from(b.u8()) % f64_fields.len();
+                let at = f64_fields[i];
                 let v = if b.bool() {
                     SPECIALS[usize::from(b.u8()) % SPECIALS.len()]
+                } else if (1..=4).contains(&i) && b.bool() {
+                    // x, ẋ, y or ẏ at the edge of what reset and step can reach by then: the
+                    // most extreme states a restore accepts.
+                    let s = env.snapshot();
+                    let bounds = StateBounds::new(
+                        env.model(),
+                        &env.config().action,
+                        &env.config().disturbance,
+                        s.sim.t,
+                        s.beat,
+                    );
+                    let sign = if b.bool() { 1.0 } else { -1.0 };
+                    sign * bounds.bound[i - 1] * (1.0 - 1e-12)
                 } else {
                     let old = f64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
                     old * (1.0 + (2.0 * b.unit() - 1.0) * 1e-3) + (2.0 * b.unit() - 1.0) * 1e-6
@@ -652,6 +733,9 @@ pub fn state_bytes(data: &[u8]) -> Reach {
     }
     assert_eq!(env.snapshot(), snap);
     reach.states_restored += 1;
+    if let Err(why) = check_rewards_finite(&env) {
+        panic!("{why}\n  restored from {bytes:?}");
+    }
     for _ in 0..4 {
         let a = action(&mut b);
         let context = format_args!("restored from {bytes:?}");
