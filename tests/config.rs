@@ -627,3 +627,19 @@ fn a_refused_start_y_names_its_range_in_units_of_h() {
         }
     }
 }
+
+/// The one force cap: q·√(1+p²) never above force_max, a request under it unchanged, and the
+/// mapped action capped by it.
+#[test]
+fn the_force_cap_lowers_q_only_above_force_max() {
+    let a = builtin("takeoff", &[]).action;
+    let norm = |p: f64| (1.0f64 + p * p).sqrt();
+    assert_eq!(a.cap_force(1.0, 0.5), 1.0);
+    let q = a.cap_force(4.0, 1.0);
+    assert_eq!(q, a.force_max / norm(1.0));
+    assert!(q * norm(1.0) <= a.force_max * (1.0 + 1e-15));
+    // Exactly at the cap: unchanged.
+    assert_eq!(a.cap_force(a.force_max, 0.0), a.force_max);
+    let (q, p) = a.to_qp([1.0, 1.0]).unwrap();
+    assert_eq!((q, p), (a.cap_force(a.q_max, a.p_max), a.p_max));
+}

@@ -78,13 +78,21 @@ impl ActionLimits {
         }
         let u0 = 0.5 * (action[0].clamp(-1.0, 1.0) + 1.0);
         let u1 = 0.5 * (action[1].clamp(-1.0, 1.0) + 1.0);
-        let mut q = self.q_min + u0 * (self.q_max - self.q_min);
+        let q = self.q_min + u0 * (self.q_max - self.q_min);
         let p = self.p_min + u1 * (self.p_max - self.p_min);
-        let total = q * (1.0 + p * p).sqrt();
-        if total > self.force_max {
-            q = self.force_max / (1.0 + p * p).sqrt();
+        Ok((self.cap_force(q, p), p))
+    }
+
+    /// `q`, lowered where the total wing-force amplitude q·√(1+p²) would exceed `force_max`
+    /// (the muscle limit), so that it is `force_max`. The one cap: of a mapped action, and of
+    /// the command again after actuation noise.
+    pub fn cap_force(&self, q: f64, p: f64) -> f64 {
+        let norm = (1.0 + p * p).sqrt();
+        if q * norm > self.force_max {
+            self.force_max / norm
+        } else {
+            q
         }
-        Ok((q, p))
     }
 
     /// The action that asks for (q, p): the inverse of the linear map, clipped to [-1, 1] (a

@@ -289,11 +289,8 @@ impl Env {
         if a.q_noise > 0.0 || a.p_noise > 0.0 {
             q *= (1.0 + a.q_noise * normal(&mut self.rng)).max(0.0);
             p *= (1.0 + a.p_noise * normal(&mut self.rng)).max(0.0);
-            let lim = &self.cfg.action;
             p = p.min(MAX_P);
-            if q * (1.0 + p * p).sqrt() > lim.force_max {
-                q = lim.force_max / (1.0 + p * p).sqrt();
-            }
+            q = self.cfg.action.cap_force(q, p);
         }
         (q, p)
     }
