@@ -16,7 +16,7 @@ use crate::env::snapshot::{EnvSnapshot, Phase};
 use crate::env::task::{BeatSummary, Scales};
 use crate::env::variation::{normal, Domain};
 use crate::error::{ConfigError, SimError};
-use crate::integrate::{advance, Observer, SimState};
+use crate::integrate::{advance, Observer, SimState, Stats};
 use crate::model::contact::{self, Mode, Transition};
 use crate::model::forces::Model;
 use crate::model::state::{Wing, WORK, X, XDOT, Y, YDOT};
@@ -81,6 +81,30 @@ impl Observer for BeatEvents<'_> {
             _ => {}
         }
     }
+}
+
+/// One wingbeat as integrated (or discarded by the failure policy).
+struct Beat {
+    /// The command the wing applied.
+    q: f64,
+    p: f64,
+    /// The state the wingbeat started from.
+    before: SimState,
+    /// Meniscus breaks and re-attachments during it (none when discarded).
+    breaks: u32,
+    reattaches: u32,
+    failure: Failure,
+    stats: Stats,
+}
+
+/// The task's verdict on one wingbeat, and what it was judged on.
+struct Judged {
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+    success: bool,
+    effort: f64,
+    airborne_time: f64,
 }
 
 /// One skimmer environment.
@@ -331,35 +355,63 @@ impl Env {
         r
     }
 
+    /// One wingbeat, phase by phase. The phases draw from the env's random stream in this order
+    /// (actuation noise, the ripple, then the sensing noise of the report), which fixes every
+    /// seeded trajectory: reordering them changes the trajectories.
     fn step_inner(&mut self, action: [f64; 2], stop: &dyn Stop) -> Result<StepResult, SimError> {
+        self.check_running()?;
+        let (q, p) = self.command(action)?;
+        let kick = self.disturb();
+        let beat = self.integrate(q, p, kick, stop)?;
+        let judged = self.judge(&beat);
+        Ok(self.report(&beat, &judged))
+    }
+
+    /// Steps are taken only inside an episode.
+    fn check_running(&self) -> Result<(), SimError> {
         match self.phase {
-            Phase::NeedsReset => {
-                return Err(SimError::State("step() called before reset()".into()))
-            }
-            Phase::Ended => {
-                return Err(SimError::State(
-                    "step() called after the episode ended; call reset()".into(),
-                ))
-            }
-            Phase::Running => {}
+            Phase::NeedsReset => Err(SimError::State("step() called before reset()".into())),
+            Phase::Ended => Err(SimError::State(
+                "step() called after the episode ended; call reset()".into(),
+            )),
+            Phase::Running => Ok(()),
         }
+    }
+
+    /// The (q, p) the wing applies: the action mapped and capped, then `[actuation]`.
+    fn command(&mut self, action: [f64; 2]) -> Result<(f64, f64), SimError> {
         let (q, p) = self.action_to_qp(action)?;
-        let (q, p) = self.actuate(q, p);
-        let kick = {
-            let d = &self.cfg.disturbance;
-            let rng = &mut self.rng;
-            (d.kick_prob > 0.0 && self.sim.attached() && rng.random::<f64>() < d.kick_prob)
-                .then(|| d.kick_ydot * normal(rng))
-        };
+        Ok(self.actuate(q, p))
+    }
+
+    /// A ripple's kick to ẏ this wingbeat (units of 2πfH), drawn where `[disturbance]` has
+    /// ripples and the claw is on the water.
+    fn disturb(&mut self) -> Option<f64> {
+        let d = &self.cfg.disturbance;
+        let rng = &mut self.rng;
+        (d.kick_prob > 0.0 && self.sim.attached() && rng.random::<f64>() < d.kick_prob)
+            .then(|| d.kick_ydot * normal(rng))
+    }
+
+    /// Integrates one wingbeat under (q, p) and the kick, and applies the failure policy: any
+    /// integrator failure discards the wingbeat (the state stays the last good one, no event
+    /// counts) and is reported, so the env stays usable and no NaN leaves it. Other errors (an
+    /// interrupt, a state the kick makes impossible) are the step's error, the env unchanged.
+    fn integrate(
+        &mut self,
+        q: f64,
+        p: f64,
+        kick: Option<f64>,
+        stop: &dyn Stop,
+    ) -> Result<Beat, SimError> {
         let m = &self.model;
-        let period = m.period();
         let wing = Wing {
             lift: q * m.weight,
             p,
             r: m.params.r,
             phi: 0.0,
         };
-        let t_end = (self.beat + 1) as f64 * period;
+        let t_end = (self.beat + 1) as f64 * m.period();
         let before = self.sim;
         let mut ev = BeatEvents::new(stop);
         let mut sim = self.sim;
@@ -372,27 +424,12 @@ impl Env {
         }
         sim.u[WORK] = 0.0;
         let result = advance(m, &self.cfg.solver, &wing, &mut sim, t_end, &mut ev);
-        let effort = self.effort(q, p);
-        let mut info = StepInfo {
-            q,
-            p,
-            effort,
-            wing_energy: effort * m.weight * period * m.params.wingtip_speed,
-            ..Default::default()
+        let (failure, stats) = match result {
+            Ok(stats) => (Failure::None, stats),
+            Err(e) => (Failure::of(&e).ok_or(e)?, Stats::default()),
         };
-        // Any integrator failure ends the episode as truncated: the env stays usable and no NaN
-        // leaves it. Other errors (an interrupt) leave the step as an error.
-        let failure = match result {
-            Ok(stats) => {
-                info.stats = stats;
-                Failure::None
-            }
-            Err(e) => Failure::of(&e).ok_or(e)?,
-        };
-        let budget_exceeded = failure != Failure::None;
         self.beat += 1;
-        if budget_exceeded {
-            // Keep the last good state and forget what the discarded run saw; truncate.
+        if failure != Failure::None {
             sim = before;
             sim.u[WORK] = 0.0;
             ev = BeatEvents::new(stop);
@@ -404,11 +441,27 @@ impl Env {
         if let Some(t) = ev.last_reattach {
             self.last_reattach = Some(t);
         }
-        let airborne_time = match (self.sim.attached(), self.last_break) {
-            (false, Some(tb)) => self.sim.t - tb,
+        Ok(Beat {
+            q,
+            p,
+            before,
+            breaks: ev.breaks,
+            reattaches: ev.reattaches,
+            failure,
+            stats,
+        })
+    }
+
+    /// The task's verdict on the wingbeat: reward, ending, success. Ends the episode where the
+    /// wingbeat terminates or truncates it.
+    fn judge(&mut self, beat: &Beat) -> Judged {
+        let (m, s) = (&self.model, &self.sim);
+        let period = m.period();
+        let airborne_time = match (s.attached(), self.last_break) {
+            (false, Some(tb)) => s.t - tb,
             _ => 0.0,
         };
-        let s = &self.sim;
+        let effort = self.effort(beat.q, beat.p);
         let summary = BeatSummary {
             x: s.u[X],
             xdot: s.u[XDOT],
@@ -422,51 +475,72 @@ impl Env {
                 period,
             },
             effort,
-            dx: s.u[X] - before.u[X],
-            broke: ev.breaks > 0,
+            dx: s.u[X] - beat.before.u[X],
+            broke: beat.breaks > 0,
             airborne_time,
         };
         let task = &self.cfg.task;
         let outcome = task.outcome(&summary);
-        let truncated = !outcome.terminated && (budget_exceeded || self.beat >= task.horizon());
+        let failed = beat.failure != Failure::None;
+        let truncated = !outcome.terminated && (failed || self.beat >= task.horizon());
         let success = if task.survival_is_success() {
-            truncated && !budget_exceeded && !outcome.terminated
+            truncated && !failed && !outcome.terminated
         } else {
             outcome.success
         };
         if outcome.terminated || truncated {
             self.phase = Phase::Ended;
         }
-        let s = &self.sim;
-        info.t = s.t;
-        info.x = s.u[X];
-        info.xdot = s.u[XDOT];
-        info.y = s.u[Y];
-        info.ydot = s.u[YDOT];
-        info.attached = s.attached();
-        info.wing_work = s.u[WORK];
-        info.breaks = ev.breaks;
-        info.reattaches = ev.reattaches;
-        info.last_break_time = self.last_break.unwrap_or(NO_EVENT_YET);
-        info.last_reattach_time = self.last_reattach.unwrap_or(NO_EVENT_YET);
-        info.airborne_time = airborne_time;
-        info.success = success;
-        info.budget_exceeded = budget_exceeded;
-        info.failure = failure;
-        info.beat = self.beat;
+        Judged {
+            reward: outcome.reward,
+            terminated: outcome.terminated,
+            truncated,
+            success,
+            effort,
+            airborne_time,
+        }
+    }
+
+    /// The step's result: the info of the new state and the wingbeat, and what the policy sees
+    /// (measured, and on a delayed level the previous measurement).
+    fn report(&mut self, beat: &Beat, judged: &Judged) -> StepResult {
+        let (m, s) = (&self.model, &self.sim);
+        let info = StepInfo {
+            t: s.t,
+            x: s.u[X],
+            xdot: s.u[XDOT],
+            y: s.u[Y],
+            ydot: s.u[YDOT],
+            attached: s.attached(),
+            q: beat.q,
+            p: beat.p,
+            wing_work: s.u[WORK],
+            wing_energy: judged.effort * m.weight * m.period() * m.params.wingtip_speed,
+            effort: judged.effort,
+            breaks: beat.breaks,
+            reattaches: beat.reattaches,
+            last_break_time: self.last_break.unwrap_or(NO_EVENT_YET),
+            last_reattach_time: self.last_reattach.unwrap_or(NO_EVENT_YET),
+            airborne_time: judged.airborne_time,
+            success: judged.success,
+            budget_exceeded: beat.failure != Failure::None,
+            failure: beat.failure,
+            beat: self.beat,
+            stats: beat.stats,
+        };
         let measured = self.measure();
         let obs = if self.cfg.sensing.obs_delay > 0 {
             std::mem::replace(&mut self.prev_obs, measured)
         } else {
             measured
         };
-        Ok(StepResult {
+        StepResult {
             obs,
-            reward: outcome.reward,
-            terminated: outcome.terminated,
-            truncated,
+            reward: judged.reward,
+            terminated: judged.terminated,
+            truncated: judged.truncated,
             info,
-        })
+        }
     }
 
     /// Everything needed to replay the env exactly from here.
