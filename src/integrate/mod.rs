@@ -288,7 +288,8 @@ fn error_norm(step: &Step, atol: &[f64; 4], rtol: f64) -> f64 {
     (s * 0.25).sqrt()
 }
 
-/// Integrates `state` from its time to `t_end` under the constant wing `wing`.
+/// Integrates `state` from its time to `t_end` under the constant wing `wing`: stretch by
+/// stretch (each up to the next stroke reversal or `t_end`), each stretch step by step.
 ///
 /// On error the state is left as it was.
 pub fn advance<O: Observer>(
@@ -299,213 +300,361 @@ pub fn advance<O: Observer>(
     t_end: f64,
     obs: &mut O,
 ) -> Result<Stats, SimError> {
-    let mut st = *state;
-    let mut stats = Stats::default();
-    let period = m.period();
-    let rtol = opts.rtol;
-    let atol = [
-        rtol * 1e-3,
-        rtol * m.params.c_min,
-        rtol * m.h_max,
-        rtol * m.ydot_scale(),
-    ];
-    if st.h.is_nan() || st.h <= 0.0 {
-        st.h = 1e-2 * period;
-    }
-    let h_min = 16.0 * f64::EPSILON * st.t.abs().max(period);
-    // ln of the previous accepted error (PI control), kept as a log so a step costs one exp.
-    let mut ln_err_old: f64 = (1e-4f64).ln();
+    let mut run = Run::new(m, opts, wing, *state, obs);
     // Whether the stretch about to start begins at a stroke reversal (a new half-stroke).
-    let mut at_reversal = is_reversal(m, wing, st.t);
+    let mut at_reversal = is_reversal(m, wing, run.st.t);
+    while run.st.t < t_end {
+        at_reversal = run.stretch(t_end, at_reversal)?;
+    }
+    *state = run.st;
+    Ok(run.stats)
+}
 
-    while st.t < t_end {
-        let t_rev = next_phase_point(m, wing, st.t, 0.0);
+/// One call of [`advance`]: the state being integrated (a copy, written back only on success),
+/// its work counters and the step-size controller's memory.
+struct Run<'a, O: Observer> {
+    m: &'a Model,
+    opts: &'a SolverOptions,
+    wing: &'a Wing,
+    obs: &'a mut O,
+    st: SimState,
+    stats: Stats,
+    rtol: f64,
+    atol: [f64; 4],
+    /// The smallest step that still advances t by more than rounding.
+    h_min: f64,
+    /// ln of the previous accepted error (PI control), kept as a log so a step costs one exp.
+    ln_err_old: f64,
+}
+
+/// One step attempt: its size, whether it was clipped to end exactly at `t_stop` (the
+/// stretch's end, or a force extremum while sliding), and that time.
+#[derive(Debug, Clone, Copy)]
+struct Attempt {
+    h: f64,
+    clipped: bool,
+    t_stop: f64,
+}
+
+/// One stretch: a fixed half-stroke (the wing's lift is smooth in it) up to `t_b`.
+struct Stretch<'a> {
+    t_b: f64,
+    down: bool,
+    /// The half-stroke's kind: 0 downstroke, 1 upstroke (its index in `h_stretch`).
+    kind: usize,
+    /// Whether the stretch's first accepted step sets the half-stroke's remembered step.
+    remember: bool,
+    lift: LiftMemo<'a>,
+    /// The right-hand side at the current state (DOPRI5's first stage, reused from the last
+    /// accepted step's last).
+    k1: State,
+    rejected_last: bool,
+    /// Time, size and error of the last rejected attempt.
+    last_reject: Option<(f64, f64, f64)>,
+}
+
+impl<'a, O: Observer> Run<'a, O> {
+    fn new(
+        m: &'a Model,
+        opts: &'a SolverOptions,
+        wing: &'a Wing,
+        st: SimState,
+        obs: &'a mut O,
+    ) -> Self {
+        let period = m.period();
+        let rtol = opts.rtol;
+        let mut st = st;
+        if st.h.is_nan() || st.h <= 0.0 {
+            st.h = 1e-2 * period;
+        }
+        Run {
+            m,
+            opts,
+            wing,
+            obs,
+            h_min: 16.0 * f64::EPSILON * st.t.abs().max(period),
+            st,
+            stats: Stats::default(),
+            rtol,
+            atol: [
+                rtol * 1e-3,
+                rtol * m.params.c_min,
+                rtol * m.h_max,
+                rtol * m.ydot_scale(),
+            ],
+            ln_err_old: (1e-4f64).ln(),
+        }
+    }
+
+    /// Integrates one stretch, from the state's time to the next stroke reversal or `t_end`;
+    /// returns whether the next stretch starts at a reversal.
+    fn stretch(&mut self, t_end: f64, at_reversal: bool) -> Result<bool, SimError> {
+        let (m, wing) = (self.m, self.wing);
+        let t_rev = next_phase_point(m, wing, self.st.t, 0.0);
         let t_b = t_rev.min(t_end);
-        if t_b.is_nan() || t_b <= st.t {
+        if t_b.is_nan() || t_b <= self.st.t {
             return Err(SimError::Input(format!(
                 "t = {} s with stroke phase {} rad is beyond the resolution of the stroke \
                  phase (2 pi f t + phi loses its fraction)",
-                st.t, wing.phi
+                self.st.t, wing.phi
             )));
         }
-        let down = stroke_is_down(m, wing, st.t, t_b);
+        let down = stroke_is_down(m, wing, self.st.t, t_b);
         let kind = if down { 0 } else { 1 };
         // A new half-stroke starts from the step its last one of the same kind began with; its
         // first accepted step updates that memory.
-        let mut remember = at_reversal;
-        if at_reversal && st.h_stretch[kind] > 0.0 {
-            st.h = st.h_stretch[kind];
+        if at_reversal && self.st.h_stretch[kind] > 0.0 {
+            self.st.h = self.st.h_stretch[kind];
         }
-        at_reversal = t_rev <= t_end;
-        st.mode = contact::recheck_sliding(m, wing, st.mode, st.t, down);
+        self.st.mode = contact::recheck_sliding(m, wing, self.st.mode, self.st.t, down);
         let mut lift = LiftMemo::new(m, wing, down);
-        let mut k1 = rhs_given_lift(m, wing, st.mode, st.fast, lift.at(st.t), &st.u);
-        stats.rhs_evals += 1;
-        let mut rejected_last = false;
-        let mut last_reject: Option<(f64, f64, f64)> = None;
+        let k1 = rhs_given_lift(
+            m,
+            wing,
+            self.st.mode,
+            self.st.fast,
+            lift.at(self.st.t),
+            &self.st.u,
+        );
+        self.stats.rhs_evals += 1;
+        let mut s = Stretch {
+            t_b,
+            down,
+            kind,
+            remember: at_reversal,
+            lift,
+            k1,
+            rejected_last: false,
+            last_reject: None,
+        };
+        while self.st.t < t_b {
+            self.attempt(&mut s)?;
+        }
+        Ok(t_rev <= t_end)
+    }
 
-        while st.t < t_b {
-            let tried = stats.steps + stats.rejected;
-            if tried >= opts.max_steps_per_beat {
-                return Err(SimError::Budget {
-                    t: st.t,
-                    what: "too many steps in one wingbeat",
-                });
+    /// One step attempt within the budget: rejected (a smaller step next), or accepted up to
+    /// the step's end or to the first event inside it.
+    fn attempt(&mut self, s: &mut Stretch<'a>) -> Result<(), SimError> {
+        let (m, wing) = (self.m, self.wing);
+        let st = &self.st;
+        let tried = self.stats.steps + self.stats.rejected;
+        if tried >= self.opts.max_steps_per_beat {
+            return Err(SimError::Budget {
+                t: st.t,
+                what: "too many steps in one wingbeat",
+            });
+        }
+        if tried % POLL_STEPS == POLL_STEPS - 1 && self.obs.interrupted() {
+            return Err(SimError::Interrupted);
+        }
+        let mut t_stop = s.t_b;
+        if matches!(st.mode, Mode::Sliding(_)) {
+            // The sliding exit conditions depend on L_y(t) alone; between force extrema it is
+            // monotone, so no exit can hide inside a step.
+            t_stop = t_stop.min(next_phase_point(m, wing, st.t, 0.5 * std::f64::consts::PI));
+        }
+        let remaining = t_stop - st.t;
+        let clipped = st.h * 1.01 >= remaining;
+        let hh = if clipped { remaining } else { st.h };
+        if hh < self.h_min && !clipped {
+            return Err(SimError::StepUnderflow { t: st.t, h: hh });
+        }
+        let (mode, fast) = (st.mode, st.fast);
+        let lift = &mut s.lift;
+        let mut f = |t: f64, u: &State| rhs_given_lift(m, wing, mode, fast, lift.at(t), u);
+        let step = dopri5::step(&mut f, st.t, &st.u, &s.k1, hh);
+        self.stats.rhs_evals += 6;
+        let err = error_norm(&step, &self.atol, self.rtol);
+        if err.is_nan() || err > 1.0 {
+            // Rejected (a non-finite error counts as a huge one).
+            return self.reject(s, hh, err);
+        }
+        self.stats.steps += 1;
+        let at = Attempt {
+            h: hh,
+            clipped,
+            t_stop,
+        };
+        match find_event(m, wing, mode, fast, s.down, &step) {
+            Some((theta, ev)) => self.take_event(s, &step, theta, ev, at)?,
+            None => self.accept(s, &step, err, at),
+        }
+        if !self.st.u.iter().all(|v| v.is_finite()) {
+            return Err(SimError::NonFinite { t: self.st.t });
+        }
+        Ok(())
+    }
+
+    /// A rejected attempt of size `hh` with error `err`: the next one is smaller.
+    fn reject(&mut self, s: &mut Stretch<'a>, hh: f64, err: f64) -> Result<(), SimError> {
+        self.stats.rejected += 1;
+        let st = &mut self.st;
+        // The controller assumes error ∝ h⁵. Near the √ onset of the wave drag (|ẋ| → c_min)
+        // the solution is not smooth and the error falls more slowly; after a second rejection
+        // at the same point, estimate the observed order from the two attempts and shrink by
+        // it, instead of creeping down by 0.6× per try.
+        let order = match s.last_reject {
+            Some((t_r, h_r, e_r)) if t_r == st.t && err.is_finite() && hh < h_r => {
+                ((e_r / err).ln() / (h_r / hh).ln()).clamp(1.0, 5.0)
             }
-            if tried % POLL_STEPS == POLL_STEPS - 1 && obs.interrupted() {
-                return Err(SimError::Interrupted);
+            _ => 5.0,
+        };
+        let fac = if err.is_finite() {
+            (0.9 * err.powf(-1.0 / order)).max(0.2)
+        } else {
+            0.2
+        };
+        s.last_reject = Some((st.t, hh, err));
+        st.h = hh * fac;
+        s.rejected_last = true;
+        if st.h < self.h_min {
+            return Err(SimError::StepUnderflow { t: st.t, h: st.h });
+        }
+        Ok(())
+    }
+
+    /// An accepted step with no event in it: the state moves to its end, and the PI controller
+    /// proposes the next step.
+    fn accept(&mut self, s: &mut Stretch<'a>, step: &Step, err: f64, at: Attempt) {
+        let Attempt {
+            h: hh,
+            clipped,
+            t_stop,
+        } = at;
+        let st = &mut self.st;
+        if self.obs.wants_steps() {
+            self.obs.on_step(step, step.t0 + hh, st.mode);
+        }
+        st.t = if clipped { t_stop } else { st.t + hh };
+        st.u = step.u1;
+        s.k1 = step.k7;
+        // PI step-size control (Hairer & Wanner, DOPRI5: β = 0.04).
+        let e = err.max(1e-10);
+        let ln_e = e.ln();
+        let mut fac = (0.9 * (-0.17 * ln_e + 0.04 * self.ln_err_old).exp()).clamp(0.2, 10.0);
+        if s.rejected_last {
+            fac = fac.min(1.0);
+        }
+        self.ln_err_old = ln_e.max((1e-4f64).ln());
+        let proposal = hh * fac;
+        if s.remember && !clipped {
+            let old = st.h_stretch[s.kind];
+            st.h_stretch[s.kind] = if old > 0.0 {
+                proposal.min(STRETCH_GROWTH * old)
+            } else {
+                proposal
+            };
+        }
+        s.remember = false;
+        st.h = if clipped && fac >= 1.0 {
+            proposal.max(st.h)
+        } else {
+            proposal
+        };
+        s.rejected_last = false;
+    }
+
+    /// An accepted step with the event `ev` at fraction `theta` of it: the state moves onto the
+    /// switch and the event's transition is applied there.
+    fn take_event(
+        &mut self,
+        s: &mut Stretch<'a>,
+        step: &Step,
+        theta: f64,
+        ev: Event,
+        at: Attempt,
+    ) -> Result<(), SimError> {
+        let (m, wing) = (self.m, self.wing);
+        let Attempt {
+            h: hh,
+            clipped,
+            t_stop,
+        } = at;
+        s.remember = false;
+        let onset = ev == Event::XToFast;
+        let (t1, u1) = if onset && theta < 1.0 {
+            // The slow side is smooth up to the onset, so the 4th-order continuous extension is
+            // as good a state there as a step redone to it.
+            let t1 = self.st.t + theta * hh;
+            if self.obs.wants_steps() {
+                self.obs.on_step(step, t1, self.st.mode);
             }
-            let mut t_stop = t_b;
-            if matches!(st.mode, Mode::Sliding(_)) {
-                // The sliding exit conditions depend on L_y(t) alone; between force extrema it
-                // is monotone, so no exit can hide inside a step.
-                t_stop = t_stop.min(next_phase_point(m, wing, st.t, 0.5 * std::f64::consts::PI));
+            (t1, step.dense(theta))
+        } else {
+            let (part, h_ev) = self.step_onto_switch(s, step, theta, ev, hh);
+            if self.obs.wants_steps() {
+                self.obs.on_step(&part, part.t0 + part.h, self.st.mode);
             }
-            let remaining = t_stop - st.t;
-            let clipped = st.h * 1.01 >= remaining;
-            let hh = if clipped { remaining } else { st.h };
-            if hh < h_min && !clipped {
-                return Err(SimError::StepUnderflow { t: st.t, h: hh });
-            }
-            let mut f =
-                |t: f64, u: &State| rhs_given_lift(m, wing, st.mode, st.fast, lift.at(t), u);
-            let step = dopri5::step(&mut f, st.t, &st.u, &k1, hh);
-            stats.rhs_evals += 6;
-            let err = error_norm(&step, &atol, rtol);
-            if err.is_nan() || err > 1.0 {
-                // Rejected (a non-finite error counts as a huge one).
-                stats.rejected += 1;
-                // The controller assumes error ∝ h⁵. Near the √ onset of the wave drag
-                // (|ẋ| → c_min) the solution is not smooth and the error falls more slowly;
-                // after a second rejection at the same point, estimate the observed order from
-                // the two attempts and shrink by it, instead of creeping down by 0.6× per try.
-                let order = match last_reject {
-                    Some((t_r, h_r, e_r)) if t_r == st.t && err.is_finite() && hh < h_r => {
-                        ((e_r / err).ln() / (h_r / hh).ln()).clamp(1.0, 5.0)
-                    }
-                    _ => 5.0,
-                };
-                let fac = if err.is_finite() {
-                    (0.9 * err.powf(-1.0 / order)).max(0.2)
-                } else {
-                    0.2
-                };
-                last_reject = Some((st.t, hh, err));
-                st.h = hh * fac;
-                rejected_last = true;
-                if st.h < h_min {
-                    return Err(SimError::StepUnderflow { t: st.t, h: st.h });
-                }
-                continue;
-            }
-            stats.steps += 1;
-            match find_event(m, wing, st.mode, st.fast, down, &step) {
-                Some((theta, ev)) => {
-                    remember = false;
-                    let onset = ev == Event::XToFast;
-                    let mut h_ev = theta * hh;
-                    let (t1, u1) = if onset && theta < 1.0 {
-                        // The slow side is smooth up to the onset, so the 4th-order continuous
-                        // extension is as good a state there as a step redone to it.
-                        let t1 = st.t + h_ev;
-                        if obs.wants_steps() {
-                            obs.on_step(&step, t1, st.mode);
-                        }
-                        (t1, step.dense(theta))
-                    } else {
-                        let mut part = if theta >= 1.0 {
-                            step
-                        } else {
-                            stats.rhs_evals += 6;
-                            dopri5::step(&mut f, st.t, &st.u, &k1, h_ev)
-                        };
-                        // The root was found on the 4th-order interpolant; polish it on the
-                        // integrated solution (Newton on y, redoing the step), so the snap onto
-                        // the switch moves the state by far less than the tolerance.
-                        if let Some((comp, level)) = switched_height(m, st.mode, ev) {
-                            for _ in 0..3 {
-                                let g = part.u1[comp] - level;
-                                let rate = part.k7[comp];
-                                if g.abs() <= 1e-2 * atol[comp] || rate == 0.0 {
-                                    break;
-                                }
-                                let h_new = h_ev - g / rate;
-                                if !(h_new > 0.0 && h_new <= hh) {
-                                    break;
-                                }
-                                h_ev = h_new;
-                                stats.rhs_evals += 6;
-                                part = dopri5::step(&mut f, st.t, &st.u, &k1, h_ev);
-                            }
-                        }
-                        if obs.wants_steps() {
-                            obs.on_step(&part, part.t0 + part.h, st.mode);
-                        }
-                        let t1 = if h_ev / hh >= 1.0 && clipped {
-                            t_stop
-                        } else {
-                            st.t + h_ev
-                        };
-                        (t1, part.u1)
-                    };
-                    st.t = t1;
-                    st.u = u1;
-                    apply_event(m, wing, opts, ev, &mut st, down, obs);
-                    stats.events += 1;
-                    if stats.events > opts.max_events_per_beat {
-                        return Err(SimError::Budget {
-                            t: st.t,
-                            what: "too many events in one wingbeat (Zeno chatter)",
-                        });
-                    }
-                    k1 = rhs_given_lift(m, wing, st.mode, st.fast, lift.at(st.t), &st.u);
-                    stats.rhs_evals += 1;
-                    if onset && st.fast {
-                        if let Some(h) = onset_step(m, rtol, atol[XDOT], st.u[XDOT], k1[XDOT]) {
-                            st.h = st.h.min(h);
-                        }
-                    }
-                }
-                None => {
-                    if obs.wants_steps() {
-                        obs.on_step(&step, step.t0 + hh, st.mode);
-                    }
-                    st.t = if clipped { t_stop } else { st.t + hh };
-                    st.u = step.u1;
-                    k1 = step.k7;
-                    // PI step-size control (Hairer & Wanner, DOPRI5: β = 0.04).
-                    let e = err.max(1e-10);
-                    let ln_e = e.ln();
-                    let mut fac = (0.9 * (-0.17 * ln_e + 0.04 * ln_err_old).exp()).clamp(0.2, 10.0);
-                    if rejected_last {
-                        fac = fac.min(1.0);
-                    }
-                    ln_err_old = ln_e.max((1e-4f64).ln());
-                    let proposal = hh * fac;
-                    if remember && !clipped {
-                        let old = st.h_stretch[kind];
-                        st.h_stretch[kind] = if old > 0.0 {
-                            proposal.min(STRETCH_GROWTH * old)
-                        } else {
-                            proposal
-                        };
-                    }
-                    remember = false;
-                    st.h = if clipped && fac >= 1.0 {
-                        proposal.max(st.h)
-                    } else {
-                        proposal
-                    };
-                    rejected_last = false;
-                }
-            }
-            if !st.u.iter().all(|v| v.is_finite()) {
-                return Err(SimError::NonFinite { t: st.t });
+            let t1 = if h_ev / hh >= 1.0 && clipped {
+                t_stop
+            } else {
+                self.st.t + h_ev
+            };
+            (t1, part.u1)
+        };
+        let st = &mut self.st;
+        st.t = t1;
+        st.u = u1;
+        apply_event(m, wing, self.opts, ev, st, s.down, self.obs);
+        self.stats.events += 1;
+        if self.stats.events > self.opts.max_events_per_beat {
+            return Err(SimError::Budget {
+                t: st.t,
+                what: "too many events in one wingbeat (Zeno chatter)",
+            });
+        }
+        s.k1 = rhs_given_lift(m, wing, st.mode, st.fast, s.lift.at(st.t), &st.u);
+        self.stats.rhs_evals += 1;
+        if onset && st.fast {
+            if let Some(h) = onset_step(m, self.rtol, self.atol[XDOT], st.u[XDOT], s.k1[XDOT]) {
+                st.h = st.h.min(h);
             }
         }
+        Ok(())
     }
-    *state = st;
-    Ok(stats)
+
+    /// The step from the state up to the event at fraction `theta` of `step` (size `hh`), and
+    /// its size. The root was found on the 4th-order interpolant; on a height switch it is
+    /// polished on the integrated solution (Newton on y, redoing the step), so the snap onto the
+    /// switch moves the state by far less than the tolerance.
+    fn step_onto_switch(
+        &mut self,
+        s: &mut Stretch<'a>,
+        step: &Step,
+        theta: f64,
+        ev: Event,
+        hh: f64,
+    ) -> (Step, f64) {
+        let (m, wing, st) = (self.m, self.wing, &self.st);
+        let (mode, fast) = (st.mode, st.fast);
+        let lift = &mut s.lift;
+        let mut f = |t: f64, u: &State| rhs_given_lift(m, wing, mode, fast, lift.at(t), u);
+        let mut h_ev = theta * hh;
+        let mut part = if theta >= 1.0 {
+            *step
+        } else {
+            self.stats.rhs_evals += 6;
+            dopri5::step(&mut f, st.t, &st.u, &s.k1, h_ev)
+        };
+        if let Some((comp, level)) = switched_height(m, mode, ev) {
+            for _ in 0..3 {
+                let g = part.u1[comp] - level;
+                let rate = part.k7[comp];
+                if g.abs() <= 1e-2 * self.atol[comp] || rate == 0.0 {
+                    break;
+                }
+                let h_new = h_ev - g / rate;
+                if !(h_new > 0.0 && h_new <= hh) {
+                    break;
+                }
+                h_ev = h_new;
+                self.stats.rhs_evals += 6;
+                part = dopri5::step(&mut f, st.t, &st.u, &s.k1, h_ev);
+            }
+        }
+        (part, h_ev)
+    }
 }
 
 /// How much a half-stroke's remembered first step may grow from one stretch to the next: the
