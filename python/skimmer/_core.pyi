@@ -45,8 +45,9 @@ EPISODE_VALUES: dict[str, str]
 """The per-episode values a task's metric can summarise (``tasks()[i]["metrics"][j]["of"]``),
 each with how it is computed from the steps' infos."""
 
-_Action = Union[NDArray[np.float64], NDArray[np.float32], Sequence[SupportsFloat]]
-"""A length-2 action: a 1-D float64/float32 array or any sequence of two numbers."""
+_Action = Union[NDArray[Any], Sequence[SupportsFloat]]
+"""A length-2 action: any numeric (float, int or bool) array-like of shape ``(2,)``, not a masked
+array. The core checks the shape and type (``ValueError``) and reads it as float64."""
 
 _Overrides = dict[str, Any]
 """Config overrides ``{"key" or "section.key": value}`` (bool, int, float, str, lists)."""
@@ -232,8 +233,9 @@ class BatchEnv:
         x: Optional[NDArray[np.float64]] = None,
     ) -> tuple[NDArray[np.float32], dict[str, NDArray[Any]]]:
         """Resets every env; returns observations ``(n_envs, 4)`` and the packed info columns."""
-    def step(self, actions: NDArray[np.float64]) -> _BatchStep:
-        """Steps with ``actions`` of shape ``(n_envs, 2)``: (obs, rewards, terminated, truncated,
+    def step(self, actions: Union[NDArray[Any], Sequence[Sequence[SupportsFloat]]]) -> _BatchStep:
+        """Steps with ``actions``, any numeric array-like of shape ``(n_envs, 2)`` (checked as an
+        action of ``Env.step`` is): (obs, rewards, terminated, truncated,
         infos, reset mask, final obs, final infos); the last two only with ``autoreset="same_step"``."""
     def last_step(self) -> _BatchStep:
         """What the last successful ``step`` returned, rebuilt from the batch's records."""

@@ -4,15 +4,14 @@
 
 use std::path::PathBuf;
 
-use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use super::convert::{
-    config_dict, count_arg, info_columns, model_constants, obs_matrix, state_dict,
+    config_dict, count_arg, info_columns, model_constants, obs_matrix, read_actions_into,
+    state_dict,
 };
 use super::env::{load_config, PyActionMap};
 use super::errors::{config_err, guard, lock, lock_anew, sim_err};
@@ -238,24 +237,8 @@ impl PyBatchEnv {
         let mut guarded = slf.get().lock()?;
         let this = &mut *guarded;
         let n = this.inner.len();
-        let arr: PyReadonlyArray2<'py, f64> = actions.extract().map_err(|_| {
-            PyValueError::new_err(format!(
-                "actions must be a float array of shape ({n}, 2), got {}",
-                actions.repr().map(|r| r.to_string()).unwrap_or_default()
-            ))
-        })?;
-        if arr.shape() != [n, 2] {
-            return Err(PyValueError::new_err(format!(
-                "actions must have shape ({n}, 2), got {:?}",
-                arr.shape()
-            )));
-        }
         this.actions.clear();
-        // as_slice() also accepts a Fortran-ordered array, whose memory order is not row-major.
-        match arr.as_slice() {
-            Ok(rows) if arr.is_c_contiguous() => this.actions.extend_from_slice(rows),
-            _ => this.actions.extend(arr.as_array().iter().copied()),
-        }
+        read_actions_into(actions, "actions", &[n, 2], &mut this.actions)?;
         let (inner, flat) = (&mut this.inner, &this.actions);
         let stop = SignalStop::new();
         guard(|| detach(py, || inner.step_until(flat, &stop)).map_err(|e| stop.error(e)))?;

@@ -1,7 +1,7 @@
 //! Conversions between Python values and the core's types: config overrides, actions, the
 //! step-info table (one for the single env and the batch), states, constants.
 
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -105,26 +105,72 @@ pub(crate) fn config_dict<'py>(py: Python<'py>, cfg: &TaskConfig) -> PyResult<Bo
     from_toml(py, &toml::Value::Table(cfg.to_table()))
 }
 
-/// Reads a length-2 float action from any array-like, with errors naming the problem.
-pub(crate) fn read_action(a: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
-    let v: Vec<f64> = if let Ok(arr) = a.extract::<PyReadonlyArray1<'_, f64>>() {
-        arr.as_slice()?.to_vec()
-    } else if let Ok(arr) = a.extract::<PyReadonlyArray1<'_, f32>>() {
-        arr.as_slice()?.iter().map(|&x| x as f64).collect()
-    } else {
-        a.extract::<Vec<f64>>().map_err(|_| {
-            PyValueError::new_err(format!(
-                "action must be a 1-D array of 2 floats, got {}",
-                a.repr().map(|r| r.to_string()).unwrap_or_default()
-            ))
-        })?
-    };
-    if v.len() != 2 {
+/// A shape as Python writes it: `(2,)`, `(3, 2)`.
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => {
+            let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
+            format!("({})", dims.join(", "))
+        }
+    }
+}
+
+/// The one check of actions on their way from Python: `a` must be a numeric array-like (not a
+/// masked one, whose mask would be ignored) of exactly `shape`; its values are appended to
+/// `out` as float64 in row-major order. Errors are `ValueError`s naming `what`.
+pub(crate) fn read_actions_into(
+    a: &Bound<'_, PyAny>,
+    what: &str,
+    shape: &[usize],
+    out: &mut Vec<f64>,
+) -> PyResult<()> {
+    let py = a.py();
+    let shown = || a.repr().map(|r| r.to_string()).unwrap_or_default();
+    let np = py.import(intern!(py, "numpy"))?;
+    let masked = np
+        .getattr(intern!(py, "ma"))?
+        .getattr(intern!(py, "MaskedArray"))?;
+    if a.is_instance(&masked)? {
         return Err(PyValueError::new_err(format!(
-            "action must have shape (2,), got {} elements",
-            v.len()
+            "{what} must not be a masked array (its mask would be ignored); got {}",
+            shown()
         )));
     }
+    let arr = np.call_method1(intern!(py, "asarray"), (a,)).map_err(|_| {
+        PyValueError::new_err(format!(
+            "{what} must be an array of floats, got {}",
+            shown()
+        ))
+    })?;
+    let dtype = arr.getattr(intern!(py, "dtype"))?;
+    let kind: String = dtype.getattr(intern!(py, "kind"))?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u" | "b") {
+        return Err(PyValueError::new_err(format!(
+            "{what} must be numeric, got dtype {} ({})",
+            dtype.str()?,
+            shown()
+        )));
+    }
+    let got: Vec<usize> = arr.getattr(intern!(py, "shape"))?.extract()?;
+    if got != shape {
+        return Err(PyValueError::new_err(format!(
+            "{what} must have shape {}, got shape {}",
+            shape_text(shape),
+            shape_text(&got)
+        )));
+    }
+    let f64s = np.getattr(intern!(py, "float64"))?;
+    let arr = np.call_method1(intern!(py, "ascontiguousarray"), (arr, f64s))?;
+    let arr: PyReadonlyArrayDyn<'_, f64> = arr.extract()?;
+    out.extend_from_slice(arr.as_slice()?);
+    Ok(())
+}
+
+/// One env's action (shape `(2,)`), checked by [`read_actions_into`].
+pub(crate) fn read_action(a: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
+    let mut v = Vec::with_capacity(2);
+    read_actions_into(a, "action", &[2], &mut v)?;
     Ok([v[0], v[1]])
 }
 
