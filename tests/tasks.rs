@@ -5,8 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use skimmer::env::task::{
-    self, arguments, Aggregate, BeatSummary, Metric, Outcome, Range, Scales, StartRanges, Task,
-    EPISODE_VALUES, METRIC_SCALES, RETURN,
+    self, arguments, Aggregate, BeatSummary, Metric, Outcome, Over, Range, Scales, StartRanges,
+    Task, EPISODE_VALUES, METRIC_SCALES, RETURN,
 };
 use skimmer::env::{env_spec, env_specs, TASKS};
 use skimmer::{ConfigError, Model, Params, TaskConfig};
@@ -40,6 +40,22 @@ fn every_task_declares_metrics_an_evaluation_can_compute() {
             t.name
         );
     }
+}
+
+#[test]
+fn the_names_python_reads_are_the_documented_ones() {
+    let aggregates = [
+        Aggregate::Mean,
+        Aggregate::Rate,
+        Aggregate::Median,
+        Aggregate::P90,
+    ];
+    let names: Vec<&str> = aggregates.iter().map(|a| a.name()).collect();
+    assert_eq!(names, ["mean", "rate", "median", "p90"]);
+    assert_eq!(
+        (Over::All.name(), Over::Successes.name()),
+        ("all", "successes")
+    );
 }
 
 #[test]
