@@ -248,8 +248,8 @@ fn builtin_configs_parse_and_match_their_files() {
     let s = TaskConfig::builtin("skim", &none()).unwrap();
     assert_eq!(skim(s.clone()).horizon, 200);
     assert_eq!(s.action.p_max, 2.0);
-    let e = TaskConfig::builtin("hover", &none()).unwrap_err();
-    assert_mentions(&e, &["task", "hover"]);
+    let e = TaskConfig::builtin("no-such-task", &none()).unwrap_err();
+    assert_mentions(&e, &["task", "no-such-task"]);
 }
 
 #[test]
@@ -406,7 +406,7 @@ fn malformed_toml_is_a_parse_error() {
     // Well-formed TOML without a task, with an unknown task, or without its section.
     for text in [
         "[physics]\nn_legs = 4\n",
-        "task = \"hover\"\n",
+        "task = \"no-such-task\"\n",
         "task = 3\n",
         &TAKEOFF_TOML.replace("\n[takeoff]", "\n[skim]"),
     ] {
@@ -642,4 +642,21 @@ fn the_force_cap_lowers_q_only_above_force_max() {
     assert_eq!(a.cap_force(a.force_max, 0.0), a.force_max);
     let (q, p) = a.to_qp([1.0, 1.0]).unwrap();
     assert_eq!((q, p), (a.cap_force(a.q_max, a.p_max), a.p_max));
+}
+
+/// Exactly at the cap the request is kept: where q·√(1+p²) rounds to force_max, q is not
+/// replaced by force_max / √(1+p²), which can differ from it in the last bit.
+#[test]
+fn the_force_cap_keeps_a_request_exactly_at_it() {
+    let a = builtin("takeoff", &[]).action;
+    let p = 0.3;
+    let norm = (1.0f64 + p * p).sqrt();
+    let q = f64::from_bits((a.force_max / norm).to_bits() + 1);
+    assert_eq!(
+        q * norm,
+        a.force_max,
+        "the case needs a q exactly at the cap"
+    );
+    assert_ne!(q, a.force_max / norm);
+    assert_eq!(a.cap_force(q, p), q);
 }

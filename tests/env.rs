@@ -1102,3 +1102,19 @@ fn an_integrator_failure_names_its_reason() {
     let r = e.step([0.3, 0.3]).unwrap();
     assert_eq!(r.info.failure, Failure::None);
 }
+
+/// A survival task's success is the horizon reached: no step before it reports one.
+#[test]
+fn a_skim_success_is_the_horizon_reached_and_nothing_before() {
+    let mut over = toml::Table::new();
+    over.insert("horizon".into(), toml::Value::Integer(5));
+    let mut env = Env::new(TaskConfig::builtin("skim", &over).unwrap()).unwrap();
+    env.reset(Some(0), &StartState::default()).unwrap();
+    for beat in 1..=5 {
+        // No lift: the claw stays on the water, so only the horizon ends the episode.
+        let r = env.step([-1.0, -1.0]).unwrap();
+        assert!(!r.terminated && !r.info.budget_exceeded, "{r:?}");
+        assert_eq!(r.truncated, beat == 5, "beat {beat}");
+        assert_eq!(r.info.success, beat == 5, "beat {beat}");
+    }
+}
