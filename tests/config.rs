@@ -660,3 +660,13 @@ fn the_force_cap_keeps_a_request_exactly_at_it() {
     assert_ne!(q, a.force_max / norm);
     assert_eq!(a.cap_force(q, p), q);
 }
+
+/// The action map is linear from the range's low end: a range that does not start at 0 (the
+/// shipped ones all do) maps the action's middle to the middle of [min, max].
+#[test]
+fn the_action_map_spans_ranges_that_do_not_start_at_zero() {
+    let mut a = builtin("skim", &[]).action;
+    (a.q_min, a.q_max, a.p_min, a.p_max, a.force_max) = (1.0, 3.0, 0.5, 1.5, 1000.0);
+    assert_eq!(a.to_qp([0.0, 0.0]).unwrap(), (2.0, 1.0));
+    assert_eq!(a.to_qp([-1.0, 1.0]).unwrap(), (1.0, 1.5));
+}

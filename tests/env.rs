@@ -1118,3 +1118,16 @@ fn a_skim_success_is_the_horizon_reached_and_nothing_before() {
         assert_eq!(r.info.success, beat == 5, "beat {beat}");
     }
 }
+
+/// A task without noise or ripples draws nothing from the env's random stream in a step, so a
+/// level that adds one kind of noise draws what the plain task would have, plus that noise.
+#[test]
+fn a_step_without_noise_or_ripples_draws_nothing() {
+    let mut env = Env::new(TaskConfig::builtin("takeoff", &toml::Table::new()).unwrap()).unwrap();
+    env.reset(Some(3), &StartState::default()).unwrap();
+    for _ in 0..3 {
+        let before = env.snapshot().rng;
+        env.step([0.2, 0.1]).unwrap();
+        assert_eq!(env.snapshot().rng, before);
+    }
+}
