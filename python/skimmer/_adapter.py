@@ -146,20 +146,6 @@ def single_spaces() -> "tuple[spaces.Box[np.float32], spaces.Box[np.float32]]":
     return obs, act
 
 
-def as_action(action: Any) -> NDArray[np.float64]:
-    """Checks an action's shape and dtype; returns it as float64 (values are checked in Rust)."""
-    refuse_masked("action", action)
-    try:
-        a = np.asarray(action)
-    except Exception as e:  # pragma: no cover - exotic objects
-        raise ValueError(f"action must be an array of 2 floats, got {action!r}") from e
-    if a.dtype.kind not in "fiub":
-        raise ValueError(f"action must be numeric, got dtype {a.dtype} ({action!r})")
-    if a.shape != (2,):
-        raise ValueError(f"action must have shape (2,), got shape {a.shape}")
-    return a.astype(np.float64)
-
-
 def check_spec_task(spec: Optional[EnvSpec], task: str) -> None:
     """``ValueError`` when ``spec`` (what ``gymnasium.make`` sets on a new env) is a skimmer id of
     another task than ``task``: ``gymnasium.make("skimmer/Takeoff-v1", task="skim")`` would build
@@ -231,16 +217,6 @@ def start_columns(options: Optional[Mapping[str, Any]], n: int) -> dict[str, NDA
             raise ValueError(f"reset option {k!r} must be finite, got {v!r}")
         cols[k] = col
     return cols
-
-
-def as_actions(actions: Any, n: int) -> NDArray[np.float64]:
-    refuse_masked("actions", actions)
-    a = np.asarray(actions)
-    if a.dtype.kind not in "fiub":
-        raise ValueError(f"actions must be numeric, got dtype {a.dtype}")
-    if a.shape != (n, 2):
-        raise ValueError(f"actions must have shape ({n}, 2), got {a.shape}")
-    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 INFO_GROUPS = ("f64", "i64", "bool")

@@ -25,7 +25,6 @@ from ._adapter import (
     ObsType,
     StateBytes,
     TaskFixedBySpec,
-    as_action,
     check_seed,
     horizon_of,
     plain_config,
@@ -102,7 +101,7 @@ class SkimmerEnv(TaskFixedBySpec, gym.Env[ObsType, ActType]):
         return obs, info
 
     def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, info = self._core.step(as_action(action))
+        obs, reward, terminated, truncated, info = self._core.step(action)  # checked in the core (shape, dtype, mask)
         self._last_qp = (info["q"], info["p"])
         if self.render_mode == "human":
             self.render()

@@ -46,7 +46,6 @@ except ModuleNotFoundError as e:
 from . import _core
 from ._adapter import (
     StateBytes,
-    as_actions,
     check_seed,
     info_dicts,
     plain_config,
@@ -150,7 +149,7 @@ class SkimmerVecEnv(VecEnv):
         if first_seed is not None:
             self._seeds = [first_seed + i for i in range(self.num_envs)]
         self._options: list[dict[str, float]] = [{} for _ in range(self.num_envs)]
-        self._actions: Optional[NDArray[np.float64]] = None
+        self._actions: Optional[NDArray[Any]] = None
         self._ep_ret = np.zeros(self.num_envs)
         self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
         self._t0 = time.perf_counter()
@@ -181,7 +180,7 @@ class SkimmerVecEnv(VecEnv):
         # reshaped it would pair env i with the wrong values.
         if a.ndim == 0 or a.shape[0] != n or a[0].size != 2:
             raise ValueError(f"actions must have shape ({n}, 2) (one row per env), got {a.shape}")
-        self._actions = as_actions(a.reshape(n, 2), n)
+        self._actions = a.reshape(n, 2)  # its dtype and values are checked in the core
 
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None:

@@ -20,7 +20,6 @@ from . import _core
 from ._adapter import (
     StateBytes,
     TaskFixedBySpec,
-    as_actions,
     check_seed,
     horizon_of,
     plain_config,
@@ -157,7 +156,7 @@ class SkimmerVectorEnv(TaskFixedBySpec, VectorEnv[NDArray[np.float32], NDArray[n
     def step(
         self, actions: Any
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
-        obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(as_actions(actions, self.num_envs))
+        obs, rew, term, trunc, info, _, final_obs, final_info = self._batch.step(actions)  # checked in the core
         infos = with_masks(unpack_info(info), self._all)
         if final_obs is not None and final_info is not None:
             # SAME_STEP, as gymnasium's SyncVectorEnv: a done env's info is its reset info; the
