@@ -253,3 +253,22 @@ def test_status_names_every_level_even_one_with_no_episode(tmp_path: Path, capsy
     ids = [t["id"] for t in skimmer.tasks()]
     assert len(lines) == len(ids) and all(any(ln.startswith(i + " ") for ln in lines) for i in ids)
     assert all(ln.endswith("no random and planner episodes yet") for ln in lines)
+
+
+def test_status_of_the_committed_records_states_the_committed_constants(capsys: pytest.CaptureFixture[str]) -> None:
+    """Each level's status line gives what the constants file holds: both ends' means and episode
+    counts, the span's interval and whether the level is normalized (or why not)."""
+    import math
+
+    assert normalization.main(["status", str(normalization.RECORDS)]) == 0
+    lines = {ln.split()[0]: ln for ln in capsys.readouterr().out.splitlines()}
+    committed = json.loads(normalization.CONSTANTS.read_text())["levels"]
+    assert sorted(lines) == sorted(committed)
+    for lv, c in committed.items():
+        ln = lines[lv]
+        lo, hi = c["lower"], c["upper"]
+        assert f"lower {lo['mean']:9.2f} (n {lo['n']:5d})" in ln and f"upper {hi['mean']:9.2f} (n {hi['n']:4d}," in ln
+        assert f"{hi['cpu_s'] / 3600:.2f} CPU-h)" in ln
+        rel = c["span"]["relative_half_width"]
+        assert f"span ±{100 * rel:.1f} %" in ln and not math.isnan(rel)
+        assert ln.endswith("  normalized") if c["normalized"] else ln.endswith("  raw: " + str(c["raw_because"]))
