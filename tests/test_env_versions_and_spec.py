@@ -109,3 +109,24 @@ def test_a_spec_whose_max_episode_steps_is_not_the_horizon_is_refused() -> None:
     assert env.spec is None
     env.spec = dataclasses.replace(spec, max_episode_steps=200)
     assert env.spec is not None and env.spec.max_episode_steps == 200
+
+
+@pytest.mark.parametrize("env_id", [t["id"] for t in skimmer.tasks()])
+def test_survival_is_what_reaching_the_horizon_reports(env_id: str) -> None:
+    """The registry's ``survival`` (what the planner and the reports read instead of a task's
+    name) says what the env does at its horizon: ``info["success"]`` when nothing else ended it."""
+    spec = next(t for t in skimmer.tasks() if t["id"] == env_id)
+    assert spec["survival"] == next(t for t in skimmer.tasks() if t["name"] == spec["task"])["survival"]
+    vec = skimmer.make_vec(env_id, 1, seed=0)
+    vec.reset(seed=0)
+    # no lift: Skim never breaks, Takeoff never flies
+    a0 = skimmer.action_map(env_id).to_action(np.zeros(1), np.zeros(1)).astype(np.float32)
+    info: dict[str, Any] = {}
+    term = trunc = np.zeros(1, dtype=bool)
+    for _ in range(200):
+        _, _, term, trunc, info = vec.step(a0)
+        if term[0] or trunc[0]:
+            break
+    assert trunc[0] and not term[0]
+    assert bool(info["success"][0]) == spec["survival"]
+    vec.close()

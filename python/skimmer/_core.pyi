@@ -160,7 +160,8 @@ def defaults() -> dict[str, dict[str, Any]]:
 
 def tasks() -> list[dict[str, Any]]:
     """The task registry, one dict per task and level: ``name``, ``id`` (gymnasium id), ``task``,
-    ``level`` (bool), ``doc``, ``config`` (TOML), ``metrics`` and ``arguments``.
+    ``level`` (bool), ``doc``, ``config`` (TOML), ``survival`` (bool: reaching the horizon is a
+    success), ``metrics`` and ``arguments``.
 
     ``metrics``: what an evaluation reports, dicts of ``name`` (the result's key), ``of`` (a key
     of :data:`EPISODE_VALUES`), ``over`` (``"all"`` or ``"successes"``), ``aggregate``

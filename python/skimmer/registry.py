@@ -18,7 +18,8 @@ __all__ = ["tasks", "task_spec", "task_of", "env_name", "nominal", "levels", "re
 def tasks() -> list[dict[str, Any]]:
     """The core's registry of tasks and benchmark levels: one dict per env id with ``name`` (what
     the core builds), ``id`` (the gymnasium id), ``task`` (the task it is, or is a level of),
-    ``level`` (bool), ``doc`` (action, observation, reward, start, end), ``config``, ``metrics``
+    ``level`` (bool), ``doc`` (action, observation, reward, start, end), ``config``, ``survival``
+    (bool: reaching the horizon without an ending is a success), ``metrics``
     (what an evaluation reports about the task, see ``skimmer._core.tasks``) and ``arguments``
     (every key of the task's section: ``key``, ``default``, ``meaning``)."""
     return [dict(t) for t in _core.tasks()]

@@ -163,8 +163,9 @@ fn argument_list<'py>(py: Python<'py>, spec: &EnvSpec) -> PyResult<Bound<'py, Py
 
 /// The registered tasks and levels: a list of dicts with `name`, `id`, `task` (the task's name:
 /// itself, or the one a level varies), `level` (bool), `doc`, `config` (the task's built-in
-/// file, or the level's file of changes), `metrics` (what an evaluation reports) and
-/// `arguments` (the keys of the task's section with this env's defaults and their meanings).
+/// file, or the level's file of changes), `survival` (reaching the horizon is a success),
+/// `metrics` (what an evaluation reports) and `arguments` (the keys of the task's section with
+/// this env's defaults and their meanings).
 #[pyfunction]
 fn tasks<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     let l = PyList::empty(py);
@@ -177,6 +178,7 @@ fn tasks<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         d.set_item("level", level.is_some())?;
         d.set_item("doc", spec.doc())?;
         d.set_item("config", level.map_or(spec.task.toml, |lv| lv.toml))?;
+        d.set_item("survival", spec.task.survival_is_success)?;
         d.set_item("metrics", metric_list(py, spec.task.metrics)?)?;
         d.set_item("arguments", argument_list(py, &spec)?)?;
         l.append(d)?;

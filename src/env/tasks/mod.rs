@@ -16,6 +16,8 @@ pub struct TaskInfo {
     pub toml: &'static str,
     pub doc: &'static str,
     pub metrics: &'static [Metric],
+    /// Reaching the horizon (no termination, no integrator failure) is a success.
+    pub survival_is_success: bool,
 }
 
 /// Declares the task modules and builds [`AnyTask`] (a task chosen by name at run time, each
@@ -37,6 +39,7 @@ macro_rules! tasks {
             toml: <$module::$ty as Task>::TOML,
             doc: <$module::$ty as Task>::DOC,
             metrics: <$module::$ty as Task>::METRICS,
+            survival_is_success: <$module::$ty as Task>::SURVIVAL_IS_SUCCESS,
         },)+];
 
         impl AnyTask {
