@@ -84,4 +84,4 @@ def test_the_example_episode_is_the_median(monkeypatch: pytest.MonkeyPatch) -> N
     traj, rule = plots.median_example(TAKEOFF, pol, 2_000_000, 7)
     ep = rollout(TAKEOFF, pol, 7, 2_000_000)
     assert float(traj.info["last_break_time"][-1]) == float(np.sort(ep.last_break_time)[3])
-    assert rule == "median take-off time of 7 episodes"
+    assert rule == "median of 7 episodes by takeoff_ms_median, a failure last"  # the task's headline

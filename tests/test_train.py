@@ -143,7 +143,7 @@ def test_skim_metrics_of_best_skimming_constant() -> None:
     # the independent reason for it (the oracle's speed for the same gait and start) is
     # tests/test_properties.py::test_skim_constant_gait_speed_agrees_with_the_oracle.
     assert r["speed_ms_mean"] == pytest.approx(0.259, abs=0.002)
-    assert r["speed_bl_mean"] == pytest.approx(r["speed_ms_mean"] / 6e-3)
+    assert r["speed_cmin_mean"] == pytest.approx(r["speed_ms_mean"] / skimmer.constants()["c_min"])
     assert r["distance_mm_mean"] == pytest.approx(1e3 * r["speed_ms_mean"] * 200 / 116.0, rel=1e-6)
     assert "takeoff_ms_median" not in r
 
@@ -272,7 +272,7 @@ def test_sensitivity_table_runs() -> None:
         TAKEOFF, ["feedback"], episodes=8, scenarios=[("default", {}, 0.0), ("wetted", {"wetted": True}, 0.0)]
     )
     assert [r["success_rate"] for r in res] == [1.0, 0.0]  # a wetted claw never takes off
-    assert "wetted" in sensitivity.table(res, "takeoff")
+    assert "wetted" in sensitivity.table(res)
 
 
 def test_reintegration_matches_the_env() -> None:

@@ -1,4 +1,4 @@
-"""Offline-RL datasets of ``skimmer/Takeoff-v1`` and ``skimmer/Skim-v1`` in Minari's format.
+"""Offline-RL datasets of every task (``skimmer/Takeoff-v1``, ``skimmer/Skim-v1``, …) in Minari's format.
 
     python -m train.datasets          # both tasks x expert/medium/random, 1000 episodes each, in runs/datasets
     python -m train.datasets --out /tmp/ds --episodes 50 --tasks takeoff --kinds expert random
@@ -9,9 +9,11 @@ Needs ``pip install "skimmer-gym[minari]"`` (Minari with its HDF5 backend; not t
 Minari's ``namespace/name-vN`` style, ``skimmer/<task>/<kind>-v0``):
 
 - ``expert``: the committed trained policy (``results/<task>_ppo/best_model.zip``, SB3 PPO with its
-  VecNormalize statistics, deterministic; ``--expert-<task> PATH`` takes another model);
+  VecNormalize statistics, deterministic; ``--expert-<task> PATH`` takes another model, and is
+  needed for a task with none committed: ``--tasks`` defaults to the tasks that have one);
 - ``medium``: the task's hand-written ``feedback`` controller (:mod:`skimmer.controllers`:
-  resonance pumping on Takeoff-v1, damped skimming on Skim-v1);
+  resonance pumping on Takeoff-v1, damped skimming on Skim-v1); on a task with no feedback law,
+  its best constant action (``train.baselines``);
 - ``random``: uniform random actions in [-1, 1]² (``controllers.make("random", seed=S)``).
 
 **Episodes.** Episode k (k = 0 … N−1, ``--episodes N``) of every dataset starts from
@@ -80,8 +82,9 @@ __all__ = [
 
 DATASET_SEED = 5_000_000
 KINDS = ("expert", "medium", "random")
-# the tasks with a committed trained policy (results/<task>_ppo): {"takeoff": "skimmer/Takeoff-v1", "skim": ...}
-TASKS = {t["name"]: t["id"] for t in skimmer.tasks() if t["name"] in ("takeoff", "skim")}
+# every task's own env id, {"takeoff": "skimmer/Takeoff-v1", "skim": ...}; the default --tasks are
+# those with a committed trained policy (results/<task>_ppo), the others need --expert-<task>
+TASKS = skimmer.nominal()
 DEFAULT_ROOT = RUNS / "datasets"
 REF_EPISODES = 100  # episodes behind ref_min_score / ref_max_score
 CHUNK = 100  # episodes held in memory before they are written
@@ -152,9 +155,14 @@ def make_policy(
         model = ModelPolicy(path, env_id)
         # the algorithm, not where its file lies on this machine (metadata() names the file)
         return model, f"expert: {type(model.model).__name__} (stable-baselines3), deterministic"
-    if kind == "medium":
+    if kind == "medium" and controllers.defined_for("feedback", env_id):
         c = controllers.make("feedback", env_id, env_kwargs=env_kwargs)
         return c, f"medium: hand-written feedback controller ({type(c).__name__}, skimmer.controllers)"
+    if kind == "medium":  # a task with no feedback law of its own: the best constant action
+        from train import baselines
+
+        b = baselines.make("constant", env_id, env_kwargs=env_kwargs)
+        return b, f"medium: the best constant action ({getattr(b, 'description', '')}, train.baselines)"
     if kind == "random":
         c = controllers.make("random", env_id, seed=seed)
         return c, f"random: uniform actions in [-1, 1]^2 (skimmer.controllers.Random, seed {seed})"
@@ -364,7 +372,13 @@ def main(argv: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
         help="datasets root (default: $MINARI_DATASETS_PATH if set, else runs/datasets)",
     )
     ap.add_argument("--episodes", type=int, default=1000, help="episodes per dataset")
-    ap.add_argument("--tasks", nargs="+", choices=list(TASKS), default=list(TASKS))
+    ap.add_argument(
+        "--tasks",
+        nargs="+",
+        choices=list(TASKS),
+        default=[t for t in TASKS if expert_model(t).exists()],
+        help="default: the tasks with a committed trained policy (results/<task>_ppo)",
+    )
     ap.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS))
     ap.add_argument("--seed", type=int, default=DATASET_SEED, help="episode k is reset with seed + k")
     ap.add_argument("--version", type=_version, default=0, help="the -vN of the dataset ids (N >= 0)")

@@ -20,19 +20,16 @@ class in the zip (an sbx-rl model's is ``sbx.*``; :func:`skimmer.learners.lib_of
 Deterministic policies (``model.predict(deterministic=True)``).
 
 **JSON keys** (``--json``): ``env_id, policy, episodes, seeds`` ([first, last]),
-``env_kwargs, perturb_start``; ``success_rate``, ``success_ci95`` (Wilson score interval),
-``successes``; ``takeoff_ms_median``/``_p90`` and ``takeoff_beats_median``/``_p90`` (time of the
-last meniscus break, ``info["last_break_time"]``, of successful episodes; Takeoff only) with
-``*_ci95`` (percentile bootstrap, 2000 resamples); means with 95 % normal intervals (every
-interval from ``scipy.stats``: ``binomtest(...).proportion_ci(method="wilson")``, ``bootstrap``,
-``norm``)
+``env_kwargs, perturb_start``, ``successes``, ``success_rate`` and ``success_ci95`` (Wilson),
+which every task reports; the task's own metrics (``skimmer.registry.metrics``:
+the core's list, e.g. ``success_rate``, ``takeoff_ms_median`` on Takeoff, ``speed_ms_mean`` on
+Skim; ``python -m skimmer.tools.catalog`` prints each task's), each with its 95 % interval under
+:func:`ci_key` (Wilson score for a rate, percentile bootstrap with 2000 resamples for a median or
+p90, normal for a mean; every interval from ``scipy.stats``); the means and intervals
 (``<name>_mean``, ``<name>_ci95``) of ``return``, ``length`` (wingbeats), ``effort`` (Σ
-``info["effort"]``, units of m g / f), ``wing_energy_uj`` (Σ ``info["wing_energy"]`` in µJ;
-``wing_energy_j_mean`` in J), and for Skim ``speed_ms`` (x / t over the episode, m/s),
-``speed_bl`` (the same in body lengths/s, 6 mm) and ``distance_mm`` (x before any break: the
-position at the start of the wingbeat whose break ends the episode, or at the end);
-``break_rate`` (Skim); ``budget_exceeded`` (episodes truncated by the integrator budget);
-``wall_s``. ``--per-episode`` adds the per-episode arrays.
+``info["effort"]``, units of m g / f) and ``wing_energy_uj`` (Σ ``info["wing_energy"]`` in µJ;
+``wing_energy_j_mean`` in J), which every task reports; ``budget_exceeded`` (episodes truncated
+by the integrator budget); ``wall_s``. ``--per-episode`` adds the per-episode arrays.
 """
 
 from __future__ import annotations
@@ -50,8 +47,9 @@ from scipy import stats  # type: ignore[import-untyped]
 from skimmer import controllers
 from skimmer.cli import add_env_kwargs, call
 from skimmer.policy import BatchPolicy, ModelPolicy, load
+from skimmer.registry import metrics
 from skimmer.rollout import Episodes, rollout
-from train import BODY_LENGTH, EVAL_SEED, baselines, markdown_table, task_of
+from train import EVAL_SEED, baselines, markdown_table
 
 __all__ = [
     "wilson_interval",
@@ -115,35 +113,36 @@ def quantile_ci(
     return est, [float(res.confidence_interval.low), float(res.confidence_interval.high)]
 
 
+def ci_key(name: str) -> str:
+    """The key of a metric's 95 % interval: ``success_rate`` → ``success_ci95``, ``speed_ms_mean``
+    → ``speed_ms_ci95``, ``takeoff_ms_median`` → ``takeoff_ms_median_ci95``."""
+    for suffix in ("_rate", "_mean"):
+        if name.endswith(suffix):
+            return name[: -len(suffix)] + "_ci95"
+    return name + "_ci95"
+
+
+def metric(m: dict[str, Any], ep: Episodes) -> tuple[Optional[float], Optional[list[float]]]:
+    """One metric of the task (a dict of ``skimmer.registry.metrics``) over the episodes, and its
+    95 % interval: Wilson for a rate, normal for a mean, bootstrap for a median or p90; None for
+    an empty sample."""
+    vals = ep.metric_values(m)
+    if m["aggregate"] == "rate":
+        n, k = int(vals.size), int(np.count_nonzero(vals))
+        return (k / n if n else None), list(wilson_interval(k, n))
+    if m["aggregate"] == "mean":
+        return mean_ci(vals)
+    q = {"median": 0.5, "p90": 0.9}[m["aggregate"]]
+    return quantile_ci(vals, q)
+
+
 def summarize(env_id: str, ep: Episodes) -> dict[str, Any]:
-    """The metrics of :func:`rollout`'s per-episode arrays (keys: see the module doc)."""
-    task = task_of(env_id)
-    n = int(ep.success.size)
-    s = int(ep.success.sum())
-    f = ep.frequency
-    r: dict[str, Any] = {
-        "episodes": n,
-        "successes": s,
-        "success_rate": s / n if n else float("nan"),
-        "success_ci95": list(wilson_interval(s, n)),
-    }
-    if task == "takeoff":
-        t_to = ep.last_break_time[ep.success]
-        for name, vals in (("takeoff_ms", 1e3 * t_to), ("takeoff_beats", t_to * f)):
-            for qname, q in (("median", 0.5), ("p90", 0.9)):
-                est, ci = quantile_ci(vals, q)
-                r[f"{name}_{qname}"], r[f"{name}_{qname}_ci95"] = est, ci
-    else:
-        r["break_rate"] = float(ep.broke.mean()) if n else float("nan")
-        r["break_ci95"] = list(wilson_interval(int(ep.broke.sum()), n))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            speed = np.where(ep.t > 0, ep.x / ep.t, 0.0)
-        for name, vals in (
-            ("speed_ms", speed),
-            ("speed_bl", speed / BODY_LENGTH),
-            ("distance_mm", 1e3 * ep.x_before_break),
-        ):
-            r[f"{name}_mean"], r[f"{name}_ci95"] = mean_ci(vals)
+    """The metrics of :func:`rollout`'s per-episode arrays: the task's own
+    (``skimmer.registry.metrics``, each with :func:`ci_key`), then what every task reports (see
+    the module doc)."""
+    n, k = int(ep.success.size), int(ep.success.sum())
+    r: dict[str, Any] = {"episodes": n, "successes": k, "success_rate": k / n if n else None}
+    r["success_ci95"] = list(wilson_interval(k, n))
     means: list[tuple[str, NDArray[Any]]] = [
         ("return", ep.ret),
         ("length", ep.length),
@@ -152,6 +151,8 @@ def summarize(env_id: str, ep: Episodes) -> dict[str, Any]:
     ]
     for name, vals in means:
         r[f"{name}_mean"], r[f"{name}_ci95"] = mean_ci(vals)
+    for m in metrics(env_id):
+        r[m["name"]], r[ci_key(m["name"])] = metric(m, ep)
     r["wing_energy_j_mean"] = float(ep.energy.mean()) if n else None
     r["budget_exceeded"] = int(ep.budget_exceeded.sum())
     return r
@@ -208,49 +209,49 @@ def load_policy(
     return load(policy, env_id, seed=seed, env_kwargs=env_kwargs, lib=lib)
 
 
-# --- table ------------------------------------------------------------------------------------
-def _fmt(v: Optional[float], ci: Optional[Sequence[float]], digits: int = 1, scale: float = 1.0) -> str:
-    if v is None:
+# --- table ---------------------------------------------------------------------------------
+# What every task reports, whether or not its metrics name it (``info["success"]``, a mean).
+SUCCESS_RATE: dict[str, Any] = {"name": "success_rate", "aggregate": "rate", "unit": ""}
+
+
+def success_metric(env_id: str) -> dict[str, Any]:
+    """The task's own ``success_rate`` metric (with its meaning), else :data:`SUCCESS_RATE`."""
+    return next((m for m in metrics(env_id) if m["name"] == "success_rate"), SUCCESS_RATE)
+
+
+def header(m: dict[str, Any], ci: bool = True) -> str:
+    """A metric's column header: its name and unit (a rate in %)."""
+    unit = "%" if m["aggregate"] == "rate" else m["unit"]
+    return str(m["name"]) + (f" {unit}" if unit else "") + (" [95 % CI]" if ci else "")
+
+
+def cell(m: dict[str, Any], r: dict[str, Any], ci: bool = True) -> str:
+    """A metric's value in a result of :func:`summarize` (with its interval): a rate in % with one
+    decimal, anything else with four significant digits; "—" where there is none."""
+    v, lo_hi = r.get(m["name"]), r.get(ci_key(m["name"])) if ci else None
+    if v is None or v != v:
         return "—"
-    if ci is None:
-        return f"{v * scale:.{digits}f}"
-    return f"{v * scale:.{digits}f} [{ci[0] * scale:.{digits}f}, {ci[1] * scale:.{digits}f}]"
+    scale, spec = (100.0, ".1f") if m["aggregate"] == "rate" else (1.0, ".4g")
+    s = format(v * scale, spec)
+    if lo_hi is not None:
+        s += f" [{lo_hi[0] * scale:{spec}}, {lo_hi[1] * scale:{spec}}]"
+    return s
 
 
-# The table's columns after the policy: (header, value key, CI key or None, digits, scale).
-_TAIL = [
-    ("effort/episode [CI]", "effort_mean", "effort_ci95", 1, 1.0),
-    ("wing energy µJ [CI]", "wing_energy_uj_mean", "wing_energy_uj_ci95", 1, 1.0),
-    ("return [CI]", "return_mean", "return_ci95", 2, 1.0),
-]
-_TAKEOFF_COLUMNS = [
-    ("success % [95 % CI]", "success_rate", "success_ci95", 1, 100.0),
-    ("median T_to ms [CI]", "takeoff_ms_median", "takeoff_ms_median_ci95", 1, 1.0),
-    ("p90 T_to ms", "takeoff_ms_p90", None, 1, 1.0),
-    ("median wingbeats", "takeoff_beats_median", None, 1, 1.0),
-    ("p90 wingbeats", "takeoff_beats_p90", None, 1, 1.0),
-    *_TAIL,
-]
-_SKIM_COLUMNS = [
-    ("no break % [95 % CI]", "success_rate", "success_ci95", 1, 100.0),
-    ("speed m/s [CI]", "speed_ms_mean", "speed_ms_ci95", 4, 1.0),
-    ("speed BL/s [CI]", "speed_bl_mean", "speed_bl_ci95", 2, 1.0),
-    ("distance mm [CI]", "distance_mm_mean", "distance_mm_ci95", 1, 1.0),
-    *_TAIL,
-]
+# What every task reports after its own metrics: (name, unit), each a mean with its interval.
+_TAIL = [("effort_mean", "m g / f"), ("wing_energy_uj_mean", "µJ"), ("return_mean", "")]
 
 
 def table(results: Sequence[dict[str, Any]]) -> str:
-    """A markdown table of evaluation results (one row per result, same task)."""
+    """A markdown table of evaluation results (one row per result, same task): the task's metrics
+    (``skimmer.registry.metrics``), then effort, wing energy and return."""
     if not results:
         return ""
-    columns = _TAKEOFF_COLUMNS if task_of(results[0]["env_id"]) == "takeoff" else _SKIM_COLUMNS
-    head = ["policy"] + [c[0] for c in columns]
-    rows = [
-        [r["policy"]]
-        + [_fmt(r[key], None if ci is None else r[ci], digits, scale) for _, key, ci, digits, scale in columns]
-        for r in results
-    ]
+    columns = metrics(results[0]["env_id"])
+    names = {m["name"] for m in columns}
+    columns += [{"name": n, "unit": u, "aggregate": "mean"} for n, u in _TAIL if n not in names]
+    head = ["policy"] + [header(m) for m in columns]
+    rows = [[r["policy"]] + [cell(m, r) for m in columns] for r in results]
     return "\n".join(markdown_table(head, rows))
 
 

@@ -5,13 +5,14 @@ the IQM over training seeds with its 95 % bootstrap band; the baselines as horiz
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
 
+from skimmer import controllers
 from skimmer.figures.episode import save
+from skimmer.registry import nominal, task_of
 from skimmer.rollout import rollout
 from train import EVAL_CALLBACK_SEED, pyplot
 from train.baselines import make as make_baseline
@@ -50,8 +51,9 @@ def benchmark_curves(records: list[dict[str, Any]], task: str) -> dict[str, dict
     during training of each seed (``evaluations_during_training``)."""
     out: dict[str, dict[str, Any]] = {}
     for r in records:
-        if r.get("task") != task or not re.fullmatch(r"skimmer/(Takeoff|Skim)-v\d+", str(r.get("level", ""))):
-            continue  # another task, or a level of it (skimmer/Takeoff-Noisy-v1)
+        # another task, or a level of it (skimmer/Takeoff-Noisy-v1); any version of the task's own id
+        if r.get("task") != task or str(r.get("level", "")).rpartition("-v")[0] != nominal()[task].rpartition("-v")[0]:
+            continue
         d = out.setdefault(r["algo"], {"curves": [], "last": [], "seeds": [], "levels": set()})
         d["seeds"].append(int(r["seed"]))
         d["levels"].add(str(r["level"]))
@@ -69,7 +71,8 @@ def load_records(folder: Path) -> list[dict[str, Any]]:
 
 def _run_label(r: Path) -> tuple[str, str, int]:
     meta = json.loads((r / "train_meta.json").read_text()) if (r / "train_meta.json").exists() else {}
-    env_id = meta.get("env_id", "skimmer/Takeoff-v1" if "takeoff" in r.name else "skimmer/Skim-v1")
+    # a run without train_meta.json (older runs): the task its folder is named after, <task>_<algo>
+    env_id = meta.get("env_id") or next((i for t, i in nominal().items() if r.name.startswith(t + "_")), "")
     algo = str(meta.get("algo", "rllib_ppo" if "rllib" in r.name else r.name.split("_", 1)[-1]))
     return env_id, ALGO_NAMES.get(algo, algo), int(meta.get("seed", 0))
 
@@ -87,15 +90,16 @@ def plot_learning_curves(
     records = records or []
     if not runs and not records:
         return None
-    by_task: dict[str, list[tuple[Path, str, int, str]]] = {"takeoff": [], "skim": []}
+    by_task: dict[str, list[tuple[Path, str, int, str]]] = {t: [] for t in nominal()}
     for r in runs:
         env_id, label, s = _run_label(r)
-        by_task["takeoff" if "Takeoff" in env_id else "skim"].append((r, label, s, env_id))
-    tasks = [t for t in ("takeoff", "skim") if by_task[t] or benchmark_curves(records, t)]
+        if env_id:
+            by_task[task_of(env_id)].append((r, label, s, env_id))
+    tasks = [t for t in nominal() if by_task[t] or benchmark_curves(records, t)]
     fig, axes = plt.subplots(1, len(tasks), figsize=(6.2 * len(tasks), 4.8), squeeze=False)
     for j, task in enumerate(tasks):
         ax = axes[0, j]
-        env_id = "skimmer/Takeoff-v1" if task == "takeoff" else "skimmer/Skim-v1"
+        env_id = nominal()[task]
         trained_on = sorted({e for *_, e in by_task[task]})
         all_ok, n_eval = True, 0
         for r, label, s, _ in by_task[task]:
@@ -139,10 +143,11 @@ def plot_learning_curves(
                     label=f"benchmark {name}: last evaluation, IQM of {len(v)} seeds (95 % CI)",
                 )
         for name, ls in (("feedback", "--"), ("constant", ":")):
-            ep = rollout(env_id, make_baseline(name, env_id), n_eval or 200, EVAL_CALLBACK_SEED)
-            what = {"feedback": "resonance pumping" if task == "takeoff" else "damped skimming"}.get(
-                name, "best constant"
-            )
+            if not controllers.defined_for(name, env_id):
+                continue
+            pol = make_baseline(name, env_id)
+            what = str(getattr(pol, "description", "")).split(":")[0] if name == "feedback" else "best constant"
+            ep = rollout(env_id, pol, n_eval or 200, EVAL_CALLBACK_SEED)
             rate = f", success {100 * ep.success.mean():.1f} %"
             ax.axhline(ep.ret.mean(), color="k", ls=ls, lw=1, label=f"{what}: {ep.ret.mean():.1f}{rate}")
         where = f" (trained on {', '.join(trained_on)})" if trained_on and trained_on != [env_id] else ""

@@ -44,7 +44,9 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-from skimmer.figures.episode import draw_height, median_seed, save, takeoff_score
+from skimmer import controllers
+from skimmer.figures.episode import draw_height, median_seed, save
+from skimmer.registry import headline, nominal
 from skimmer.render import render_side_view, state_of
 from skimmer.rollout import Trajectory, reintegrate, rollout
 from train import BODY_LENGTH, EVAL_SEED, RESULTS, RUNS, pyplot, task_of
@@ -64,13 +66,14 @@ def run_episode(env_id: str, policy: Callable[[np.ndarray], Any], seed: int) -> 
     return ep.trajectories[0]
 
 
-def _policies(task: str, model: Optional[Path]) -> list[tuple[str, Any]]:
-    env_id = "skimmer/Takeoff-v1" if task == "takeoff" else "skimmer/Skim-v1"
+def _policies(env_id: str, model: Optional[Path]) -> list[tuple[str, Any]]:
+    """The trained model (if any), the task's feedback law where it has one, the best constant."""
     pols: list[tuple[str, Any]] = []
     if model is not None and Path(model).exists():
         pols.append((f"trained ({Path(model).parent.name})", ModelPolicy(model, env_id)))
-    fb = "resonance pumping" if task == "takeoff" else "damped skimming"
-    pols.append((f"feedback: {fb}", make_baseline("feedback", env_id)))
+    if controllers.defined_for("feedback", env_id):
+        fb = make_baseline("feedback", env_id)
+        pols.append((f"feedback: {str(getattr(fb, 'description', '')).split(':')[0]}", fb))
     c = make_baseline("constant", env_id)
     pols.append((f"best constant q={getattr(c, 'q', 0.0):g}, p={getattr(c, 'p', 0.0):g}", c))
     return pols
@@ -89,20 +92,22 @@ def _env_line(ep: Trajectory) -> str:
 
 
 EXAMPLE_EPISODES = {"takeoff": 101, "skim": 51}
-"""Episodes (seeds ``--seed``+) of each policy whose median one is shown."""
+"""Episodes (seeds ``--seed``+) of each policy whose median one is shown (``plot_episode``: 51)."""
 
 
 def median_example(env_id: str, policy: Any, seed: int, episodes: int) -> tuple[Trajectory, str]:
-    """The recorded median episode of ``policy`` among ``episodes`` (seeds ``seed``+): by take-off
-    time on Takeoff (a failure ranks last), by return on Skim; and the rule, in words."""
+    """The recorded median episode of ``policy`` among ``episodes`` (seeds ``seed``+), by the
+    per-episode value of the task's headline metric (take-off time on Takeoff, mean speed on
+    Skim); where the metric counts successes only, a failure ranks last. And the rule, in words."""
     ep = rollout(env_id, policy, episodes, seed)
-    if task_of(env_id) == "takeoff":
-        chosen = median_seed(takeoff_score(ep.success, ep.last_break_time), seed)
-        rule = f"median take-off time of {episodes} episodes"
+    m = headline(env_id)
+    if m["over"] == "successes":
+        score = np.where(ep.success, np.asarray(ep.value(m["of"]), dtype=np.float64), np.inf)
+        rule = f"median of {episodes} episodes by {m['name']}, a failure last"
     else:
-        chosen = median_seed(ep.ret, seed)
-        rule = f"median return of {episodes} episodes"
-    return run_episode(env_id, policy, chosen), rule
+        score = np.asarray(ep.value(m["of"]), dtype=np.float64)
+        rule = f"median of {episodes} episodes by {m['name']}"
+    return run_episode(env_id, policy, median_seed(score, seed)), rule
 
 
 def _limits(axes: Any, ranges: list[tuple[float, float]]) -> None:
@@ -113,8 +118,8 @@ def _limits(axes: Any, ranges: list[tuple[float, float]]) -> None:
 
 def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> list[Path]:
     plt = pyplot()
-    env_id = "skimmer/Takeoff-v1"
-    pols = _policies("takeoff", model)
+    env_id = nominal()["takeoff"]
+    pols = _policies(env_id, model)
     n_ep = EXAMPLE_EPISODES["takeoff"]
     fig, axes = plt.subplots(
         4,
@@ -172,8 +177,8 @@ def plot_takeoff(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> lis
 
 def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> list[Path]:
     plt = pyplot()
-    env_id = "skimmer/Skim-v1"
-    pols = _policies("skim", model)
+    env_id = nominal()["skim"]
+    pols = _policies(env_id, model)
     n_ep = EXAMPLE_EPISODES["skim"]
     fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True, gridspec_kw={"height_ratios": [2, 2, 1.2]})
     colors = ["tab:purple", "tab:orange", "tab:gray"]
@@ -217,6 +222,40 @@ def plot_skim(model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> list[P
     )
     fig.tight_layout()
     return save(fig, out / "skim_speed_profile.png")
+
+
+def plot_episode(env_id: str, model: Optional[Path], out: Path, seed: int = EVAL_SEED) -> list[Path]:
+    """``episode_<task>.png``, for any registered env id: each policy's median episode (by the
+    task's headline metric, :func:`median_example`): y/H (dense, re-integrated), the distance x and
+    q, p per wingbeat against t."""
+    plt = pyplot()
+    pols = _policies(env_id, model)
+    n_ep = EXAMPLE_EPISODES.get(task_of(env_id), 51)
+    fig, axes = plt.subplots(3, 1, figsize=(10, 7.0), sharex=True, gridspec_kw={"height_ratios": [2, 1.2, 1.2]})
+    colors = ["tab:purple", "tab:orange", "tab:gray", "tab:green"]
+    rule, ep = "", None
+    for (name, pol), col in zip(pols, colors):
+        ep, rule = median_example(env_id, pol, seed, n_ep)
+        tr = reintegrate(ep, dense_per_beat=32)
+        _report(task_of(env_id), name, ep, tr)
+        d, H, f = tr["dense"], ep.constants["H"], ep.constants["frequency"]
+        tb = 1e3 * np.arange(ep.length + 1) / f
+        axes[0].plot(
+            1e3 * d["t"], d["y"] / H, color=col, lw=0.8, label=f"{name}, seed {ep.seed}, return {ep.rewards.sum():.2f}"
+        )
+        axes[1].plot(tb, 1e3 * np.r_[ep.start["x"], ep.info["x"]], color=col, lw=1.0)
+        axes[2].step(tb, np.r_[ep.q, ep.q[-1]], where="post", color=col, lw=1.0)
+        axes[2].step(tb, np.r_[ep.p, ep.p[-1]], where="post", color=col, lw=1.0, ls="--")
+    assert ep is not None
+    axes[0].axhspan(-1, 1, color="tab:blue", alpha=0.08, label="meniscus band ±H")
+    axes[0].set_ylabel("claw height y / H")
+    axes[0].legend(fontsize=7, loc="best")
+    axes[1].set_ylabel("distance x (mm)")
+    axes[2].set_ylabel("q = L / mg (solid)\np = T / L (dashed)")
+    axes[2].set_xlabel("t (ms)")
+    fig.suptitle(f"{env_id} ({_env_line(ep)}): each policy's median episode ({rule}, seeds {seed}+)", fontsize=10)
+    fig.tight_layout()
+    return save(fig, out / f"episode_{task_of(env_id)}.png")
 
 
 def video_frames(ep: Trajectory, width: int = 480, height: int = 320) -> list[np.ndarray]:
@@ -274,12 +313,27 @@ def main(argv: Optional[list[str]] = None) -> None:
     )
     ap.add_argument("--seed", type=int, default=EVAL_SEED, help="first seed of the episodes whose median is shown")
     ap.add_argument("--no-video", action="store_true")
+    ap.add_argument(
+        "--env",
+        default=None,
+        help="only this env id: the generic episode figure (episode_<task>.png) and its video",
+    )
+    ap.add_argument("--model", type=Path, default=None, help="with --env: a saved model to show beside the baselines")
     args = ap.parse_args(argv)
     import torch
 
     torch.set_num_threads(1)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
+    if args.env is not None:
+        paths = plot_episode(args.env, args.model, out, args.seed)
+        if not args.no_video and args.model is not None and args.model.exists():
+            paths += record_video(
+                args.env, ModelPolicy(args.model, args.env), out / "videos", args.model.parent.name, args.seed
+            )
+        for p in paths:
+            print(f"wrote {p}")
+        return
     takeoff = args.takeoff_model or newest("takeoff_ppo", out, "best_model.zip") / "best_model.zip"
     skim = args.skim_model or newest("skim_ppo", out, "best_model.zip") / "best_model.zip"
     runs = (
@@ -293,7 +347,7 @@ def main(argv: Optional[list[str]] = None) -> None:
     written += plot_takeoff(takeoff, out, args.seed)
     written += plot_skim(skim, out, args.seed)
     if not args.no_video:
-        for env_id, model in (("skimmer/Takeoff-v1", takeoff), ("skimmer/Skim-v1", skim)):
+        for env_id, model in ((nominal()["takeoff"], takeoff), (nominal()["skim"], skim)):
             if model.exists():
                 written += record_video(
                     env_id, ModelPolicy(model, env_id), out / "videos", model.parent.name, args.seed

@@ -35,8 +35,9 @@ from pathlib import Path
 from typing import Any, Optional
 
 from skimmer import controllers
+from skimmer.registry import headline
 from train import RUNS, SENSITIVITY_SEED, markdown_table, task_of
-from train.evaluate import evaluate, load_policy
+from train.evaluate import cell, evaluate, header, load_policy, success_metric
 
 SCENARIOS: list[tuple[str, dict[str, Any], float]] = [
     ("default", {}, 0.0),
@@ -51,12 +52,14 @@ SCENARIOS: list[tuple[str, dict[str, Any], float]] = [
 ]
 
 
-def _cell(r: dict[str, Any], task: str) -> str:
-    s = f"{100 * r['success_rate']:.1f} [{100 * r['success_ci95'][0]:.1f}, {100 * r['success_ci95'][1]:.1f}]"
-    if task == "takeoff":
-        m = r.get("takeoff_ms_median")
-        return s + (f", {m:.0f} ms" if m is not None else ", —")
-    return s + f", {r['speed_ms_mean']:.3f} m/s"
+def _shown(env_id: str) -> list[dict[str, Any]]:
+    """What a cell shows: the success rate with its interval, then the task's headline metric."""
+    return [success_metric(env_id), headline(env_id)]
+
+
+def _cell(r: dict[str, Any]) -> str:
+    rate, head = _shown(r["env_id"])
+    return f"{cell(rate, r)}, {cell(head, r, ci=False)} {head['unit']}".rstrip()
 
 
 def run(
@@ -78,12 +81,14 @@ def run(
     return out
 
 
-def table(results: list[dict[str, Any]], task: str) -> str:
+def table(results: list[dict[str, Any]]) -> str:
+    """One row per scenario, one column per policy (results of one env id)."""
     policies = list(dict.fromkeys(r["policy"] for r in results))
     scen = list(dict.fromkeys(r["scenario"] for r in results))
-    what = "success % [95 % CI], median T_to" if task == "takeoff" else "no break % [95 % CI], mean speed"
+    rate, head = _shown(results[0]["env_id"])
+    what = f"{header(rate)}, {header(head, ci=False)}"
     rows = [
-        [s] + [_cell(next(r for r in results if r["scenario"] == s and r["policy"] == p), task) for p in policies]
+        [s] + [_cell(next(r for r in results if r["scenario"] == s and r["policy"] == p)) for p in policies]
         for s in scen
     ]
     return "\n".join(markdown_table([f"scenario ({what})", *policies], rows))
@@ -104,7 +109,7 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
     task = task_of(args.env)
     results = run(args.env, [str(m) for m in args.model] + list(args.baselines), args.episodes, args.seed)
     print(f"{args.env}: {args.episodes} episodes per cell, seeds {args.seed}..{args.seed + args.episodes - 1}")
-    print(table(results, task))
+    print(table(results))
     path = args.json or RUNS / f"sensitivity_{task}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(results, indent=1))

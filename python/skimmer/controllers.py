@@ -39,7 +39,7 @@ The model behind ẏ, H and the meniscus is specified in docs/model.md.
 
 from __future__ import annotations
 
-from typing import Any, Callable, Optional, Protocol, Union
+from typing import Any, Callable, Optional, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -60,7 +60,11 @@ __all__ = [
     "make",
     "NAMES",
     "BEETLE",
+    "BEETLE_WHY",
+    "FEEDBACK",
     "SKIM_FEEDBACK",
+    "TASKS_OF",
+    "defined_for",
 ]
 
 # The beetle's nominal (q, p) per task and the damped-skimming levels (see the module doc).
@@ -171,27 +175,37 @@ def _constant(env_id: str, am: Callable[[], ActionMap], seed: int, kw: dict[str,
     return Constant(kw.pop("q"), kw.pop("p"), am(), kw.pop("name", "constant"), kw.pop("why", ""))
 
 
-def _task(env_id: str, defined: Union[tuple[str, ...], dict[str, Any]], name: str) -> str:
+def _task(env_id: str, name: str) -> str:
     task = task_of(env_id)
-    if task not in defined:
+    defined = TASKS_OF[name]
+    if defined is not None and task not in defined:
         raise ValueError(f"the {name} controller is defined for the tasks {', '.join(defined)}, not {task!r}")
     return task
 
 
+# Why the beetle's constant action on each task is what it is.
+BEETLE_WHY = {"takeoff": "the paper's L_max = 73.2 uN, all lift", "skim": "nominal skimming, thrust = 2 lift"}
+
+
 def _beetle(env_id: str, am: Callable[[], ActionMap], seed: int, kw: dict[str, Any]) -> Controller:
-    task = _task(env_id, BEETLE, "beetle")
+    task = _task(env_id, "beetle")
     q, p = BEETLE[task]
-    why = "the paper's L_max = 73.2 uN, all lift" if task == "takeoff" else "nominal skimming, thrust = 2 lift"
-    return Constant(q, p, am(), "beetle", why)
+    return Constant(q, p, am(), "beetle", BEETLE_WHY[task])
 
 
 def _damped(env_id: str, am: Callable[[], ActionMap], seed: int, kw: dict[str, Any]) -> Controller:
     return DampedSkim(am(), **{**SKIM_FEEDBACK, **{k: kw.pop(k) for k in list(kw) if k in SKIM_FEEDBACK}})
 
 
+# The hand-designed feedback law of each task it is designed for.
+FEEDBACK: dict[str, Factory] = {
+    "takeoff": lambda env_id, am, seed, kw: ResonancePumping(),
+    "skim": _damped,
+}
+
+
 def _feedback(env_id: str, am: Callable[[], ActionMap], seed: int, kw: dict[str, Any]) -> Controller:
-    task = _task(env_id, ("takeoff", "skim"), "feedback")
-    made = ResonancePumping() if task == "takeoff" else _damped(env_id, am, seed, kw)
+    made = FEEDBACK[_task(env_id, "feedback")](env_id, am, seed, kw)
     made.name = "feedback"
     return made
 
@@ -205,6 +219,21 @@ REGISTRY: dict[str, Factory] = {
     "damped_skim": _damped,
 }
 NAMES = tuple(REGISTRY)
+# The tasks each controller is designed for (None: any task); ``make`` refuses the others.
+TASKS_OF: dict[str, Optional[tuple[str, ...]]] = {
+    "random": None,
+    "constant": None,
+    "beetle": tuple(BEETLE),
+    "feedback": tuple(FEEDBACK),
+    "resonance_pumping": None,
+    "damped_skim": None,
+}
+
+
+def defined_for(name: str, env_id: str) -> bool:
+    """Whether the controller ``name`` is designed for ``env_id``'s task (``make`` builds it)."""
+    tasks = TASKS_OF[name]
+    return tasks is None or task_of(env_id) in tasks
 
 
 def make(

@@ -12,7 +12,18 @@ import gymnasium as gym
 
 from . import _core
 
-__all__ = ["tasks", "task_spec", "task_of", "env_name", "nominal", "levels", "register"]
+__all__ = [
+    "tasks",
+    "task_spec",
+    "task_of",
+    "env_name",
+    "nominal",
+    "levels",
+    "metrics",
+    "headline",
+    "survival",
+    "register",
+]
 
 
 def tasks() -> list[dict[str, Any]]:
@@ -62,6 +73,23 @@ def task_of(env_id: str) -> str:
 def env_name(env_id: str) -> str:
     """The core's name of a registered env id: its task, or its level (e.g. ``"takeoff-noisy"``)."""
     return str(_spec(env_id)["name"])
+
+
+def metrics(env_id: str) -> list[dict[str, Any]]:
+    """What an evaluation reports about a registered env id: its task's metrics (``name``, ``of``,
+    ``over``, ``aggregate``, ``per``, ``factor``, ``unit``, ``headline``, ``meaning``; see
+    ``skimmer._core.tasks``), in the task's order."""
+    return [dict(m) for m in _spec(env_id)["metrics"]]
+
+
+def headline(env_id: str) -> dict[str, Any]:
+    """The one metric of the env id's task that a summary across tasks shows."""
+    return next(m for m in metrics(env_id) if m["headline"])
+
+
+def survival(env_id: str) -> bool:
+    """Whether reaching the horizon without an ending is a success on this env id (Skim's rule)."""
+    return bool(_spec(env_id)["survival"])
 
 
 def nominal() -> dict[str, str]:

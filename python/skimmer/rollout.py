@@ -32,6 +32,7 @@ from typing import Any, Callable, Optional, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._core import EPISODE_VALUES
 from .make import make_vec
 from .simulate import simulate
 
@@ -156,6 +157,39 @@ class Episodes:
     def arrays(self) -> dict[str, NDArray[Any]]:
         """The per-episode arrays by name."""
         return {k: getattr(self, k) for k in self.PER_EPISODE}
+
+    def value(self, of: str) -> NDArray[Any]:
+        """The per-episode value ``of`` that a task's metric summarises: a key of
+        ``skimmer._core.EPISODE_VALUES``, computed as that table says."""
+        if of not in EPISODE_VALUES:
+            raise KeyError(f"{of!r} is not a per-episode value; known: {', '.join(EPISODE_VALUES)}")
+        if of == "speed":  # the mean forward speed from x = 0 (an episode of no time has none)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                return np.where(self.t > 0, self.x / np.where(self.t > 0, self.t, 1.0), 0.0)
+        out: NDArray[Any] = getattr(self, of)
+        return out
+
+    def metric_values(self, metric: Mapping[str, Any]) -> NDArray[Any]:
+        """The values a task's metric (a dict of ``skimmer.registry.metrics``) aggregates: its
+        per-episode value over the episodes it counts; a rate's as booleans, any other's divided by
+        the constant ``per`` (if any) and multiplied by ``factor``."""
+        vals = np.asarray(self.value(str(metric["of"])))
+        if metric["over"] == "successes":
+            vals = vals[self.success]
+        if metric["aggregate"] == "rate":
+            return vals.astype(bool)
+        per = float(self.constants[metric["per"]]) if metric["per"] else 1.0
+        out: NDArray[Any] = vals.astype(np.float64) * float(metric["factor"]) / per
+        return out
+
+    def metric(self, metric: Mapping[str, Any]) -> Optional[float]:
+        """A task's metric over these episodes (its point estimate; ``train.evaluate`` adds the
+        intervals); None where it counts no episode."""
+        vals = self.metric_values(metric)
+        if vals.size == 0:
+            return None
+        q = {"mean": None, "rate": None, "median": 0.5, "p90": 0.9}[metric["aggregate"]]
+        return float(vals.mean() if q is None else np.quantile(vals, q))
 
 
 class EpisodeAccumulator:

@@ -2,7 +2,7 @@
 
 One matrix (levels × policies: IQM of the normalized score with its 95 % stratified-bootstrap
 interval; the reference policies' single evaluations as plain numbers), one detailed table per task
-(success rate, median take-off time or mean speed, return and the best checkpoint's, budget and
+(success rate, the task's headline metric, return and the best checkpoint's, budget and
 validation steps and wall time per run), whether each level separates its algorithms, the
 aggregate over levels and the probabilities of improvement. ``replace_block`` writes it between
 ``<!-- leaderboard:start -->`` and ``<!-- leaderboard:end -->`` of a markdown file.
@@ -14,7 +14,9 @@ import statistics
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
+from skimmer.registry import nominal, task_spec
 from train import files, markdown_table
+from train.evaluate import cell, header
 
 __all__ = ["leaderboard", "replace_block", "START", "END", "REFERENCES"]
 
@@ -44,10 +46,17 @@ def _mean(xs: Sequence[Optional[float]]) -> Optional[float]:
     return statistics.fmean(ys) if ys else None
 
 
+def _headline(task: str) -> dict[str, Any]:
+    """The task's headline metric (the core's registry), e.g. Takeoff's median take-off time."""
+    return dict(next(m for m in task_spec(task)["metrics"] if m["headline"]))
+
+
 def _task_metric(task: str, metrics: Sequence[dict[str, Any]]) -> str:
-    if task == "takeoff":
-        return _f(_median([m.get("takeoff_ms_median") for m in metrics]), 1)
-    return _f(_mean([m.get("speed_ms_mean") for m in metrics]), 4)
+    """The headline over runs: the median of a median or percentile, the mean of a mean or rate."""
+    m = _headline(task)
+    values = [r.get(m["name"]) for r in metrics]
+    v = _median(values) if m["aggregate"] in ("median", "p90") else _mean(values)
+    return cell(m, {m["name"]: v}, ci=False)
 
 
 def cost_line(records: Sequence[dict[str, Any]], jobs: int) -> str:
@@ -173,7 +182,8 @@ def leaderboard(
             + "."
         )
     lines.append("")
-    for task, head in (("takeoff", "median T_to ms"), ("skim", "mean speed m/s")):
+    for task in nominal():
+        head = header(_headline(task), ci=False) + " (over runs)"
         tl = [lv for lv in levels if any(r["level"] == lv and r["task"] == task for r in list(runs) + list(refs))]
         if not tl:
             continue

@@ -75,7 +75,7 @@ MIN_SPAN = 1.0  # the upper reference must beat the lower by this much (return u
 MIN_EPISODES = 20  # before an interval is trusted
 RANDOM_CHUNK = 1000  # episodes of the random policy per chunk (cheap: a few batches)
 RANDOM_MAX = 20 * RANDOM_CHUNK
-PRIOR_CPU_S = {"takeoff": 1.0, "skim": 30.0}  # a planner episode's CPU seconds, before one is measured
+PRIOR_CPU_S = {"takeoff": 1.0, "skim": 30.0}  # a planner episode's CPU s before one is measured (other tasks: 30)
 SCHEMA = "skimmer-normalization/1"
 
 
@@ -260,7 +260,7 @@ def _cost_left(rec: dict[str, Any], lo: dict[str, Any], target: float) -> float:
     variance scaled to the episodes it needs); ``inf`` when it cannot be estimated yet."""
     n = _n(rec)
     if n < MIN_EPISODES:  # first the minimum, everywhere: its cost, or a guess before any episode
-        per = float(rec["episodes"]["cpu_s"]) / n if n else PRIOR_CPU_S[skimmer.task_of(str(rec["level"]))]
+        per = float(rec["episodes"]["cpu_s"]) / n if n else PRIOR_CPU_S.get(skimmer.task_of(str(rec["level"])), 30.0)
         return (MIN_EPISODES - n) * per
     hi = _stats(rec)
     span = hi["mean"] - lo["mean"]
@@ -313,7 +313,7 @@ def run(
             break
         env_id = min(todo, key=lambda lv: (todo[lv], lv))  # the cheapest to finish first
         upper = recs[env_id]["planner"]
-        _planner_chunk(upper, chunk[skimmer.task_of(env_id)])
+        _planner_chunk(upper, chunk.get(skimmer.task_of(env_id), 1))
         write_json(_record_path(out, "planner", env_id), upper, indent=None)
         span = constants(recs[env_id]["random"], upper, target)["span"]
         at = f"span {span['value']:.2f} ±{100 * span['relative_half_width']:.1f} %" if span else "no span yet"

@@ -10,7 +10,7 @@ from typing import Any, Optional
 import yaml
 
 import skimmer
-from skimmer import learners
+from skimmer import controllers, learners
 from train import EVAL_SEED, ROOT
 from train.benchmark.run import (
     resolve_hyperparameters,
@@ -159,6 +159,8 @@ def plan_jobs(suite: dict[str, Any], out: Path, jobs: int, seed_offset: int = 0)
     for env_id in levels:
         task = skimmer.task_of(env_id)
         for name in list(refs.get("names", ["random", "constant", "feedback", "planner"])):
+            if name in controllers.NAMES and not controllers.defined_for(name, env_id):
+                continue  # a hand-designed controller of other tasks (the feedback laws) has no row here
             eps = int(planner_eps.get(task, 4)) if name == "planner" else base_eps
             rid = f"{name}__{slug(env_id)}"
             kw = {

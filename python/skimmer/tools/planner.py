@@ -48,7 +48,9 @@ without ever flying. ``"survival"`` (the default on Skim, whose reward is dense)
 candidate's episode has not ended, the rest of the episode at the candidate's own mean reward per
 wingbeat (``max(return / horizon, 0) × wingbeats left``), so a break inside the horizon costs what it
 costs the episode (the penalty and every wingbeat after it), not only the wingbeats left in the
-horizon. ``"none"``: the env's rewards only.
+horizon. ``"none"``: the env's rewards only. Which is the default is read from the task, not its
+name: ``"survival"`` where reaching the horizon is the success (``skimmer.tasks()[i]["survival"]``),
+``"shaped"`` where the task's section has ``success_bonus`` and ``success_beats``, else ``"none"``.
 
 **Cost.** Each decision steps ``iters × samples × noise_samples × horizon`` wingbeats; :meth:`Planner.episode`
 reports ``ms_per_decision`` and the episode's wall time.
@@ -133,7 +135,7 @@ class Planner:
         self.const_frac = float(const_frac)
         self.seed = int(seed)
         self.env_kwargs = dict(env_kwargs or {})
-        self.value = value if value is not None else ("shaped" if self.task == "takeoff" else "survival")
+        self.value = value if value is not None else _default_value(env_id)
         if self.value not in ("shaped", "survival", "none"):
             raise ValueError(f"value must be 'shaped', 'survival' or 'none', got {value!r}")
         probe = gym.make(env_id, **self.env_kwargs)
@@ -166,9 +168,9 @@ class Planner:
         self._est = make_vec(self.plan_id, 1, seed=0, threads=1, **plan_kwargs) if self.nominal else None
         if self._est is not None:
             self._est.reset(seed=0)
-        tk = dict(self.config.get("takeoff", {}))
+        tk = dict(self.config.get(self.task, {}))
         self.bonus = float(tk.get("success_bonus", 0.0))
-        self.sustain_s = float(tk.get("success_beats", 20)) * self.constants["period"]  # the sustain window, s
+        self.sustain_s = float(tk.get("success_beats", 1)) * self.constants["period"]  # the sustain window, s
         self.rng = np.random.default_rng(self.seed)
         self._calls = 0
         self._est_ok = False
@@ -380,18 +382,23 @@ class Planner:
             self._est.close()
 
 
-def _summary(recs: Sequence[dict[str, Any]], task: str, frequency: float) -> str:
-    ret = np.array([r["ret"] for r in recs])
-    succ = np.mean([r["success"] for r in recs])
+def _default_value(env_id: str) -> str:
+    """The terminal value a task gets by default: ``"survival"`` where reaching the horizon is the
+    success, ``"shaped"`` where a sparse bonus comes after a sustained flight (a task whose
+    section has ``success_bonus`` and ``success_beats``), else ``"none"`` (a dense reward)."""
+    if registry.survival(env_id):
+        return "survival"
+    keys = {a["key"] for a in registry.task_spec(registry.env_name(env_id))["arguments"]}
+    return "shaped" if {"success_bonus", "success_beats"} <= keys else "none"
+
+
+def _summary(ep: Episodes, recs: Sequence[dict[str, Any]]) -> str:
     cost = np.mean([r["ms_per_decision"] for r in recs])
     wall = np.mean([r["wall_s"] for r in recs])
-    s = f"return {ret.mean():.2f} (sd {ret.std():.2f}), success {succ:.0%}"
-    if task == "takeoff":
-        t = [r["last_break_time"] for r in recs if r["success"]]
-        s += f", median T_to {1e3 * float(np.median(t)):.1f} ms" if t else ", no take-off"
-    else:
-        v = [r["x"] / r["t"] for r in recs if r["t"] > 0]
-        s += f", mean speed {float(np.mean(v)):.4f} m/s"
+    s = f"return {ep.ret.mean():.2f} (sd {ep.ret.std():.2f}), success {ep.success.mean():.0%}"
+    m = registry.headline(ep.env_id)  # the task's headline metric
+    v = ep.metric(m)
+    s += f", {m['name']} " + ("—" if v is None else f"{v:.4g} {m['unit']}".rstrip())
     return s + f"; {cost:.1f} ms per decision, {wall:.1f} s per episode"
 
 
@@ -424,7 +431,8 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
             flush=True,
         )
     print(f"{args.env}: {pl.settings()}")
-    print(_summary(recs, pl.task, pl.constants["frequency"]))
+    arr = {k: np.array([r[k] for r in recs]) for k in PER_EPISODE}
+    print(_summary(Episodes.of(args.env, args.seed, arr, pl.constants, pl.config), recs))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"env_id": args.env, "planner": pl.settings(), "episodes": recs}, fh, indent=1)
