@@ -37,6 +37,11 @@ def test_the_env_cards_carry_the_registry_and_the_configs() -> None:
         for section, keys in env.unwrapped.config.items():
             for key, value in keys.items() if isinstance(keys, dict) else ():
                 assert f"| `{section}.{key}` | " in card, f"{section}.{key}"
+        for a in spec["arguments"]:  # the task's keys mean what the core says they mean
+            assert f"| `{spec['name']}.{a['key']}` | " in card and f"| {a['meaning']} |" in card, a["key"]
+        for m in spec["metrics"]:  # the metrics table: every metric, the headline marked
+            mark = f"| **`{m['name']}`** (headline) |" if m["headline"] else f"| `{m['name']}` |"
+            assert f"{mark} {m['aggregate']} | `{m['of']}`" in card, m["name"]
         gif = card.split("](img/cards/", 1)[1].split(")", 1)[0]
         assert (DOCS / "img" / "cards" / gif).stat().st_size < 300_000
         env.close()

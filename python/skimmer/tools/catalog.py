@@ -138,6 +138,7 @@ def _arguments(task: dict[str, Any], config: dict[str, Any]) -> list[str]:
     default (the resolved config) and its meaning (the task's TOML, envs/beetle.toml, the core's
     docs)."""
     comments = _toml_comments(str(task["config"]))
+    own_keys = {str(a["key"]): str(a["meaning"]) for a in task["arguments"]}  # the core's, for its section
     beetle = ROOT / "envs" / "beetle.toml"
     physics = _toml_comments(beetle.read_text()) if beetle.exists() else {}
     docs = _rust_docs() if (ROOT / "src").is_dir() else {}
@@ -146,8 +147,25 @@ def _arguments(task: dict[str, Any], config: dict[str, Any]) -> list[str]:
     for section in order + sorted(set(config) - set(order) - {"task"}):
         for key, v in sorted(dict(config.get(section, {})).items()):
             own = physics.get(key, "") if section == "physics" else ""
-            meaning = comments.get(f"{section}.{key}") or own or docs.get(key, "")
+            if section == task["name"]:
+                meaning = own_keys.get(key, "")
+            else:
+                meaning = comments.get(f"{section}.{key}") or own or docs.get(key, "")
             lines.append(f"| `{section}.{key}` | {_type(v)} | `{_value(v)}` | {_cell(meaning)} |")
+    return lines
+
+
+def _metrics(task: dict[str, Any]) -> list[str]:
+    """The metrics table: what an evaluation reports about the task (the core's ``metrics``)."""
+    lines = ["| key | aggregate | of the per-episode | over | unit | meaning |", "|---|---|---|---|---|---|"]
+    for m in task["metrics"]:
+        name = f"**`{m['name']}`** (headline)" if m["headline"] else f"`{m['name']}`"
+        of = (
+            f"`{m['of']}`"
+            + (f" / {m['per']}" if m["per"] else "")
+            + (f" × {m['factor']:g}" if m["factor"] != 1 else "")
+        )
+        lines.append(f"| {name} | {m['aggregate']} | {of} | {m['over']} | {m['unit']} | {_cell(str(m['meaning']))} |")
     return lines
 
 
@@ -189,7 +207,10 @@ def render() -> str:
         doc = str(task["doc"]).split("\n\n")
         horizon = config[task["name"]]["horizon"]
         lines += [f"### {task['id']}", "", f"*{doc[0]}*", ""]
-        lines += [f"![{task['id']}: an episode of the feedback baseline]({GIF_DIR}/{task['name']}.gif)", ""]
+        lines += [
+            f"![{task['id']}: an episode of the {_gif_policy(str(task['id']))} baseline]({GIF_DIR}/{task['name']}.gif)",
+            "",
+        ]
         lines += [
             "| | |",
             "|---|---|",
@@ -214,6 +235,13 @@ def render() -> str:
             *_arguments(task, config),
             "",
         ]
+        lines += [
+            "Metrics: what `python -m train.evaluate` reports about the task (each with its 95 % interval; "
+            "the per-episode values are `skimmer._core.EPISODE_VALUES`):",
+            "",
+            *_metrics(task),
+            "",
+        ]
         levels = [s for s in specs if s["level"] and s["task"] == task["name"]]
         if levels:
             lines += [
@@ -233,8 +261,15 @@ def render() -> str:
     return "\n".join(lines)
 
 
+def _gif_policy(env_id: str) -> str:
+    """The controller a card's GIF shows: the task's feedback law, else random actions."""
+    from ..controllers import defined_for
+
+    return "feedback" if defined_for("feedback", env_id) else "random"
+
+
 def write_gifs(folder: Path, width: int = 240, height: int = 160, fps: int = 15, beats: int = 30) -> list[Path]:
-    """``<folder>/<task>.gif`` for every task: the feedback baseline's episode of seed 0, at most
+    """``<folder>/<task>.gif`` for every task: the feedback baseline's (else random actions') episode of seed 0, at most
     ``beats`` wingbeats, one frame a wingbeat (the renderer's side view, ``width`` x ``height``)."""
     from PIL import Image
 
@@ -246,7 +281,7 @@ def write_gifs(folder: Path, width: int = 240, height: int = 160, fps: int = 15,
     out = []
     for task in (dict(s) for s in _core.tasks() if not dict(s)["level"]):
         env_id = str(task["id"])
-        ep = rollout(env_id, make("feedback", env_id), 1, 0, record=True)
+        ep = rollout(env_id, make(_gif_policy(env_id), env_id), 1, 0, record=True)
         assert ep.trajectories is not None
         tr = ep.trajectories[0]
         qs, ps = [0.0, *tr.q], [0.0, *tr.p]
