@@ -57,7 +57,7 @@ import skimmer.rllib as srl
 from skimmer.cli import call
 from train import EVAL_CALLBACK_SEED, flags, hyperparameters, task_of
 from train import train as sft
-from train.train import _load_avg
+from train.train import load_avg
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 TRAINING_KEYS = (
@@ -260,7 +260,7 @@ def train(
     from train.evaluate import rollout
 
     t_start = time.perf_counter()
-    load_start = _load_avg()
+    load_start = load_avg()
     config = Path(config) if config is not None else default_config_path(env_id)
     out = Path(out) if out is not None else Path("results") / f"{task_of(env_id)}_rllib_ppo"
     out.mkdir(parents=True, exist_ok=True)

@@ -193,7 +193,9 @@ def evaluation_summary(path: Path) -> dict[str, Any]:
     return evals
 
 
-def _load_avg() -> Optional[list[float]]:
+def load_avg() -> Optional[list[float]]:
+    """The machine's 1, 5 and 15 minute load averages (None where the OS has none): a run's
+    ``train_meta.json`` records them at its start and end, as ``train.rllib_train``'s does."""
     try:
         return [round(x, 2) for x in os.getloadavg()]
     except OSError:  # pragma: no cover
@@ -208,7 +210,7 @@ def run_times(t_start: float, learn_s: float, steps: int, load_start: Optional[l
         "learn_s": learn_s,
         "fps": steps / learn_s if learn_s > 0 else None,
         "loadavg_start": load_start,
-        "loadavg_end": _load_avg(),
+        "loadavg_end": load_avg(),
         "cpu_count": os.cpu_count(),
     }
 
@@ -249,7 +251,7 @@ def train(
     :mod:`skimmer.learners`)."""
     learners.check_lib(lib)
     t_start = time.perf_counter()
-    load_start = _load_avg()
+    load_start = load_avg()
     config = Path(config) if config is not None else default_config_path(env_id, algo)
     hp = load_config(config, env_id)
     hp.update(overrides or {})
