@@ -27,8 +27,11 @@ Every figure is written twice: ``<name>.png`` (150 dpi) and ``<name>.pdf`` (vect
   ``skimmer.simulate`` from the env's start state and applied (q, p) schedule (``phi=0``: each
   env step starts a downstroke; the env's rtol), as ``skimmer.tools.demo`` does; the largest deviation
   from the env's own states at the wingbeat boundaries is printed.
-- ``skim_speed_profile``: each policy's median Skim-v1 episode by return (of 51): ẋ(t) (dense)
+- ``skim_speed_profile``: each policy's median Skim-v1 episode by mean speed (of 51): ẋ(t) (dense)
   and the mean speed of each wingbeat against c_min, y/H, and q, p per wingbeat.
+- ``episode_<task>`` (``--env ID``, with ``--model PATH`` optional): for any registered env id,
+  each policy's median episode (of 51) by the task's headline metric (``skimmer.registry``):
+  y/H re-integrated, the distance x and q, p per wingbeat.
 - ``videos/<run>-episode-0.mp4``: the env's side view (``skimmer.render``, what
   ``render_mode="rgb_array"`` draws) of the episode seeded ``--seed``, one frame at the reset and
   one per wingbeat (the stroke phase is 0 at every step), at :data:`FPS` for every task, the
