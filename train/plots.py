@@ -256,7 +256,7 @@ def plot_episode(env_id: str, model: Optional[Path], out: Path, seed: int = EVAL
     axes[1].set_ylabel("distance x (mm)")
     axes[2].set_ylabel("q = L / mg (solid)\np = T / L (dashed)")
     axes[2].set_xlabel("t (ms)")
-    fig.suptitle(f"{env_id} ({_env_line(ep)}): each policy's median episode ({rule}, seeds {seed}+)", fontsize=10)
+    fig.suptitle(f"{env_id} ({_env_line(ep)}): each policy's median episode\n({rule}, seeds {seed}+)", fontsize=10)
     fig.tight_layout()
     return save(fig, out / f"episode_{task_of(env_id)}.png")
 
