@@ -259,6 +259,22 @@ def test_main_and_where_datasets_go(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     assert not (tmp_path / "env" / "skimmer" / "skim").exists()  # --out wins over MINARI_DATASETS_PATH
 
 
+def test_a_task_without_an_expert_gets_datasets_without_reference_scores(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A task with no committed expert (a new task) still gets its random and medium datasets,
+    with no reference scores; asking for its expert dataset names the missing model."""
+    monkeypatch.setattr(datasets, "expert_model", lambda task: tmp_path / "none" / f"{task}_ppo.zip")
+    args = ["--out", str(tmp_path / "out"), "--episodes", "2", "--tasks", "skim"]
+    rows = datasets.main([*args, "--kinds", "random"])
+    assert rows[0]["ref_min_score"] is None and rows[0]["ref_max_score"] is None
+    ds = minari.load_dataset("skimmer/skim/random-v0")
+    assert ds.storage.metadata.get("ref_max_score") is None
+    with pytest.raises(SystemExit):
+        datasets.main([*args, "--kinds", "expert", "--force"])
+    assert datasets.main(["--out", str(tmp_path / "d"), "--episodes", "1", "--kinds", "random"]) == []  # no --tasks
+
+
 def _data(ds: Any) -> list[bytes]:
     return [ep.actions.tobytes() + ep.observations.tobytes() for ep in ds.iterate_episodes()]
 

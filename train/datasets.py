@@ -28,7 +28,9 @@ and types at every step and at the reset) is recorded; actions are float32 in th
 the same id and kwargs (``import skimmer`` is not even needed: the entry point imports it);
 replaying an episode's actions from its seed gives back its observations bit for bit.
 ``ref_min_score`` / ``ref_max_score`` (for ``minari.get_normalized_score``) are the mean returns
-of the random and expert policies on the 100 held-out evaluation episodes (``EVAL_SEED`` + k).
+of the random and expert policies on the 100 held-out evaluation episodes (``EVAL_SEED`` + k); a
+task with no expert (none committed, no ``--expert-<task>``) gets datasets without them, and
+no ``expert`` kind.
 
 **Where.** Under ``--out`` if given, else ``$MINARI_DATASETS_PATH`` if set, else ``runs/datasets``
 (never ``~/.minari/datasets``, Minari's own default, nor a tracked file); load with
@@ -71,6 +73,7 @@ __all__ = [
     "dataset_id",
     "root_path",
     "datasets_root",
+    "has_expert",
     "make_policy",
     "reference_scores",
     "record_episode",
@@ -137,6 +140,11 @@ def datasets_root(out: "str | Path | None" = None) -> Path:
 def expert_model(task: str) -> Path:
     """The committed trained policy of ``task``."""
     return RESULTS / f"{task}_ppo" / "best_model.zip"
+
+
+def has_expert(task: str, expert: "str | Path | None" = None) -> bool:
+    """Whether ``task`` has an expert: a given model, else a committed one (:func:`expert_model`)."""
+    return expert is not None or expert_model(task).exists()
 
 
 def make_policy(
@@ -282,7 +290,8 @@ def collect(
 ) -> Any:
     """Records the dataset ``kind`` of ``env_id`` (see the module doc) under
     ``$MINARI_DATASETS_PATH`` (:func:`datasets_root` sets it); returns the ``MinariDataset``.
-    ``ref_scores``: (min, max) reference returns, else computed (:func:`reference_scores`).
+    ``ref_scores``: (min, max) reference returns, else computed (:func:`reference_scores`) where
+    the task has an expert (:func:`has_expert`), else none (the dataset has no reference scores).
     ``force``: replace an existing dataset of the same id, once the new one is written in full."""
     minari = _minari()
     from minari.storage import get_dataset_path
@@ -298,7 +307,7 @@ def collect(
     # everything that can fail on a bad argument (the expert model, the env kwargs) before any write
     policy, algorithm = make_policy(kind, env_id, seed=seed, env_kwargs=kw, expert=expert)
     note = model_note(Path(expert) if expert is not None else expert_model(task)) if kind == "expert" else ""
-    if ref_scores is None:
+    if ref_scores is None and has_expert(task, expert):
         best, _ = make_policy("expert", env_id, env_kwargs=kw, expert=expert)
         ref_scores = reference_scores(env_id, best, env_kwargs=kw)
     _namespaces(task, env_id)
@@ -335,11 +344,15 @@ def _record(
     note: str,
     episodes: int,
     seed: int,
-    ref_scores: tuple[float, float],
+    ref_scores: Optional[tuple[float, float]],
     data_format: str,
 ) -> None:
     """Records and writes the dataset ``did`` under ``$MINARI_DATASETS_PATH`` (``note``: what the
     description adds to ``algorithm``, e.g. the expert's model file)."""
+    refs: dict[str, Any] = {}  # none without an expert: Minari leaves them out
+    if ref_scores is not None:
+        refs = {"ref_min_score": ref_scores[0], "ref_max_score": ref_scores[1]}
+        refs["num_episodes_average_score"] = REF_EPISODES
     env = gym.make(env_id, **kw)
     try:
         buffers = (record_episode(env, policy, seed + k, k) for k in range(episodes))
@@ -353,10 +366,8 @@ def _record(
             env,
             algorithm_name=algorithm,
             description=desc,
-            ref_min_score=ref_scores[0],
-            ref_max_score=ref_scores[1],
-            num_episodes_average_score=REF_EPISODES,
             data_format=data_format,
+            **refs,
             **metadata(),
         )
     finally:
@@ -389,7 +400,7 @@ def main(argv: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
             dest=f"expert_{task}",
             type=Path,
             default=None,
-            help=f"the expert model of {task} (default {expert_model(task).relative_to(RESULTS.parent)})",
+            help=f"the expert model of {task} (default {os.path.relpath(expert_model(task), RESULTS.parent)})",
         )
     ap.add_argument("--format", default="hdf5", choices=["hdf5", "arrow"], help="Minari storage (arrow needs pyarrow)")
     ap.add_argument("--force", action="store_true", help="replace existing datasets of the same ids")
@@ -407,8 +418,14 @@ def main(argv: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
     for task in args.tasks:
         env_id = TASKS[task]
         expert = getattr(args, f"expert_{task}")
-        best, _ = make_policy("expert", env_id, env_kwargs=args.env_kwargs, expert=expert)
-        refs = reference_scores(env_id, best, env_kwargs=args.env_kwargs)
+        refs: Optional[tuple[float, float]] = None
+        if has_expert(task, expert):
+            best, _ = make_policy("expert", env_id, env_kwargs=args.env_kwargs, expert=expert)
+            refs = reference_scores(env_id, best, env_kwargs=args.env_kwargs)
+        elif "expert" in args.kinds:
+            ap.error(f"{task} has no committed expert ({expert_model(task)}): give --expert-{task} PATH")
+        else:
+            print(f"{task}: no expert model, so the datasets carry no reference scores")
         for kind in args.kinds:
             t0 = time.perf_counter()
             ds = collect(
@@ -434,14 +451,14 @@ def main(argv: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
                 "mb": round(disk_mb(Path(get_dataset_path(ds.id))), 2),
                 "seconds": round(wall, 1),
                 "return_mean": float(np.mean(returns)),
-                "ref_min_score": refs[0],
-                "ref_max_score": refs[1],
+                "ref_min_score": None if refs is None else refs[0],
+                "ref_max_score": None if refs is None else refs[1],
             }
             rows.append(row)
+            ref = "no reference scores" if refs is None else f"ref: random {refs[0]:.2f}, expert {refs[1]:.2f}"
             print(
                 f"{row['dataset_id']:28s} {row['episodes']:6d} episodes {row['steps']:8d} steps "
-                f"{row['mb']:8.2f} MB {row['seconds']:6.1f} s  mean return {row['return_mean']:8.2f} "
-                f"(ref: random {refs[0]:.2f}, expert {refs[1]:.2f})"
+                f"{row['mb']:8.2f} MB {row['seconds']:6.1f} s  mean return {row['return_mean']:8.2f} ({ref})"
             )
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
