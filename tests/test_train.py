@@ -358,6 +358,16 @@ def test_smoke_train_save_reload_evaluate(tmp_path: Path, env_id: str, algo: str
     assert again["return_mean"] == res["return_mean"]  # deterministic
 
 
+def test_a_missing_config_is_named_with_what_to_do(tmp_path: Path) -> None:
+    """A task or algorithm with no file in train/configs/ (a new task) is refused before
+    anything is built, naming the file to write."""
+    from train import train as tr
+
+    with pytest.raises(SystemExit, match=r"no hyperparameter file .*skim_a2c\.yml.*--config"):
+        tr.main(["--env", "skimmer/Skim-v1", "--algo", "a2c", "--out", str(tmp_path / "run")])
+    assert not (tmp_path / "run").exists()
+
+
 def test_config_files_parse() -> None:
     for path in sorted((Path(train_mod.__file__).parent / "configs").glob("*.yml")):
         if "rllib" in path.name:  # RLlib configs: tests/test_rllib.py

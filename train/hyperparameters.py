@@ -40,6 +40,12 @@ TRAIN_DEFAULTS: dict[str, Any] = {
 def load_config(path: Path, env_id: str) -> dict[str, Any]:
     """The hyperparameters for ``env_id`` in an rl-zoo3 YAML file: its section, plus the
     ``train.train`` section's keys (:data:`TRAIN_KEYS`), in one flat dict."""
+    if not Path(path).is_file():
+        others = ", ".join(sorted(p.name for p in CONFIG_DIR.glob("*.yml"))) if CONFIG_DIR.is_dir() else "none"
+        raise FileNotFoundError(
+            f"no hyperparameter file {path} for {env_id!r}: write one (an rl-zoo3 YAML with a section "
+            f"{env_id!r}; train/configs/ has {others}) or pass --config"
+        )
     data = yaml.safe_load(Path(path).read_text())
     if env_id not in data:
         raise ValueError(f"{path} has no section {env_id!r} (has: {', '.join(data)})")

@@ -410,7 +410,7 @@ def main(argv: Optional[list[str]] = None) -> dict[str, Any]:
             overrides=hp_overrides(args.hp),
             verbose=0 if args.quiet else 1,
         )
-    except learners.LibraryMissing as e:
+    except (learners.LibraryMissing, FileNotFoundError) as e:
         raise SystemExit(f"train.train: {e}") from None
 
 
