@@ -9,7 +9,7 @@ whose ``import skimmer`` and ``import train`` resolve to the copy, what the reci
 registry, gymnasium's checks, the vector env and the rollout on the new id; the core's own checks
 of every registered task (``cargo test --test tasks --test fuzz_corpus``); and the downstream
 tools (:data:`DOWNSTREAM`), of which :data:`XFAIL` names those that still branch on the task
-names today.
+names today (none: every tool reads the task from the registry).
 
 Nothing leaks into the checkout: the copy builds in its own target folder, seeded with copies
 of the checkout's compiled dependencies (so only the copy's crate compiles). Building the copy in
@@ -31,7 +31,7 @@ import time
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Optional
+from typing import Any, Callable, Iterator, Optional
 
 import pytest
 
@@ -208,8 +208,6 @@ DOWNSTREAM: dict[str, list[str]] = {
     + ["--iters", "1", "--elites", "4", "--json", "{out}/planner.json"],
     "datasets": ["train.datasets", "--tasks", "hover", "--kinds", "random", "--episodes", "4"]
     + ["--out", "{out}/datasets", "--json", "{out}/datasets.json"],
-    # PLACEHOLDER: train.plots takes no env today (it draws Takeoff-v1 and Skim-v1); the flag is
-    # the one the task-agnostic version is expected to take. Adapt it when that lands.
     "plots": ["train.plots", "--env", ID, "--out", "{out}/plots", "--no-video"],
     "benchmark": ["train.benchmark", "--suite", "{out}/suite.json", "--out", "{out}/bench", "--jobs", "1"]
     + ["--no-plots", "--reps", "50"],
@@ -217,10 +215,44 @@ DOWNSTREAM: dict[str, list[str]] = {
 """``python -m`` command lines of the tools downstream of the registry, on the new task; ``{out}``
 is the tool's own output folder."""
 
-XFAIL: dict[str, str] = {
-    "datasets": "argument --tasks: invalid choice: 'hover'",  # TASKS: the tasks with a committed expert
-    "plots": "unrecognized arguments: --env",  # draws Takeoff-v1 and Skim-v1 only
+
+def _evaluated(out: Path, stdout: str) -> None:
+    r = json.loads((out / "eval.json").read_text())
+    assert {"return_median", "return_median_ci95", "break_rate", "break_ci95", "effort_mean"} <= set(r)
+    assert not [k for k in r if k.startswith(("takeoff_", "speed_", "distance_"))], "another task's metrics"
+    assert "return_median" in stdout.splitlines()[1]  # the table's header: the task's columns
+
+
+def _planned(out: Path, stdout: str) -> None:
+    assert "return_median" in stdout and "T_to" not in stdout  # the summary's headline is the task's
+
+
+def _collected(out: Path, stdout: str) -> None:
+    (row,) = json.loads((out / "datasets.json").read_text())
+    assert row["dataset_id"] == "skimmer/hover/random-v0" and row["ref_max_score"] is None  # no expert
+
+
+def _plotted(out: Path, stdout: str) -> None:
+    assert (out / "plots" / "episode_hover.png").stat().st_size > 0
+    assert (out / "plots" / "episode_hover.pdf").stat().st_size > 0
+
+
+def _benchmarked(out: Path, stdout: str) -> None:
+    board = (out / "bench" / "leaderboard.md").read_text()
+    assert "return_median" in board and "takeoff_ms" not in board and "speed_ms" not in board
+
+
+OUTCOMES: dict[str, Callable[[Path, str], None]] = {
+    "evaluate": _evaluated,
+    "planner": _planned,
+    "datasets": _collected,
+    "plots": _plotted,
+    "benchmark": _benchmarked,
 }
+"""What each tool of :data:`DOWNSTREAM` must have made of the new task: its own metrics (the
+headline ``return_median``, ``break_rate``), never another task's."""
+
+XFAIL: dict[str, str] = {}
 """The tools of :data:`DOWNSTREAM` that do not work on a new task yet, each with a line of what
 it prints when it fails today. Such a tool must fail with that line (any other failure fails);
 once it works, its test fails until its entry here is removed. Empty it as the tools become
@@ -476,6 +508,7 @@ def test_a_downstream_tool_runs_on_the_new_task(scratch: Scratch, tool: str) -> 
     expected = XFAIL.get(tool)
     if expected is None:
         assert r.returncode == 0, _tail(r)
+        OUTCOMES[tool](out, r.stdout)
         return
     assert r.returncode != 0, f"{tool} works on a new task now: remove it from XFAIL"
     assert expected in r.stdout + r.stderr, f"{tool} fails otherwise than XFAIL says:\n{_tail(r)}"

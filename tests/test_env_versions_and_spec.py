@@ -49,13 +49,18 @@ def _episode_length(env: Any, seed: int = 0) -> tuple[int, bool, bool]:
             return n, bool(term), bool(trunc)
 
 
+def _spec(env_id: str) -> dict[str, Any]:
+    return next(t for t in skimmer.tasks() if t["id"] == env_id)
+
+
 @pytest.mark.parametrize("env_id", [t["id"] for t in skimmer.tasks()])
 def test_every_spec_gives_the_horizon_as_max_episode_steps(env_id: str) -> None:
     """``env.spec.max_episode_steps`` was None for every id; it is the env's horizon (from its
     TOML through the core's config), for the single env and the native vector env."""
     env = gymnasium.make(env_id)
     horizon = env.unwrapped.config[skimmer.task_of(env_id)]["horizon"]
-    assert env.spec is not None and env.spec.max_episode_steps == horizon == 200
+    assert env.spec is not None and env.spec.max_episode_steps == horizon
+    assert horizon == next(a for a in _spec(env_id)["arguments"] if a["key"] == "horizon")["default"]
     vec = gymnasium.make_vec(env_id, 2, vectorization_mode="vector_entry_point")
     assert vec.spec is not None and vec.spec.max_episode_steps == horizon
     # the registry's is None on purpose: make() would add a TimeLimit at it (docs/tasks.md)
@@ -115,7 +120,7 @@ def test_a_spec_whose_max_episode_steps_is_not_the_horizon_is_refused() -> None:
 def test_survival_is_what_reaching_the_horizon_reports(env_id: str) -> None:
     """The registry's ``survival`` (what the planner and the reports read instead of a task's
     name) says what the env does at its horizon: ``info["success"]`` when nothing else ended it."""
-    spec = next(t for t in skimmer.tasks() if t["id"] == env_id)
+    spec = _spec(env_id)
     assert spec["survival"] == next(t for t in skimmer.tasks() if t["name"] == spec["task"])["survival"]
     vec = skimmer.make_vec(env_id, 1, seed=0)
     vec.reset(seed=0)

@@ -74,6 +74,8 @@ def test_each_tasks_nominal_id_comes_from_the_registry() -> None:
     import train
 
     ids = {t["task"]: t["id"] for t in skimmer.tasks() if not t["level"]}
-    assert skimmer.nominal() == ids == {"takeoff": "skimmer/Takeoff-v1", "skim": "skimmer/Skim-v1"}
+    assert skimmer.nominal() == ids
+    # the two of the paper come first, in the registry's order (a new task is added after them)
+    assert list(ids.items())[:2] == [("takeoff", "skimmer/Takeoff-v1"), ("skim", "skimmer/Skim-v1")]
     assert train.ENV_IDS == tuple(ids.values())
     assert all(skimmer.task_of(lv) in ids for lv in skimmer.levels())
