@@ -116,11 +116,15 @@ def test_planner_default_value_comes_from_what_the_task_does(monkeypatch: pytest
     assert planner._default_value(TAKEOFF) == "none"  # a dense reward of its own
 
 
-def test_controllers_say_which_tasks_they_are_designed_for() -> None:
+def test_controllers_say_which_tasks_they_are_designed_for(monkeypatch: pytest.MonkeyPatch) -> None:
     assert controllers.defined_for("feedback", "skimmer/Takeoff-Noisy-v1")
     assert controllers.defined_for("random", SKIM)
     assert set(controllers.TASKS_OF) == set(controllers.NAMES)
     assert controllers.TASKS_OF["feedback"] == tuple(registry.nominal())
+    monkeypatch.setitem(controllers.TASKS_OF, "feedback", ("skim",))  # as for a task it has no law for
+    assert not controllers.defined_for("feedback", TAKEOFF) and controllers.defined_for("feedback", SKIM)
+    with pytest.raises(ValueError, match="defined for the tasks skim, not 'takeoff'"):
+        controllers.make("feedback", TAKEOFF)
 
 
 def test_datasets_medium_falls_back_to_the_best_constant(monkeypatch: pytest.MonkeyPatch) -> None:
