@@ -506,12 +506,6 @@ impl Env {
     fn report(&mut self, beat: &Beat, judged: &Judged) -> StepResult {
         let (m, s) = (&self.model, &self.sim);
         let info = StepInfo {
-            t: s.t,
-            x: s.u[X],
-            xdot: s.u[XDOT],
-            y: s.u[Y],
-            ydot: s.u[YDOT],
-            attached: s.attached(),
             q: beat.q,
             p: beat.p,
             wing_work: s.u[WORK],
@@ -527,6 +521,7 @@ impl Env {
             failure: beat.failure,
             beat: self.beat,
             stats: beat.stats,
+            ..StepInfo::of_state(s)
         };
         let measured = self.measure();
         let obs = if self.cfg.sensing.obs_delay > 0 {
