@@ -211,6 +211,11 @@ impl Metric {
 /// The episode return, which every task reports.
 pub const RETURN: Metric = Metric::new("return_mean", "ret", Aggregate::Mean, "", "episode return");
 
+/// The share of episodes that ended in success; `meaning` says what success is in the task.
+pub const fn success_rate(meaning: &'static str) -> Metric {
+    Metric::new("success_rate", "success", Aggregate::Rate, "", meaning)
+}
+
 /// One task: a serde struct for its TOML section `[NAME]` (every key checked), plus its
 /// constants and rules. Every section has the keys `horizon`, `start_y`, `start_ydot` and
 /// `start_xdot`, which [`Task::horizon`] and [`Task::start`] hand to the env.

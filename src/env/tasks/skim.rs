@@ -3,7 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::env::task::{
-    check_non_negative, Aggregate, BeatSummary, Metric, Outcome, Range, StartRanges, Task, RETURN,
+    check_non_negative, success_rate, Aggregate, BeatSummary, Metric, Outcome, Range, StartRanges,
+    Task, RETURN,
 };
 use crate::error::ConfigError;
 
@@ -35,13 +36,7 @@ impl Task for Skim {
     const TOML: &'static str = include_str!("../../../envs/skim.toml");
     const SURVIVAL_IS_SUCCESS: bool = true;
     const METRICS: &'static [Metric] = &[
-        Metric::new(
-            "success_rate",
-            "success",
-            Aggregate::Rate,
-            "",
-            "episodes that reached the horizon without breaking the meniscus",
-        ),
+        success_rate("episodes that reached the horizon without breaking the meniscus"),
         Metric::new(
             "break_rate",
             "broke",

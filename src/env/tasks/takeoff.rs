@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::env::task::{
-    check_non_negative, Aggregate, BeatSummary, Metric, Outcome, Range, StartRanges, Task,
-    MAX_HORIZON, RETURN,
+    check_non_negative, success_rate, Aggregate, BeatSummary, Metric, Outcome, Range, StartRanges,
+    Task, MAX_HORIZON, RETURN,
 };
 use crate::error::ConfigError;
 
@@ -49,11 +49,7 @@ impl Task for Takeoff {
     const ID: &'static str = "skimmer/Takeoff-v1";
     const TOML: &'static str = include_str!("../../../envs/takeoff.toml");
     const METRICS: &'static [Metric] = &[
-        Metric::new(
-            "success_rate",
-            "success",
-            Aggregate::Rate,
-            "",
+        success_rate(
             "episodes that took off: airborne for success_beats wingbeats after the last break",
         ),
         TAKEOFF_TIME.headline(),
