@@ -178,6 +178,31 @@ def _pair(
     return ra, rb
 
 
+def _pair_record(
+    q: float,
+    legs: Optional[int],
+    delta: float,
+    starts: tuple[tuple[float, float], tuple[float, float]],
+    runs: tuple[dict[str, Any], dict[str, Any]],
+) -> _Pair:
+    """The :class:`_Pair` of the dense runs ``runs`` (of :func:`_pair`) from ``starts``: their
+    common times, ``y/H`` and first breaks."""
+    (a, b), (ra, rb) = starts, runs
+    h = scales(legs)[0]
+    return _Pair(
+        q=float(q),
+        legs=n_legs(legs),
+        delta=float(delta),
+        t=ra["dense"]["t"],
+        y_a=ra["dense"]["y"] / h,
+        y_b=rb["dense"]["y"] / h,
+        first_break_a=first(ra["takeoff_times"]),
+        first_break_b=first(rb["takeoff_times"]),
+        start_a=a,
+        start_b=b,
+    )
+
+
 def sensitivity(
     q: float = 1.48,
     *,
@@ -208,20 +233,7 @@ def sensitivity(
     tt, ss = da["t"][:stop], sep[:stop]
     m = ss > 0
     rate = float(np.polyfit(tt[m], np.log(ss[m]), 1)[0]) if np.sum(m) > 2 else math.nan
-    return Sensitivity(
-        q=float(q),
-        legs=n_legs(legs),
-        delta=float(delta),
-        t=da["t"],
-        y_a=da["y"] / h,
-        y_b=db["y"] / h,
-        separation=sep,
-        growth_rate=rate,
-        first_break_a=first(ra["takeoff_times"]),
-        first_break_b=first(rb["takeoff_times"]),
-        start_a=a,
-        start_b=b,
-    )
+    return Sensitivity(**_pair_record(q, legs, delta, (a, b), (ra, rb)), separation=sep, growth_rate=rate)
 
 
 class TakeoffPair(_Pair):
@@ -264,18 +276,9 @@ def takeoff_pair(
         a = b = (math.nan, math.nan)
         ra = rb = {"dense": {"t": np.zeros(0), "y": np.zeros(0)}, "takeoff_times": [], "reattach_times": []}
     return TakeoffPair(
-        q=float(q),
-        legs=n_legs(legs),
-        delta=float(delta),
+        **_pair_record(q, legs, delta, (a, b), (ra, rb)),
         found=found,
-        t=ra["dense"]["t"],
-        y_a=ra["dense"]["y"] / h,
-        y_b=rb["dense"]["y"] / h,
-        first_break_a=first(ra["takeoff_times"]),
-        first_break_b=first(rb["takeoff_times"]),
         relanded_a=len(ra["reattach_times"]) > 0,
-        start_a=a,
-        start_b=b,
         beats=beats,
     )
 
