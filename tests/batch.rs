@@ -47,6 +47,14 @@ fn batch_and_twins(
     (b, (0..n).map(|i| twin(task, horizon, i)).collect())
 }
 
+/// A batch of `n` envs on one thread, reset with `SEED` and stepped once: every env running.
+fn running_batch(task: &str, horizon: i64, n: usize, mode: AutoReset) -> BatchEnv {
+    let mut b = batch(task, horizon, n, 1, mode);
+    b.reset(Some(SEED), None).unwrap();
+    b.step(&vec![0.1; 2 * n]).unwrap();
+    b
+}
+
 /// `steps` rows of `n` random actions (a little outside [-1, 1]², exercising the clip) from a
 /// fixed ChaCha8 stream; row k is the flat (n × 2) action array of step k.
 fn action_stream(n: usize, steps: usize) -> Vec<Vec<f64>> {
@@ -477,9 +485,7 @@ fn reset_seeds_starts_and_bad_sizes() {
 #[test]
 fn failed_reset_keeps_the_records() {
     let n = 4;
-    let mut b = batch("takeoff", 10, n, 1, AutoReset::NextStep);
-    b.reset(Some(SEED), None).unwrap();
-    b.step(&vec![0.1; 2 * n]).unwrap();
+    let mut b = running_batch("takeoff", 10, n, AutoReset::NextStep);
     let before: Vec<String> = b.records().iter().map(fp).collect();
     let mut bad = vec![StartState::default(); n];
     bad[2].y = Some(1.0); // env 2 above the meniscus: the reset fails
@@ -617,9 +623,7 @@ fn autoreset_modes_are_named_as_in_gymnasium() {
 #[test]
 fn a_same_step_batch_refuses_an_ended_state_and_takes_a_running_one() {
     let n = 3;
-    let mut b = batch("skim", 40, n, 1, AutoReset::SameStep);
-    b.reset(Some(SEED), None).unwrap();
-    b.step(&vec![0.1; 2 * n]).unwrap();
+    let mut b = running_batch("skim", 40, n, AutoReset::SameStep);
     let running = snaps(&b);
     let mut ended = running.clone();
     ended[2].phase = Phase::Ended;

@@ -223,15 +223,26 @@ fn states_an_env_produces_always_restore() {
             let mut e = Env::new(cfg(task, &[("horizon", 60.into())])).unwrap();
             let fresh = Env::new(cfg(task, &[("horizon", 60.into())])).unwrap();
             fresh.check_snapshot(&e.snapshot()).unwrap();
-            e.reset(Some(seed), &StartState::default()).unwrap();
-            loop {
-                fresh.check_snapshot(&e.snapshot()).unwrap();
-                let r = e.step(a).unwrap();
-                if r.terminated || r.truncated {
-                    fresh.check_snapshot(&e.snapshot()).unwrap();
-                    break;
-                }
-            }
+            every_state_restores(&mut e, &fresh, task, seed, a);
+        }
+    }
+}
+
+/// Runs `e` from a reset with `seed` to the end of its episode with the action `a`, checking
+/// that every state on the way, the reset's and the last included, restores into `fresh`.
+fn every_state_restores(e: &mut Env, fresh: &Env, what: &str, seed: u64, a: [f64; 2]) {
+    let check = |e: &Env| {
+        if let Err(why) = fresh.check_snapshot(&e.snapshot()) {
+            panic!("{what} seed {seed}: {why}");
+        }
+    };
+    e.reset(Some(seed), &StartState::default()).unwrap();
+    loop {
+        check(e);
+        let r = e.step(a).unwrap();
+        if r.terminated || r.truncated {
+            check(e);
+            break;
         }
     }
 }
@@ -411,17 +422,7 @@ fn states_of_every_level_restore() {
         };
         let (mut e, fresh) = (load(), load());
         for (seed, a) in [(1u64, [1.0, 1.0]), (2, [0.2, -0.5]), (3, [0.9, 0.3])] {
-            e.reset(Some(seed), &StartState::default()).unwrap();
-            loop {
-                if let Err(why) = fresh.check_snapshot(&e.snapshot()) {
-                    panic!("{} seed {seed}: {why}", spec.name);
-                }
-                let r = e.step(a).unwrap();
-                if r.terminated || r.truncated {
-                    fresh.check_snapshot(&e.snapshot()).unwrap();
-                    break;
-                }
-            }
+            every_state_restores(&mut e, &fresh, spec.name, seed, a);
         }
     }
 }

@@ -3,6 +3,14 @@
 
 use skimmer::spread::{Chooser, Way, PROBE_EVERY};
 
+/// A chooser that has timed one step spread (cost `spread`) and one alone (cost `alone`).
+fn timed(spread: f64, alone: f64) -> Chooser {
+    let mut c = Chooser::default();
+    c.record(Way::Spread, spread);
+    c.record(Way::Alone, alone);
+    c
+}
+
 #[test]
 fn each_way_is_timed_once_then_the_cheaper_is_taken_and_the_other_probed() {
     let mut c = Chooser::default();
@@ -24,9 +32,7 @@ fn each_way_is_timed_once_then_the_cheaper_is_taken_and_the_other_probed() {
 
 #[test]
 fn the_running_cost_follows_a_neighbour_that_leaves() {
-    let mut c = Chooser::default();
-    c.record(Way::Spread, 100.0);
-    c.record(Way::Alone, 60.0);
+    let mut c = timed(100.0, 60.0);
     assert_eq!(c.best(), Way::Alone);
     // the neighbour leaves: spread steps now cost 30; a few probes bring the average under 60
     let mut probes = 0;
@@ -54,9 +60,7 @@ fn a_cost_that_is_not_a_time_is_ignored() {
 #[test]
 fn a_tie_goes_to_the_workers() {
     // Equal costs: spread (the way a batch starts with, and the one that scales with cores).
-    let mut c = Chooser::default();
-    c.record(Way::Spread, 50.0);
-    c.record(Way::Alone, 50.0);
+    let mut c = timed(50.0, 50.0);
     assert_eq!(c.best(), Way::Spread);
     c.choose(); // step 1 of the count: not a probe
     assert_eq!(c.choose(), Way::Spread);
