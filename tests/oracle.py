@@ -46,7 +46,17 @@ import numpy as np
 from oracle_model import CAPTURE_SPEED, Model  # tests/ is on sys.path wherever the oracle is imported
 from oracle_sim import _Sim
 
-__all__ = ["Model", "simulate_oracle", "OracleEnv", "CAPTURE_SPEED"]
+__all__ = ["Model", "simulate_oracle", "OracleEnv", "CAPTURE_SPEED", "PHYSICS_KEYWORDS", "physics_keywords"]
+
+PHYSICS_KEYWORDS = {"n_legs": "legs", "r": "r", "frequency": "f", "meniscus": "meniscus", "wetted": "wetted"}
+"""The keys of a physics table (``envs/beetle.toml``, ``env.config["physics"]``) that
+:func:`simulate_oracle` takes as keywords (named as ``skimmer.simulate`` names them), with those names."""
+
+
+def physics_keywords(physics: dict[str, Any]) -> dict[str, Any]:
+    """The :data:`PHYSICS_KEYWORDS` of ``physics`` as keyword arguments of :func:`simulate_oracle`
+    and ``skimmer.simulate``."""
+    return {kw: physics[key] for key, kw in PHYSICS_KEYWORDS.items()}
 
 
 def _sched(name: str, v: Any, n: int) -> np.ndarray:

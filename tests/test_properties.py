@@ -19,7 +19,7 @@ from skimmer import _core
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from oracle import Model as OracleModel  # noqa: E402
-from oracle import simulate_oracle  # noqa: E402
+from oracle import physics_keywords, simulate_oracle  # noqa: E402
 
 configs = st.fixed_dictionaries(
     {
@@ -358,15 +358,11 @@ def test_skim_constant_gait_speed_agrees_with_the_oracle() -> None:
         2.5,
         2.0,
         n,
-        legs=phys["n_legs"],
-        r=phys["r"],
-        f=phys["frequency"],
+        **physics_keywords(phys),
         phi=0.0,
         y0=start["y"],
         ydot0=start["ydot"],
         xdot0=start["xdot"],
-        meniscus=phys["meniscus"],
-        wetted=phys["wetted"],
         rtol=rtol_ref,
     )
     assert ref["t"][-1] == pytest.approx(info["t"], rel=1e-15) and not ref["takeoff_times"]

@@ -78,6 +78,8 @@ def test_defaults_come_from_the_core_toml_files() -> None:
     (The old binding wrote Python-side defaults over beetle.toml.)"""
     import tomllib  # Python >= 3.11 (the test venv's)
 
+    from oracle import PHYSICS_KEYWORDS, physics_keywords  # tests/ is on sys.path under pytest
+
     root = Path(__file__).resolve().parents[1]
     beetle = tomllib.loads((root / "envs" / "beetle.toml").read_text())
     sim = tomllib.loads((root / "envs" / "simulate.toml").read_text())
@@ -88,16 +90,12 @@ def test_defaults_come_from_the_core_toml_files() -> None:
         1.5,
         1.0,
         12,
-        legs=beetle["n_legs"],
-        r=beetle["r"],
-        f=beetle["frequency"],
-        meniscus=beetle["meniscus"],
-        wetted=beetle["wetted"],
+        **physics_keywords(beetle),
         phi=sim["phi"],
         rtol=sim["rtol"],
         dense=True,
         dense_per_beat=sim["dense_per_beat"],
-        params={k: v for k, v in beetle.items() if k not in ("n_legs", "r", "frequency", "meniscus", "wetted")},
+        params={k: v for k, v in beetle.items() if k not in PHYSICS_KEYWORDS},
     )
     for k in ARRAYS:
         np.testing.assert_array_equal(implicit[k], explicit[k])
