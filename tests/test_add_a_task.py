@@ -23,6 +23,7 @@ from __future__ import annotations
 import filecmp
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -42,34 +43,34 @@ pytestmark = pytest.mark.timeout(1500)
 
 # --- the recipe's three files --------------------------------------------------------------
 
-HOVER_RS = r"""//! `skimmer/Hover-v1`: hold the claw near y = 0, the meniscus top, without breaking it.
-
-use serde::{Deserialize, Serialize};
-
-use crate::env::task::{
-    check_non_negative, Aggregate, BeatSummary, Metric, Outcome, Range, StartRanges, Task, RETURN,
-};
-use crate::error::ConfigError;
-
-/// `[hover]`: hold the claw near y = 0. The keys' meanings are in envs/hover.toml.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Hover {
-    pub horizon: u64,
-    pub height_cost: f64,
-    pub energy_cost: f64,
-    pub break_penalty: f64,
-    pub start_y: Range,
-    pub start_ydot: Range,
-    pub start_xdot: Range,
-}
-
-impl Task for Hover {
-    const NAME: &'static str = "hover";
-    const ID: &'static str = "skimmer/Hover-v1";
-    const TOML: &'static str = include_str!("../../../envs/hover.toml");
-    const METRICS: &'static [Metric] = &[
-        Metric::new(
+# Step 1 of the recipe, literally: copy src/env/tasks/skim.rs, rename the struct, then edit what
+# the recipe lists (keys, NAME/ID/TOML, METRICS, DOC, validate_keys, outcome). Each edit is
+# (old, new) on the copy, "…" in old standing for any text between its two ends; an old text
+# that is not there once means skim.rs (the recipe's example) has moved, and the test says so.
+HOVER_EDITS: list[tuple[str, str]] = [
+    (
+        "//! `skimmer/Skim-v1`: go far along the water without breaking the meniscus.",
+        "//! `skimmer/Hover-v1`: hold the claw near y = 0, the meniscus top, without breaking it.",
+    ),
+    ("check_non_negative, success_rate, Aggregate,", "check_non_negative, Aggregate,"),
+    (
+        "/// `[skim]`: go far along the water without breaking the meniscus. The keys' meanings are in\n"
+        "/// envs/skim.toml.",
+        "/// `[hover]`: hold the claw near y = 0. The keys' meanings are in envs/hover.toml.",
+    ),
+    ("pub struct Skim {", "pub struct Hover {"),
+    (
+        "    pub break_penalty: f64,\n    pub energy_cost: f64,\n",
+        "    pub height_cost: f64,\n    pub energy_cost: f64,\n    pub break_penalty: f64,\n",
+    ),
+    ("impl Task for Skim {", "impl Task for Hover {"),
+    ('const NAME: &\'static str = "skim";', 'const NAME: &\'static str = "hover";'),
+    ('const ID: &\'static str = "skimmer/Skim-v1";', 'const ID: &\'static str = "skimmer/Hover-v1";'),
+    ('envs/skim.toml");', 'envs/hover.toml");'),
+    ("    const SURVIVAL_IS_SUCCESS: bool = true;\n", ""),  # reaching the horizon is no success
+    (
+        '        success_rate("episodes that reached the horizon without breaking the meniscus"),\n',
+        """        Metric::new(
             "return_median",
             "ret",
             Aggregate::Median,
@@ -77,67 +78,64 @@ impl Task for Hover {
             "median episode return: the squared height and the effort it cost",
         )
         .headline(),
-        Metric::new(
-            "break_rate",
-            "broke",
-            Aggregate::Rate,
-            "",
-            "episodes in which the meniscus broke",
-        ),
-        Metric::new(
-            "effort_mean",
-            "effort",
-            Aggregate::Mean,
-            "m g / f",
-            "wing effort over the episode",
-        ),
-        RETURN,
-    ];
-    const DOC: &'static str = "\
-skimmer/Hover-v1: hold the claw near y = 0, the meniscus top, without breaking it.
+""",
+    ),
+    (
+        "        SPEED.headline(),\n…        .scaled(None, 1e3),\n",
+        """        Metric::new("effort_mean", "effort", Aggregate::Mean, "m g / f", "wing effort over the episode"),
+""",
+    ),
+    (
+        """skimmer/Skim-v1: go far along the water without breaking the meniscus.
+
+Action space: as Takeoff-v1 (Box(-1, 1, (2,), float32) mapped to q and p) with q in [0, 4],
+p in [0, 2] (the body-angle range) and force_max = 9.""",
+        """skimmer/Hover-v1: hold the claw near y = 0, the meniscus top, without breaking it.
 
 Action space: as Skim-v1 (Box(-1, 1, (2,), float32) mapped to q in [0, 4] and p in [0, 2])
-with force_max = 9.
-
-Observation space: as Takeoff-v1, [y/H, ydot/(2 pi f H), xdot/c_min, attached].
-
-Rewards per wingbeat: -height_cost * min(|y| / H, 1e6)^2 - energy_cost * effort, y at the
-wingbeat's end; a meniscus break costs break_penalty (50).
-
-Starting state: attached near rest, y = y_rest + H * U(start_y) (default [0, 0.05]),
-ydot = xdot = 0; reset options as Takeoff-v1.
-
-Episode end: terminated when the meniscus breaks; truncated after horizon (100) wingbeats or
-on an integrator budget overrun.";
-
-    fn horizon(&self) -> u64 {
-        self.horizon
-    }
-    fn start(&self) -> StartRanges {
-        StartRanges::of(self.start_y, self.start_ydot, self.start_xdot)
-    }
-
-    fn validate_keys(&self) -> Result<(), ConfigError> {
-        check_non_negative("height_cost", self.height_cost)?;
+with force_max = 9.""",
+    ),
+    (
+        """Rewards per wingbeat: dx / (c_min/f) - energy_cost * effort (the first term is the wingbeat's
+mean speed in units of c_min); a meniscus break costs break_penalty (50).""",
+        """Rewards per wingbeat: -height_cost * min(|y| / H, 1e6)^2 - energy_cost * effort, y at the
+wingbeat's end; a meniscus break costs break_penalty (50).""",
+    ),
+    (
+        """truncated after horizon (200) wingbeats
+(info[\\"success\\"] is then true) or on an integrator budget overrun.""",
+        """truncated after horizon (100) wingbeats or
+on an integrator budget overrun.""",
+    ),
+    (
+        """        check_non_negative("break_penalty", self.break_penalty)?;
+        check_non_negative("energy_cost", self.energy_cost)
+""",
+        """        check_non_negative("height_cost", self.height_cost)?;
         check_non_negative("energy_cost", self.energy_cost)?;
         check_non_negative("break_penalty", self.break_penalty)
-    }
-
-    fn outcome(&self, b: &BeatSummary) -> Outcome {
-        // |y| / H, bounded before it is squared: finite for every restorable state.
+""",
+    ),
+    (
+        "        let mut reward = b.dx / (b.scales.c_min * b.scales.period) - self.energy_cost * b.effort;\n",
+        """        // |y| / H, bounded before it is squared: finite for every restorable state.
         let u = (b.y / b.scales.h).abs().min(1e6);
         let mut reward = -self.height_cost * u * u - self.energy_cost * b.effort;
-        if b.broke {
-            reward -= self.break_penalty;
-        }
-        Outcome {
-            reward,
-            terminated: b.broke,
-            success: false,
-        }
-    }
-}
-"""
+""",
+    ),
+]
+
+
+def hover_rs(skim: str) -> str:
+    """``src/env/tasks/hover.rs``: the copy of ``skim`` (skim.rs's text) with :data:`HOVER_EDITS`,
+    then without skim's ``SPEED`` constant, which the new task does not use."""
+    for old, new in HOVER_EDITS:
+        pattern = re.compile(".*?".join(re.escape(part) for part in old.split("…")), re.DOTALL)
+        assert len(pattern.findall(skim)) == 1, f"src/env/tasks/skim.rs no longer has, once: {old!r}"
+        skim = pattern.sub(lambda _: new, skim)
+    head, rest = skim.split("/// The mean forward speed of an episode.\n", 1)
+    return head + rest.split(");\n\n", 1)[1]
+
 
 HOVER_TOML = """\
 # skimmer/Hover-v1: hold the claw near y = 0, the meniscus top, without breaking it.
@@ -364,7 +362,8 @@ def scratch(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Scratch]:
     times["copy"] = time.perf_counter() - t0
 
     # The recipe, step by step.
-    (repo / "src/env/tasks/hover.rs").write_text(HOVER_RS)  # 1. the task's file
+    skim = (repo / "src/env/tasks/skim.rs").read_text()
+    (repo / "src/env/tasks/hover.rs").write_text(hover_rs(skim))  # 1. the task's file: skim.rs, edited
     (repo / "envs/hover.toml").write_text(HOVER_TOML)  # 2. its config
     mod = repo / "src/env/tasks/mod.rs"  # 3. its registration
     text = mod.read_text()
