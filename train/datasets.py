@@ -48,22 +48,19 @@ import os
 import shutil
 import tempfile
 import time
-import warnings
 from contextlib import contextmanager
-from itertools import islice
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Optional, Sequence
+from typing import Any, Iterator, Optional, Sequence
 
 import gymnasium as gym
 import numpy as np
-from numpy.typing import NDArray
 
 import skimmer
 from skimmer import controllers
 from skimmer.registry import task_spec
-from skimmer.rollout import check_step_cap, step_cap
 from train import EVAL_SEED, RESULTS, RUNS, files
 from train.dataset_metadata import metadata, model_note, provenance_note
+from train.minari_buffers import Policy, minari_module, record_episode, write_dataset
 
 __all__ = [
     "DATASET_SEED",
@@ -90,17 +87,6 @@ KINDS = ("expert", "medium", "random")
 TASKS = skimmer.nominal()
 DEFAULT_ROOT = RUNS / "datasets"
 REF_EPISODES = 100  # episodes behind ref_min_score / ref_max_score
-CHUNK = 100  # episodes held in memory before they are written
-
-Policy = Callable[[NDArray[np.float32]], Any]
-
-
-def _minari() -> Any:
-    try:
-        import minari
-    except ImportError as e:
-        raise SystemExit('train.datasets needs Minari: pip install "skimmer-gym[minari]" (minari[hdf5])') from e
-    return minari
 
 
 def dataset_id(task: str, kind: str, version: int = 0) -> str:
@@ -209,72 +195,6 @@ def _namespaces(task: str, env_id: str) -> None:
         create_namespace(f"skimmer/{task}", description=doc)
 
 
-def record_episode(env: gym.Env[Any, Any], policy: Policy, seed: int, episode_id: int) -> Any:
-    """One episode of ``policy`` from ``env.reset(seed=seed)`` as a Minari ``EpisodeBuffer``: what
-    ``minari.DataCollector(env, record_infos=True)`` records (observations and infos from the
-    reset on, then every step's action, reward, termination and truncation; actions as float32),
-    without the ``jax`` that the collector needs."""
-    from minari.data_collector import EpisodeBuffer
-
-    obs, info = env.reset(seed=seed)
-    observations: list[NDArray[np.float32]] = [obs]
-    actions: list[NDArray[np.float32]] = []
-    rewards: list[float] = []
-    terms: list[bool] = []
-    truncs: list[bool] = []
-    infos: dict[str, list[Any]] = {k: [v] for k, v in info.items()}
-    env_id = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
-    cap = step_cap(env.unwrapped.config)  # type: ignore[attr-defined]
-    while True:
-        check_step_cap(env_id, len(actions) + 1, cap)
-        action = np.asarray(policy(obs[None, :]), dtype=np.float32).reshape(2)
-        obs, reward, terminated, truncated, info = env.step(action)
-        if info.keys() != infos.keys():  # Minari needs the same keys at every step
-            raise ValueError(f"info keys changed at step {len(actions)}: {sorted(info)} != {sorted(infos)}")
-        observations.append(obs)
-        actions.append(action)
-        rewards.append(float(reward))
-        terms.append(bool(terminated))
-        truncs.append(bool(truncated))
-        for k, v in info.items():
-            infos[k].append(v)
-        if terminated or truncated:
-            break
-    return EpisodeBuffer(
-        id=episode_id,
-        seed=seed,
-        observations=observations,
-        actions=actions,
-        rewards=rewards,
-        terminations=terms,
-        truncations=truncs,
-        infos=infos,
-    )
-
-
-def write_dataset(
-    did: str, buffers: Iterable[Any], env: gym.Env[Any, Any], *, chunk: int = CHUNK, **metadata: Any
-) -> Any:
-    """The Minari dataset ``did`` of ``buffers`` (:func:`record_episode`; a generator is consumed
-    ``chunk`` episodes at a time, so memory stays bounded) recorded on ``env``, written as
-    ``minari.DataCollector.create_dataset`` writes it (the env's spec, also as the evaluation env,
-    and per-episode reward statistics); ``metadata``: ``create_dataset_from_buffers``'s keywords."""
-    minari = _minari()
-    from minari.data_collector.callbacks import EpisodeMetadataCallback
-
-    it = iter(buffers)
-    with warnings.catch_warnings():
-        # no e-mail to give; no code URL while pyproject.toml names none (metadata())
-        warnings.filterwarnings("ignore", message=r"`(code_permalink|author_email)` is set to None")
-        ds = minari.create_dataset_from_buffers(
-            dataset_id=did, buffer=list(islice(it, chunk)), env=env, eval_env=env.spec, **metadata
-        )
-    while more := list(islice(it, chunk)):
-        ds.update_dataset_from_buffer(more)
-    ds.storage.update_episode_metadata(ds.storage.apply(EpisodeMetadataCallback()))
-    return ds
-
-
 def collect(
     env_id: str,
     kind: str,
@@ -293,7 +213,7 @@ def collect(
     ``ref_scores``: (min, max) reference returns, else computed (:func:`reference_scores`) where
     the task has an expert (:func:`has_expert`), else none (the dataset has no reference scores).
     ``force``: replace an existing dataset of the same id, once the new one is written in full."""
-    minari = _minari()
+    minari = minari_module()
     from minari.storage import get_dataset_path
 
     task = skimmer.task_of(env_id)
@@ -408,7 +328,7 @@ def main(argv: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
     args = ap.parse_args(argv)
     if args.episodes < 1:
         ap.error("--episodes must be at least 1")
-    _minari()
+    minari_module()
     import torch
 
     torch.set_num_threads(1)
