@@ -105,7 +105,7 @@ cargo-test:
 
 # tests/test_wheel.py and tests/test_zoo.py run in wheel-test (they need the built wheel and the zoo extra).
 pytest: build
-	$(PY) -m pytest tests --ignore=tests/test_wheel.py --ignore=tests/test_zoo.py
+	$(PY) -m pytest tests --ignore=tests/test_wheel.py --ignore=tests/test_zoo.py --durations=15
 
 # The RLlib smoke test (one training iteration) and the env / vector-env tests under RLlib's gymnasium.
 pytest-rllib: build $(RLLIB_VENV)/.built
