@@ -243,6 +243,21 @@ def test_an_aggregate_names_its_constants_and_a_changed_file_fails_the_check(
     assert any(p.startswith("normalization of skimmer/Takeoff-v1: upper") for p in problems), problems
 
 
+def test_verify_computes_the_iqm_as_scipy_trim_mean_defines_it() -> None:
+    """verify's IQM is numpy (scipy's call overhead was most of the check's time); it must be
+    scipy.stats.trim_mean(x, 0.25) for every size, whatever the cut rounds to."""
+    from scipy.stats import trim_mean
+
+    from train.benchmark import verify as bench_verify
+
+    rng = np.random.default_rng(0)
+    for n in range(1, 41):
+        x = rng.standard_normal(n) * 10.0 ** rng.integers(-3, 4)
+        assert bench_verify._iqm(x) == pytest.approx(float(trim_mean(x, 0.25)), rel=1e-13, abs=1e-300), n
+    m = rng.standard_normal((5, 3))  # a runs x levels matrix: the IQM of all its scores
+    assert bench_verify._iqm(m) == pytest.approx(float(trim_mean(m.ravel(), 0.25)), rel=1e-13)
+
+
 def test_the_committed_v0_aggregate_still_agrees_with_its_records() -> None:
     """results/benchmark/ predates the fixed constants (its references set the scale): the check
     reads it the way it was made."""

@@ -8,7 +8,7 @@ records alone, without :mod:`train.benchmark.stats`:
 - the normalization: the fixed constants file the aggregate names (its sha256 checked), per level;
 - every run's normalized score, ``(return − lower) / (upper − lower)``, by seed, and on the levels
   reported in raw returns the returns and their IQM;
-- the per-level IQM (``scipy.stats.trim_mean``, a quarter cut at each end) and, over the levels,
+- the per-level IQM (``scipy.stats.trim_mean``'s definition, a quarter cut at each end) and, over the levels,
   IQM, median (of the levels' mean scores), mean and optimality gap of the runs × levels matrix
   (numpy);
 - the 95 % intervals, by calling rliable's ``get_interval_estimates`` directly with the
@@ -43,9 +43,12 @@ def _records(folder: Path) -> list[dict[str, Any]]:
 
 
 def _iqm(x: NDArray[np.float64]) -> float:
-    from scipy.stats import trim_mean  # type: ignore[import-untyped]
-
-    return float(trim_mean(np.ravel(x), 0.25))
+    """The interquartile mean: ``scipy.stats.trim_mean(x, 0.25)``'s definition (int(n / 4) values
+    cut at each end of the sorted sample, the mean of the rest), in numpy: the bootstrap calls it
+    some 10⁵ times, and scipy's argument handling took ~1 ms of each call."""
+    v = np.sort(np.ravel(np.asarray(x, dtype=np.float64)))
+    k = int(0.25 * v.size)
+    return float(np.mean(v[k : v.size - k]))
 
 
 def _four(x: NDArray[np.float64]) -> NDArray[np.float64]:
