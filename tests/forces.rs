@@ -471,3 +471,59 @@ fn model_prefactors_match_the_force_functions() {
     );
     assert_close("inv_r", m.inv_r * m.params.r_claw, 1.0, 1e-15);
 }
+
+/// The equations of motion of docs/model.md (`rhs::rhs`), term by term from the force
+/// functions: in every mode, at a state with both velocities non-zero and the wing mid-stroke.
+#[test]
+fn the_right_hand_side_is_the_documented_sum_of_forces() {
+    use skimmer::model::contact::{Level, Mode};
+    use skimmer::model::rhs::{rhs, rhs_given_lift};
+    use skimmer::model::state::Wing;
+
+    let m = four();
+    let mass = m.params.mass;
+    let wing = Wing {
+        lift: 2.0 * gravity(&m),
+        p: 0.5,
+        r: 0.15,
+        phi: 0.3,
+    };
+    let h = meniscus_height(&m.params);
+    let u = [0.01, 0.3, -0.4 * h, 0.02, 1e-7];
+    let t = 1e-3;
+    // the same sums in the code's order of operations, up to rounding
+    let same = |got: [f64; 5], want: [f64; 5], what: &str| {
+        for (k, (g, w)) in got.iter().zip(want).enumerate() {
+            assert!(
+                (g - w).abs() <= 1e-13 * w.abs(),
+                "{what}: component {k}: {g:e} vs {w:e}"
+            );
+        }
+    };
+    for down in [true, false] {
+        let ly = wing.lift_y(&m, t, down);
+        assert!(ly != 0.0);
+        let tx = wing_thrust(wing.p, ly);
+        let fx_air = tx - air_drag(&m, u[1]);
+        for fast in [false, true] {
+            let fx = fx_air - water_drag(&m, u[1]) - capillary_wave_drag_branch(&m, u[1], fast);
+            let free = rhs(&m, &wing, Mode::Free(Branch::Lower), fast, down, t, &u);
+            let fy =
+                ly - gravity(&m) - water_drag(&m, u[3]) + surface_tension(&m, u[2], Branch::Lower);
+            let power = ly * u[3] + tx * u[1];
+            same(free, [u[1], fx / mass, u[3], fy / mass, power], "free");
+            let slide = rhs(&m, &wing, Mode::Sliding(Level::Zero), fast, down, t, &u);
+            same(
+                slide,
+                [u[1], fx / mass, 0.0, 0.0, tx * u[1]],
+                "sliding: y held",
+            );
+            // airborne: no water, no surface; only the air drags
+            let air = rhs(&m, &wing, Mode::Airborne, fast, down, t, &u);
+            let want = [u[1], fx_air / mass, u[3], (ly - gravity(&m)) / mass, power];
+            same(air, want, "airborne");
+            let given = rhs_given_lift(&m, &wing, Mode::Airborne, fast, ly, &u);
+            assert_eq!(air, given, "rhs is rhs_given_lift at the wing's L_y(t)");
+        }
+    }
+}
