@@ -527,3 +527,32 @@ fn the_right_hand_side_is_the_documented_sum_of_forces() {
         }
     }
 }
+
+/// `Wing::lift_y_at` takes the half-stroke from the sign of sin(ωt + φ): the downstroke
+/// formula where it is positive, the upstroke's (r times) where negative, at any phase.
+#[test]
+fn lift_at_a_time_takes_the_half_stroke_from_the_phase() {
+    use skimmer::model::state::Wing;
+
+    let m = four();
+    let wing = Wing {
+        lift: 3.0 * gravity(&m),
+        p: 0.0,
+        r: 0.15,
+        phi: 0.7,
+    };
+    let mut seen = [false, false];
+    for k in 0..40 {
+        let t = k as f64 * m.period() / 37.0;
+        let s = (m.omega * t + wing.phi).sin();
+        let got = wing.lift_y_at(&m, t);
+        assert_eq!(got, wing_lift(wing.lift, wing.r, s), "t = {t}");
+        assert_eq!(
+            got,
+            wing.lift_y(&m, t, s > 0.0),
+            "t = {t}: the half-stroke of the sign"
+        );
+        seen[usize::from(s > 0.0)] = true;
+    }
+    assert_eq!(seen, [true, true], "both half-strokes sampled");
+}
