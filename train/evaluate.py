@@ -48,7 +48,7 @@ from skimmer import controllers
 from skimmer.cli import add_env_kwargs, call
 from skimmer.policy import BatchPolicy, ModelPolicy, load
 from skimmer.registry import metrics
-from skimmer.rollout import Episodes, rollout
+from skimmer.rollout import QUANTILES, Episodes, rollout
 from train import EVAL_SEED, baselines, markdown_table
 
 __all__ = [
@@ -132,8 +132,7 @@ def metric(m: dict[str, Any], ep: Episodes) -> tuple[Optional[float], Optional[l
         return (k / n if n else None), list(wilson_interval(k, n))
     if m["aggregate"] == "mean":
         return mean_ci(vals)
-    q = {"median": 0.5, "p90": 0.9}[m["aggregate"]]
-    return quantile_ci(vals, q)
+    return quantile_ci(vals, QUANTILES[m["aggregate"]])
 
 
 def summarize(env_id: str, ep: Episodes) -> dict[str, Any]:

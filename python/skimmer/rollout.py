@@ -46,11 +46,13 @@ __all__ = [
     "reintegrate",
     "step_cap",
     "check_step_cap",
+    "QUANTILES",
     "START_KEYS",
     "STEP_MARGIN",
 ]
 
 BatchPolicy = Callable[[NDArray[np.float32]], Any]
+QUANTILES = {"median": 0.5, "p90": 0.9}  # the quantile each quantile aggregate of a metric takes
 START_KEYS = ("t", "x", "xdot", "y", "ydot", "attached")  # the SI state in a reset info
 FloatArray = NDArray[np.float64]
 
@@ -164,8 +166,7 @@ class Episodes:
         if of not in EPISODE_VALUES:
             raise KeyError(f"{of!r} is not a per-episode value; known: {', '.join(EPISODE_VALUES)}")
         if of == "speed":  # the mean forward speed from x = 0 (an episode of no time has none)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                return np.where(self.t > 0, self.x / np.where(self.t > 0, self.t, 1.0), 0.0)
+            return np.where(self.t > 0, self.x / np.where(self.t > 0, self.t, 1.0), 0.0)
         out: NDArray[Any] = getattr(self, of)
         return out
 
@@ -188,7 +189,7 @@ class Episodes:
         vals = self.metric_values(metric)
         if vals.size == 0:
             return None
-        q = {"mean": None, "rate": None, "median": 0.5, "p90": 0.9}[metric["aggregate"]]
+        q = QUANTILES.get(metric["aggregate"])  # a mean or a rate otherwise
         return float(vals.mean() if q is None else np.quantile(vals, q))
 
 

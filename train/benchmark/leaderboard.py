@@ -14,7 +14,7 @@ import statistics
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
-from skimmer.registry import nominal, task_spec
+from skimmer.registry import headline, nominal
 from train import files, markdown_table
 from train.evaluate import cell, header
 
@@ -48,7 +48,7 @@ def _mean(xs: Sequence[Optional[float]]) -> Optional[float]:
 
 def _headline(task: str) -> dict[str, Any]:
     """The task's headline metric (the core's registry), e.g. Takeoff's median take-off time."""
-    return dict(next(m for m in task_spec(task)["metrics"] if m["headline"]))
+    return headline(nominal()[task])
 
 
 def _task_metric(task: str, metrics: Sequence[dict[str, Any]]) -> str:

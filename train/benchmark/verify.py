@@ -45,7 +45,7 @@ def _records(folder: Path) -> list[dict[str, Any]]:
 def _iqm(x: NDArray[np.float64]) -> float:
     """The interquartile mean: ``scipy.stats.trim_mean(x, 0.25)``'s definition (int(n / 4) values
     cut at each end of the sorted sample, the mean of the rest), in numpy: the bootstrap calls it
-    some 10⁵ times, and scipy's argument handling took ~1 ms of each call."""
+    for every resample, and scipy's argument handling was most of each call's time."""
     v = np.sort(np.ravel(np.asarray(x, dtype=np.float64)))
     k = int(0.25 * v.size)
     return float(np.mean(v[k : v.size - k]))

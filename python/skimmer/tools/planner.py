@@ -352,9 +352,12 @@ class Planner:
         """``n`` episodes seeded ``seed + k`` as :class:`skimmer.rollout.Episodes` (what
         ``train.evaluate.summarize`` reads), and the per-episode records."""
         recs = [self.episode(seed + k) for k in range(n)]
+        return self.as_episodes(recs, seed), recs
+
+    def as_episodes(self, recs: Sequence[dict[str, Any]], seed: int) -> Episodes:
+        """The records of :meth:`episode` (seeded ``seed + k``) as :class:`skimmer.rollout.Episodes`."""
         arr = {k: np.array([r[k] for r in recs]) for k in PER_EPISODE}
-        ep = Episodes.of(self.env_id, seed, arr, self.constants, self.config)
-        return ep, recs
+        return Episodes.of(self.env_id, seed, arr, self.constants, self.config)
 
     def settings(self) -> dict[str, Any]:
         """The planner's settings (for records)."""
@@ -431,8 +434,7 @@ def main(argv: Optional[list[str]] = None) -> list[dict[str, Any]]:
             flush=True,
         )
     print(f"{args.env}: {pl.settings()}")
-    arr = {k: np.array([r[k] for r in recs]) for k in PER_EPISODE}
-    print(_summary(Episodes.of(args.env, args.seed, arr, pl.constants, pl.config), recs))
+    print(_summary(pl.as_episodes(recs, args.seed), recs))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"env_id": args.env, "planner": pl.settings(), "episodes": recs}, fh, indent=1)
