@@ -4,7 +4,9 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use skimmer::integrate::{advance, dopri5, next_phase_point, Quiet, SimState, SolverOptions};
+use skimmer::integrate::{
+    advance, dopri5, next_phase_point, Observer, Quiet, SimState, SolverOptions, Stats,
+};
 use skimmer::model::contact::Mode;
 use skimmer::model::forces::{surface_tension_at, Branch};
 use skimmer::model::state::Wing;
@@ -725,6 +727,27 @@ fn next_phase_point_gives_reversals_half_a_period_apart() {
         assert!(((e - p) - 0.5 * half).abs() < 1e-12 * e);
         assert!(((m.omega * e + phi).sin().abs() - 1.0).abs() < 1e-9);
     }
+    // From each force extremum the next one, half a stroke later: starting on a phase point, the
+    // first candidate is the start itself (to rounding), and the next must keep the offset.
+    for phi in [0.0, 1.0, -2.5] {
+        let wing = Wing {
+            lift: 1e-5,
+            p: 0.0,
+            r: m.params.r,
+            phi,
+        };
+        let mut e = next_phase_point(&m, &wing, 0.0, FRAC_PI_2);
+        for _ in 0..200 {
+            let en = next_phase_point(&m, &wing, e, FRAC_PI_2);
+            assert!(
+                ((en - e) - half).abs() < 1e-12 * half.max(en),
+                "phi = {phi}: extrema {e} then {en}"
+            );
+            let s = (m.omega * en + phi).sin();
+            assert!((s.abs() - 1.0).abs() < 1e-9, "phi = {phi}: s = {s} at {en}");
+            e = en;
+        }
+    }
     // φ = π/2 (the default): reversals at (k + ½)/(2f)... i.e. t f = 1/4, 3/4, 5/4, ...
     let wing = Wing {
         lift: 0.0,
@@ -1020,4 +1043,43 @@ fn advance_to_the_present_is_a_no_op() {
             "component {i}"
         );
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The observer's defaults and the work counters.
+
+/// An observer that overrides nothing asks for no steps and never interrupts: [`Quiet`] is
+/// every caller's default, and a `true` from either would make each `advance` call `on_step`
+/// or stop at its first poll.
+#[test]
+fn the_default_observer_wants_no_steps_and_never_interrupts() {
+    let mut q = Quiet;
+    assert!(!q.wants_steps());
+    assert!(!q.interrupted());
+}
+
+/// Counters of two calls add component by component.
+#[test]
+fn work_counters_add_up() {
+    let mut a = Stats {
+        steps: 3,
+        rejected: 1,
+        events: 2,
+        rhs_evals: 20,
+    };
+    a += Stats {
+        steps: 5,
+        rejected: 4,
+        events: 7,
+        rhs_evals: 11,
+    };
+    assert_eq!(
+        a,
+        Stats {
+            steps: 8,
+            rejected: 5,
+            events: 9,
+            rhs_evals: 31,
+        }
+    );
 }
