@@ -1083,3 +1083,50 @@ fn work_counters_add_up() {
         }
     );
 }
+
+/// Records the size of each accepted step.
+struct StepSizes(Vec<f64>);
+impl Observer for StepSizes {
+    fn wants_steps(&self) -> bool {
+        true
+    }
+    fn on_step(&mut self, step: &dopri5::Step, _t1: f64, _mode: Mode) {
+        self.0.push(step.h);
+    }
+}
+
+/// A call that starts between two stroke reversals goes on with the state's own next step; one
+/// that starts on a reversal begins the new half-stroke from the step remembered for its kind
+/// (docs/physics.md). Both sizes are far below any error-controlled step, so the first attempt
+/// is accepted as it is.
+#[test]
+fn only_a_call_that_starts_on_a_reversal_takes_the_half_strokes_remembered_step() {
+    let m = Model::new(Params::default());
+    let wing = Wing {
+        lift: 2.0 * m.weight,
+        p: 0.3,
+        r: m.params.r,
+        phi: FRAC_PI_2,
+    };
+    let opts = SolverOptions::default();
+    let (own, remembered) = (1e-7, 3e-7);
+    let first_step = |t0: f64| {
+        let mut st = SimState::new(&m, &wing, t0, [0.0, 0.1, -0.5 * m.h_max, 0.0], true).unwrap();
+        st.h = own;
+        st.h_stretch = [remembered, remembered];
+        let mut obs = StepSizes(Vec::new());
+        advance(&m, &opts, &wing, &mut st, t0 + 20.0 * remembered, &mut obs).unwrap();
+        obs.0[0]
+    };
+    let reversal = next_phase_point(&m, &wing, 0.0, 0.0);
+    for t0 in [0.0, 0.5 * reversal, reversal + 0.25 * m.period()] {
+        assert_eq!(first_step(t0), own, "t0 = {t0}: between reversals");
+    }
+    for t0 in [
+        reversal,
+        reversal + 0.5 * m.period(),
+        reversal + 7.5 * m.period(),
+    ] {
+        assert_eq!(first_step(t0), remembered, "t0 = {t0}: on a reversal");
+    }
+}
