@@ -1119,7 +1119,13 @@ fn only_a_call_that_starts_on_a_reversal_takes_the_half_strokes_remembered_step(
         obs.0[0]
     };
     let reversal = next_phase_point(&m, &wing, 0.0, 0.0);
-    for t0 in [0.0, 0.5 * reversal, reversal + 0.25 * m.period()] {
+    // a time far past rounding from a reversal (here ~10^5 ulps after one) is between reversals
+    for t0 in [
+        0.0,
+        0.5 * reversal,
+        reversal + 0.25 * m.period(),
+        reversal + 1e-13,
+    ] {
         assert_eq!(first_step(t0), own, "t0 = {t0}: between reversals");
     }
     for t0 in [
