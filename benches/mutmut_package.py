@@ -61,12 +61,10 @@ def mutmut_section(files: list[str], tests: list[str]) -> str:
     """The repository's ``[tool.mutmut]`` with the package as its source and only ``files``
     mutated; ``tests`` (if any) narrow the test selection."""
     cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
-    also = [p for p in cfg["also_copy"] if p.rstrip("/") not in ("python", "skimmer")]
-    also += ["python/", "train/", "src/", "Cargo.toml"]
     section = {
         "source_paths": ["skimmer/"],
         "only_mutate": files,
-        "also_copy": sorted(set(also)),
+        "also_copy": sorted(set(cfg["also_copy"]) | {"python/", "train/", "src/", "Cargo.toml"}),
         "pytest_add_cli_args_test_selection": tests or cfg["pytest_add_cli_args_test_selection"],
         "pytest_add_cli_args": cfg["pytest_add_cli_args"],
     }
@@ -97,13 +95,9 @@ def main(argv: list[str] | None = None) -> int:
         build_tree(tree)
     write_pyproject(tree, a.files, a.tests)
     names = [f[: -len(".py")].replace("/", ".").removesuffix(".__init__") + ".*" for f in a.files]
-    env = dict(os.environ)
-    rc = subprocess.run(
-        [sys.executable, "-m", "mutmut", "run", "--max-children", str(a.max_children), *names], cwd=tree, env=env
-    ).returncode
-    res = subprocess.run(
-        [sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=tree, env=env, capture_output=True, text=True
-    )
+    mutmut = [sys.executable, "-m", "mutmut"]
+    rc = subprocess.run([*mutmut, "run", "--max-children", str(a.max_children), *names], cwd=tree).returncode
+    res = subprocess.run([*mutmut, "results", "--all", "true"], cwd=tree, capture_output=True, text=True)
     (a.out / "results.txt").write_text(res.stdout + res.stderr)
     return rc
 

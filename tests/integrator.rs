@@ -727,8 +727,8 @@ fn next_phase_point_gives_reversals_half_a_period_apart() {
         assert!(((e - p) - 0.5 * half).abs() < 1e-12 * e);
         assert!(((m.omega * e + phi).sin().abs() - 1.0).abs() < 1e-9);
     }
-    // From each force extremum the next one, half a stroke later: starting on a phase point, the
-    // first candidate is the start itself (to rounding), and the next must keep the offset.
+    // From each force extremum the next one, half a stroke later (each call starts on a phase
+    // point, where rounding may leave the first candidate at the start itself).
     for phi in [0.0, 1.0, -2.5] {
         let wing = Wing {
             lift: 1e-5,
@@ -1119,7 +1119,7 @@ fn only_a_call_that_starts_on_a_reversal_takes_the_half_strokes_remembered_step(
         obs.0[0]
     };
     let reversal = next_phase_point(&m, &wing, 0.0, 0.0);
-    // a time far past rounding from a reversal (here ~10^5 ulps after one) is between reversals
+    // a time far past rounding from a reversal (here over 10^5 ulps after one) is between reversals
     for t0 in [
         0.0,
         0.5 * reversal,
